@@ -1,0 +1,87 @@
+cmake_minimum_required(VERSION 3.25)
+project(orbitrace VERSION 0.1.0 LANGUAGES CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+    set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(ORBITRACE_SANITIZERS "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(ORBITRACE_TESTS "Build the GoogleTest suites" ON)
+option(ORBITRACE_BENCHMARKS "Build the Google Benchmark programs" ON)
+
+# Dependency versions are pinned here, in one place (Debian bookworm packages).
+find_package(glm REQUIRED)
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(CLI11 2.1 REQUIRED)
+find_package(TinyGLTF 2.7 REQUIRED)
+find_package(embree 3.13 REQUIRED CONFIG)
+find_package(OpenImageIO 2.4 REQUIRED)
+find_package(OpenEXR 3.1 REQUIRED)
+find_package(TBB REQUIRED)
+find_package(Threads REQUIRED)
+
+# Debian's OpenImageIO config lists /usr/include/opencv4, which need not exist: drop it
+# instead of installing OpenCV.
+foreach(prop INTERFACE_INCLUDE_DIRECTORIES INTERFACE_SYSTEM_INCLUDE_DIRECTORIES)
+    get_target_property(dirs OpenImageIO::OpenImageIO ${prop})
+    if(dirs)
+        list(FILTER dirs EXCLUDE REGEX "opencv4")
+        set_target_properties(OpenImageIO::OpenImageIO PROPERTIES ${prop} "${dirs}")
+    endif()
+endforeach()
+
+# Warnings, each flag for a reason.
+add_library(orbitrace_warnings INTERFACE)
+target_compile_options(orbitrace_warnings INTERFACE
+    -Wall -Wextra            # the usual suspects
+    -Wshadow                 # a shadowed loop variable in a sampler is a silent bug
+    -Wnon-virtual-dtor       # Accelerator is a polymorphic seam
+    -Wimplicit-fallthrough   # switch over material / light kinds
+    -Wno-missing-field-initializers)  # designated initializers of config structs
+
+add_library(orbitrace_options INTERFACE)
+target_compile_features(orbitrace_options INTERFACE cxx_std_20)
+target_compile_definitions(orbitrace_options INTERFACE
+    GLM_ENABLE_EXPERIMENTAL
+    ORBITRACE_VERSION="${PROJECT_VERSION}")
+target_include_directories(orbitrace_options INTERFACE ${PROJECT_SOURCE_DIR}/renderer)
+if(ORBITRACE_SANITIZERS)
+    target_compile_options(orbitrace_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+    target_link_options(orbitrace_options INTERFACE -fsanitize=address,undefined)
+endif()
+
+# One library per module under renderer/; sources are globbed so a module grows without
+# CMake edits. Each third-party library is linked by the one module that uses it.
+function(orbitrace_module name)
+    cmake_parse_arguments(M "" "" "DEPS" ${ARGN})
+    file(GLOB srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/renderer/${name}/*.cpp)
+    if(srcs)
+        add_library(orbitrace_${name} STATIC ${srcs})
+        target_link_libraries(orbitrace_${name} PUBLIC orbitrace_options ${M_DEPS} PRIVATE orbitrace_warnings)
+    else()
+        add_library(orbitrace_${name} INTERFACE)
+        target_link_libraries(orbitrace_${name} INTERFACE orbitrace_options ${M_DEPS})
+    endif()
+endfunction()
+
+orbitrace_module(core       DEPS glm::glm)
+orbitrace_module(camera     DEPS orbitrace_core nlohmann_json::nlohmann_json)
+orbitrace_module(imageio    DEPS orbitrace_core OpenImageIO::OpenImageIO OpenEXR::OpenEXR)
+orbitrace_module(scene      DEPS orbitrace_core orbitrace_camera orbitrace_imageio TinyGLTF::TinyGLTF)
+orbitrace_module(accel      DEPS orbitrace_scene embree)
+orbitrace_module(integrator DEPS orbitrace_accel orbitrace_camera TBB::tbb Threads::Threads)
+orbitrace_module(film       DEPS orbitrace_integrator orbitrace_imageio)
+
+file(GLOB cli_srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/renderer/cli/*.cpp)
+add_executable(orbitrace ${cli_srcs})
+target_link_libraries(orbitrace PRIVATE orbitrace_film orbitrace_scene orbitrace_camera CLI11::CLI11 orbitrace_warnings)
+set_target_properties(orbitrace PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+
+if(ORBITRACE_TESTS)
+    enable_testing()
+    add_subdirectory(tests)
+endif()
+if(ORBITRACE_BENCHMARKS AND EXISTS ${PROJECT_SOURCE_DIR}/bench/CMakeLists.txt)
+    add_subdirectory(bench)
+endif()

@@ -1,0 +1,65 @@
+// The quaternion camera rig and the pinhole projection.
+//
+// Conventions (glTF): a pose's orientation is a unit quaternion rotating camera space to world
+// space. In camera space the camera looks down -Z, +Y is up and +X is right. World space is
+// right-handed with +Y up. All camera math is in double precision, angles in radians.
+// Pixel coordinates are continuous: (0,0) is the top-left corner of the top-left pixel, x grows
+// right, y grows down; pixel (i, j) covers [i, i+1) x [j, j+1) and its centre is (i+.5, j+.5).
+#pragma once
+
+#include "core/math.h"
+
+#include <array>
+#include <optional>
+
+namespace orbitrace {
+
+struct CameraPose {
+    dvec3 position{0.0};                     // world-space eye position
+    dquat orientation{1.0, 0.0, 0.0, 0.0};   // camera-to-world rotation, unit (w, x, y, z)
+
+    dvec3 forward() const;  // world direction of camera -Z
+    dvec3 up() const;       // world direction of camera +Y
+    dvec3 right() const;    // world direction of camera +X
+};
+
+enum class SpinFrame { local, world };
+
+// glTF/file layout [x, y, z, w] -> glm::dquat(w, x, y, z). The only place this conversion happens.
+dquat quat_from_xyzw(const std::array<double, 4>& xyzw);
+std::array<double, 4> xyzw_from_quat(const dquat& q);
+
+// Unit quaternion for a rotation of `angle_rad` about `axis` (normalised here; must be non-zero).
+dquat axis_angle(const dvec3& axis, double angle_rad);
+
+// Turn the camera in place. local: about the camera's own axis (orientation * r);
+// world: about a world axis (r * orientation).
+CameraPose rotate_on_self(const CameraPose& pose, const dvec3& axis, double angle_rad, SpinFrame frame);
+
+// Orbit about a world axis through `pivot`: p' = pivot + q (p - pivot) q*, orientation' = q * orientation,
+// so a pivot on screen stays on the same pixel.
+CameraPose rotate_around(const CameraPose& pose, const dvec3& pivot, const dvec3& axis, double angle_rad);
+
+// Orientation that looks from `eye` toward `target` with `up` as the preferred up direction.
+// When forward is (anti)parallel to up, a documented fallback up is used (see camera.cpp).
+dquat look_at(const dvec3& eye, const dvec3& target, const dvec3& up);
+
+// Pose from a glTF camera node's world matrix; scale (and any reflection) is removed.
+CameraPose pose_from_matrix(const dmat4& world_from_camera);
+dmat4 world_from_camera(const CameraPose& pose);
+dmat4 camera_from_world(const CameraPose& pose);
+
+// glTF perspective camera: vertical field of view and the image size in pixels.
+struct PinholeProjection {
+    double yfov_rad = radians(40.0);  // full vertical field of view
+    int width = 640;                  // image width in pixels
+    int height = 480;                 // image height in pixels
+
+    double aspect() const { return double(width) / double(height); }
+    // Camera-space direction (unit, z < 0) through continuous pixel coordinate (px, py).
+    dvec3 direction_camera(double px, double py) const;
+    // World point -> continuous pixel coordinate; nullopt when behind the camera (z >= 0).
+    std::optional<dvec2> project(const CameraPose& pose, const dvec3& world_point) const;
+};
+
+}  // namespace orbitrace

@@ -1,0 +1,71 @@
+// Camera paths: a pose for every frame of an animation, from a JSON path file
+// (camera_paths/*.json, format in the README) or from keyframes (glTF animation).
+#pragma once
+
+#include "camera/camera.h"
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+namespace orbitrace {
+
+// One scripted move applied once per frame, in list order.
+struct OrbitMove {  // rotate_around(pivot, axis, deg_per_frame)
+    dvec3 pivot{0.0};
+    dvec3 axis{0.0, 1.0, 0.0};
+    double rad_per_frame = 0.0;
+};
+struct SpinMove {  // rotate_on_self(axis, deg_per_frame, frame)
+    dvec3 axis{0.0, 1.0, 0.0};
+    double rad_per_frame = 0.0;
+    SpinFrame frame = SpinFrame::local;
+};
+using Move = std::variant<OrbitMove, SpinMove>;
+
+enum class OrientationInterpolation { step, slerp, squad };
+enum class PositionInterpolation { step, linear, catmull_rom };
+
+struct PathKeyframe {
+    double frame = 0.0;  // may be fractional (glTF animation keys are times * fps)
+    CameraPose pose;
+};
+
+class CameraPath {
+public:
+    // Frame n is the initial pose after the move list has been applied n times.
+    static CameraPath from_moves(int frame_count, double fps, const CameraPose& initial,
+                                 std::vector<Move> moves, std::optional<double> yfov_rad);
+    // Keys must be sorted by frame with no duplicates; quaternion signs are fixed at construction.
+    static CameraPath from_keyframes(int frame_count, double fps, std::vector<PathKeyframe> keys,
+                                     OrientationInterpolation orient, PositionInterpolation pos,
+                                     std::optional<double> yfov_rad);
+
+    int frame_count() const { return m_frame_count; }
+    double fps() const { return m_fps; }
+    std::optional<double> yfov_rad() const { return m_yfov_rad; }
+
+    // Pose at a frame; fractional frames (motion blur) follow the motion itself: orbits move along
+    // the arc and orientations slerp. Evaluated in closed form, so error never accumulates.
+    CameraPose pose_at(double frame) const;
+
+private:
+    int m_frame_count = 1;
+    double m_fps = 24.0;
+    std::optional<double> m_yfov_rad;
+    struct MoveData;
+    struct KeyData;
+    std::variant<std::monostate, std::vector<Move>, std::vector<PathKeyframe>> m_source;
+    CameraPose m_initial;
+    OrientationInterpolation m_orient = OrientationInterpolation::slerp;
+    PositionInterpolation m_pos = PositionInterpolation::linear;
+};
+
+// Parses a camera-path JSON file. Throws InputError naming the file, the JSON pointer, what was
+// expected and what was found.
+CameraPath load_camera_path(const std::filesystem::path& file);
+CameraPath parse_camera_path(const std::string& json_text, const std::string& file_name);
+
+}  // namespace orbitrace

@@ -1,0 +1,30 @@
+// Subcommands of the orbitrace executable. Each add_*_command registers a CLI11 subcommand and
+// the function that runs it; main() parses once, runs the chosen one and maps errors to exit codes.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <functional>
+#include <vector>
+
+namespace orbitrace::cli {
+
+// Exit codes, documented in the README.
+enum ExitCode : int {
+    kExitOk = 0,
+    kExitCheckFailed = 1,  // diff / golden check found a difference
+    kExitInputError = 2,   // bad file, flag, path or output location
+    kExitRenderError = 3,  // failure while rendering or writing (disk full, Embree error)
+    kExitInterrupted = 130,  // SIGINT / SIGTERM
+};
+
+struct Command {
+    CLI::App* app = nullptr;
+    std::function<int()> run;
+};
+using CommandList = std::vector<Command>;
+
+void add_path_command(CLI::App& app, CommandList& commands);
+void add_render_command(CLI::App& app, CommandList& commands);
+
+}  // namespace orbitrace::cli

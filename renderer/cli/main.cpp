@@ -1,0 +1,35 @@
+// orbitrace: path trace glTF scenes along quaternion camera paths.
+#include "cli/commands.h"
+#include "core/error.h"
+
+#include <cstdio>
+#include <exception>
+
+int main(int argc, char** argv) {
+    using namespace orbitrace::cli;
+    CLI::App app{"orbitrace " ORBITRACE_VERSION
+                 ": a CPU path tracer that renders glTF scenes along quaternion camera paths"};
+    app.set_version_flag("--version", "orbitrace " ORBITRACE_VERSION);
+    app.require_subcommand(1);
+    CommandList commands;
+    add_path_command(app, commands);
+    add_render_command(app, commands);
+
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        const int code = app.exit(e);
+        return code == 0 ? kExitOk : kExitInputError;
+    }
+    try {
+        for (const Command& c : commands)
+            if (c.app->parsed()) return c.run();
+    } catch (const orbitrace::InputError& e) {
+        std::fprintf(stderr, "orbitrace: error: %s\n", e.what());
+        return kExitInputError;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "orbitrace: render failed: %s\n", e.what());
+        return kExitRenderError;
+    }
+    return kExitInputError;
+}

@@ -1,0 +1,40 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# One test binary per module directory: tests/<module>/*_test.cpp -> test_<module>.
+# Tests find shipped files through ORBITRACE_SOURCE_DIR and ../shared through ORBITRACE_SHARED_DIR.
+set(ORBITRACE_SHARED_DIR ${PROJECT_SOURCE_DIR}/../shared CACHE PATH "The shared/ folder beside the checkout")
+set(ORBITRACE_TEST_TIMEOUT 600)
+
+function(orbitrace_test_module module)
+    cmake_parse_arguments(T "" "LABEL" "DEPS" ${ARGN})
+    file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cpp)
+    if(NOT srcs)
+        return()
+    endif()
+    file(GLOB helpers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
+    add_executable(test_${module} ${srcs} ${helpers})
+    target_link_libraries(test_${module} PRIVATE ${T_DEPS} GTest::gtest GTest::gmock GTest::gtest_main orbitrace_warnings)
+    target_include_directories(test_${module} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+    target_compile_definitions(test_${module} PRIVATE
+        ORBITRACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+        ORBITRACE_SHARED_DIR="${ORBITRACE_SHARED_DIR}"
+        ORBITRACE_BINARY="$<TARGET_FILE:orbitrace>")
+    if(module STREQUAL "cli")
+        add_dependencies(test_${module} orbitrace)  # CLI tests run the executable
+    endif()
+    if(NOT T_LABEL)
+        set(T_LABEL unit)
+    endif()
+    gtest_discover_tests(test_${module} PROPERTIES LABELS ${T_LABEL} TIMEOUT ${ORBITRACE_TEST_TIMEOUT}
+        DISCOVERY_TIMEOUT 60 WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+endfunction()
+
+orbitrace_test_module(core       DEPS orbitrace_core)
+orbitrace_test_module(camera     DEPS orbitrace_camera)
+orbitrace_test_module(imageio    DEPS orbitrace_imageio)
+orbitrace_test_module(scene      DEPS orbitrace_scene)
+orbitrace_test_module(accel      DEPS orbitrace_accel)
+orbitrace_test_module(integrator DEPS orbitrace_film)
+orbitrace_test_module(film       DEPS orbitrace_film)
+orbitrace_test_module(cli        DEPS orbitrace_film)
