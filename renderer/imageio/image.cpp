@@ -1,0 +1,156 @@
+#include "imageio/image.h"
+
+#include "core/error.h"
+
+#include <OpenImageIO/filesystem.h>
+#include <OpenImageIO/imageio.h>
+
+#include <unistd.h>
+
+#include <array>
+#include <cerrno>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <string_view>
+
+namespace orbitrace {
+namespace {
+
+// Hints that keep the decoded numbers as stored. OIIO premultiplies PNG / TIFF / GIF alpha by
+// default, which would change the colour of every partly transparent texel.
+OIIO::ImageSpec read_config() {
+    OIIO::ImageSpec config;
+    config.attribute("oiio:UnassociatedAlpha", 1);
+    return config;
+}
+
+Image read_opened(OIIO::ImageInput& in, const std::string& where) {
+    const OIIO::ImageSpec& spec = in.spec();
+    if (spec.width <= 0 || spec.height <= 0 || spec.depth != 1 || spec.nchannels <= 0)
+        throw input_error(where, "unsupported image shape", "a 2D image with channels",
+                          std::to_string(spec.width) + "x" + std::to_string(spec.height) + "x" +
+                              std::to_string(spec.depth) + " with " +
+                              std::to_string(spec.nchannels) + " channels");
+    Image image{spec.width, spec.height, spec.nchannels, {}};
+    image.pixels.resize(size_t(spec.width) * spec.height * spec.nchannels);
+    // Subimage 0, MIP level 0; integer formats are normalised by OIIO (8-bit v -> v / 255).
+    if (!in.read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, image.pixels.data()))
+        throw input_error(where, "cannot decode image: " + in.geterror());
+    return image;
+}
+
+// Format names OIIO registers, recognised from the first bytes, so that memory buffers named
+// after a glTF bufferView (no extension) still find their reader.
+std::string sniff_format(std::span<const uint8_t> b) {
+    using namespace std::string_view_literals;  // the magic numbers contain NUL bytes
+    auto starts = [&](std::string_view magic) {
+        return b.size() >= magic.size() &&
+               std::memcmp(b.data(), magic.data(), magic.size()) == 0;
+    };
+    if (starts("\x89PNG\r\n\x1a\n"sv)) return "png";
+    if (starts("\xff\xd8\xff"sv)) return "jpeg";
+    if (starts("\x76\x2f\x31\x01"sv)) return "openexr";
+    if (starts("#?RADIANCE"sv) || starts("#?RGBE"sv)) return "hdr";
+    if (starts("II*\0"sv) || starts("MM\0*"sv)) return "tiff";
+    if (starts("GIF87a"sv) || starts("GIF89a"sv)) return "gif";
+    if (starts("BM"sv)) return "bmp";
+    if (starts("DDS "sv)) return "dds";
+    if (starts("8BPS"sv)) return "psd";
+    if (b.size() >= 12 && starts("RIFF"sv) && std::memcmp(b.data() + 8, "WEBP", 4) == 0)
+        return "webp";
+    return {};
+}
+
+// A private temporary copy of an in-memory image, for readers without IOProxy support.
+class TempFile {
+public:
+    TempFile(std::span<const uint8_t> bytes, const std::string& extension,
+             const std::string& where) {
+        std::string tmpl = (std::filesystem::temp_directory_path() / "orbitrace-image-XXXXXX")
+                               .string() + extension;
+        const int fd = mkstemps(tmpl.data(), int(extension.size()));
+        if (fd < 0)
+            throw input_error(where, std::string("cannot create a temporary file: ") +
+                                         std::strerror(errno));
+        m_path = tmpl;
+        size_t done = 0;
+        while (done < bytes.size()) {
+            const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+            if (n < 0 && errno == EINTR) continue;
+            if (n <= 0) {
+                const int err = errno;
+                ::close(fd);
+                std::filesystem::remove(m_path);
+                throw input_error(where, std::string("cannot write a temporary file: ") +
+                                             std::strerror(err));
+            }
+            done += size_t(n);
+        }
+        ::close(fd);
+    }
+    ~TempFile() {
+        std::error_code ignored;
+        std::filesystem::remove(m_path, ignored);
+    }
+    TempFile(const TempFile&) = delete;
+    TempFile& operator=(const TempFile&) = delete;
+    const std::filesystem::path& path() const { return m_path; }
+
+private:
+    std::filesystem::path m_path;
+};
+
+}  // namespace
+
+Image read_image(const std::filesystem::path& file) {
+    const std::string where = file.string();
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(file, ec))
+        throw input_error(where, std::filesystem::exists(file, ec) ? "not a regular file"
+                                                                  : "image file does not exist");
+    const OIIO::ImageSpec config = read_config();
+    std::unique_ptr<OIIO::ImageInput> in = OIIO::ImageInput::open(where, &config);
+    if (!in) throw input_error(where, "cannot read image: " + OIIO::geterror());
+    return read_opened(*in, where);
+}
+
+Image read_image_memory(std::span<const uint8_t> bytes, const std::string& name) {
+    if (bytes.empty()) throw input_error(name, "cannot decode image: the data is empty");
+    std::string format = sniff_format(bytes);
+    const std::string extension = std::filesystem::path(name).extension().string();
+    if (format.empty() && extension.size() > 1) format = extension.substr(1);
+
+    // OIIO 2.4's ImageInput::open(name, config, proxy) ignores the proxy and looks for a file
+    // called `name`; creating the reader, handing it the proxy and then opening works.
+    std::unique_ptr<OIIO::ImageInput> in;
+    if (!format.empty()) in = OIIO::ImageInput::create(format);
+    if (in && in->supports("ioproxy")) {
+        OIIO::Filesystem::IOMemReader memory(bytes.data(), bytes.size());
+        if (!in->set_ioproxy(&memory))
+            throw input_error(name, "cannot decode image: " + in->geterror());
+        OIIO::ImageSpec spec;
+        if (!in->open(name, spec, read_config()))
+            throw input_error(name, "cannot decode image: " + in->geterror());
+        Image image = read_opened(*in, name);
+        in->close();
+        return image;
+    }
+    // Unknown or proxy-less format (SGI, ICO, ...): OIIO opens real files by trying every reader.
+    TempFile temp(bytes, extension, name);
+    const OIIO::ImageSpec config = read_config();
+    in = OIIO::ImageInput::open(temp.path().string(), &config);
+    if (!in) {
+        // Name the caller's buffer, not our temporary file.
+        std::string why = OIIO::geterror();
+        for (size_t at; (at = why.find(temp.path().string())) != std::string::npos;)
+            why.replace(at, temp.path().string().size(), name);
+        throw input_error(name, "cannot decode image: " + why);
+    }
+    Image image = read_opened(*in, name);
+    in->close();
+    return image;
+}
+
+}  // namespace orbitrace

@@ -1,0 +1,182 @@
+#include "imageio/image.h"
+
+#include "core/error.h"
+#include "imageio/test_util.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+
+namespace orbitrace {
+namespace {
+
+using test::ScratchDir;
+using test::write_with_oiio;
+using ::testing::HasSubstr;
+
+// A 4x3 gradient whose 8-bit values are all distinct and exactly representable as v / 255.
+std::vector<float> gradient(int width, int height, int channels) {
+    std::vector<float> px(size_t(width) * height * channels);
+    for (size_t i = 0; i < px.size(); ++i) px[i] = float((i * 37 + 11) % 256) / 255.0f;
+    return px;
+}
+
+void expect_pixels_near(const Image& image, const std::vector<float>& expected, float tolerance) {
+    ASSERT_EQ(image.pixels.size(), expected.size());
+    for (size_t i = 0; i < expected.size(); ++i)
+        ASSERT_NEAR(image.pixels[i], expected[i], tolerance) << "at value " << i;
+}
+
+TEST(ReadImage, Png8BitIsValueOver255AndAlphaIsNotPremultiplied) {
+    ScratchDir dir;
+    const auto px = gradient(4, 3, 4);
+    write_with_oiio(dir / "t.png", 4, 3, 4, px);
+    const Image image = read_image(dir / "t.png");
+    EXPECT_EQ(image.width, 4);
+    EXPECT_EQ(image.height, 3);
+    EXPECT_EQ(image.channels, 4);
+    // 1e-6: OIIO scales by a rounded 1/255; premultiplied alpha would be off by up to 0.5.
+    expect_pixels_near(image, px, 1e-6f);
+}
+
+TEST(ReadImage, Png16BitIsValueOver65535) {
+    ScratchDir dir;
+    std::vector<float> px = {0.0f, 1.0f, 1234.0f / 65535.0f, 40000.0f / 65535.0f};
+    write_with_oiio(dir / "t16.png", 2, 2, 1, px, OIIO::TypeDesc::UINT16);
+    const Image image = read_image(dir / "t16.png");
+    EXPECT_EQ(image.channels, 1);
+    expect_pixels_near(image, px, 1e-7f);
+}
+
+TEST(ReadImage, TopRowFirst) {
+    ScratchDir dir;
+    // Top row black, bottom row white.
+    write_with_oiio(dir / "rows.png", 2, 2, 1, {0, 0, 1, 1});
+    const Image image = read_image(dir / "rows.png");
+    EXPECT_EQ(image.at(1, 0, 0), 0.0f);
+    EXPECT_EQ(image.at(0, 1, 0), 1.0f);
+}
+
+TEST(ReadImage, JpegIsCloseToWhatWasWritten) {
+    ScratchDir dir;
+    // Flat colour: JPEG is lossy but reproduces a constant 8x8 block almost exactly.
+    std::vector<float> px;
+    for (int i = 0; i < 16 * 16; ++i) px.insert(px.end(), {200 / 255.f, 100 / 255.f, 50 / 255.f});
+    write_with_oiio(dir / "t.jpg", 16, 16, 3, px);
+    const Image image = read_image(dir / "t.jpg");
+    EXPECT_EQ(image.width, 16);
+    EXPECT_EQ(image.channels, 3);
+    expect_pixels_near(image, px, 3.0f / 255.0f);
+}
+
+TEST(ReadImage, ExrFloatIsExactAndHdrWithinRgbePrecision) {
+    ScratchDir dir;
+    const std::vector<float> px = {0.0f, 0.125f, 3.5f, 1e-3f, 17.25f, 0.75f};
+    write_with_oiio(dir / "t.exr", 2, 1, 3, px, OIIO::TypeDesc::FLOAT);
+    expect_pixels_near(read_image(dir / "t.exr"), px, 0.0f);
+
+    // RGBE shares one exponent per pixel: 8 mantissa bits relative to the largest channel.
+    write_with_oiio(dir / "t.hdr", 2, 1, 3, px, OIIO::TypeDesc::FLOAT);
+    const Image hdr = read_image(dir / "t.hdr");
+    ASSERT_EQ(hdr.pixels.size(), px.size());
+    for (int p = 0; p < 2; ++p) {
+        const float largest = std::max({px[p * 3], px[p * 3 + 1], px[p * 3 + 2]});
+        for (int c = 0; c < 3; ++c)
+            EXPECT_NEAR(hdr.pixels[p * 3 + c], px[p * 3 + c], largest / 128.0f);
+    }
+}
+
+TEST(ReadImageMemory, PngJpegExrHdrMatchTheFileReader) {
+    ScratchDir dir;
+    const auto px = gradient(8, 8, 3);
+    for (const char* ext : {"png", "jpg", "exr", "hdr", "tif", "webp"}) {
+        SCOPED_TRACE(ext);
+        const auto file = dir / (std::string("m.") + ext);
+        write_with_oiio(file, 8, 8, 3, px,
+                        std::string(ext) == "exr" ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::UINT8);
+        const Image from_file = read_image(file);
+        // Named like a glTF buffer view: no extension, so the format comes from the bytes.
+        const Image from_memory = read_image_memory(test::file_bytes(file), "scene.gltf:/images/0");
+        EXPECT_EQ(from_memory.width, from_file.width);
+        EXPECT_EQ(from_memory.height, from_file.height);
+        EXPECT_EQ(from_memory.channels, from_file.channels);
+        EXPECT_EQ(from_memory.pixels, from_file.pixels);
+    }
+}
+
+TEST(ReadImageMemory, FormatWithoutIoProxyGoesThroughARemovedTempFile) {
+    ScratchDir dir;
+    ScratchDir tmp;  // TMPDIR for the code under test, to see what it leaves behind
+    const auto px = gradient(5, 4, 3);
+    write_with_oiio(dir / "t.sgi", 5, 4, 3, px);  // OIIO 2.4's SGI reader has no IOProxy
+    const auto bytes = test::file_bytes(dir / "t.sgi");
+
+    const char* old_tmpdir = std::getenv("TMPDIR");
+    const std::string saved = old_tmpdir ? old_tmpdir : "";
+    setenv("TMPDIR", tmp.path().c_str(), 1);
+    Image image;
+    EXPECT_NO_THROW(image = read_image_memory(bytes, "texture.sgi"));
+    EXPECT_TRUE(test::list_dir(tmp.path()).empty());
+    EXPECT_THROW(read_image_memory(std::vector<uint8_t>(100, 7), "junk.sgi"), InputError);
+    EXPECT_TRUE(test::list_dir(tmp.path()).empty());
+    if (old_tmpdir) setenv("TMPDIR", saved.c_str(), 1); else unsetenv("TMPDIR");
+
+    expect_pixels_near(image, px, 1e-6f);
+}
+
+TEST(ReadImage, RealGltfTextures) {
+    const std::filesystem::path samples = std::filesystem::path(ORBITRACE_SHARED_DIR) / "gltf-samples";
+    const auto png = samples / "AnimatedCube/glTF/AnimatedCube_BaseColor.png";
+    const auto jpg = samples / "AlphaBlendModeTest/glTF/MatBed_occlusionRoughnessMetallic.jpg";
+    if (!std::filesystem::exists(png) || !std::filesystem::exists(jpg))
+        GTEST_SKIP() << "glTF samples not found under " << samples;
+    for (const auto& file : {png, jpg}) {
+        SCOPED_TRACE(file.string());
+        auto in = OIIO::ImageInput::open(file.string());
+        ASSERT_TRUE(in);
+        const Image image = read_image(file);
+        EXPECT_EQ(image.width, in->spec().width);
+        EXPECT_EQ(image.height, in->spec().height);
+        EXPECT_EQ(image.channels, in->spec().nchannels);
+        const auto [lo, hi] = std::minmax_element(image.pixels.begin(), image.pixels.end());
+        EXPECT_GE(*lo, 0.0f);
+        EXPECT_LE(*hi, 1.0f);
+        EXPECT_LT(*lo, *hi);
+        EXPECT_EQ(read_image_memory(test::file_bytes(file), file.filename().string()).pixels,
+                  image.pixels);
+    }
+}
+
+TEST(ReadImageErrors, MissingFileIsNamed) {
+    try {
+        read_image("/nonexistent/dir/brick.png");
+        FAIL() << "expected InputError";
+    } catch (const InputError& e) {
+        EXPECT_STREQ(e.what(), "/nonexistent/dir/brick.png: image file does not exist");
+    }
+}
+
+TEST(ReadImageErrors, UndecodableFileAndBufferAreNamed) {
+    ScratchDir dir;
+    { std::ofstream(dir / "bad.png") << "this is not a png"; }
+    try {
+        read_image(dir / "bad.png");
+        FAIL() << "expected InputError";
+    } catch (const InputError& e) {
+        EXPECT_THAT(e.what(), HasSubstr((dir / "bad.png").string() + ": cannot read image"));
+    }
+    // Truncated PNG: right magic, missing body.
+    std::vector<uint8_t> truncated = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n', 0, 0};
+    try {
+        read_image_memory(truncated, "scene.gltf:/images/3");
+        FAIL() << "expected InputError";
+    } catch (const InputError& e) {
+        EXPECT_THAT(e.what(), HasSubstr("scene.gltf:/images/3: cannot decode image"));
+    }
+    EXPECT_THROW(read_image_memory({}, "empty"), InputError);
+    EXPECT_THROW(read_image(dir.path()), InputError);  // a folder
+}
+
+}  // namespace
+}  // namespace orbitrace
