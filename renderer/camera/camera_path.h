@@ -33,6 +33,28 @@ struct PathKeyframe {
     CameraPose pose;
 };
 
+namespace detail {
+// CameraPath's evaluation data. One frame of a move list, composed (derivation in
+// camera_path.cpp): position p -> position_rotation p + translation, orientation
+// o -> world * o * local.
+struct MovePathData {
+    CameraPose initial;
+    std::vector<Move> moves;
+    dquat position_rotation{1.0, 0.0, 0.0, 0.0};  // orbits only, later moves on the left
+    dvec3 translation{0.0};                       // from the orbit pivots
+    dquat world{1.0, 0.0, 0.0, 0.0};              // orbits and world spins
+    dquat local{1.0, 0.0, 0.0, 0.0};              // local spins, earlier moves on the left
+};
+struct KeyPathData {
+    std::vector<PathKeyframe> keys;  // strictly increasing frames, hemisphere-fixed quaternions
+    std::vector<dquat> squad_in;     // squad control point ending the segment into key i
+    std::vector<dquat> squad_out;    // squad control point starting the segment out of key i
+    std::vector<dvec3> tangent;      // Catmull-Rom position derivative per frame at key i
+    OrientationInterpolation orient = OrientationInterpolation::slerp;
+    PositionInterpolation pos = PositionInterpolation::linear;
+};
+}  // namespace detail
+
 class CameraPath {
 public:
     // Frame n is the initial pose after the move list has been applied n times.
@@ -46,21 +68,25 @@ public:
     int frame_count() const { return m_frame_count; }
     double fps() const { return m_fps; }
     std::optional<double> yfov_rad() const { return m_yfov_rad; }
+    bool is_keyframed() const { return std::holds_alternative<KeyData>(m_data); }
 
     // Pose at a frame; fractional frames (motion blur) follow the motion itself: orbits move along
     // the arc and orientations slerp. Evaluated in closed form, so error never accumulates.
+    // Move paths extrapolate outside [0, frame_count) (frame_count is the first frame of the next
+    // loop); keyframed paths hold their first and last keys.
     CameraPose pose_at(double frame) const;
 
 private:
+    using MoveData = detail::MovePathData;
+    using KeyData = detail::KeyPathData;
+
+    CameraPose move_pose_at(const MoveData& data, double frame) const;
+    CameraPose key_pose_at(const KeyData& data, double frame) const;
+
     int m_frame_count = 1;
     double m_fps = 24.0;
     std::optional<double> m_yfov_rad;
-    struct MoveData;
-    struct KeyData;
-    std::variant<std::monostate, std::vector<Move>, std::vector<PathKeyframe>> m_source;
-    CameraPose m_initial;
-    OrientationInterpolation m_orient = OrientationInterpolation::slerp;
-    PositionInterpolation m_pos = PositionInterpolation::linear;
+    std::variant<MoveData, KeyData> m_data;
 };
 
 // Parses a camera-path JSON file. Throws InputError naming the file, the JSON pointer, what was

@@ -1,0 +1,367 @@
+// Camera-path JSON files (format in docs/camera_paths.md). Every value is checked where it is
+// read, so an error names the file, the JSON pointer of the bad value, what was expected and
+// what was found. Degrees become radians here and nowhere else.
+#include "camera/camera_path.h"
+
+#include "core/error.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <initializer_list>
+#include <set>
+#include <sstream>
+
+namespace orbitrace {
+namespace {
+
+using nlohmann::json;
+
+std::string pointer_token(const std::string& key) {
+    // RFC 6901 escaping, so a key containing '/' cannot fake a deeper location.
+    std::string out;
+    for (char c : key) {
+        if (c == '~') out += "~0";
+        else if (c == '/') out += "~1";
+        else out += c;
+    }
+    return out;
+}
+
+std::string format_number(double x) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.9g", x);
+    return buf;
+}
+
+// The offending value as it appears in the file (roughly), shortened for one-line messages.
+std::string describe(const json& v) {
+    std::string s = v.dump();
+    if (s.size() > 40) s = s.substr(0, 37) + "...";
+    return s;
+}
+
+std::string join(std::initializer_list<const char*> names) {
+    std::string out;
+    for (const char* n : names) out += (out.empty() ? "" : ", ") + std::string(n);
+    return out;
+}
+
+// A JSON value together with where it sits, for error messages.
+struct Node {
+    const json& value;
+    std::string pointer;  // RFC 6901, "" for the root
+    const std::string& file;
+
+    std::string where() const { return pointer.empty() ? file : file + ":" + pointer; }
+    Node child(const std::string& key) const {
+        return {value.at(key), pointer + "/" + pointer_token(key), file};
+    }
+    Node element(size_t i) const { return {value.at(i), pointer + "/" + std::to_string(i), file}; }
+    bool has(const char* key) const { return value.contains(key); }
+    InputError error(const std::string& what, const std::string& expected) const {
+        return input_error(where(), what, expected, describe(value));
+    }
+};
+
+void require_object(const Node& n, const std::string& expected) {
+    if (!n.value.is_object()) throw n.error("wrong type", expected);
+}
+
+void check_keys(const Node& n, std::initializer_list<const char*> allowed) {
+    for (const auto& [key, value] : n.value.items()) {
+        bool known = false;
+        for (const char* a : allowed) known = known || key == a;
+        if (!known)
+            throw input_error(n.where() + "/" + pointer_token(key), "unknown key",
+                              "one of " + join(allowed), json(key).dump());
+    }
+}
+
+Node required(const Node& n, const char* key, const std::string& expected) {
+    if (!n.has(key))
+        throw input_error(n.where(), "missing key \"" + std::string(key) + "\"", expected);
+    return n.child(key);
+}
+
+double read_number(const Node& n, const std::string& expected = "a finite number") {
+    // JSON cannot spell inf or NaN, and overflowing literals are rejected by the parser, but
+    // other writers produce them as strings or nulls, which land in the wrong-type branch.
+    if (!n.value.is_number()) throw n.error("wrong type", expected);
+    const double x = n.value.get<double>();
+    if (!std::isfinite(x)) throw n.error("non-finite number", expected);
+    return x;
+}
+
+dvec3 read_vec3(const Node& n, const std::string& expected = "an array of 3 numbers") {
+    if (!n.value.is_array() || n.value.size() != 3) throw n.error("wrong type", expected);
+    dvec3 v;
+    for (int i = 0; i < 3; ++i) v[i] = read_number(n.element(size_t(i)));
+    return v;
+}
+
+dvec3 read_direction(const Node& n) {
+    const dvec3 v = read_vec3(n);
+    if (!(glm::length(v) > 1e-12)) throw n.error("zero-length vector", "a non-zero direction");
+    return v;
+}
+
+dquat read_quat_xyzw(const Node& n) {
+    const std::string expected = "an array of 4 numbers [x, y, z, w]";
+    if (!n.value.is_array() || n.value.size() != 4) throw n.error("wrong type", expected);
+    std::array<double, 4> xyzw{};
+    for (size_t i = 0; i < 4; ++i) xyzw[i] = read_number(n.element(i));
+    const dquat q = quat_from_xyzw(xyzw);
+    const double norm = glm::length(q);
+    // 1e-3 accepts quaternions printed with ~4 digits, and catches [x, y, z, w] typed as
+    // degrees or Euler angles, which are nowhere near unit length.
+    if (std::abs(norm - 1.0) > 1e-3)
+        throw input_error(n.where(), "quaternion is not unit length",
+                          "a norm within 1e-3 of 1", "norm " + format_number(norm));
+    return glm::normalize(q);
+}
+
+std::string read_string(const Node& n, std::initializer_list<const char*> options) {
+    const std::string expected = "one of " + join(options);
+    if (!n.value.is_string()) throw n.error("wrong type", expected);
+    const std::string s = n.value.get<std::string>();
+    for (const char* o : options)
+        if (s == o) return s;
+    throw n.error("unknown value", expected);
+}
+
+double read_yfov(const Node& n) {
+    const std::string expected = "a number of degrees in (0, 180)";
+    const double deg = read_number(n, expected);
+    if (!(deg > 0.0 && deg < 180.0)) throw n.error("field of view out of range", expected);
+    return radians(deg);
+}
+
+// "position" plus either "look_at" (with an optional "up", default +Y) or "orientation_xyzw".
+CameraPose read_pose(const Node& n, std::initializer_list<const char*> allowed) {
+    check_keys(n, allowed);
+    CameraPose pose;
+    pose.position = read_vec3(required(n, "position", "an array of 3 numbers"));
+    const bool has_look = n.has("look_at");
+    const bool has_quat = n.has("orientation_xyzw");
+    if (has_look && has_quat)
+        throw input_error(n.where(), "both look_at and orientation_xyzw given",
+                          "exactly one of them");
+    if (!has_look && !has_quat)
+        throw input_error(n.where(), "missing orientation",
+                          "\"look_at\" (with optional \"up\") or \"orientation_xyzw\"");
+    if (has_quat) {
+        if (n.has("up"))
+            throw input_error(n.child("up").where(), "up is only used with look_at",
+                              "no up next to orientation_xyzw");
+        pose.orientation = read_quat_xyzw(n.child("orientation_xyzw"));
+        return pose;
+    }
+    const Node look = n.child("look_at");
+    const dvec3 target = read_vec3(look);
+    const dvec3 up = n.has("up") ? read_direction(n.child("up")) : dvec3(0.0, 1.0, 0.0);
+    if (glm::length(target - pose.position) < 1e-12)
+        throw look.error("look_at equals position", "a point other than the camera position");
+    pose.orientation = look_at(pose.position, target, up);
+    return pose;
+}
+
+Move read_move(const Node& n) {
+    require_object(n, "an object with \"type\": \"orbit\" or \"spin\"");
+    const std::string type = read_string(required(n, "type", "\"orbit\" or \"spin\""),
+                                         {"orbit", "spin"});
+    if (type == "orbit") {
+        check_keys(n, {"type", "pivot", "axis", "deg_per_frame"});
+        OrbitMove m;
+        m.pivot = read_vec3(required(n, "pivot", "an array of 3 numbers"));
+        m.axis = read_direction(required(n, "axis", "an array of 3 numbers"));
+        m.rad_per_frame = radians(read_number(required(n, "deg_per_frame", "a number")));
+        return m;
+    }
+    check_keys(n, {"type", "axis", "deg_per_frame", "frame"});
+    SpinMove m;
+    m.axis = read_direction(required(n, "axis", "an array of 3 numbers"));
+    m.rad_per_frame = radians(read_number(required(n, "deg_per_frame", "a number")));
+    m.frame = read_string(required(n, "frame", "\"local\" or \"world\""), {"local", "world"}) ==
+                      "local"
+                  ? SpinFrame::local
+                  : SpinFrame::world;
+    return m;
+}
+
+// nlohmann keeps the last of repeated keys silently; a repeated "axis" is almost always an
+// editing mistake, so the parse callback tracks where it is and rejects duplicates.
+class DuplicateKeyCheck {
+public:
+    explicit DuplicateKeyCheck(const std::string& file) : m_file(file) {}
+
+    bool operator()(int, json::parse_event_t event, json& parsed) {
+        switch (event) {
+        case json::parse_event_t::object_start: m_levels.push_back({false, 0, {}, {}}); break;
+        case json::parse_event_t::array_start: m_levels.push_back({true, 0, {}, {}}); break;
+        case json::parse_event_t::key: {
+            Level& top = m_levels.back();
+            top.key = parsed.get<std::string>();
+            if (!top.keys.insert(top.key).second)
+                throw input_error(m_file + ":" + pointer(), "duplicate key", "each key once",
+                                  json(top.key).dump() + " twice");
+            break;
+        }
+        case json::parse_event_t::object_end:
+        case json::parse_event_t::array_end:
+            m_levels.pop_back();
+            [[fallthrough]];
+        case json::parse_event_t::value:
+            if (!m_levels.empty() && m_levels.back().is_array) ++m_levels.back().index;
+            break;
+        }
+        return true;
+    }
+
+private:
+    struct Level {
+        bool is_array;
+        size_t index;
+        std::set<std::string> keys;
+        std::string key;
+    };
+    std::string pointer() const {
+        std::string p;
+        for (const Level& l : m_levels)
+            p += "/" + (l.is_array ? std::to_string(l.index) : pointer_token(l.key));
+        return p;
+    }
+    const std::string& m_file;
+    std::vector<Level> m_levels;
+};
+
+json parse_json(const std::string& text, const std::string& file) {
+    try {
+        return json::parse(text, DuplicateKeyCheck(file));
+    } catch (const json::parse_error& e) {
+        // what() reads "[json.exception.parse_error.101] parse error at line L, column C: detail".
+        const std::string msg = e.what();
+        int line = 0, column = 0;
+        const size_t at = msg.find("at line ");
+        if (at != std::string::npos) std::sscanf(msg.c_str() + at, "at line %d, column %d", &line, &column);
+        const size_t colon = msg.find(": ", at == std::string::npos ? 0 : at);
+        const std::string detail = colon == std::string::npos ? msg : msg.substr(colon + 2);
+        throw input_error(file + ":" + std::to_string(line) + ":" + std::to_string(column),
+                          "malformed JSON: " + detail);
+    } catch (const json::out_of_range& e) {
+        // Number overflow ("1e999") carries no position: find the literal to give one.
+        const std::string msg = e.what();
+        const size_t open = msg.find('\''), close = msg.rfind('\'');
+        std::string where = file;
+        std::string literal;
+        if (open != std::string::npos && close > open) {
+            literal = msg.substr(open + 1, close - open - 1);
+            const size_t pos = text.find(literal);
+            if (pos != std::string::npos) {
+                const size_t line_start = text.rfind('\n', pos);
+                const size_t line = 1 + size_t(std::count(text.begin(), text.begin() + long(pos), '\n'));
+                const size_t column = pos - (line_start == std::string::npos ? 0 : line_start + 1) + 1;
+                where += ":" + std::to_string(line) + ":" + std::to_string(column);
+            }
+        }
+        throw input_error(where, "number out of range", "a finite number", literal);
+    }
+}
+
+}  // namespace
+
+CameraPath parse_camera_path(const std::string& json_text, const std::string& file_name) {
+    const json doc = parse_json(json_text, file_name);
+    const Node root{doc, "", file_name};
+    require_object(root, "a JSON object");
+
+    const bool keyframed = root.has("keyframes");
+    if (keyframed)
+        check_keys(root, {"description", "frames", "fps", "yfov_deg", "keyframes",
+                          "orientation_interpolation", "position_interpolation"});
+    else
+        check_keys(root, {"description", "frames", "fps", "yfov_deg", "camera", "moves"});
+
+    if (root.has("description") && !root.value.at("description").is_string())
+        throw root.child("description").error("wrong type", "a string");
+    const Node frames_node = required(root, "frames", "a positive integer");
+    if (!frames_node.value.is_number_integer())
+        throw frames_node.error("wrong type", "a positive integer");
+    if (frames_node.value.get<std::int64_t>() <= 0 || frames_node.value.get<std::int64_t>() > (1 << 30))
+        throw frames_node.error("frame count must be positive", "an integer in [1, 2^30]");
+    const int frames = frames_node.value.get<int>();
+    const Node fps_node = required(root, "fps", "a positive number");
+    const double fps = read_number(fps_node, "a positive number");
+    if (!(fps > 0.0)) throw fps_node.error("fps must be positive", "a positive number");
+    std::optional<double> yfov;
+    if (root.has("yfov_deg")) yfov = read_yfov(root.child("yfov_deg"));
+
+    if (!keyframed) {
+        const Node camera = required(root, "camera", "an object (or use \"keyframes\")");
+        require_object(camera, "an object with position and look_at or orientation_xyzw");
+        const CameraPose initial =
+            read_pose(camera, {"position", "look_at", "up", "orientation_xyzw", "yfov_deg"});
+        if (camera.has("yfov_deg")) {
+            if (yfov)
+                throw input_error(camera.child("yfov_deg").where(), "yfov_deg given twice",
+                                  "it either at the top level or in camera");
+            yfov = read_yfov(camera.child("yfov_deg"));
+        }
+        std::vector<Move> moves;
+        if (root.has("moves")) {
+            const Node list = root.child("moves");
+            if (!list.value.is_array()) throw list.error("wrong type", "an array of moves");
+            for (size_t i = 0; i < list.value.size(); ++i) moves.push_back(read_move(list.element(i)));
+        }
+        return CameraPath::from_moves(frames, fps, initial, std::move(moves), yfov);
+    }
+
+    const Node list = root.child("keyframes");
+    if (!list.value.is_array() || list.value.empty())
+        throw list.error("wrong type", "a non-empty array of keyframes");
+    std::vector<PathKeyframe> keys;
+    for (size_t i = 0; i < list.value.size(); ++i) {
+        const Node key = list.element(i);
+        require_object(key, "an object with frame, position and look_at or orientation_xyzw");
+        PathKeyframe k;
+        const Node frame = required(key, "frame", "a number");
+        k.frame = read_number(frame, "a number");
+        if (i > 0 && !(k.frame > keys.back().frame))
+            throw frame.error("keyframe frames must strictly increase",
+                              "a frame > " + format_number(keys.back().frame));
+        k.pose = read_pose(key, {"frame", "position", "look_at", "up", "orientation_xyzw"});
+        keys.push_back(k);
+    }
+    auto orient = OrientationInterpolation::slerp;
+    if (root.has("orientation_interpolation")) {
+        const std::string s =
+            read_string(root.child("orientation_interpolation"), {"step", "slerp", "squad"});
+        orient = s == "step" ? OrientationInterpolation::step
+                 : s == "squad" ? OrientationInterpolation::squad
+                                : OrientationInterpolation::slerp;
+    }
+    auto pos = PositionInterpolation::linear;
+    if (root.has("position_interpolation")) {
+        const std::string s =
+            read_string(root.child("position_interpolation"), {"step", "linear", "catmull_rom"});
+        pos = s == "step" ? PositionInterpolation::step
+              : s == "catmull_rom" ? PositionInterpolation::catmull_rom
+                                   : PositionInterpolation::linear;
+    }
+    return CameraPath::from_keyframes(frames, fps, std::move(keys), orient, pos, yfov);
+}
+
+CameraPath load_camera_path(const std::filesystem::path& file) {
+    std::ifstream in(file, std::ios::binary);
+    if (!in)
+        throw input_error(file.string(), "cannot open camera path file",
+                          "a readable JSON file");
+    std::ostringstream text;
+    text << in.rdbuf();
+    if (in.bad()) throw input_error(file.string(), "cannot read camera path file");
+    return parse_camera_path(text.str(), file.string());
+}
+
+}  // namespace orbitrace
