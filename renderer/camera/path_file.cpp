@@ -56,6 +56,9 @@ struct Node {
     const std::string& file;
 
     std::string where() const { return pointer.empty() ? file : file + ":" + pointer; }
+    std::string where(const std::string& key) const {
+        return file + ":" + pointer + "/" + pointer_token(key);
+    }
     Node child(const std::string& key) const {
         return {value.at(key), pointer + "/" + pointer_token(key), file};
     }
@@ -75,7 +78,7 @@ void check_keys(const Node& n, std::initializer_list<const char*> allowed) {
         bool known = false;
         for (const char* a : allowed) known = known || key == a;
         if (!known)
-            throw input_error(n.where() + "/" + pointer_token(key), "unknown key",
+            throw input_error(n.where(key), "unknown key",
                               "one of " + join(allowed), json(key).dump());
     }
 }
@@ -278,6 +281,11 @@ CameraPath parse_camera_path(const std::string& json_text, const std::string& fi
     require_object(root, "a JSON object");
 
     const bool keyframed = root.has("keyframes");
+    for (const char* key : {"camera", "moves"})
+        if (keyframed && root.has(key))
+            throw input_error(root.where(key), "\"" + std::string(key) +
+                                                   "\" cannot be combined with \"keyframes\"",
+                              "either camera and moves, or keyframes");
     if (keyframed)
         check_keys(root, {"description", "frames", "fps", "yfov_deg", "keyframes",
                           "orientation_interpolation", "position_interpolation"});
@@ -319,8 +327,8 @@ CameraPath parse_camera_path(const std::string& json_text, const std::string& fi
     }
 
     const Node list = root.child("keyframes");
-    if (!list.value.is_array() || list.value.empty())
-        throw list.error("wrong type", "a non-empty array of keyframes");
+    if (!list.value.is_array()) throw list.error("wrong type", "an array of keyframes");
+    if (list.value.empty()) throw list.error("no keyframes", "at least one keyframe");
     std::vector<PathKeyframe> keys;
     for (size_t i = 0; i < list.value.size(); ++i) {
         const Node key = list.element(i);
