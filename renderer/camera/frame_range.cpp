@@ -1,0 +1,58 @@
+#include "camera/frame_range.h"
+
+#include "core/error.h"
+
+#include <cctype>
+#include <charconv>
+#include <limits>
+
+namespace orbitrace {
+namespace {
+
+// Parses digits only: no sign, no spaces, no "+", so "-3" or " 3" cannot slip through as 3.
+bool parse_index(const std::string& text, size_t begin, size_t end, int& out) {
+    if (begin >= end) return false;
+    for (size_t i = begin; i < end; ++i)
+        if (!std::isdigit(static_cast<unsigned char>(text[i]))) return false;
+    const auto [ptr, ec] = std::from_chars(text.data() + begin, text.data() + end, out);
+    return ec == std::errc() && ptr == text.data() + end;
+}
+
+FrameRange make_range(int first, int last, int step) {
+    FrameRange r{first, last, step, {}};
+    for (long long f = first; f <= last; f += step) r.frames.push_back(int(f));
+    return r;
+}
+
+}  // namespace
+
+FrameRange all_frames(int frame_count) { return make_range(0, frame_count - 1, 1); }
+
+FrameRange parse_frame_range(const std::string& text, int frame_count) {
+    const std::string syntax = "A-B, A-B:STEP or K with 0 <= A <= B <= " +
+                               std::to_string(frame_count - 1) + " and STEP >= 1";
+    const std::string found = "\"" + text + "\"";
+    const size_t dash = text.find('-');
+    const size_t colon = text.find(':');
+    int first = 0, last = 0, step = 1;
+    bool ok;
+    if (dash == std::string::npos) {
+        ok = colon == std::string::npos && parse_index(text, 0, text.size(), first);
+        last = first;
+    } else {
+        const size_t last_end = colon == std::string::npos ? text.size() : colon;
+        ok = colon == std::string::npos || colon > dash;
+        ok = ok && parse_index(text, 0, dash, first) && parse_index(text, dash + 1, last_end, last);
+        if (ok && colon != std::string::npos)
+            ok = parse_index(text, colon + 1, text.size(), step);
+    }
+    if (!ok) throw input_error("--frames", "malformed frame range", syntax, found);
+    if (step < 1) throw input_error("--frames", "step must be at least 1", syntax, found);
+    if (first > last)
+        throw input_error("--frames", "range runs backwards", syntax, found);
+    if (last >= frame_count)
+        throw input_error("--frames", "frame out of range", syntax, found);
+    return make_range(first, last, step);
+}
+
+}  // namespace orbitrace
