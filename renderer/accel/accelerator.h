@@ -1,0 +1,43 @@
+// Ray queries against a Scene: Embree's BVH for rendering, and a brute-force oracle that tests
+// check it against. The only module that includes Embree.
+#pragma once
+
+#include "core/ray.h"
+#include "scene/scene.h"
+
+#include <cstdint>
+#include <memory>
+
+namespace orbitrace {
+
+struct Hit {
+    float t = 0.0f;
+    uint32_t instance = 0;  // index into Scene::instances
+    uint32_t prim = 0;      // triangle index within the instance's mesh
+    float b1 = 0.0f, b2 = 0.0f;  // barycentric weights of the triangle's vertices 1 and 2
+};
+
+class Accelerator {
+public:
+    virtual ~Accelerator() = default;
+    // Closest hit with t in (0, ray.tmax); false when the ray escapes.
+    virtual bool intersect(const Ray& ray, Hit& hit) const = 0;
+    // Any hit with t in (0, ray.tmax).
+    virtual bool occluded(const Ray& ray) const = 0;
+};
+
+struct AccelStats {
+    double build_seconds = 0.0;
+    size_t triangles_stored = 0;
+    size_t triangles_rendered = 0;
+    size_t instanced_meshes = 0;
+};
+
+// Builds and commits Embree's BVH once. Embree errors become std::runtime_error with Embree's
+// message. The scene must outlive the accelerator (vertex data is copied, the rest is not).
+std::unique_ptr<Accelerator> make_embree_accelerator(const Scene& scene, AccelStats* stats = nullptr);
+
+// O(n) per ray, exact Moller-Trumbore: a reference for tests only.
+std::unique_ptr<Accelerator> make_brute_force_accelerator(const Scene& scene);
+
+}  // namespace orbitrace

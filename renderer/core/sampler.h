@@ -1,0 +1,80 @@
+// Deterministic low-discrepancy samples keyed on (pixel, sample index, frame, seed):
+// Owen-scrambled Sobol points, padded in 2D pairs with a per-pair shuffle of the sample index
+// (Burley 2020, "Practical Hash-based Owen Scrambling"). Each dimension pair is an Owen-scrambled
+// (0,2)-sequence, so any prefix of samples is well stratified, and no state is shared between
+// pixels: the image is the same for any thread count.
+#pragma once
+
+#include <cstdint>
+
+namespace orbitrace {
+
+inline uint32_t reverse_bits(uint32_t x) {
+    x = ((x >> 1) & 0x55555555u) | ((x & 0x55555555u) << 1);
+    x = ((x >> 2) & 0x33333333u) | ((x & 0x33333333u) << 2);
+    x = ((x >> 4) & 0x0F0F0F0Fu) | ((x & 0x0F0F0F0Fu) << 4);
+    x = ((x >> 8) & 0x00FF00FFu) | ((x & 0x00FF00FFu) << 8);
+    return (x >> 16) | (x << 16);
+}
+
+// A well-mixing 32-bit hash (the "lowbias32" finaliser by C. Wellons).
+inline uint32_t hash_u32(uint32_t x) {
+    x ^= x >> 16; x *= 0x7feb352du;
+    x ^= x >> 15; x *= 0x846ca68bu;
+    x ^= x >> 16;
+    return x;
+}
+inline uint32_t hash_combine(uint32_t seed, uint32_t v) { return hash_u32(seed ^ (v + 0x9e3779b9u + (seed << 6) + (seed >> 2))); }
+
+// Owen scrambling of a 32-bit fixed-point value: the Laine-Karras style permutation acts from
+// the low bits up, so it runs on the bit-reversed value (Burley's improved constants).
+inline uint32_t nested_uniform_scramble(uint32_t x, uint32_t seed) {
+    x = reverse_bits(x);
+    x += seed;
+    x ^= x * 0x6c50b47cu;
+    x ^= x * 0xb82f1e52u;
+    x ^= x * 0xc7afe638u;
+    x ^= x * 0x8d22f6e6u;
+    return reverse_bits(x);
+}
+
+// The first two Sobol dimensions as 32-bit fixed point: van der Corput, and the dimension whose
+// direction numbers are v_1 = 1/2, v_k = v_{k-1} xor (v_{k-1} / 2).
+inline uint32_t sobol_dim0(uint32_t i) { return reverse_bits(i); }
+inline uint32_t sobol_dim1(uint32_t i) {
+    uint32_t r = 0;
+    for (uint32_t v = 1u << 31; i; i >>= 1, v ^= v >> 1)
+        if (i & 1u) r ^= v;
+    return r;
+}
+
+inline float to_unit_float(uint32_t x) { return float(x >> 8) * 0x1p-24f; }  // [0, 1)
+
+class Sampler {
+public:
+    Sampler(uint32_t pixel_x, uint32_t pixel_y, uint32_t sample_index, uint32_t frame, uint32_t seed)
+        : m_index(sample_index),
+          m_key(hash_combine(hash_combine(hash_combine(hash_u32(seed), frame), pixel_x), pixel_y)) {}
+
+    // Next dimension pair. Consumption order is fixed by the integrator, so samples stay aligned
+    // across pixels (good stratification) yet differ by scrambling seed.
+    void next_2d(float& a, float& b) {
+        const uint32_t pair_seed = hash_combine(m_key, m_dimension++);
+        const uint32_t i = nested_uniform_scramble(m_index, pair_seed);
+        a = to_unit_float(nested_uniform_scramble(sobol_dim0(i), hash_combine(pair_seed, 1u)));
+        b = to_unit_float(nested_uniform_scramble(sobol_dim1(i), hash_combine(pair_seed, 2u)));
+    }
+    float next_1d() {
+        const uint32_t pair_seed = hash_combine(m_key, m_dimension++);
+        const uint32_t i = nested_uniform_scramble(m_index, pair_seed);
+        return to_unit_float(nested_uniform_scramble(sobol_dim0(i), hash_combine(pair_seed, 1u)));
+    }
+    uint32_t dimension() const { return m_dimension; }
+
+private:
+    uint32_t m_index;
+    uint32_t m_key;
+    uint32_t m_dimension = 0;
+};
+
+}  // namespace orbitrace

@@ -1,0 +1,90 @@
+// Warps from [0,1)^2 to directions and points, with their densities, and discrete
+// distributions. Densities are per unit solid angle unless named otherwise.
+#pragma once
+
+#include "core/math.h"
+
+#include <algorithm>
+#include <span>
+#include <vector>
+
+namespace orbitrace {
+
+// Cosine-weighted hemisphere around +Z (Malley's method over a concentric disk).
+inline vec3 sample_cosine_hemisphere(vec2 u) {
+    const float a = 2.0f * u.x - 1.0f, b = 2.0f * u.y - 1.0f;
+    float r = 0.0f, phi = 0.0f;
+    if (a != 0.0f || b != 0.0f) {
+        if (a * a > b * b) { r = a; phi = (kPi / 4.0f) * (b / a); }
+        else { r = b; phi = kPi / 2.0f - (kPi / 4.0f) * (a / b); }
+    }
+    const float x = r * std::cos(phi), y = r * std::sin(phi);
+    return {x, y, std::sqrt(std::max(0.0f, 1.0f - x * x - y * y))};
+}
+inline float pdf_cosine_hemisphere(float cos_theta) { return std::max(cos_theta, 0.0f) * kInvPi; }
+
+inline vec3 sample_uniform_sphere(vec2 u) {
+    const float z = 1.0f - 2.0f * u.x;
+    const float r = std::sqrt(std::max(0.0f, 1.0f - z * z));
+    const float phi = 2.0f * kPi * u.y;
+    return {r * std::cos(phi), r * std::sin(phi), z};
+}
+
+// Uniform point on a triangle as barycentrics (b1, b2) (Heitz 2019 low-distortion map).
+inline vec2 sample_triangle(vec2 u) {
+    float b0, b1;
+    if (u.x < u.y) { b0 = u.x / 2.0f; b1 = u.y - b0; }
+    else { b1 = u.y / 2.0f; b0 = u.x - b1; }
+    return {b0, b1};  // weights of vertices 1 and 2; vertex 0 gets 1 - b0 - b1
+}
+
+// Veach's power heuristic (beta = 2) for two strategies.
+inline float power_heuristic(float pdf_a, float pdf_b) {
+    const float a = pdf_a * pdf_a, b = pdf_b * pdf_b;
+    return a + b > 0.0f ? a / (a + b) : 0.0f;
+}
+
+// A piecewise-constant 1D distribution over n bins.
+class Distribution1D {
+public:
+    Distribution1D() = default;
+    explicit Distribution1D(std::span<const float> weights) { build(weights); }
+
+    void build(std::span<const float> weights) {
+        m_pdf.assign(weights.begin(), weights.end());
+        m_cdf.assign(m_pdf.size() + 1, 0.0f);
+        double total = 0.0;
+        for (float& w : m_pdf) { w = std::isfinite(w) ? std::max(w, 0.0f) : 0.0f; total += w; }
+        if (total <= 0.0) { std::fill(m_pdf.begin(), m_pdf.end(), 1.0f); total = double(m_pdf.size()); }
+        double run = 0.0;
+        for (size_t i = 0; i < m_pdf.size(); ++i) {
+            run += m_pdf[i];
+            m_cdf[i + 1] = float(run / total);
+            m_pdf[i] = float(m_pdf[i] / total);  // probability of bin i
+        }
+        m_cdf.back() = 1.0f;
+        m_total = float(total);
+    }
+    size_t size() const { return m_pdf.size(); }
+    bool empty() const { return m_pdf.empty(); }
+    float total() const { return m_total; }
+    float probability(size_t i) const { return m_pdf[i]; }
+
+    // Returns bin i with probability(i); `remapped` is u rescaled to [0,1) within the bin.
+    size_t sample(float u, float* remapped = nullptr) const {
+        const auto it = std::upper_bound(m_cdf.begin(), m_cdf.end(), u);
+        size_t i = size_t(std::clamp<std::ptrdiff_t>(it - m_cdf.begin() - 1, 0, std::ptrdiff_t(m_pdf.size()) - 1));
+        while (m_pdf[i] == 0.0f && i + 1 < m_pdf.size()) ++i;  // never return an empty bin
+        if (remapped) {
+            const float w = m_cdf[i + 1] - m_cdf[i];
+            *remapped = w > 0.0f ? std::clamp((u - m_cdf[i]) / w, 0.0f, 0.99999994f) : 0.5f;
+        }
+        return i;
+    }
+
+private:
+    std::vector<float> m_pdf, m_cdf;
+    float m_total = 0.0f;
+};
+
+}  // namespace orbitrace

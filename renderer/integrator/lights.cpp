@@ -1,0 +1,240 @@
+#include "integrator/lights.h"
+
+#include <cmath>
+
+namespace orbitrace {
+
+// ---- Environment ------------------------------------------------------------------------------
+
+Environment Environment::constant(vec3 radiance) {
+    Environment e;
+    e.m_constant = glm::max(radiance, vec3(0.0f));
+    e.m_average = luminance(e.m_constant);
+    e.m_black = max_component(e.m_constant) <= 0.0f;
+    return e;
+}
+
+Environment Environment::equirect(int width, int height, int channels, const std::vector<float>& pixels) {
+    Environment e;
+    e.m_width = width;
+    e.m_height = height;
+    e.m_texels.resize(size_t(width) * height);
+    std::vector<float> row_weight(height);
+    e.m_columns.resize(height);
+    double sum = 0.0, solid = 0.0;
+    std::vector<float> w(width);
+    for (int y = 0; y < height; ++y) {
+        const float sin_theta = std::sin(kPi * (y + 0.5f) / float(height));
+        double row = 0.0;
+        for (int x = 0; x < width; ++x) {
+            vec3 c(0.0f);
+            for (int k = 0; k < std::min(channels, 3); ++k) c[k] = pixels[(size_t(y) * width + x) * channels + k];
+            if (channels == 1) c = vec3(c.x);
+            c = glm::max(c, vec3(0.0f));
+            if (!all_finite(c)) c = vec3(0.0f);
+            e.m_texels[size_t(y) * width + x] = c;
+            w[x] = luminance(c) * sin_theta;
+            row += w[x];
+            sum += double(luminance(c)) * sin_theta;
+            solid += sin_theta;
+        }
+        e.m_columns[y].build(w);
+        row_weight[y] = float(row);
+    }
+    e.m_rows.build(row_weight);
+    e.m_average = solid > 0.0 ? float(sum / solid) : 0.0f;
+    e.m_black = e.m_average <= 0.0f;
+    return e;
+}
+
+namespace {
+
+vec2 direction_to_uv(const vec3& d) {
+    const float u = 0.5f + std::atan2(d.x, -d.z) / (2.0f * kPi);
+    const float v = std::acos(std::clamp(d.y, -1.0f, 1.0f)) / kPi;
+    return {u, v};
+}
+
+vec3 uv_to_direction(vec2 uv, float* sin_theta) {
+    const float phi = (uv.x - 0.5f) * 2.0f * kPi, theta = uv.y * kPi;
+    const float st = std::sin(theta);
+    *sin_theta = st;
+    return {st * std::sin(phi), std::cos(theta), -st * std::cos(phi)};
+}
+
+}  // namespace
+
+vec3 Environment::eval(const vec3& dir) const {
+    if (m_texels.empty()) return m_constant;
+    const vec2 uv = direction_to_uv(dir);
+    const int x = std::clamp(int(uv.x * m_width), 0, m_width - 1);
+    const int y = std::clamp(int(uv.y * m_height), 0, m_height - 1);
+    return m_texels[size_t(y) * m_width + x];
+}
+
+vec3 Environment::sample(vec2 u, vec3& dir, float& pdf_out) const {
+    if (m_texels.empty()) {
+        dir = sample_uniform_sphere(u);
+        pdf_out = 1.0f / (4.0f * kPi);
+        return m_constant;
+    }
+    float uy = 0.0f, ux = 0.0f;
+    const size_t y = m_rows.sample(u.y, &uy);
+    const size_t x = m_columns[y].sample(u.x, &ux);
+    const vec2 uv((float(x) + ux) / float(m_width), (float(y) + uy) / float(m_height));
+    float sin_theta = 0.0f;
+    dir = uv_to_direction(uv, &sin_theta);
+    if (sin_theta <= 0.0f) { pdf_out = 0.0f; return vec3(0.0f); }
+    // Density in (u,v) is p_row * p_col * W * H; d(omega) = 2 pi^2 sin(theta) du dv.
+    const float pdf_uv = m_rows.probability(y) * m_columns[y].probability(x) * float(m_width) * float(m_height);
+    pdf_out = pdf_uv / (2.0f * kPi * kPi * sin_theta);
+    return m_texels[y * m_width + x];
+}
+
+float Environment::pdf(const vec3& dir) const {
+    if (m_texels.empty()) return 1.0f / (4.0f * kPi);
+    const vec2 uv = direction_to_uv(dir);
+    const int x = std::clamp(int(uv.x * m_width), 0, m_width - 1);
+    const int y = std::clamp(int(uv.y * m_height), 0, m_height - 1);
+    const float sin_theta = std::sin(kPi * uv.y);
+    if (sin_theta <= 0.0f) return 0.0f;
+    const float pdf_uv = m_rows.probability(y) * m_columns[y].probability(x) * float(m_width) * float(m_height);
+    return pdf_uv / (2.0f * kPi * kPi * sin_theta);
+}
+
+// ---- LightSampler -----------------------------------------------------------------------------
+
+LightSampler::LightSampler(const Scene& scene, const Environment* environment)
+    : m_scene(scene),
+      // A constant environment is left to BSDF sampling alone: its radiance is the same in every
+      // direction, so the BSDF's own density is already the best importance function, and light
+      // sampling would only add variance (the limit of MIS compensation, Karlik et al. 2019).
+      m_env(environment && !environment->is_black() && !environment->is_constant() ? environment : nullptr) {
+    std::vector<float> power;
+    // Mean of each emissive texture, so textured emitters get a fair share of samples.
+    std::vector<float> texture_mean(scene.textures.size(), -1.0f);
+    auto mean_of = [&](int32_t t) {
+        if (texture_mean[t] < 0.0f) {
+            double s = 0.0;
+            for (const vec4& v : scene.textures[t].texels) s += luminance(vec3(v));
+            texture_mean[t] = scene.textures[t].texels.empty() ? 1.0f : float(s / double(scene.textures[t].texels.size()));
+        }
+        return texture_mean[t];
+    };
+    for (uint32_t i = 0; i < scene.instances.size(); ++i) {
+        const Instance& inst = scene.instances[i];
+        const Mesh& mesh = scene.meshes[inst.mesh];
+        for (uint32_t t = 0; t < mesh.triangle_count(); ++t) {
+            const Material& m = scene.materials[mesh.triangle_material[t]];
+            if (!m.is_emissive()) continue;
+            const float scale = m.emissive_texture.valid() ? mean_of(m.emissive_texture.texture) : 1.0f;
+            auto world = [&](uint32_t k) {
+                const vec3 p = mesh.positions[mesh.indices[3 * t + k]];
+                return inst.identity ? p : vec3(inst.world_from_object * vec4(p, 1.0f));
+            };
+            EmissiveTriangle tri{i, t, world(0), world(1) - world(0), world(2) - world(0), vec3(0.0f), 0.0f, m.double_sided};
+            const vec3 c = glm::cross(tri.e1, tri.e2);
+            tri.area = 0.5f * glm::length(c);
+            if (!(tri.area > 0.0f)) continue;  // a zero-area emitter emits nothing
+            tri.n = glm::normalize(inst.mirrored ? -c : c);
+            const float p = luminance(m.emissive) * scale * tri.area * kPi * (m.double_sided ? 2.0f : 1.0f);
+            if (!(p > 0.0f)) continue;
+            m_triangle_of[key(i, t)] = uint32_t(m_triangles.size());
+            m_triangles.push_back(tri);
+            power.push_back(p);
+        }
+    }
+    const float r = scene.bounds.empty() ? 1.0f : std::max(scene.bounds.radius(), 1e-3f);
+    for (const PunctualLight& l : scene.lights) {
+        const float lum = luminance(l.intensity);
+        switch (l.type) {
+            case PunctualLight::Type::point: power.push_back(4.0f * kPi * lum); break;
+            case PunctualLight::Type::spot: power.push_back(2.0f * kPi * (1.0f - 0.5f * (l.cos_inner + l.cos_outer)) * lum); break;
+            case PunctualLight::Type::directional: power.push_back(kPi * r * r * lum); break;
+        }
+    }
+    if (m_env) {
+        m_env_index = power.size();
+        power.push_back(4.0f * kPi * kPi * r * r * m_env->average_luminance());
+    }
+    if (!power.empty()) m_select.build(power);
+}
+
+bool LightSampler::sample(const vec3& p, float u_select, vec2 u, LightSample& out) const {
+    if (m_select.empty()) return false;
+    const size_t i = m_select.sample(u_select);
+    const float p_select = m_select.probability(i);
+    if (i < m_triangles.size()) {
+        const EmissiveTriangle& tri = m_triangles[i];
+        const vec2 b = sample_triangle(u);
+        const vec3 q = tri.p0 + b.x * tri.e1 + b.y * tri.e2;
+        const vec3 d = q - p;
+        const float dist2 = glm::dot(d, d);
+        if (!(dist2 > 0.0f)) return false;
+        const float dist = std::sqrt(dist2);
+        out.wi = d / dist;
+        const float cos_l = -glm::dot(tri.n, out.wi);
+        if (cos_l <= 0.0f && !tri.double_sided) return false;
+        if (std::abs(cos_l) < 1e-7f) return false;
+        out.distance = dist;
+        out.pdf = p_select * dist2 / (tri.area * std::abs(cos_l));
+        const SurfaceHit s = make_surface_point(m_scene, tri.instance, tri.prim, b.x, b.y);
+        out.radiance = eval_emission(m_scene, m_scene.materials[s.material], s);
+        out.delta = false;
+        return out.pdf > 0.0f && std::isfinite(out.pdf);
+    }
+    if (i == m_env_index) {
+        float pdf = 0.0f;
+        out.radiance = m_env->sample(u, out.wi, pdf);
+        out.distance = std::numeric_limits<float>::infinity();
+        out.pdf = p_select * pdf;
+        out.delta = false;
+        return out.pdf > 0.0f;
+    }
+    const PunctualLight& l = m_scene.lights[i - m_triangles.size()];
+    out.delta = true;
+    out.pdf = p_select;
+    if (l.type == PunctualLight::Type::directional) {
+        out.wi = -l.direction;
+        out.distance = std::numeric_limits<float>::infinity();
+        out.radiance = l.intensity;  // irradiance on a surface facing the light
+        return true;
+    }
+    const vec3 d = l.position - p;
+    const float dist2 = glm::dot(d, d);
+    if (!(dist2 > 0.0f)) return false;
+    const float dist = std::sqrt(dist2);
+    out.wi = d / dist;
+    out.distance = dist;
+    float falloff = 1.0f / dist2;
+    if (l.range > 0.0f) {
+        // KHR_lights_punctual's recommended window, so the light reaches exactly zero at `range`.
+        const float r4 = (dist / l.range) * (dist / l.range) * (dist / l.range) * (dist / l.range);
+        falloff *= std::clamp(1.0f - r4, 0.0f, 1.0f);
+    }
+    if (l.type == PunctualLight::Type::spot) {
+        const float cd = glm::dot(-out.wi, l.direction);
+        const float t = std::clamp((cd - l.cos_outer) / (l.cos_inner - l.cos_outer), 0.0f, 1.0f);
+        falloff *= t * t;
+    }
+    out.radiance = l.intensity * falloff;
+    return falloff > 0.0f;
+}
+
+float LightSampler::pdf_emissive(const Hit& hit, const vec3& from, const SurfaceHit& s) const {
+    const auto it = m_triangle_of.find(key(hit.instance, hit.prim));
+    if (it == m_triangle_of.end()) return 0.0f;
+    const EmissiveTriangle& tri = m_triangles[it->second];
+    const vec3 d = s.p - from;
+    const float dist2 = glm::dot(d, d);
+    const float cos_l = std::abs(glm::dot(tri.n, d)) / std::sqrt(dist2);
+    if (cos_l <= 0.0f) return 0.0f;
+    return m_select.probability(it->second) * dist2 / (tri.area * cos_l);
+}
+
+float LightSampler::pdf_environment(const vec3& dir) const {
+    if (!m_env) return 0.0f;
+    return m_select.probability(m_env_index) * m_env->pdf(dir);
+}
+
+}  // namespace orbitrace

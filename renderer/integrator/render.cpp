@@ -1,0 +1,287 @@
+#include "integrator/render.h"
+
+#include "core/ray.h"
+#include "core/sampler.h"
+#include "integrator/bsdf.h"
+#include "integrator/surface.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <chrono>
+#include <mutex>
+#include <stdexcept>
+
+namespace orbitrace {
+
+namespace {
+
+// Uniform [0,1) from a hash: stochastic alpha on shadow rays, where no sampler dimension is free.
+float hash_to_unit(uint32_t h) { return to_unit_float(hash_u32(h)); }
+
+uint32_t float_bits(float f) { return std::bit_cast<uint32_t>(f); }
+
+// Camera pose and the float basis the per-sample code uses.
+struct CameraBasis {
+    vec3 origin, right, up, back;  // back = camera +Z in world
+    dvec3 forward_d, origin_d;
+};
+
+CameraBasis make_basis(const CameraPose& pose) {
+    const dmat3 r = glm::mat3_cast(pose.orientation);
+    return {vec3(pose.position), vec3(r[0]), vec3(r[1]), vec3(r[2]), -r[2], pose.position};
+}
+
+}  // namespace
+
+Renderer::Renderer(const Scene& scene, const Environment& environment)
+    : m_scene(scene), m_env(environment) {
+    m_accel = make_embree_accelerator(scene, &m_accel_stats);
+    m_lights = std::make_unique<LightSampler>(scene, &environment);
+    for (const Material& m : scene.materials) m_has_alpha |= m.has_alpha();
+}
+
+Renderer::~Renderer() = default;
+
+// Finds the next surface the ray really stops at: MASK texels below the cutoff and BLEND
+// surfaces (with probability 1 - alpha, "stochastic opacity") are passed through.
+bool Renderer::next_surface(Ray& ray, Sampler& sampler, Hit& hit, SurfaceHit& s, TraceCounters& c) const {
+    for (int skips = 0; skips < 256; ++skips) {
+        ++c.closest;
+        if (!m_accel->intersect(ray, hit)) return false;
+        s = make_surface_hit(m_scene, hit, ray);
+        const Material& m = m_scene.materials[s.material];
+        if (!m.has_alpha()) return true;
+        const float a = eval_opacity(m_scene, m, s);
+        const bool pass = m.alpha_mode == AlphaMode::mask ? a < m.alpha_cutoff : sampler.next_1d() >= a;
+        if (!pass) return true;
+        ray.origin = offset_ray_origin(s.p, s.front_face ? -s.ng : s.ng);
+        ray.tmax = std::isinf(ray.tmax) ? ray.tmax : ray.tmax - hit.t;
+    }
+    return false;
+}
+
+// True when nothing blocks the segment. With alpha-tested or blended surfaces in the scene,
+// occlusion walks the hits and treats them stochastically, as camera and bounce rays do.
+bool Renderer::visible(const vec3& from, const vec3& wi, float distance, uint32_t noise, TraceCounters& c) const {
+    Ray ray{from, wi, std::isinf(distance) ? distance : distance * (1.0f - 1e-4f)};
+    if (!m_has_alpha) {
+        ++c.shadow;
+        return !m_accel->occluded(ray);
+    }
+    for (int skips = 0; skips < 256; ++skips) {
+        Hit hit;
+        ++c.closest;
+        if (!m_accel->intersect(ray, hit)) return true;
+        const SurfaceHit s = make_surface_hit(m_scene, hit, ray);
+        const Material& m = m_scene.materials[s.material];
+        if (!m.has_alpha()) return false;
+        const float a = eval_opacity(m_scene, m, s);
+        const bool pass = m.alpha_mode == AlphaMode::mask
+                              ? a < m.alpha_cutoff
+                              : hash_to_unit(hash_combine(noise, float_bits(hit.t) ^ uint32_t(skips))) >= a;
+        if (!pass) return false;
+        ray.origin = offset_ray_origin(s.p, s.front_face ? -s.ng : s.ng);
+        if (!std::isinf(ray.tmax)) ray.tmax -= hit.t;
+    }
+    return false;
+}
+
+vec3 Renderer::trace_path(const FrameCamera& cam, const RenderSettings& st, int x, int y, int sample,
+                          TraceCounters& c, FirstHit* first) const {
+    Sampler sampler(uint32_t(x), uint32_t(y), uint32_t(sample), uint32_t(std::lround(cam.frame)), st.seed);
+    float jx, jy;
+    sampler.next_2d(jx, jy);  // box filter: uniform over the pixel
+    const float u_time = sampler.next_1d();
+
+    CameraPose pose = cam.pose;
+    if (cam.path && cam.shutter > 0.0) pose = cam.path->pose_at(cam.frame + cam.shutter * double(u_time));
+    else if (cam.path) pose = cam.path->pose_at(cam.frame);
+    const CameraBasis basis = make_basis(pose);
+    const dvec3 dc = cam.projection.direction_camera(double(x) + jx, double(y) + jy);
+    Ray ray{basis.origin, glm::normalize(basis.right * float(dc.x) + basis.up * float(dc.y) + basis.back * float(dc.z))};
+
+    vec3 radiance(0.0f), beta(1.0f);
+    float prev_pdf = 0.0f;  // solid-angle pdf of the BSDF sample that made `ray`; 0 = camera ray
+    vec3 prev_p = ray.origin;
+    for (int bounce = 0;; ++bounce) {
+        Hit hit;
+        SurfaceHit s;
+        if (!next_surface(ray, sampler, hit, s, c)) {
+            if (!m_env.is_black()) {
+                const vec3 le = m_env.eval(ray.direction);
+                const float w = prev_pdf > 0.0f ? power_heuristic(prev_pdf, m_lights->pdf_environment(ray.direction)) : 1.0f;
+                radiance += beta * le * w;
+            }
+            break;
+        }
+        const Material& mat = m_scene.materials[s.material];
+        const ShadingPoint sp = eval_material(m_scene, s);
+        const vec3 wo = -ray.direction;
+        // Back faces reflect like front faces with the normal flipped; they emit only when
+        // the material is double-sided.
+        const vec3 ng = s.front_face ? s.ng : -s.ng;
+        vec3 ns = s.front_face ? sp.normal : -sp.normal;
+        if (glm::dot(ns, wo) <= 0.0f) ns = ng;  // interpolated / mapped normal faces away: use the true one
+
+        if (max_component(sp.emission) > 0.0f && (s.front_face || mat.double_sided)) {
+            float w = 1.0f;
+            if (prev_pdf > 0.0f) w = power_heuristic(prev_pdf, m_lights->pdf_emissive(hit, prev_p, s));
+            radiance += beta * sp.emission * w;
+        }
+        const GltfBsdf bsdf(sp.base_color, sp.metallic, sp.roughness, mat.ior, mat.specular, mat.specular_color);
+        if (first && bounce == 0) {
+            first->hit = true;
+            first->albedo = bsdf.albedo();
+            first->normal = ns;
+            first->position = s.p;
+            first->depth = float(glm::dot(dvec3(s.p) - basis.origin_d, basis.forward_d));
+        }
+        if (bounce == st.max_depth + 1) break;
+
+        const Frame frame = Frame::from_normal(ns);
+        const vec3 wo_local = frame.to_local(wo);
+        const vec3 origin = offset_ray_origin(s.p, ng);
+
+        // Next-event estimation.
+        float u_light;
+        float ul0, ul1;
+        u_light = sampler.next_1d();
+        sampler.next_2d(ul0, ul1);
+        LightSample ls;
+        if (!m_lights->empty() && m_lights->sample(s.p, u_light, vec2(ul0, ul1), ls) && glm::dot(ls.wi, ng) > 0.0f) {
+            const vec3 wi_local = frame.to_local(ls.wi);
+            const vec3 f = bsdf.eval(wo_local, wi_local) * std::abs(wi_local.z);
+            if (max_component(f * ls.radiance) > 0.0f &&
+                visible(origin, ls.wi, ls.distance, hash_combine(uint32_t(sample), float_bits(s.p.x) ^ float_bits(s.p.z)), c)) {
+                const float w = ls.delta ? 1.0f : power_heuristic(ls.pdf, bsdf.pdf(wo_local, wi_local));
+                radiance += beta * f * ls.radiance * (w / ls.pdf);
+            }
+        }
+
+        // Continue the path by sampling the BSDF.
+        const float u_lobe = sampler.next_1d();
+        float ub0, ub1;
+        sampler.next_2d(ub0, ub1);
+        BsdfSample bs;
+        if (!bsdf.sample(wo_local, u_lobe, vec2(ub0, ub1), bs)) break;
+        const vec3 wi = frame.to_world(bs.wi);
+        if (glm::dot(wi, ng) <= 0.0f) break;  // below the true surface: no light leaks through
+        beta *= bs.weight;
+        prev_pdf = bs.pdf;
+        prev_p = s.p;
+        const float u_rr = sampler.next_1d();
+        if (bounce + 1 >= st.rr_depth) {
+            const float q = std::min(0.95f, max_component(beta));
+            if (u_rr >= q) break;
+            beta /= q;
+        }
+        if (max_component(beta) <= 0.0f) break;
+        ray = Ray{origin, glm::normalize(wi)};
+    }
+    return radiance;
+}
+
+RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, const RenderControl& control) const {
+    const auto start = std::chrono::steady_clock::now();
+    RenderOutput out;
+    out.width = st.width;
+    out.height = st.height;
+    const size_t n = size_t(st.width) * st.height;
+    out.rgba.assign(n, vec4(0.0f));
+    if (st.aovs) {
+        out.albedo.assign(n, vec3(0.0f));
+        out.normal.assign(n, vec3(0.0f));
+        out.position.assign(n, vec3(0.0f));
+        out.depth.assign(n, std::numeric_limits<float>::infinity());
+    }
+    const int ts = std::max(1, st.tile_size);
+    const int tiles_x = (st.width + ts - 1) / ts, tiles_y = (st.height + ts - 1) / ts;
+    const int tiles = tiles_x * tiles_y;
+    std::atomic<int> done{0};
+    std::atomic<uint64_t> closest{0}, shadow{0}, nonfinite{0};
+    std::mutex first_bad_mutex;
+    RenderStats& stats = out.stats;
+    std::atomic<bool> cancelled{false};
+
+    auto render_tile = [&](int tile) {
+        if (control.cancel && control.cancel->load(std::memory_order_relaxed)) {
+            cancelled = true;
+            return;
+        }
+        const int x0 = (tile % tiles_x) * ts, y0 = (tile / tiles_x) * ts;
+        const int x1 = std::min(x0 + ts, st.width), y1 = std::min(y0 + ts, st.height);
+        TraceCounters c;
+        uint64_t bad = 0;
+        for (int y = y0; y < y1; ++y)
+            for (int x = x0; x < x1; ++x) {
+                dvec3 sum(0.0);
+                int valid = 0, hits = 0;
+                dvec3 albedo(0.0), normal(0.0), position(0.0);
+                double depth = 0.0;
+                for (int s = 0; s < st.spp; ++s) {
+                    FirstHit fh;
+                    const vec3 l = trace_path(cam, st, x, y, s, c, &fh);
+                    if (!all_finite(l)) {
+                        if (bad++ == 0) {
+                            std::lock_guard lock(first_bad_mutex);
+                            const bool earlier = stats.first_nonfinite_y < 0 || y < stats.first_nonfinite_y ||
+                                                 (y == stats.first_nonfinite_y && x < stats.first_nonfinite_x);
+                            if (earlier) {
+                                stats.first_nonfinite_x = x;
+                                stats.first_nonfinite_y = y;
+                                stats.first_nonfinite_sample = s;
+                            }
+                        }
+                        continue;  // dropped: the pixel is the mean of its finite samples
+                    }
+                    sum += dvec3(l);
+                    ++valid;
+                    if (fh.hit) {
+                        ++hits;
+                        albedo += dvec3(fh.albedo);
+                        normal += dvec3(fh.normal);
+                        position += dvec3(fh.position);
+                        depth += fh.depth;
+                    }
+                }
+                const size_t i = size_t(y) * st.width + x;
+                const vec3 mean = valid ? vec3(sum / double(valid)) : vec3(0.0f);
+                out.rgba[i] = vec4(mean, valid ? float(hits) / float(valid) : 0.0f);
+                if (st.aovs && hits) {
+                    out.albedo[i] = vec3(albedo / double(hits));
+                    out.normal[i] = glm::length2(normal) > 0.0 ? vec3(glm::normalize(normal)) : vec3(0.0f);
+                    out.position[i] = vec3(position / double(hits));
+                    out.depth[i] = float(depth / double(hits));
+                }
+            }
+        closest += c.closest;
+        shadow += c.shadow;
+        nonfinite += bad;
+        const int d = ++done;
+        if (control.on_tile) control.on_tile(d, tiles);
+    };
+
+    tbb::task_arena arena(st.threads > 0 ? st.threads : tbb::task_arena::automatic);
+    arena.execute([&] {
+        tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1), [&](const tbb::blocked_range<int>& r) {
+            for (int t = r.begin(); t != r.end(); ++t) render_tile(t);
+        });
+    });
+    if (cancelled) throw std::runtime_error("cancelled");
+
+    stats.camera_rays = uint64_t(n) * uint64_t(st.spp);
+    stats.closest_rays = closest;
+    stats.shadow_rays = shadow;
+    stats.nonfinite_samples = nonfinite;
+    stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return out;
+}
+
+vec3 Renderer::trace_sample(const FrameCamera& cam, const RenderSettings& st, int x, int y, int sample) const {
+    TraceCounters c;
+    return trace_path(cam, st, x, y, sample, c, nullptr);
+}
+
+}  // namespace orbitrace

@@ -1,0 +1,106 @@
+// Path tracing a frame: unidirectional paths with next-event estimation and multiple importance
+// sampling (power heuristic), Russian roulette, tiles in parallel. The Renderer is built once per
+// scene (BVH, light tables) and renders any number of frames from any camera.
+#pragma once
+
+#include "accel/accelerator.h"
+#include "camera/camera.h"
+#include "camera/camera_path.h"
+#include "core/sampler.h"
+#include "integrator/lights.h"
+#include "scene/scene.h"
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <vector>
+
+namespace orbitrace {
+
+struct RenderSettings {
+    int width = 640;
+    int height = 480;
+    int spp = 16;            // samples per pixel
+    int max_depth = 8;       // indirect bounces after the first hit, as Cycles's "max bounces" (0 = direct only)
+    int rr_depth = 3;        // Russian roulette from this bounce on; a huge value disables it
+    uint32_t seed = 0;       // decorrelates renders of the same frame
+    int threads = 0;         // 0 = all cores
+    bool aovs = false;       // fill albedo / normal / depth / position
+    int tile_size = 16;
+};
+
+// The camera for one frame. With a path and a shutter > 0, each camera ray samples a time in
+// [frame, frame + shutter) and the path gives the pose at that time (motion blur).
+struct FrameCamera {
+    PinholeProjection projection;
+    CameraPose pose;                 // used when path is null
+    const CameraPath* path = nullptr;
+    double frame = 0.0;
+    double shutter = 0.0;            // fraction of a frame
+};
+
+struct RenderStats {
+    uint64_t camera_rays = 0;
+    uint64_t closest_rays = 0;   // all closest-hit queries (camera + bounces + alpha skips)
+    uint64_t shadow_rays = 0;    // all occlusion queries
+    uint64_t nonfinite_samples = 0;  // NaN/Inf samples, dropped
+    int first_nonfinite_x = -1, first_nonfinite_y = -1, first_nonfinite_sample = -1;
+    double seconds = 0.0;
+};
+
+struct RenderOutput {
+    int width = 0;
+    int height = 0;
+    std::vector<vec4> rgba;      // linear radiance; A = fraction of camera samples that hit geometry
+    std::vector<vec3> albedo;    // first-hit AOVs (pixel means over samples that hit); empty unless requested
+    std::vector<vec3> normal;    // world-space shading normal
+    std::vector<vec3> position;  // world-space position
+    std::vector<float> depth;    // camera-space distance along -Z; +inf where nothing was hit
+    RenderStats stats;
+};
+
+struct RenderControl {
+    std::function<void(int done, int total)> on_tile;  // called from worker threads
+    const std::atomic<bool>* cancel = nullptr;          // checked between tiles
+};
+
+class Renderer {
+public:
+    // The scene and environment must outlive the renderer.
+    Renderer(const Scene& scene, const Environment& environment);
+    ~Renderer();
+
+    const AccelStats& accel_stats() const { return m_accel_stats; }
+    const Accelerator& accelerator() const { return *m_accel; }
+    const LightSampler& lights() const { return *m_lights; }
+
+    // Throws std::runtime_error("cancelled") if control.cancel became true.
+    RenderOutput render(const FrameCamera& camera, const RenderSettings& settings, const RenderControl& control = {}) const;
+
+    // One sample of one pixel, for debugging a NaN (--pixel x,y --sample s).
+    vec3 trace_sample(const FrameCamera& camera, const RenderSettings& settings, int x, int y, int sample) const;
+
+private:
+    struct TraceCounters {
+        uint64_t closest = 0, shadow = 0;
+    };
+    struct FirstHit {
+        bool hit = false;
+        vec3 albedo{0.0f}, normal{0.0f}, position{0.0f};
+        float depth = 0.0f;
+    };
+    vec3 trace_path(const FrameCamera& camera, const RenderSettings& settings, int x, int y, int sample,
+                    TraceCounters& counters, FirstHit* first) const;
+    bool next_surface(Ray& ray, Sampler& sampler, Hit& hit, SurfaceHit& s, TraceCounters& c) const;
+    bool visible(const vec3& from, const vec3& wi, float distance, uint32_t noise, TraceCounters& c) const;
+
+    const Scene& m_scene;
+    const Environment& m_env;
+    AccelStats m_accel_stats;
+    std::unique_ptr<Accelerator> m_accel;
+    std::unique_ptr<LightSampler> m_lights;
+    bool m_has_alpha = false;
+};
+
+}  // namespace orbitrace

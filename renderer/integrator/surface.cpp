@@ -1,0 +1,90 @@
+#include "integrator/surface.h"
+
+namespace orbitrace {
+
+namespace {
+
+vec4 sample_texture(const Scene& scene, const TextureRef& ref, const SurfaceHit& s) {
+    return scene.textures[ref.texture].sample(ref.apply(s.uv[ref.texcoord]));
+}
+
+}  // namespace
+
+SurfaceHit make_surface_point(const Scene& scene, uint32_t instance, uint32_t prim, float b1, float b2) {
+    const Instance& inst = scene.instances[instance];
+    const Mesh& mesh = scene.meshes[inst.mesh];
+    const uint32_t i0 = mesh.indices[3 * prim], i1 = mesh.indices[3 * prim + 1], i2 = mesh.indices[3 * prim + 2];
+    const float b0 = 1.0f - b1 - b2;
+    SurfaceHit s;
+    vec3 p0 = mesh.positions[i0], p1 = mesh.positions[i1], p2 = mesh.positions[i2];
+    vec3 n = b0 * mesh.normals[i0] + b1 * mesh.normals[i1] + b2 * mesh.normals[i2];
+    if (!mesh.tangents.empty()) s.tangent = b0 * mesh.tangents[i0] + b1 * mesh.tangents[i1] + b2 * mesh.tangents[i2];
+    if (!inst.identity) {
+        p0 = vec3(inst.world_from_object * vec4(p0, 1.0f));
+        p1 = vec3(inst.world_from_object * vec4(p1, 1.0f));
+        p2 = vec3(inst.world_from_object * vec4(p2, 1.0f));
+        n = inst.normal_to_world * n;
+        s.tangent = vec4(mat3(inst.world_from_object) * vec3(s.tangent), s.tangent.w);
+    }
+    s.p = b0 * p0 + b1 * p1 + b2 * p2;
+    vec3 ng = glm::cross(p1 - p0, p2 - p0);
+    if (inst.mirrored) ng = -ng;
+    s.ng = glm::normalize(ng);
+    s.ns = glm::length2(n) > 0.0f ? glm::normalize(n) : s.ng;
+    if (glm::dot(s.ns, s.ng) < 0.0f) s.ns = -s.ns;  // keep vertex normals on the winding's side
+    if (!mesh.uv0.empty()) s.uv[0] = b0 * mesh.uv0[i0] + b1 * mesh.uv0[i1] + b2 * mesh.uv0[i2];
+    if (!mesh.uv1.empty()) s.uv[1] = b0 * mesh.uv1[i0] + b1 * mesh.uv1[i1] + b2 * mesh.uv1[i2];
+    s.material = mesh.triangle_material[prim];
+    return s;
+}
+
+SurfaceHit make_surface_hit(const Scene& scene, const Hit& hit, const Ray& ray) {
+    SurfaceHit s = make_surface_point(scene, hit.instance, hit.prim, hit.b1, hit.b2);
+    s.front_face = glm::dot(ray.direction, s.ng) < 0.0f;
+    return s;
+}
+
+float eval_opacity(const Scene& scene, const Material& m, const SurfaceHit& s) {
+    float a = m.base_color.a;
+    if (m.base_color_texture.valid()) a *= sample_texture(scene, m.base_color_texture, s).a;
+    return a;
+}
+
+vec3 eval_emission(const Scene& scene, const Material& m, const SurfaceHit& s) {
+    vec3 e = m.emissive;
+    if (m.emissive_texture.valid()) e *= vec3(sample_texture(scene, m.emissive_texture, s));
+    return e;
+}
+
+ShadingPoint eval_material(const Scene& scene, const SurfaceHit& s) {
+    const Material& m = scene.materials[s.material];
+    ShadingPoint sp;
+    vec4 base = m.base_color;
+    if (m.base_color_texture.valid()) base *= sample_texture(scene, m.base_color_texture, s);
+    sp.base_color = glm::clamp(vec3(base), vec3(0.0f), vec3(1.0f));
+    sp.opacity = base.a;
+    sp.metallic = m.metallic;
+    sp.roughness = m.roughness;
+    if (m.metallic_roughness_texture.valid()) {
+        const vec4 mr = sample_texture(scene, m.metallic_roughness_texture, s);
+        sp.roughness *= mr.g;
+        sp.metallic *= mr.b;
+    }
+    sp.emission = eval_emission(scene, m, s);
+    sp.normal = s.ns;
+    if (m.normal_texture.valid() && s.tangent != vec4(0.0f)) {
+        const vec3 t_raw = vec3(s.tangent) - s.ns * glm::dot(s.ns, vec3(s.tangent));
+        if (glm::length2(t_raw) > 1e-12f) {
+            const vec3 t = glm::normalize(t_raw);
+            const vec3 b = glm::cross(s.ns, t) * (s.tangent.w < 0.0f ? -1.0f : 1.0f);
+            vec3 tn = vec3(sample_texture(scene, m.normal_texture, s)) * 2.0f - 1.0f;
+            tn.x *= m.normal_scale;
+            tn.y *= m.normal_scale;
+            const vec3 n = tn.x * t + tn.y * b + tn.z * s.ns;
+            if (glm::length2(n) > 1e-12f) sp.normal = glm::normalize(n);
+        }
+    }
+    return sp;
+}
+
+}  // namespace orbitrace

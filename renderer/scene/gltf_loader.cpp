@@ -1,0 +1,804 @@
+// glTF 2.0 -> Scene. tinygltf parses the JSON / GLB container and resolves buffers; everything
+// glTF-specific (accessors, node hierarchy, materials, extensions) is interpreted here, with every
+// index and byte range checked, so a malformed file gives an InputError rather than a crash.
+#include "scene/gltf_loader.h"
+
+#include "core/error.h"
+#include "imageio/image.h"
+
+#include <tiny_gltf.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <map>
+#include <set>
+
+namespace orbitrace {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// Extensions orbitrace interprets. Any other extension gets one warning when used, and an error
+// when required (the file says it cannot be rendered correctly without it).
+const std::set<std::string> kSupportedExtensions = {
+    "KHR_materials_specular", "KHR_materials_emissive_strength", "KHR_materials_ior",
+    "KHR_texture_transform", "KHR_lights_punctual",
+};
+
+struct Context {
+    const tinygltf::Model& model;
+    std::string file;  // for messages
+    std::function<void(const std::string&)> warn;
+    std::set<std::string> warned;
+
+    void warn_once(const std::string& msg) {
+        if (warned.insert(msg).second) warn(file + ": " + msg);
+    }
+    [[noreturn]] void fail(const std::string& where, const std::string& what,
+                           const std::string& expected = {}, const std::string& found = {}) const {
+        throw input_error(file + ":" + where, what, expected, found);
+    }
+};
+
+std::string idx(const char* kind, size_t i) { return "/" + std::string(kind) + "/" + std::to_string(i); }
+
+// ---- Accessors --------------------------------------------------------------------------------
+
+int component_count(int type) {
+    switch (type) {
+        case TINYGLTF_TYPE_SCALAR: return 1;
+        case TINYGLTF_TYPE_VEC2: return 2;
+        case TINYGLTF_TYPE_VEC3: return 3;
+        case TINYGLTF_TYPE_VEC4: return 4;
+        case TINYGLTF_TYPE_MAT2: return 4;
+        case TINYGLTF_TYPE_MAT3: return 9;
+        case TINYGLTF_TYPE_MAT4: return 16;
+        default: return 0;
+    }
+}
+
+int component_size(int component_type) {
+    switch (component_type) {
+        case TINYGLTF_COMPONENT_TYPE_BYTE:
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return 1;
+        case TINYGLTF_COMPONENT_TYPE_SHORT:
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: return 2;
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT:
+        case TINYGLTF_COMPONENT_TYPE_FLOAT: return 4;
+        default: return 0;
+    }
+}
+
+// One component as a double; normalized integers map to [0,1] / [-1,1] as the glTF spec says.
+double read_component(const unsigned char* p, int component_type, bool normalized) {
+    switch (component_type) {
+        case TINYGLTF_COMPONENT_TYPE_BYTE: {
+            int8_t v; std::memcpy(&v, p, 1);
+            return normalized ? std::max(v / 127.0, -1.0) : v;
+        }
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: {
+            uint8_t v; std::memcpy(&v, p, 1);
+            return normalized ? v / 255.0 : v;
+        }
+        case TINYGLTF_COMPONENT_TYPE_SHORT: {
+            int16_t v; std::memcpy(&v, p, 2);
+            return normalized ? std::max(v / 32767.0, -1.0) : v;
+        }
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+            uint16_t v; std::memcpy(&v, p, 2);
+            return normalized ? v / 65535.0 : v;
+        }
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: {
+            uint32_t v; std::memcpy(&v, p, 4);
+            return v;
+        }
+        case TINYGLTF_COMPONENT_TYPE_FLOAT:
+        default: {
+            float v; std::memcpy(&v, p, 4);
+            return v;
+        }
+    }
+}
+
+// Locates `count` elements of `elem_size` bytes in a bufferView, checking every byte range.
+const unsigned char* view_data(const Context& ctx, int view_index, size_t byte_offset, size_t count,
+                               size_t elem_size, size_t* stride_out, const std::string& where) {
+    const auto& m = ctx.model;
+    if (view_index < 0 || size_t(view_index) >= m.bufferViews.size())
+        ctx.fail(where, "bufferView index out of range", "0.." + std::to_string(int(m.bufferViews.size()) - 1),
+                 std::to_string(view_index));
+    const tinygltf::BufferView& view = m.bufferViews[view_index];
+    if (view.buffer < 0 || size_t(view.buffer) >= m.buffers.size())
+        ctx.fail(idx("bufferViews", view_index) + "/buffer", "buffer index out of range",
+                 "0.." + std::to_string(int(m.buffers.size()) - 1), std::to_string(view.buffer));
+    const tinygltf::Buffer& buffer = m.buffers[view.buffer];
+    if (view.byteOffset + view.byteLength > buffer.data.size())
+        ctx.fail(idx("bufferViews", view_index), "bufferView extends past its buffer",
+                 "byteOffset + byteLength <= " + std::to_string(buffer.data.size()),
+                 std::to_string(view.byteOffset + view.byteLength));
+    const size_t stride = view.byteStride ? view.byteStride : elem_size;
+    if (stride < elem_size)
+        ctx.fail(idx("bufferViews", view_index) + "/byteStride", "byteStride smaller than the element",
+                 ">= " + std::to_string(elem_size), std::to_string(stride));
+    const size_t needed = count == 0 ? 0 : byte_offset + stride * (count - 1) + elem_size;
+    if (needed > view.byteLength)
+        ctx.fail(where, "accessor reads past the end of its bufferView",
+                 std::to_string(needed) + " bytes within bufferView " + std::to_string(view_index),
+                 "bufferView byteLength " + std::to_string(view.byteLength));
+    *stride_out = stride;
+    return buffer.data.data() + view.byteOffset + byte_offset;
+}
+
+// Reads an accessor as doubles, `components` per element (sparse accessors applied).
+std::vector<double> read_accessor(const Context& ctx, int accessor_index, int expected_components,
+                                  const std::string& where) {
+    const auto& m = ctx.model;
+    if (accessor_index < 0 || size_t(accessor_index) >= m.accessors.size())
+        ctx.fail(where, "accessor index out of range", "0.." + std::to_string(int(m.accessors.size()) - 1),
+                 std::to_string(accessor_index));
+    const tinygltf::Accessor& acc = m.accessors[accessor_index];
+    const std::string apath = idx("accessors", accessor_index);
+    const int nc = component_count(acc.type);
+    const int cs = component_size(acc.componentType);
+    if (nc == 0 || cs == 0) ctx.fail(apath, "unknown accessor type or componentType");
+    if (expected_components && nc != expected_components)
+        ctx.fail(apath + "/type", "wrong accessor type for " + where,
+                 std::to_string(expected_components) + " components", std::to_string(nc));
+    std::vector<double> out(acc.count * size_t(nc), 0.0);
+    if (acc.bufferView >= 0) {
+        size_t stride = 0;
+        const unsigned char* base = view_data(ctx, acc.bufferView, acc.byteOffset, acc.count,
+                                              size_t(nc) * cs, &stride, apath);
+        for (size_t i = 0; i < acc.count; ++i)
+            for (int c = 0; c < nc; ++c)
+                out[i * nc + c] = read_component(base + i * stride + size_t(c) * cs, acc.componentType,
+                                                 acc.normalized);
+    }
+    if (acc.sparse.isSparse) {
+        const auto& sp = acc.sparse;
+        size_t istride = 0, vstride = 0;
+        const int ics = component_size(sp.indices.componentType);
+        if (ics == 0) ctx.fail(apath + "/sparse/indices/componentType", "unknown componentType");
+        const unsigned char* ib = view_data(ctx, sp.indices.bufferView, sp.indices.byteOffset,
+                                            sp.count, ics, &istride, apath + "/sparse/indices");
+        const unsigned char* vb = view_data(ctx, sp.values.bufferView, sp.values.byteOffset, sp.count,
+                                            size_t(nc) * cs, &vstride, apath + "/sparse/values");
+        for (int s = 0; s < sp.count; ++s) {
+            const size_t target = size_t(read_component(ib + s * istride, sp.indices.componentType, false));
+            if (target >= acc.count)
+                ctx.fail(apath + "/sparse/indices", "sparse index out of range",
+                         "< " + std::to_string(acc.count), std::to_string(target));
+            for (int c = 0; c < nc; ++c)
+                out[target * nc + c] = read_component(vb + s * vstride + size_t(c) * cs, acc.componentType,
+                                                      acc.normalized);
+        }
+    }
+    for (double v : out)
+        if (!std::isfinite(v)) ctx.fail(apath, "non-finite value in accessor", "finite numbers", "NaN or Inf");
+    return out;
+}
+
+template <int N>
+std::vector<glm::vec<N, float>> read_vectors(const Context& ctx, int accessor, const std::string& where) {
+    const std::vector<double> raw = read_accessor(ctx, accessor, N, where);
+    std::vector<glm::vec<N, float>> out(raw.size() / N);
+    for (size_t i = 0; i < out.size(); ++i)
+        for (int c = 0; c < N; ++c) out[i][c] = float(raw[i * N + c]);
+    return out;
+}
+
+// ---- Node transforms --------------------------------------------------------------------------
+
+dmat4 local_matrix(const Context& ctx, const tinygltf::Node& node, size_t node_index) {
+    const std::string where = idx("nodes", node_index);
+    auto check = [&](const std::vector<double>& v, size_t n, const char* key) {
+        if (!v.empty() && v.size() != n)
+            ctx.fail(where + "/" + key, "wrong array length", std::to_string(n) + " numbers",
+                     std::to_string(v.size()));
+        for (size_t i = 0; i < v.size(); ++i)
+            if (!std::isfinite(v[i]))
+                ctx.fail(where + "/" + key + "/" + std::to_string(i), "non-finite number in node transform",
+                         "a finite number", std::to_string(v[i]));
+    };
+    check(node.matrix, 16, "matrix");
+    check(node.translation, 3, "translation");
+    check(node.rotation, 4, "rotation");
+    check(node.scale, 3, "scale");
+    if (!node.matrix.empty()) {
+        dmat4 m;
+        for (int c = 0; c < 4; ++c)
+            for (int r = 0; r < 4; ++r) m[c][r] = node.matrix[c * 4 + r];  // glTF is column-major
+        return m;
+    }
+    dmat4 t(1.0), r(1.0), s(1.0);
+    if (!node.translation.empty())
+        t[3] = dvec4(node.translation[0], node.translation[1], node.translation[2], 1.0);
+    if (!node.rotation.empty()) {
+        const dquat q = quat_from_xyzw({node.rotation[0], node.rotation[1], node.rotation[2], node.rotation[3]});
+        const double len = std::sqrt(glm::dot(q, q));
+        if (std::abs(len - 1.0) > 1e-3)
+            ctx.fail(where + "/rotation", "rotation quaternion is not unit length", "|q| = 1 (within 1e-3)",
+                     "|q| = " + std::to_string(len));
+        r = dmat4(glm::mat3_cast(glm::normalize(q)));
+    }
+    if (!node.scale.empty()) s = glm::scale(dmat4(1.0), dvec3(node.scale[0], node.scale[1], node.scale[2]));
+    return t * r * s;
+}
+
+// ---- Textures and materials -------------------------------------------------------------------
+
+float srgb_to_linear(float c) {
+    return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
+}
+
+WrapMode wrap_mode(int gl) {
+    switch (gl) {
+        case TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE: return WrapMode::clamp_to_edge;
+        case TINYGLTF_TEXTURE_WRAP_MIRRORED_REPEAT: return WrapMode::mirrored_repeat;
+        default: return WrapMode::repeat;
+    }
+}
+
+struct ImageCache {
+    std::map<int, Image> decoded;  // glTF image index -> decoded pixels (filled by the image loader)
+    std::map<int, std::string> failures;
+};
+
+// tinygltf hands us the encoded bytes of each image (external file, data URI or bufferView);
+// OpenImageIO decodes them. A failure is recorded, not fatal: the texture falls back to white.
+bool decode_image(tinygltf::Image* image, int image_index, std::string*, std::string*, int, int,
+                  const unsigned char* bytes, int size, void* user) {
+    auto* cache = static_cast<ImageCache*>(user);
+    const std::string name = image->uri.empty() ? "image " + std::to_string(image_index) : image->uri;
+    try {
+        cache->decoded[image_index] = read_image_memory({bytes, size_t(size)}, name);
+    } catch (const std::exception& e) {
+        cache->failures[image_index] = e.what();
+    }
+    return true;
+}
+
+class MaterialBuilder {
+public:
+    MaterialBuilder(Context& ctx, ImageCache& images, Scene& scene) : m_ctx(ctx), m_images(images), m_scene(scene) {}
+
+    Material build(const tinygltf::Material& gm, size_t mi) {
+        const std::string where = idx("materials", mi);
+        Material m;
+        m.name = gm.name.empty() ? "material " + std::to_string(mi) : gm.name;
+        const auto& pbr = gm.pbrMetallicRoughness;
+        m.base_color = vec4(vec_from(pbr.baseColorFactor, 4, where + "/pbrMetallicRoughness/baseColorFactor", vec4(1.0f)));
+        m.base_color_texture = texture_ref(pbr.baseColorTexture.index, pbr.baseColorTexture.texCoord,
+                                           pbr.baseColorTexture.extensions, true, where + "/pbrMetallicRoughness/baseColorTexture");
+        m.metallic = std::clamp(float(pbr.metallicFactor), 0.0f, 1.0f);
+        m.roughness = std::clamp(float(pbr.roughnessFactor), 0.0f, 1.0f);
+        m.metallic_roughness_texture = texture_ref(pbr.metallicRoughnessTexture.index, pbr.metallicRoughnessTexture.texCoord,
+                                                   pbr.metallicRoughnessTexture.extensions, false,
+                                                   where + "/pbrMetallicRoughness/metallicRoughnessTexture");
+        m.normal_texture = texture_ref(gm.normalTexture.index, gm.normalTexture.texCoord, gm.normalTexture.extensions,
+                                       false, where + "/normalTexture");
+        m.normal_scale = float(gm.normalTexture.scale);
+        if (gm.occlusionTexture.index >= 0)
+            m_ctx.warn_once("occlusion textures are ignored: the path tracer computes occlusion");
+        m.emissive = vec3(vec_from(gm.emissiveFactor, 3, where + "/emissiveFactor", vec4(0.0f)));
+        m.emissive_texture = texture_ref(gm.emissiveTexture.index, gm.emissiveTexture.texCoord,
+                                         gm.emissiveTexture.extensions, true, where + "/emissiveTexture");
+        if (gm.alphaMode == "MASK") m.alpha_mode = AlphaMode::mask;
+        else if (gm.alphaMode == "BLEND") m.alpha_mode = AlphaMode::blend;
+        else if (gm.alphaMode != "OPAQUE" && !gm.alphaMode.empty())
+            m_ctx.fail(where + "/alphaMode", "unknown alphaMode", "OPAQUE, MASK or BLEND", gm.alphaMode);
+        m.alpha_cutoff = float(gm.alphaCutoff);
+        m.double_sided = gm.doubleSided;
+
+        for (const auto& [name, ext] : gm.extensions) {
+            const std::string ewhere = where + "/extensions/" + name;
+            if (name == "KHR_materials_emissive_strength") {
+                m.emissive *= number(ext, "emissiveStrength", 1.0, ewhere);
+            } else if (name == "KHR_materials_ior") {
+                m.ior = number(ext, "ior", 1.5, ewhere);
+            } else if (name == "KHR_materials_specular") {
+                m.specular = number(ext, "specularFactor", 1.0, ewhere);
+                if (ext.Has("specularColorFactor")) m.specular_color = vec3(value_vec(ext.Get("specularColorFactor"), 3, ewhere + "/specularColorFactor"));
+                m.specular_texture = value_texture(ext, "specularTexture", false, ewhere);
+                m.specular_color_texture = value_texture(ext, "specularColorTexture", true, ewhere);
+            } else {
+                m_ctx.warn_once("material extension " + name + " is not supported; ignored");
+            }
+        }
+        return m;
+    }
+
+private:
+    vec4 vec_from(const std::vector<double>& v, size_t n, const std::string& where, vec4 fallback) {
+        if (v.empty()) return fallback;
+        if (v.size() != n) m_ctx.fail(where, "wrong array length", std::to_string(n) + " numbers", std::to_string(v.size()));
+        vec4 out = fallback;
+        for (size_t i = 0; i < n; ++i) {
+            if (!std::isfinite(v[i])) m_ctx.fail(where + "/" + std::to_string(i), "non-finite number", "a finite number", std::to_string(v[i]));
+            out[int(i)] = float(v[i]);
+        }
+        return out;
+    }
+    vec4 value_vec(const tinygltf::Value& v, size_t n, const std::string& where) {
+        if (!v.IsArray() || v.ArrayLen() != n) m_ctx.fail(where, "wrong value", "an array of " + std::to_string(n) + " numbers");
+        std::vector<double> d;
+        for (size_t i = 0; i < n; ++i) {
+            if (!v.Get(int(i)).IsNumber()) m_ctx.fail(where + "/" + std::to_string(i), "wrong type", "a number");
+            d.push_back(v.Get(int(i)).GetNumberAsDouble());
+        }
+        return vec_from(d, n, where, vec4(0.0f));
+    }
+    float number(const tinygltf::Value& obj, const char* key, double fallback, const std::string& where) {
+        if (!obj.Has(key)) return float(fallback);
+        const tinygltf::Value& v = obj.Get(key);
+        if (!v.IsNumber() || !std::isfinite(v.GetNumberAsDouble()))
+            m_ctx.fail(where + "/" + key, "wrong value", "a finite number");
+        return float(v.GetNumberAsDouble());
+    }
+    TextureRef value_texture(const tinygltf::Value& obj, const char* key, bool srgb, const std::string& where) {
+        if (!obj.Has(key)) return {};
+        const tinygltf::Value& t = obj.Get(key);
+        const std::string twhere = where + "/" + key;
+        if (!t.Has("index") || !t.Get("index").IsNumber()) m_ctx.fail(twhere + "/index", "missing texture index", "an integer");
+        const int texcoord = t.Has("texCoord") ? t.Get("texCoord").GetNumberAsInt() : 0;
+        tinygltf::ExtensionMap exts;
+        if (t.Has("extensions")) {
+            const tinygltf::Value& e = t.Get("extensions");
+            for (const std::string& k : e.Keys()) exts[k] = e.Get(k);
+        }
+        return texture_ref(t.Get("index").GetNumberAsInt(), texcoord, exts, srgb, twhere);
+    }
+
+    TextureRef texture_ref(int texture_index, int texcoord, const tinygltf::ExtensionMap& exts, bool srgb,
+                           const std::string& where) {
+        TextureRef ref;
+        if (texture_index < 0) return ref;
+        const auto& m = m_ctx.model;
+        if (size_t(texture_index) >= m.textures.size())
+            m_ctx.fail(where + "/index", "texture index out of range", "0.." + std::to_string(int(m.textures.size()) - 1),
+                       std::to_string(texture_index));
+        if (texcoord < 0 || texcoord > 1) {
+            m_ctx.warn_once("TEXCOORD_" + std::to_string(texcoord) + " is not supported (only 0 and 1); texture ignored");
+            return ref;
+        }
+        ref.texcoord = uint8_t(texcoord);
+        for (const auto& [name, ext] : exts) {
+            if (name != "KHR_texture_transform") {
+                m_ctx.warn_once("texture extension " + name + " is not supported; ignored");
+                continue;
+            }
+            const std::string ewhere = where + "/extensions/KHR_texture_transform";
+            vec2 offset(0.0f), scale(1.0f);
+            if (ext.Has("offset")) offset = vec2(value_vec(ext.Get("offset"), 2, ewhere + "/offset"));
+            if (ext.Has("scale")) scale = vec2(value_vec(ext.Get("scale"), 2, ewhere + "/scale"));
+            const float rotation = number(ext, "rotation", 0.0, ewhere);
+            if (ext.Has("texCoord")) ref.texcoord = uint8_t(std::clamp(ext.Get("texCoord").GetNumberAsInt(), 0, 1));
+            // The extension's matrix: translation * rotation * scale, column-major as in its GLSL.
+            const mat3 t(1, 0, 0, 0, 1, 0, offset.x, offset.y, 1);
+            const float c = std::cos(rotation), s = std::sin(rotation);
+            const mat3 r(c, s, 0, -s, c, 0, 0, 0, 1);
+            const mat3 sc(scale.x, 0, 0, 0, scale.y, 0, 0, 0, 1);
+            ref.uv_transform = t * r * sc;
+        }
+        ref.texture = scene_texture(texture_index, srgb, where);
+        return ref;
+    }
+
+    // Decodes (once per glTF texture and colour space) into a Scene texture; -1 if unavailable.
+    int32_t scene_texture(int texture_index, bool srgb, const std::string& where) {
+        const auto key = std::make_pair(texture_index, srgb);
+        if (auto it = m_made.find(key); it != m_made.end()) return it->second;
+        const auto& m = m_ctx.model;
+        const tinygltf::Texture& gt = m.textures[texture_index];
+        int32_t result = -1;
+        const int source = gt.source;
+        if (source < 0 || size_t(source) >= m.images.size()) {
+            if (!gt.extensions.empty())
+                m_ctx.warn_once("texture " + std::to_string(texture_index) + " has no source this renderer can read (" +
+                                gt.extensions.begin()->first + "); using a white texture");
+            else
+                m_ctx.fail(idx("textures", texture_index) + "/source", "image index out of range",
+                           "0.." + std::to_string(int(m.images.size()) - 1), std::to_string(source));
+        } else if (auto it = m_images.decoded.find(source); it == m_images.decoded.end()) {
+            const tinygltf::Image& gi = m.images[source];
+            const std::string name = gi.uri.empty() ? "image " + std::to_string(source) : "'" + gi.uri + "'";
+            auto f = m_images.failures.find(source);
+            m_ctx.warn_once("cannot load texture " + name + (f != m_images.failures.end() ? " (" + f->second + ")" : " (file missing or unreadable)") +
+                            "; using the material's factor alone (" + where + ")");
+        } else {
+            const Image& img = it->second;
+            Texture tex;
+            tex.width = img.width;
+            tex.height = img.height;
+            tex.name = m.images[source].uri.empty() ? "image " + std::to_string(source) : m.images[source].uri;
+            tex.texels.resize(size_t(img.width) * img.height);
+            for (int y = 0; y < img.height; ++y)
+                for (int x = 0; x < img.width; ++x) {
+                    vec4 v(0.0f, 0.0f, 0.0f, 1.0f);
+                    const int nc = img.channels;
+                    if (nc == 1 || nc == 2) {
+                        v = vec4(vec3(img.at(x, y, 0)), nc == 2 ? img.at(x, y, 1) : 1.0f);
+                    } else {
+                        for (int c = 0; c < std::min(nc, 4); ++c) v[c] = img.at(x, y, c);
+                    }
+                    if (srgb)
+                        for (int c = 0; c < 3; ++c) v[c] = srgb_to_linear(v[c]);
+                    tex.texels[size_t(y) * img.width + x] = v;
+                }
+            if (gt.sampler >= 0 && size_t(gt.sampler) < m.samplers.size()) {
+                const tinygltf::Sampler& s = m.samplers[gt.sampler];
+                tex.wrap_s = wrap_mode(s.wrapS);
+                tex.wrap_t = wrap_mode(s.wrapT);
+                tex.nearest = s.magFilter == TINYGLTF_TEXTURE_FILTER_NEAREST;
+            }
+            result = int32_t(m_scene.textures.size());
+            m_scene.textures.push_back(std::move(tex));
+        }
+        m_made[key] = result;
+        return result;
+    }
+
+    Context& m_ctx;
+    ImageCache& m_images;
+    Scene& m_scene;
+    std::map<std::pair<int, bool>, int32_t> m_made;
+};
+
+// ---- Meshes -----------------------------------------------------------------------------------
+
+// Per-vertex tangents from UV derivatives (Lengyel's method), accumulated per vertex and
+// Gram-Schmidt orthogonalised; w holds the bitangent handedness as glTF defines it.
+// Close to, but not bit-identical with, MikkTSpace.
+void generate_tangents(Mesh& mesh, const std::vector<vec2>& uv) {
+    std::vector<vec3> tan(mesh.positions.size(), vec3(0.0f)), bit(mesh.positions.size(), vec3(0.0f));
+    for (size_t t = 0; t < mesh.triangle_count(); ++t) {
+        const uint32_t i0 = mesh.indices[3 * t], i1 = mesh.indices[3 * t + 1], i2 = mesh.indices[3 * t + 2];
+        const vec3 e1 = mesh.positions[i1] - mesh.positions[i0], e2 = mesh.positions[i2] - mesh.positions[i0];
+        const vec2 d1 = uv[i1] - uv[i0], d2 = uv[i2] - uv[i0];
+        const float det = d1.x * d2.y - d2.x * d1.y;
+        if (std::abs(det) < 1e-20f) continue;
+        const float r = 1.0f / det;
+        const vec3 sdir = (e1 * d2.y - e2 * d1.y) * r;
+        const vec3 tdir = (e2 * d1.x - e1 * d2.x) * r;
+        for (uint32_t i : {i0, i1, i2}) { tan[i] += sdir; bit[i] += tdir; }
+    }
+    mesh.tangents.resize(mesh.positions.size());
+    for (size_t i = 0; i < mesh.positions.size(); ++i) {
+        const vec3 n = mesh.normals[i];
+        vec3 t = tan[i] - n * glm::dot(n, tan[i]);
+        if (glm::length2(t) < 1e-20f) t = Frame::from_normal(n).t;
+        t = glm::normalize(t);
+        const float w = glm::dot(glm::cross(n, t), bit[i]) < 0.0f ? -1.0f : 1.0f;
+        mesh.tangents[i] = vec4(t, w);
+    }
+}
+
+Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const std::vector<Material>& materials,
+                uint32_t default_material, std::vector<bool>& needs_tangents_by_material) {
+    Mesh mesh;
+    mesh.name = gm.name.empty() ? "mesh " + std::to_string(mesh_index) : gm.name;
+    bool any_uv0 = false, any_uv1 = false, any_tangent = false, need_tangents = false;
+    struct Prim { std::vector<vec3> p, n; std::vector<vec4> t; std::vector<vec2> uv0, uv1; std::vector<uint32_t> idx; uint32_t material; };
+    std::vector<Prim> prims;
+    size_t degenerate = 0;
+    for (size_t pi = 0; pi < gm.primitives.size(); ++pi) {
+        const tinygltf::Primitive& gp = gm.primitives[pi];
+        const std::string where = idx("meshes", mesh_index) + "/primitives/" + std::to_string(pi);
+        if (gp.mode != TINYGLTF_MODE_TRIANGLES && gp.mode != TINYGLTF_MODE_TRIANGLE_STRIP &&
+            gp.mode != TINYGLTF_MODE_TRIANGLE_FAN && gp.mode != -1) {
+            ctx.warn_once("points and lines are not rendered (mode " + std::to_string(gp.mode) + " in " + where + ")");
+            continue;
+        }
+        if (!gp.targets.empty()) ctx.warn_once("morph targets are not supported; the base mesh is rendered");
+        for (const auto& [name, ext] : gp.extensions)
+            ctx.warn_once("primitive extension " + name + " is not supported; ignored");
+        auto pos_it = gp.attributes.find("POSITION");
+        if (pos_it == gp.attributes.end()) {
+            ctx.warn_once("a primitive without POSITION is skipped (" + where + ")");
+            continue;
+        }
+        Prim p;
+        p.p = read_vectors<3>(ctx, pos_it->second, where + "/attributes/POSITION");
+        const size_t nv = p.p.size();
+        auto attr = [&](const char* name) { auto it = gp.attributes.find(name); return it == gp.attributes.end() ? -1 : it->second; };
+        auto check_count = [&](size_t n, const char* name) {
+            if (n != nv) ctx.fail(where + "/attributes/" + name, "attribute count differs from POSITION",
+                                  std::to_string(nv) + " elements", std::to_string(n));
+        };
+        if (int a = attr("NORMAL"); a >= 0) { p.n = read_vectors<3>(ctx, a, where + "/attributes/NORMAL"); check_count(p.n.size(), "NORMAL"); }
+        if (int a = attr("TANGENT"); a >= 0) { p.t = read_vectors<4>(ctx, a, where + "/attributes/TANGENT"); check_count(p.t.size(), "TANGENT"); }
+        if (int a = attr("TEXCOORD_0"); a >= 0) { p.uv0 = read_vectors<2>(ctx, a, where + "/attributes/TEXCOORD_0"); check_count(p.uv0.size(), "TEXCOORD_0"); }
+        if (int a = attr("TEXCOORD_1"); a >= 0) { p.uv1 = read_vectors<2>(ctx, a, where + "/attributes/TEXCOORD_1"); check_count(p.uv1.size(), "TEXCOORD_1"); }
+
+        std::vector<uint32_t> raw;
+        if (gp.indices >= 0) {
+            for (double v : read_accessor(ctx, gp.indices, 1, where + "/indices")) {
+                if (v >= double(nv))
+                    ctx.fail(idx("accessors", gp.indices), "vertex index out of range in " + where,
+                             "< " + std::to_string(nv), std::to_string(uint64_t(v)));
+                raw.push_back(uint32_t(v));
+            }
+        } else {
+            raw.resize(nv);
+            for (size_t i = 0; i < nv; ++i) raw[i] = uint32_t(i);
+        }
+        if (gp.mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
+            for (size_t i = 2; i < raw.size(); ++i) {
+                const bool odd = i % 2;
+                p.idx.insert(p.idx.end(), {raw[i - 2 + odd], raw[i - 1 - odd], raw[i]});
+            }
+        } else if (gp.mode == TINYGLTF_MODE_TRIANGLE_FAN) {
+            for (size_t i = 2; i < raw.size(); ++i) p.idx.insert(p.idx.end(), {raw[0], raw[i - 1], raw[i]});
+        } else {
+            if (raw.size() % 3)
+                ctx.fail(where + (gp.indices >= 0 ? "/indices" : "/attributes/POSITION"),
+                         "triangle list length is not a multiple of 3", "a multiple of 3", std::to_string(raw.size()));
+            p.idx = std::move(raw);
+        }
+        // Degenerate (zero-area) triangles can never be hit and would give NaN normals: drop them.
+        std::vector<uint32_t> kept;
+        kept.reserve(p.idx.size());
+        for (size_t t = 0; t + 2 < p.idx.size(); t += 3) {
+            const vec3 e = glm::cross(p.p[p.idx[t + 1]] - p.p[p.idx[t]], p.p[p.idx[t + 2]] - p.p[p.idx[t]]);
+            if (glm::length2(e) > 0.0f) kept.insert(kept.end(), {p.idx[t], p.idx[t + 1], p.idx[t + 2]});
+            else ++degenerate;
+        }
+        p.idx = std::move(kept);
+        if (gp.material >= 0 && size_t(gp.material) >= materials.size())
+            ctx.fail(where + "/material", "material index out of range",
+                     "0.." + std::to_string(int(materials.size()) - 1), std::to_string(gp.material));
+        p.material = gp.material >= 0 ? uint32_t(gp.material) : default_material;
+        // glTF: without normals, flat shading. Un-index so every triangle gets its face normal.
+        if (p.n.empty()) {
+            Prim flat;
+            flat.material = p.material;
+            for (size_t t = 0; t < p.idx.size(); t += 3) {
+                const vec3 a = p.p[p.idx[t]], b = p.p[p.idx[t + 1]], c = p.p[p.idx[t + 2]];
+                const vec3 n = glm::normalize(glm::cross(b - a, c - a));
+                for (int k = 0; k < 3; ++k) {
+                    const uint32_t v = p.idx[t + k];
+                    flat.idx.push_back(uint32_t(flat.p.size()));
+                    flat.p.push_back(p.p[v]);
+                    flat.n.push_back(n);
+                    if (!p.t.empty()) flat.t.push_back(p.t[v]);
+                    if (!p.uv0.empty()) flat.uv0.push_back(p.uv0[v]);
+                    if (!p.uv1.empty()) flat.uv1.push_back(p.uv1[v]);
+                }
+            }
+            p = std::move(flat);
+        }
+        for (vec3& n : p.n) n = glm::length2(n) > 0.0f ? glm::normalize(n) : vec3(0.0f, 1.0f, 0.0f);
+        any_uv0 |= !p.uv0.empty();
+        any_uv1 |= !p.uv1.empty();
+        any_tangent |= !p.t.empty();
+        need_tangents |= needs_tangents_by_material[p.material] && p.t.empty();
+        prims.push_back(std::move(p));
+    }
+    if (degenerate) ctx.warn_once(std::to_string(degenerate) + " degenerate (zero-area) triangles dropped from " + mesh.name);
+    for (Prim& p : prims) {
+        const uint32_t base = uint32_t(mesh.positions.size());
+        const size_t nv = p.p.size();
+        mesh.positions.insert(mesh.positions.end(), p.p.begin(), p.p.end());
+        mesh.normals.insert(mesh.normals.end(), p.n.begin(), p.n.end());
+        if (any_uv0) { p.uv0.resize(nv, vec2(0.0f)); mesh.uv0.insert(mesh.uv0.end(), p.uv0.begin(), p.uv0.end()); }
+        if (any_uv1) { p.uv1.resize(nv, vec2(0.0f)); mesh.uv1.insert(mesh.uv1.end(), p.uv1.begin(), p.uv1.end()); }
+        if (any_tangent && !need_tangents) { p.t.resize(nv, vec4(1, 0, 0, 1)); mesh.tangents.insert(mesh.tangents.end(), p.t.begin(), p.t.end()); }
+        for (uint32_t i : p.idx) mesh.indices.push_back(base + i);
+        mesh.triangle_material.insert(mesh.triangle_material.end(), p.idx.size() / 3, p.material);
+    }
+    if (need_tangents) {
+        if (mesh.uv0.empty()) ctx.warn_once("a normal map on a mesh without TEXCOORD_0 is ignored (" + mesh.name + ")");
+        else generate_tangents(mesh, mesh.uv0);
+    }
+    return mesh;
+}
+
+void bake_transform(Mesh& mesh, const mat4& m) {
+    const mat3 linear(m);
+    const mat3 nrm = glm::transpose(glm::inverse(linear));
+    for (vec3& p : mesh.positions) p = vec3(m * vec4(p, 1.0f));
+    for (vec3& n : mesh.normals) n = glm::normalize(nrm * n);
+    for (vec4& t : mesh.tangents) t = vec4(glm::normalize(linear * vec3(t)), t.w);
+    // A mirroring transform reverses the winding; swap two corners so front faces stay front.
+    if (glm::determinant(linear) < 0.0f)
+        for (size_t t = 0; t < mesh.indices.size(); t += 3) std::swap(mesh.indices[t + 1], mesh.indices[t + 2]);
+}
+
+// ---- Lights -----------------------------------------------------------------------------------
+
+void add_light(Context& ctx, Scene& scene, const tinygltf::Node& node, const dmat4& world) {
+    auto ext = node.extensions.find("KHR_lights_punctual");
+    if (ext == node.extensions.end() || !ext->second.Has("light")) return;
+    const int li = ext->second.Get("light").GetNumberAsInt();
+    if (li < 0 || size_t(li) >= ctx.model.lights.size())
+        ctx.fail("/nodes/" + node.name + "/extensions/KHR_lights_punctual/light", "light index out of range",
+                 "0.." + std::to_string(int(ctx.model.lights.size()) - 1), std::to_string(li));
+    const tinygltf::Light& gl = ctx.model.lights[li];
+    PunctualLight l;
+    l.name = gl.name;
+    vec3 colour(1.0f);
+    if (gl.color.size() == 3) colour = vec3(float(gl.color[0]), float(gl.color[1]), float(gl.color[2]));
+    l.intensity = colour * float(gl.intensity);
+    l.range = float(gl.range);
+    l.position = vec3(world[3]);
+    l.direction = vec3(glm::normalize(dmat3(world) * dvec3(0.0, 0.0, -1.0)));  // lights point down local -Z
+    if (gl.type == "directional") l.type = PunctualLight::Type::directional;
+    else if (gl.type == "spot") {
+        l.type = PunctualLight::Type::spot;
+        l.cos_inner = std::cos(float(gl.spot.innerConeAngle));
+        l.cos_outer = std::cos(float(gl.spot.outerConeAngle));
+        if (l.cos_inner <= l.cos_outer) l.cos_inner = std::min(1.0f, l.cos_outer + 1e-4f);
+    } else if (gl.type == "point") l.type = PunctualLight::Type::point;
+    else {
+        ctx.warn_once("light type '" + gl.type + "' is not supported; light ignored");
+        return;
+    }
+    if (max_component(l.intensity) > 0.0f) scene.lights.push_back(l);
+}
+
+}  // namespace
+
+Scene load_gltf(const fs::path& file, const LoadOptions& options) {
+    const std::string fname = file.string();
+    std::error_code ec;
+    if (!fs::exists(file, ec)) throw input_error(fname, "scene file not found");
+    if (fs::is_directory(file, ec)) throw input_error(fname, "is a folder", "a .gltf or .glb file");
+
+    tinygltf::Model model;
+    tinygltf::TinyGLTF loader;
+    ImageCache images;
+    loader.SetImageLoader(decode_image, &images);
+    std::string err, warn;
+    std::string ext = file.extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+    bool ok = false;
+    // Sniff the GLB magic rather than trusting the extension alone.
+    char magic[4] = {};
+    if (FILE* f = std::fopen(fname.c_str(), "rb")) {
+        const size_t got = std::fread(magic, 1, 4, f);
+        std::fclose(f);
+        if (got < 4 && ext == ".glb") throw input_error(fname, "truncated GLB file", "a 12-byte header", std::to_string(got) + " bytes");
+    } else {
+        throw input_error(fname, "cannot open scene file", "a readable file", std::strerror(errno));
+    }
+    const bool is_glb = std::memcmp(magic, "glTF", 4) == 0;
+    if (is_glb) ok = loader.LoadBinaryFromFile(&model, &err, &warn, fname);
+    else if (ext == ".glb") throw input_error(fname, "not a GLB file", "the magic 'glTF'", "other bytes");
+    else ok = loader.LoadASCIIFromFile(&model, &err, &warn, fname);
+
+    Context ctx{model, fname, options.warn ? options.warn : [](const std::string& m) {
+        std::fprintf(stderr, "orbitrace: warning: %s\n", m.c_str());
+    }, {}};
+    if (!ok || !err.empty()) {
+        std::string msg = err.empty() ? "cannot parse glTF" : err;
+        while (!msg.empty() && (msg.back() == '\n' || msg.back() == ' ')) msg.pop_back();
+        throw input_error(fname, msg);
+    }
+    // tinygltf reports images it could not find as warnings; they are repeated by our own texture
+    // warnings with context, so only the rest is passed on.
+    size_t start = 0;
+    while (start < warn.size()) {
+        size_t end = warn.find('\n', start);
+        if (end == std::string::npos) end = warn.size();
+        const std::string line = warn.substr(start, end - start);
+        if (!line.empty()) ctx.warn_once(line);
+        start = end + 1;
+    }
+
+    for (const std::string& e : model.extensionsRequired)
+        if (!kSupportedExtensions.count(e))
+            throw input_error(fname + ":/extensionsRequired", "requires extension " + e + ", which orbitrace does not support",
+                              "one of KHR_materials_specular, KHR_materials_emissive_strength, KHR_materials_ior, "
+                              "KHR_texture_transform, KHR_lights_punctual", e);
+    for (const std::string& e : model.extensionsUsed)
+        if (!kSupportedExtensions.count(e)) ctx.warn_once("extension " + e + " is not supported; it is ignored");
+
+    Scene scene;
+    scene.file = file;
+
+    // Materials (plus a default one, glTF's default material, for primitives without).
+    MaterialBuilder mb(ctx, images, scene);
+    for (size_t i = 0; i < model.materials.size(); ++i) scene.materials.push_back(mb.build(model.materials[i], i));
+    const uint32_t default_material = uint32_t(scene.materials.size());
+    Material dflt;
+    dflt.name = "default";
+    scene.materials.push_back(dflt);
+    std::vector<bool> needs_tangents(scene.materials.size());
+    for (size_t i = 0; i < scene.materials.size(); ++i) needs_tangents[i] = scene.materials[i].normal_texture.valid();
+
+    // Nodes of the default scene, depth first, with cycle detection.
+    std::vector<int> roots;
+    if (!model.scenes.empty()) {
+        const int si = model.defaultScene >= 0 ? model.defaultScene : 0;
+        if (size_t(si) >= model.scenes.size())
+            ctx.fail("/scene", "default scene index out of range", "0.." + std::to_string(int(model.scenes.size()) - 1), std::to_string(si));
+        roots = model.scenes[si].nodes;
+    } else {
+        std::vector<bool> is_child(model.nodes.size());
+        for (const auto& n : model.nodes)
+            for (int c : n.children) if (c >= 0 && size_t(c) < is_child.size()) is_child[c] = true;
+        for (size_t i = 0; i < model.nodes.size(); ++i) if (!is_child[i]) roots.push_back(int(i));
+    }
+    struct Placement { int node; int mesh; dmat4 world; };
+    std::vector<Placement> placements;
+    std::vector<int> mesh_uses(model.meshes.size(), 0);
+    std::vector<bool> on_stack(model.nodes.size(), false);
+    std::function<void(int, const dmat4&, const std::string&)> visit = [&](int ni, const dmat4& parent, const std::string& where) {
+        if (ni < 0 || size_t(ni) >= model.nodes.size())
+            ctx.fail(where, "node index out of range", "0.." + std::to_string(int(model.nodes.size()) - 1), std::to_string(ni));
+        if (on_stack[ni]) ctx.fail(idx("nodes", ni), "the node hierarchy has a cycle");
+        on_stack[ni] = true;
+        const tinygltf::Node& node = model.nodes[ni];
+        const dmat4 world = parent * local_matrix(ctx, node, ni);
+        if (node.mesh >= 0) {
+            if (size_t(node.mesh) >= model.meshes.size())
+                ctx.fail(idx("nodes", ni) + "/mesh", "mesh index out of range", "0.." + std::to_string(int(model.meshes.size()) - 1), std::to_string(node.mesh));
+            placements.push_back({ni, node.mesh, world});
+            ++mesh_uses[node.mesh];
+        }
+        if (node.skin >= 0) ctx.warn_once("skins are not supported; meshes are rendered in their bind pose");
+        if (node.camera >= 0) {
+            if (size_t(node.camera) >= model.cameras.size())
+                ctx.fail(idx("nodes", ni) + "/camera", "camera index out of range", "0.." + std::to_string(int(model.cameras.size()) - 1), std::to_string(node.camera));
+            const tinygltf::Camera& gc = model.cameras[node.camera];
+            if (gc.type == "perspective") {
+                SceneCamera cam;
+                cam.name = !gc.name.empty() ? gc.name : !node.name.empty() ? node.name : "camera " + std::to_string(node.camera);
+                cam.pose = pose_from_matrix(world);
+                if (!(gc.perspective.yfov > 0.0 && gc.perspective.yfov < kPiD))
+                    ctx.fail(idx("cameras", node.camera) + "/perspective/yfov", "field of view out of range", "0 < yfov < pi", std::to_string(gc.perspective.yfov));
+                cam.yfov_rad = gc.perspective.yfov;
+                if (gc.perspective.aspectRatio > 0.0) cam.aspect = gc.perspective.aspectRatio;
+                scene.cameras.push_back(cam);
+            } else {
+                ctx.warn_once("camera type '" + gc.type + "' is not supported (only perspective); camera " +
+                              std::to_string(node.camera) + " ignored");
+            }
+        }
+        add_light(ctx, scene, node, world);
+        for (size_t c = 0; c < node.children.size(); ++c)
+            visit(node.children[c], world, idx("nodes", ni) + "/children/" + std::to_string(c));
+        on_stack[ni] = false;
+    };
+    for (size_t r = 0; r < roots.size(); ++r) visit(roots[r], dmat4(1.0), "/scenes/0/nodes/" + std::to_string(r));
+
+    // Meshes: placed once -> baked into world space (a one-level BVH is faster); placed several
+    // times -> stored once and instanced.
+    std::vector<int> shared_mesh_index(model.meshes.size(), -1);
+    for (const Placement& pl : placements) {
+        Instance inst;
+        inst.node_name = model.nodes[pl.node].name;
+        const mat4 world(pl.world);
+        if (mesh_uses[pl.mesh] == 1) {
+            Mesh mesh = build_mesh(ctx, model.meshes[pl.mesh], pl.mesh, scene.materials, default_material, needs_tangents);
+            bake_transform(mesh, world);
+            inst.mesh = uint32_t(scene.meshes.size());
+            scene.meshes.push_back(std::move(mesh));
+        } else {
+            if (shared_mesh_index[pl.mesh] < 0) {
+                shared_mesh_index[pl.mesh] = int(scene.meshes.size());
+                scene.meshes.push_back(build_mesh(ctx, model.meshes[pl.mesh], pl.mesh, scene.materials, default_material, needs_tangents));
+            }
+            inst.mesh = uint32_t(shared_mesh_index[pl.mesh]);
+            inst.world_from_object = world;
+            inst.normal_to_world = glm::transpose(glm::inverse(mat3(world)));
+            inst.identity = false;
+            inst.mirrored = glm::determinant(mat3(world)) < 0.0f;
+        }
+        if (scene.meshes[inst.mesh].triangle_count() == 0) continue;
+        scene.instances.push_back(inst);
+    }
+    for (const Instance& inst : scene.instances)
+        for (const vec3& p : scene.meshes[inst.mesh].positions)
+            scene.bounds.extend(inst.identity ? p : vec3(inst.world_from_object * vec4(p, 1.0f)));
+    for (const auto& a : model.animations)
+        if (!a.channels.empty()) {
+            ctx.warn_once("animations of scene objects are not played (only a camera animation, with --path gltf)");
+            break;
+        }
+    return scene;
+}
+
+}  // namespace orbitrace

@@ -1,0 +1,22 @@
+// glTF 2.0 loading (.gltf with external or data-URI buffers, and .glb) into Scene values.
+// The only place that includes tinygltf.
+#pragma once
+
+#include "scene/scene.h"
+
+#include <filesystem>
+#include <functional>
+#include <string>
+
+namespace orbitrace {
+
+struct LoadOptions {
+    // Called once per distinct warning (unsupported extension, missing texture, ...).
+    // Default: print "orbitrace: warning: <msg>" to stderr.
+    std::function<void(const std::string&)> warn;
+};
+
+// Throws InputError naming the file and the problem for anything malformed.
+Scene load_gltf(const std::filesystem::path& file, const LoadOptions& options = {});
+
+}  // namespace orbitrace

@@ -1,0 +1,137 @@
+// Scene value types: meshes, instances, glTF materials, textures, lights and cameras, linked by
+// uint32_t indices. World space is glTF's (right-handed, +Y up, metres). Colours are linear.
+#pragma once
+
+#include "camera/camera.h"
+#include "core/math.h"
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace orbitrace {
+
+struct Bounds {
+    vec3 lo{std::numeric_limits<float>::max()};
+    vec3 hi{-std::numeric_limits<float>::max()};
+
+    void extend(const vec3& p) { lo = glm::min(lo, p); hi = glm::max(hi, p); }
+    void extend(const Bounds& b) { lo = glm::min(lo, b.lo); hi = glm::max(hi, b.hi); }
+    bool empty() const { return lo.x > hi.x; }
+    vec3 centre() const { return 0.5f * (lo + hi); }
+    float radius() const { return 0.5f * glm::length(hi - lo); }
+};
+
+enum class WrapMode : uint8_t { repeat, clamp_to_edge, mirrored_repeat };
+
+// A decoded texture in linear floats, RGBA. sRGB-encoded images (base colour, emissive) are
+// converted to linear at load; data textures (metallic-roughness, normal) are kept as stored.
+struct Texture {
+    int width = 0;
+    int height = 0;
+    std::vector<vec4> texels;  // row-major, top row first (glTF UV (0,0) is the top-left corner)
+    WrapMode wrap_s = WrapMode::repeat;
+    WrapMode wrap_t = WrapMode::repeat;
+    bool nearest = false;  // magnification filter NEAREST, else bilinear
+    std::string name;      // for messages
+
+    vec4 sample(vec2 uv) const;
+};
+
+// A texture slot of a material: which texture, which UV set, and KHR_texture_transform.
+struct TextureRef {
+    int32_t texture = -1;  // index into Scene::textures, -1 = none
+    uint8_t texcoord = 0;  // TEXCOORD_n
+    mat3 uv_transform{1.0f};  // KHR_texture_transform as a 2D affine matrix (identity if absent)
+
+    bool valid() const { return texture >= 0; }
+    vec2 apply(vec2 uv) const { return vec2(uv_transform * vec3(uv, 1.0f)); }
+};
+
+enum class AlphaMode : uint8_t { opaque, mask, blend };
+
+// glTF 2.0 pbrMetallicRoughness with KHR_materials_specular and KHR_materials_emissive_strength.
+struct Material {
+    std::string name;
+    vec4 base_color{1.0f};           // baseColorFactor (linear RGBA)
+    TextureRef base_color_texture;
+    float metallic = 1.0f;           // metallicFactor (glTF default 1)
+    float roughness = 1.0f;          // perceptual roughness; GGX alpha = roughness^2
+    TextureRef metallic_roughness_texture;  // B = metallic, G = roughness
+    TextureRef normal_texture;
+    float normal_scale = 1.0f;
+    vec3 emissive{0.0f};             // emissiveFactor * emissive_strength, radiance
+    TextureRef emissive_texture;
+    float ior = 1.5f;                // KHR_materials_ior (default 1.5)
+    float specular = 1.0f;           // KHR_materials_specular specularFactor
+    vec3 specular_color{1.0f};       // KHR_materials_specular specularColorFactor
+    TextureRef specular_texture;     // A = specular
+    TextureRef specular_color_texture;
+    AlphaMode alpha_mode = AlphaMode::opaque;
+    float alpha_cutoff = 0.5f;
+    bool double_sided = false;
+
+    bool is_emissive() const { return max_component(emissive) > 0.0f; }
+    bool has_alpha() const { return alpha_mode != AlphaMode::opaque; }
+};
+
+// Triangles of one glTF mesh (all its triangle primitives), in the mesh's object space.
+struct Mesh {
+    std::string name;
+    std::vector<vec3> positions;
+    std::vector<vec3> normals;      // per vertex, unit; generated when the file has none
+    std::vector<vec4> tangents;     // per vertex (xyz, w = bitangent sign); may be empty
+    std::vector<vec2> uv0, uv1;     // may be empty
+    std::vector<uint32_t> indices;  // 3 per triangle
+    std::vector<uint32_t> triangle_material;  // per triangle, index into Scene::materials
+
+    size_t triangle_count() const { return indices.size() / 3; }
+};
+
+// One placement of a mesh. Meshes placed once are baked into world space by the loader (the
+// instance then has an identity transform); meshes placed several times stay instanced.
+struct Instance {
+    uint32_t mesh = 0;
+    mat4 world_from_object{1.0f};
+    mat3 normal_to_world{1.0f};  // inverse transpose of the upper 3x3
+    bool identity = true;
+    bool mirrored = false;  // negative determinant: glTF reverses the front-face winding
+    std::string node_name;
+};
+
+// KHR_lights_punctual, in renderer units: 1 candela = radiant intensity 1, 1 lux = irradiance 1.
+struct PunctualLight {
+    enum class Type : uint8_t { point, spot, directional } type = Type::point;
+    vec3 position{0.0f};
+    vec3 direction{0.0f, 0.0f, -1.0f};  // world direction the light points to (spot, directional)
+    vec3 intensity{1.0f};               // colour * intensity
+    float range = 0.0f;                 // 0 = infinite
+    float cos_inner = 1.0f;
+    float cos_outer = 0.70710678f;
+    std::string name;
+};
+
+struct SceneCamera {
+    std::string name;
+    CameraPose pose;
+    double yfov_rad = radians(40.0);
+    std::optional<double> aspect;
+};
+
+struct Scene {
+    std::filesystem::path file;
+    std::vector<Mesh> meshes;
+    std::vector<Instance> instances;
+    std::vector<Material> materials;
+    std::vector<Texture> textures;
+    std::vector<PunctualLight> lights;
+    std::vector<SceneCamera> cameras;  // in node order of the default scene
+    Bounds bounds;                     // world-space bounds of all instances
+
+    size_t stored_triangle_count() const;
+    size_t rendered_triangle_count() const;
+};
+
+}  // namespace orbitrace

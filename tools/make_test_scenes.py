@@ -1,0 +1,148 @@
+#!/usr/bin/env python3
+"""Writes the small analytic test scenes under scenes/ (standard library only; reruns give
+byte-identical files). Each scene's glTF asset.extras say what an exact render must show.
+
+  scenes/furnace_sphere.gltf           white-furnace sphere: albedo-1 Lambert
+  scenes/test/furnace_ggx_sphere.gltf  the same sphere as a white GGX metal at roughness 1
+  scenes/test/plane_directional.gltf   albedo-0.5 Lambert plane under a directional light, E = 3 lux
+  scenes/test/plane_point.gltf         the same plane under a point light of 10 cd, 1 m above
+"""
+import base64
+import json
+import math
+import os
+import struct
+
+ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scenes")
+
+
+class Builder:
+    def __init__(self):
+        self.buf = bytearray()
+        self.views, self.accessors, self.meshes = [], [], []
+
+    def _add(self, data, target, comp, count, typ, minmax=None):
+        while len(self.buf) % 4:
+            self.buf.append(0)
+        off = len(self.buf)
+        self.buf += data
+        self.views.append({"buffer": 0, "byteOffset": off, "byteLength": len(data), "target": target})
+        acc = {"bufferView": len(self.views) - 1, "componentType": comp, "count": count, "type": typ}
+        if minmax:
+            acc["min"], acc["max"] = minmax
+        self.accessors.append(acc)
+        return len(self.accessors) - 1
+
+    def mesh(self, name, positions, normals, indices, material):
+        flat = [c for p in positions for c in p]
+        lo = [min(p[i] for p in positions) for i in range(3)]
+        hi = [max(p[i] for p in positions) for i in range(3)]
+        pa = self._add(struct.pack("<%df" % len(flat), *flat), 34962, 5126, len(positions), "VEC3", (lo, hi))
+        nflat = [c for n in normals for c in n]
+        na = self._add(struct.pack("<%df" % len(nflat), *nflat), 34962, 5126, len(normals), "VEC3")
+        ia = self._add(struct.pack("<%dI" % len(indices), *indices), 34963, 5125, len(indices), "SCALAR")
+        self.meshes.append({"name": name, "primitives": [
+            {"attributes": {"POSITION": pa, "NORMAL": na}, "indices": ia, "material": material, "mode": 4}]})
+        return len(self.meshes) - 1
+
+    def gltf(self, extras, materials, nodes, scenes, cameras, extensions_used, lights=None):
+        doc = {
+            "asset": {"version": "2.0", "generator": "orbitrace tools/make_test_scenes.py", "extras": extras},
+            "scene": 0, "scenes": scenes, "nodes": nodes, "meshes": self.meshes, "materials": materials,
+            "accessors": self.accessors, "bufferViews": self.views,
+            "buffers": [{"byteLength": len(self.buf),
+                         "uri": "data:application/octet-stream;base64," + base64.b64encode(bytes(self.buf)).decode()}],
+            "cameras": cameras,
+        }
+        if extensions_used:
+            doc["extensionsUsed"] = extensions_used
+        if lights:
+            doc["extensions"] = {"KHR_lights_punctual": {"lights": lights}}
+        return doc
+
+
+def uv_sphere(radius, seg_u=64, seg_v=32):
+    pos, nrm, idx = [], [], []
+    for j in range(seg_v + 1):
+        theta = math.pi * j / seg_v
+        for i in range(seg_u + 1):
+            phi = 2 * math.pi * i / seg_u
+            n = (math.sin(theta) * math.cos(phi), math.cos(theta), -math.sin(theta) * math.sin(phi))
+            nrm.append(n)
+            pos.append(tuple(radius * c for c in n))
+    for j in range(seg_v):
+        for i in range(seg_u):
+            a = j * (seg_u + 1) + i
+            b = a + seg_u + 1
+            if j != 0:
+                idx += [a, b, a + 1]
+            if j != seg_v - 1:
+                idx += [a + 1, b, b + 1]
+    return pos, nrm, idx
+
+
+def lambert(name, rgb):
+    return {"name": name, "pbrMetallicRoughness": {"baseColorFactor": list(rgb) + [1.0], "metallicFactor": 0.0,
+                                                   "roughnessFactor": 1.0},
+            "extensions": {"KHR_materials_specular": {"specularFactor": 0.0}}}
+
+
+def write(path, doc):
+    with open(path, "w") as f:
+        json.dump(doc, f, indent=1, sort_keys=True)
+        f.write("\n")
+
+
+def furnace_sphere(ggx):
+    b = Builder()
+    p, n, i = uv_sphere(1.0)
+    b.mesh("sphere", p, n, i, 0)
+    if ggx:
+        materials = [{"name": "white_ggx_metal_rough1",
+                      "pbrMetallicRoughness": {"baseColorFactor": [1, 1, 1, 1], "metallicFactor": 1.0,
+                                               "roughnessFactor": 1.0}}]
+        extras = {"expect": "in a uniform environment of radiance 1 (--env 1,1,1) the background is 1 and each "
+                            "sphere pixel is the GGX model's directional albedo E(mu_o) <= 1 (no inter-reflection "
+                            "on a convex object)"}
+        path = os.path.join(ROOT, "test", "furnace_ggx_sphere.gltf")
+    else:
+        materials = [lambert("white_lambert", (1, 1, 1))]
+        extras = {"expect": "in a uniform environment of radiance 1 (--env 1,1,1) every pixel is 1.0"}
+        path = os.path.join(ROOT, "furnace_sphere.gltf")
+    nodes = [{"name": "sphere", "mesh": 0}, {"name": "camera", "camera": 0, "translation": [0, 0, 4]}]
+    cams = [{"type": "perspective", "perspective": {"yfov": 0.6, "aspectRatio": 1.0, "znear": 0.01}}]
+    write(path, b.gltf(extras, materials, nodes, [{"nodes": [0, 1]}], cams, ["KHR_materials_specular"]))
+
+
+def plane(kind):
+    b = Builder()
+    s = 5.0
+    b.mesh("plane", [(-s, 0, -s), (-s, 0, s), (s, 0, s), (s, 0, -s)], [(0, 1, 0)] * 4, [0, 1, 2, 0, 2, 3], 0)
+    materials = [lambert("albedo_0.5", (0.5, 0.5, 0.5))]
+    # Camera 2 m above, looking straight down (-Y): rotation of -90 deg about X.
+    c = math.sqrt(0.5)
+    nodes = [{"name": "plane", "mesh": 0},
+             {"name": "camera", "camera": 0, "translation": [0, 2, 0], "rotation": [-c, 0, 0, c]}]
+    if kind == "directional":
+        # Light pointing straight down (its local -Z turned to -Y), E = 3 lux.
+        nodes.append({"name": "sun", "rotation": [-c, 0, 0, c], "extensions": {"KHR_lights_punctual": {"light": 0}}})
+        lights = [{"type": "directional", "intensity": 3.0, "color": [1, 1, 1]}]
+        extras = {"expect": "radiance = albedo * E / pi = 0.5 * 3 / pi = 0.477465 everywhere on the plane"}
+    else:
+        nodes.append({"name": "bulb", "translation": [0, 1, 0], "extensions": {"KHR_lights_punctual": {"light": 0}}})
+        lights = [{"type": "point", "intensity": 10.0, "color": [1, 1, 1]}]
+        extras = {"expect": "radiance at plane point x = albedo/pi * I * cos(theta) / d^2 with d^2 = 1 + |x|^2, "
+                            "cos(theta) = 1/d: 0.5/pi * 10 = 1.591549 below the bulb"}
+    nodes_idx = list(range(len(nodes)))
+    cams = [{"type": "perspective", "perspective": {"yfov": 0.5, "aspectRatio": 1.0, "znear": 0.01}}]
+    write(os.path.join(ROOT, "test", "plane_%s.gltf" % kind),
+          b.gltf(extras, materials, nodes, [{"nodes": nodes_idx}], cams,
+                 ["KHR_materials_specular", "KHR_lights_punctual"], lights))
+
+
+if __name__ == "__main__":
+    os.makedirs(os.path.join(ROOT, "test"), exist_ok=True)
+    furnace_sphere(False)
+    furnace_sphere(True)
+    plane("directional")
+    plane("point")
