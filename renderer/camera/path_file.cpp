@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <initializer_list>
@@ -297,8 +298,10 @@ CameraPath parse_camera_path(const std::string& json_text, const std::string& fi
     const Node frames_node = required(root, "frames", "a positive integer");
     if (!frames_node.value.is_number_integer())
         throw frames_node.error("wrong type", "a positive integer");
-    if (frames_node.value.get<std::int64_t>() <= 0 || frames_node.value.get<std::int64_t>() > (1 << 30))
-        throw frames_node.error("frame count must be positive", "an integer in [1, 2^30]");
+    const std::int64_t frame_count = frames_node.value.get<std::int64_t>();
+    if (frame_count <= 0) throw frames_node.error("frame count must be positive", "an integer >= 1");
+    // Frame numbers are ints everywhere downstream (CLI ranges, output names).
+    if (frame_count > (1 << 30)) throw frames_node.error("frame count too large", "at most 2^30");
     const int frames = frames_node.value.get<int>();
     const Node fps_node = required(root, "fps", "a positive number");
     const double fps = read_number(fps_node, "a positive number");

@@ -126,11 +126,13 @@ TEST(PathFile, Quaternions) {
 
 TEST(PathFile, FrameCountsAndRates) {
     EXPECT_EQ(error_of(R"({"frames": 0, "fps": 24, )" + kCamera + "}"),
-              "blog.json:/frames: frame count must be positive; expected an integer in [1, 2^30], found 0");
+              "blog.json:/frames: frame count must be positive; expected an integer >= 1, found 0");
     EXPECT_EQ(error_of(R"({"frames": -3, "fps": 24, )" + kCamera + "}"),
-              "blog.json:/frames: frame count must be positive; expected an integer in [1, 2^30], found -3");
+              "blog.json:/frames: frame count must be positive; expected an integer >= 1, found -3");
     EXPECT_EQ(error_of(R"({"frames": 2.5, "fps": 24, )" + kCamera + "}"),
               "blog.json:/frames: wrong type; expected a positive integer, found 2.5");
+    EXPECT_EQ(error_of(R"({"frames": 4000000000, "fps": 24, )" + kCamera + "}"),
+              "blog.json:/frames: frame count too large; expected at most 2^30, found 4000000000");
     EXPECT_EQ(error_of(R"({"frames": 10, "fps": 0, )" + kCamera + "}"),
               "blog.json:/fps: fps must be positive; expected a positive number, found 0");
     EXPECT_EQ(error_of(R"({"fps": 24, )" + kCamera + "}"),
