@@ -375,10 +375,14 @@ private:
             if (ext.Has("scale")) scale = vec2(value_vec(ext.Get("scale"), 2, ewhere + "/scale"));
             const float rotation = number(ext, "rotation", 0.0, ewhere);
             if (ext.Has("texCoord")) ref.texcoord = uint8_t(std::clamp(ext.Get("texCoord").GetNumberAsInt(), 0, 1));
-            // The extension's matrix: translation * rotation * scale, column-major as in its GLSL.
+            // translation * rotation * scale. The rotation turns UVs so that the texture turns
+            // counter-clockwise on screen: glTF's V axis points down, so in (u, v) this is
+            // [[c, s], [-s, c]] (columns (c, -s), (s, c)), the sign that Khronos's
+            // TextureTransformTest marks correct (the GLSL printed in the extension's README
+            // has the opposite sign and points that test's arrow at its red marker).
             const mat3 t(1, 0, 0, 0, 1, 0, offset.x, offset.y, 1);
             const float c = std::cos(rotation), s = std::sin(rotation);
-            const mat3 r(c, s, 0, -s, c, 0, 0, 0, 1);
+            const mat3 r(c, -s, 0, s, c, 0, 0, 0, 1);
             const mat3 sc(scale.x, 0, 0, 0, scale.y, 0, 0, 0, 1);
             ref.uv_transform = t * r * sc;
         }
