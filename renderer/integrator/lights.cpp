@@ -125,7 +125,7 @@ LightSampler::LightSampler(const Scene& scene, const Environment* environment)
         const Instance& inst = scene.instances[i];
         const Mesh& mesh = scene.meshes[inst.mesh];
         for (uint32_t t = 0; t < mesh.triangle_count(); ++t) {
-            const Material& m = scene.materials[mesh.triangle_material[t]];
+            const Material& m = scene.materials[scene.material_of(i, t)];
             if (!m.is_emissive()) continue;
             const float scale = m.emissive_texture.valid() ? mean_of(m.emissive_texture.texture) : 1.0f;
             auto world = [&](uint32_t k) {

@@ -34,7 +34,7 @@ SurfaceHit make_surface_point(const Scene& scene, uint32_t instance, uint32_t pr
     if (glm::dot(s.ns, s.ng) < 0.0f) s.ns = -s.ns;  // keep vertex normals on the winding's side
     if (!mesh.uv0.empty()) s.uv[0] = b0 * mesh.uv0[i0] + b1 * mesh.uv0[i1] + b2 * mesh.uv0[i2];
     if (!mesh.uv1.empty()) s.uv[1] = b0 * mesh.uv1[i0] + b1 * mesh.uv1[i1] + b2 * mesh.uv1[i2];
-    s.material = mesh.triangle_material[prim];
+    s.material = scene.material_of(instance, prim);
     return s;
 }
 

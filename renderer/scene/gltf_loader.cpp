@@ -484,7 +484,7 @@ Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const
     Mesh mesh;
     mesh.name = gm.name.empty() ? "mesh " + std::to_string(mesh_index) : gm.name;
     bool any_uv0 = false, any_uv1 = false, any_tangent = false, need_tangents = false;
-    struct Prim { std::vector<vec3> p, n; std::vector<vec4> t; std::vector<vec2> uv0, uv1; std::vector<uint32_t> idx; uint32_t material; };
+    struct Prim { std::vector<vec3> p, n; std::vector<vec4> t; std::vector<vec2> uv0, uv1; std::vector<uint32_t> idx; uint32_t material; uint16_t primitive = 0; };
     std::vector<Prim> prims;
     size_t degenerate = 0;
     for (size_t pi = 0; pi < gm.primitives.size(); ++pi) {
@@ -504,6 +504,7 @@ Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const
             continue;
         }
         Prim p;
+        p.primitive = uint16_t(pi);
         p.p = read_vectors<3>(ctx, pos_it->second, where + "/attributes/POSITION");
         const size_t nv = p.p.size();
         auto attr = [&](const char* name) { auto it = gp.attributes.find(name); return it == gp.attributes.end() ? -1 : it->second; };
@@ -558,6 +559,7 @@ Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const
         if (p.n.empty()) {
             Prim flat;
             flat.material = p.material;
+            flat.primitive = p.primitive;
             for (size_t t = 0; t < p.idx.size(); t += 3) {
                 const vec3 a = p.p[p.idx[t]], b = p.p[p.idx[t + 1]], c = p.p[p.idx[t + 2]];
                 const vec3 n = glm::normalize(glm::cross(b - a, c - a));
@@ -591,6 +593,7 @@ Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const
         if (any_tangent && !need_tangents) { p.t.resize(nv, vec4(1, 0, 0, 1)); mesh.tangents.insert(mesh.tangents.end(), p.t.begin(), p.t.end()); }
         for (uint32_t i : p.idx) mesh.indices.push_back(base + i);
         mesh.triangle_material.insert(mesh.triangle_material.end(), p.idx.size() / 3, p.material);
+        mesh.triangle_primitive.insert(mesh.triangle_primitive.end(), p.idx.size() / 3, p.primitive);
     }
     if (need_tangents) {
         if (mesh.uv0.empty()) ctx.warn_once("a normal map on a mesh without TEXCOORD_0 is ignored (" + mesh.name + ")");
@@ -768,28 +771,57 @@ Scene load_gltf(const fs::path& file, const LoadOptions& options) {
     };
     for (size_t r = 0; r < roots.size(); ++r) visit(roots[r], dmat4(1.0), "/scenes/0/nodes/" + std::to_string(r));
 
-    // Meshes: placed once -> baked into world space (a one-level BVH is faster); placed several
-    // times -> stored once and instanced.
-    std::vector<int> shared_mesh_index(model.meshes.size(), -1);
+    // Geometry is identified by its accessors, not its mesh index: files such as
+    // MetalRoughSpheresNoTextures give every node its own mesh (for its own material) over the
+    // same accessors. Geometry placed once is baked into world space (a one-level BVH is
+    // faster); geometry placed several times is stored once and instanced, with a per-placement
+    // material table when the materials differ.
+    auto geometry_key = [&](int mesh_index) {
+        std::vector<int> key;
+        for (const tinygltf::Primitive& p : model.meshes[mesh_index].primitives) {
+            key.push_back(p.mode);
+            key.push_back(p.indices);
+            for (const auto& [name, acc] : p.attributes) {
+                key.push_back(int(std::hash<std::string>{}(name) & 0x7fffffff));
+                key.push_back(acc);
+            }
+            key.push_back(-1);
+        }
+        return key;
+    };
+    std::map<std::vector<int>, int> geometry_uses;
+    std::vector<std::vector<int>> keys(model.meshes.size());
+    for (size_t i = 0; i < model.meshes.size(); ++i) keys[i] = geometry_key(int(i));
+    for (const Placement& pl : placements) ++geometry_uses[keys[pl.mesh]];
+    std::map<std::vector<int>, int> shared_mesh_index;
+    auto primitive_materials = [&](int mesh_index) {
+        std::vector<uint32_t> out;
+        for (const tinygltf::Primitive& p : model.meshes[mesh_index].primitives)
+            out.push_back(p.material >= 0 && size_t(p.material) < scene.materials.size() - 1 ? uint32_t(p.material) : default_material);
+        return out;
+    };
     for (const Placement& pl : placements) {
         Instance inst;
         inst.node_name = model.nodes[pl.node].name;
         const mat4 world(pl.world);
-        if (mesh_uses[pl.mesh] == 1) {
+        const std::vector<int>& key = keys[pl.mesh];
+        if (geometry_uses[key] == 1) {
             Mesh mesh = build_mesh(ctx, model.meshes[pl.mesh], pl.mesh, scene.materials, default_material, needs_tangents);
             bake_transform(mesh, world);
             inst.mesh = uint32_t(scene.meshes.size());
             scene.meshes.push_back(std::move(mesh));
         } else {
-            if (shared_mesh_index[pl.mesh] < 0) {
-                shared_mesh_index[pl.mesh] = int(scene.meshes.size());
+            auto it = shared_mesh_index.find(key);
+            if (it == shared_mesh_index.end()) {
+                it = shared_mesh_index.emplace(key, int(scene.meshes.size())).first;
                 scene.meshes.push_back(build_mesh(ctx, model.meshes[pl.mesh], pl.mesh, scene.materials, default_material, needs_tangents));
             }
-            inst.mesh = uint32_t(shared_mesh_index[pl.mesh]);
+            inst.mesh = uint32_t(it->second);
             inst.world_from_object = world;
             inst.normal_to_world = glm::transpose(glm::inverse(mat3(world)));
             inst.identity = false;
             inst.mirrored = glm::determinant(mat3(world)) < 0.0f;
+            inst.primitive_material = primitive_materials(pl.mesh);
         }
         if (scene.meshes[inst.mesh].triangle_count() == 0) continue;
         scene.instances.push_back(inst);

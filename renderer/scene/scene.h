@@ -86,6 +86,7 @@ struct Mesh {
     std::vector<vec2> uv0, uv1;     // may be empty
     std::vector<uint32_t> indices;  // 3 per triangle
     std::vector<uint32_t> triangle_material;  // per triangle, index into Scene::materials
+    std::vector<uint16_t> triangle_primitive;  // per triangle, the glTF primitive it came from
 
     size_t triangle_count() const { return indices.size() / 3; }
 };
@@ -98,6 +99,9 @@ struct Instance {
     mat3 normal_to_world{1.0f};  // inverse transpose of the upper 3x3
     bool identity = true;
     bool mirrored = false;  // negative determinant: glTF reverses the front-face winding
+    // glTF meshes that share all their accessors share one Mesh; when their materials differ,
+    // this maps the primitive index to this placement's material (empty = the Mesh's own).
+    std::vector<uint32_t> primitive_material;
     std::string node_name;
 };
 
@@ -129,6 +133,13 @@ struct Scene {
     std::vector<PunctualLight> lights;
     std::vector<SceneCamera> cameras;  // in node order of the default scene
     Bounds bounds;                     // world-space bounds of all instances
+
+    uint32_t material_of(uint32_t instance, uint32_t prim) const {
+        const Instance& inst = instances[instance];
+        const Mesh& mesh = meshes[inst.mesh];
+        return inst.primitive_material.empty() ? mesh.triangle_material[prim]
+                                               : inst.primitive_material[mesh.triangle_primitive[prim]];
+    }
 
     size_t stored_triangle_count() const;
     size_t rendered_triangle_count() const;

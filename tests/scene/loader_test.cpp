@@ -1,0 +1,181 @@
+// glTF loading: instancing, generated normals and tangents, GLB, lights, and malformed files.
+#include "core/error.h"
+#include "scene/gltf_loader.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <tiny_gltf.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include <unistd.h>
+
+namespace orbitrace {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string shared(const std::string& rel) { return std::string(ORBITRACE_SHARED_DIR) + "/" + rel; }
+std::string source(const std::string& rel) { return std::string(ORBITRACE_SOURCE_DIR) + "/" + rel; }
+
+Scene load_collecting(const std::string& file, std::vector<std::string>* warnings) {
+    LoadOptions opt;
+    opt.warn = [warnings](const std::string& w) { warnings->push_back(w); };
+    return load_gltf(file, opt);
+}
+
+fs::path temp_dir() {
+    const fs::path d = fs::temp_directory_path() / ("orbitrace_loader_test_" + std::to_string(::getpid()));
+    fs::create_directories(d);
+    return d;
+}
+
+// A one-triangle glTF with the buffer as a data URI; `patch` edits the JSON text.
+std::string write_triangle_gltf(const std::string& name, const std::string& extra_top = "",
+                                const std::string& node = R"({"mesh": 0})", const std::string& indices_count = "3") {
+    // 3 float3 positions (36 bytes) + 3 uint16 indices (6 bytes, padded to 8).
+    const std::string b64 =  // positions (0,0,0) (1,0,0) (0,1,0); indices 0 1 2
+        "AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAAAAABAAIAAAA=";
+    std::string json = R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
+      "nodes": [)" + node + R"(],
+      "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+      "buffers": [{"byteLength": 44, "uri": "data:application/octet-stream;base64,)" + b64 + R"("}],
+      "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 36}, {"buffer": 0, "byteOffset": 36, "byteLength": 6}],
+      "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]},
+                    {"bufferView": 1, "componentType": 5123, "count": )" + indices_count + R"(, "type": "SCALAR"}])" +
+                       extra_top + "}";
+    const fs::path p = temp_dir() / name;
+    std::ofstream(p) << json;
+    return p.string();
+}
+
+TEST(Loader, SharedMeshesBecomeInstancesNotCopies) {
+    std::vector<std::string> w;
+    const Scene s = load_collecting(shared("gltf-samples/MetalRoughSpheresNoTextures/glTF/MetalRoughSpheresNoTextures.gltf"), &w);
+    EXPECT_GT(s.rendered_triangle_count(), 1'000'000u);
+    EXPECT_LT(s.stored_triangle_count(), 20'000u);
+    int instanced = 0;
+    for (const Instance& i : s.instances) instanced += !i.identity;
+    EXPECT_GT(instanced, 90);
+}
+
+TEST(Loader, CornellBoxMaterialsAndCamera) {
+    std::vector<std::string> w;
+    const Scene s = load_collecting(source("scenes/cornell_box.gltf"), &w);
+    EXPECT_TRUE(w.empty()) << w.front();
+    EXPECT_EQ(s.stored_triangle_count(), 38u);
+    ASSERT_EQ(s.cameras.size(), 1u);
+    EXPECT_NEAR(s.cameras[0].yfov_rad, 0.686048, 1e-6);
+    EXPECT_NEAR(glm::distance(s.cameras[0].pose.position, dvec3(0.278, 0.273, -0.8)), 0.0, 1e-9);
+    EXPECT_NEAR(glm::dot(s.cameras[0].pose.forward(), dvec3(0, 0, 1)), 1.0, 1e-9);  // rotation [0,1,0,0] looks to +Z
+    const Material* light = nullptr;
+    for (const Material& m : s.materials)
+        if (m.name == "light") light = &m;
+    ASSERT_NE(light, nullptr);
+    EXPECT_NEAR(light->emissive.x, 17.0f, 1e-4f);
+    EXPECT_NEAR(light->emissive.y, 12.0f, 1e-4f);
+    EXPECT_NEAR(light->emissive.z, 4.0f, 1e-4f);
+    EXPECT_EQ(s.materials[0].specular, 0.0f);  // KHR_materials_specular: pure Lambert walls
+}
+
+TEST(Loader, GlbLoadsLikeTheSameSceneAsGltf) {
+    tinygltf::Model model;
+    tinygltf::TinyGLTF io;
+    std::string err, warn;
+    ASSERT_TRUE(io.LoadASCIIFromFile(&model, &err, &warn, source("scenes/cornell_box.gltf"))) << err;
+    const fs::path glb = temp_dir() / "cornell.glb";
+    ASSERT_TRUE(io.WriteGltfSceneToFile(&model, glb.string(), true, true, false, true));
+    std::vector<std::string> w;
+    const Scene a = load_collecting(source("scenes/cornell_box.gltf"), &w);
+    const Scene b = load_collecting(glb.string(), &w);
+    EXPECT_EQ(a.stored_triangle_count(), b.stored_triangle_count());
+    EXPECT_EQ(a.materials.size(), b.materials.size());
+    ASSERT_EQ(a.meshes.size(), b.meshes.size());
+    EXPECT_EQ(a.meshes[0].positions, b.meshes[0].positions);
+}
+
+TEST(Loader, MissingNormalsAreGeneratedFlat) {
+    std::vector<std::string> w;
+    const Scene s = load_collecting(write_triangle_gltf("flat.gltf"), &w);
+    ASSERT_EQ(s.meshes.size(), 1u);
+    for (const vec3& n : s.meshes[0].normals) EXPECT_EQ(n, vec3(0, 0, 1));
+}
+
+TEST(Loader, NormalMapWithoutTangentsGetsTangents) {
+    std::vector<std::string> w;
+    const Scene s = load_collecting(shared("gltf-samples/NormalTangentTest/glTF/NormalTangentTest.gltf"), &w);
+    bool any = false;
+    for (const Mesh& m : s.meshes) {
+        if (m.tangents.empty()) continue;
+        any = true;
+        for (size_t i = 0; i < m.tangents.size(); ++i) {
+            EXPECT_NEAR(glm::length(vec3(m.tangents[i])), 1.0f, 1e-4f);
+            EXPECT_NEAR(glm::dot(vec3(m.tangents[i]), m.normals[i]), 0.0f, 1e-4f);
+        }
+    }
+    EXPECT_TRUE(any);
+}
+
+TEST(Loader, PunctualLightsAreRead) {
+    std::vector<std::string> w;
+    const Scene s = load_collecting(shared("gltf-samples/DracoSphereLights/glTF/sphere_lights.gltf"), &w);
+    int point = 0, spot = 0, directional = 0;
+    for (const PunctualLight& l : s.lights) {
+        point += l.type == PunctualLight::Type::point;
+        spot += l.type == PunctualLight::Type::spot;
+        directional += l.type == PunctualLight::Type::directional;
+    }
+    EXPECT_GT(point + spot + directional, 0);
+}
+
+TEST(LoaderErrors, MissingFileNamesIt) {
+    try {
+        load_gltf("/nonexistent/scene.gltf");
+        FAIL();
+    } catch (const InputError& e) {
+        EXPECT_STREQ(e.what(), "/nonexistent/scene.gltf: scene file not found");
+    }
+}
+
+TEST(LoaderErrors, TruncatedGlb) {
+    const fs::path p = temp_dir() / "truncated.glb";
+    std::ofstream(p, std::ios::binary) << "glTF\x02";
+    EXPECT_THROW(load_gltf(p), InputError);
+}
+
+TEST(LoaderErrors, IndexOutOfRangeIsNamed) {
+    // Index buffer says 3 indices, but the accessor is then asked for 4: past its bufferView.
+    const std::string f = write_triangle_gltf("past.gltf", "", R"({"mesh": 0})", "4");
+    try {
+        load_gltf(f);
+        FAIL();
+    } catch (const InputError& e) {
+        EXPECT_THAT(e.what(), ::testing::HasSubstr("/accessors/1: accessor reads past the end of its bufferView"));
+    }
+}
+
+TEST(LoaderErrors, NanInANodeTransform) {
+    const std::string f = write_triangle_gltf("nan.gltf", "", R"({"mesh": 0, "translation": [0, 1e999, 0]})");
+    EXPECT_THROW(load_gltf(f), InputError);
+}
+
+TEST(LoaderErrors, UnknownRequiredExtension) {
+    const std::string f = write_triangle_gltf("ext.gltf", R"(, "extensionsUsed": ["KHR_draco_mesh_compression"], "extensionsRequired": ["KHR_draco_mesh_compression"])");
+    try {
+        load_gltf(f);
+        FAIL();
+    } catch (const InputError& e) {
+        EXPECT_THAT(e.what(), ::testing::HasSubstr("/extensionsRequired: requires extension KHR_draco_mesh_compression, which orbitrace does not support"));
+    }
+}
+
+TEST(LoaderErrors, UnsupportedUsedExtensionWarnsOnce) {
+    std::vector<std::string> w;
+    load_collecting(write_triangle_gltf("used.gltf", R"(, "extensionsUsed": ["EXT_fancy"])"), &w);
+    ASSERT_EQ(w.size(), 1u);
+    EXPECT_THAT(w[0], ::testing::HasSubstr("extension EXT_fancy is not supported; it is ignored"));
+}
+
+}  // namespace
+}  // namespace orbitrace
