@@ -37,8 +37,8 @@ CameraPose rotate_on_self(const CameraPose& pose, const dvec3& axis, double angl
     // The blog only left-multiplies, i.e. its rotate_on_self is a world spin.
     const dquat r = axis_angle(axis, angle_rad);
     CameraPose out = pose;
-    out.orientation = glm::normalize(frame == SpinFrame::local ? pose.orientation * r
-                                                               : r * pose.orientation);
+    out.orientation =
+        glm::normalize(frame == SpinFrame::local ? pose.orientation * r : r * pose.orientation);
     return out;
 }
 
@@ -87,8 +87,8 @@ CameraPose pose_from_matrix(const dmat4& world_from_camera_m) {
     const dvec3 up_raw = c1 - glm::dot(c1, back) * back;
     const double len1 = glm::length(up_raw);
     // Relative threshold: a tiny but uniform scale is fine, collinear Y and Z are not.
-    if (!all_finite(c0) || !all_finite(c1) || !all_finite(c2) || !all_finite(t) ||
-        !(len2 > 0.0) || !(len1 > 1e-9 * glm::length(c1)))
+    if (!all_finite(c0) || !all_finite(c1) || !all_finite(c2) || !all_finite(t) || !(len2 > 0.0) ||
+        !(len1 > 1e-9 * glm::length(c1)))
         throw input_error("", "camera matrix has no orientation",
                           "finite, non-zero scale and non-collinear Y and Z axes");
     const dvec3 up = up_raw / len1;

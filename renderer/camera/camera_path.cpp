@@ -61,7 +61,8 @@ dvec3 screw_translation(const dquat& q, const dvec3& d, double t) {
     const dvec3 d_par = glm::dot(d, u) * u;
     const dvec3 d_perp = d - d_par;
     const double scale = std::sin(t * half) / s;
-    const double turn = (t - 1.0) * half;  // rotation angle (t-1)θ/2, so its half angle is half that
+    const double turn =
+        (t - 1.0) * half;  // rotation angle (t-1)θ/2, so its half angle is half that
     const dquat r(std::cos(0.5 * turn), std::sin(0.5 * turn) * u.x, std::sin(0.5 * turn) * u.y,
                   std::sin(0.5 * turn) * u.z);
     return t * d_par + scale * (r * d_perp);
@@ -92,6 +93,21 @@ CameraPath CameraPath::from_moves(int frame_count, double fps, const CameraPose&
     // interleave, one frame is o -> W o L with W = w_k ... w_1 (later moves on the left) and
     // L = l_1 ... l_m (earlier moves on the left). Then n frames give W^n o L^n, and the
     // position p_n = A^n p_0 + sum_{k<n} A^k d, both evaluated in closed form in pose_at.
+    if (!all_finite(initial.position) || !(glm::length(initial.orientation) > 0.0))
+        throw input_error("camera path", "bad initial pose",
+                          "a finite position and a non-zero quaternion");
+    for (size_t i = 0; i < moves.size(); ++i) {
+        const bool ok = std::visit(
+            [](const auto& m) {
+                return all_finite(m.axis) && glm::length(m.axis) > 0.0 &&
+                       std::isfinite(m.rad_per_frame);
+            },
+            moves[i]);
+        const auto* orbit = std::get_if<OrbitMove>(&moves[i]);
+        if (!ok || (orbit && !all_finite(orbit->pivot)))
+            throw input_error("camera path: move " + std::to_string(i), "bad move",
+                              "a finite pivot and angle and a non-zero axis");
+    }
     MoveData data;
     data.initial = initial;
     data.initial.orientation = glm::normalize(initial.orientation);
@@ -153,8 +169,8 @@ CameraPath CameraPath::from_keyframes(int frame_count, double fps, std::vector<P
         // Catmull-Rom), one-sided at the ends.
         const size_t lo = i == 0 ? 0 : i - 1;
         const size_t hi = i + 1 == n ? i : i + 1;
-        data.tangent[i] = (keys[hi].pose.position - keys[lo].pose.position) /
-                          (keys[hi].frame - keys[lo].frame);
+        data.tangent[i] =
+            (keys[hi].pose.position - keys[lo].pose.position) / (keys[hi].frame - keys[lo].frame);
         if (i == 0 || i + 1 == n) continue;
         // Squad control points. In the tangent space at q_i (q = q_i exp(a)), the squad segment
         // leaving q_i has derivative A+ + 2 B_out per unit segment parameter, with
@@ -223,10 +239,9 @@ CameraPose CameraPath::key_pose_at(const KeyData& data, double frame) const {
     case PositionInterpolation::catmull_rom: {
         // Cubic Hermite basis with per-frame tangents scaled to the segment's length.
         const double h2 = h * h, h3 = h2 * h;
-        pose.position = (2 * h3 - 3 * h2 + 1) * a.pose.position +
-                        (h3 - 2 * h2 + h) * span * data.tangent[i] +
-                        (-2 * h3 + 3 * h2) * b.pose.position +
-                        (h3 - h2) * span * data.tangent[i + 1];
+        pose.position =
+            (2 * h3 - 3 * h2 + 1) * a.pose.position + (h3 - 2 * h2 + h) * span * data.tangent[i] +
+            (-2 * h3 + 3 * h2) * b.pose.position + (h3 - h2) * span * data.tangent[i + 1];
         break;
     }
     }

@@ -38,8 +38,8 @@ namespace detail {
 // camera_path.cpp): position p -> position_rotation p + translation, orientation
 // o -> world * o * local.
 struct MovePathData {
-    CameraPose initial;
-    std::vector<Move> moves;
+    CameraPose initial;        // frame 0
+    std::vector<Move> moves;   // as given, for inspection
     dquat position_rotation{1.0, 0.0, 0.0, 0.0};  // orbits only, later moves on the left
     dvec3 translation{0.0};                       // from the orbit pivots
     dquat world{1.0, 0.0, 0.0, 0.0};              // orbits and world spins

@@ -29,8 +29,9 @@ FrameRange make_range(int first, int last, int step) {
 FrameRange all_frames(int frame_count) { return make_range(0, frame_count - 1, 1); }
 
 FrameRange parse_frame_range(const std::string& text, int frame_count) {
-    const std::string syntax = "A-B, A-B:STEP or K with 0 <= A <= B <= " +
-                               std::to_string(frame_count - 1) + " and STEP >= 1";
+    const std::string syntax =
+        "A-B, A-B:STEP or K with 0 <= A <= B <= " + std::to_string(frame_count - 1) +
+        " and STEP >= 1";
     const std::string found = "\"" + text + "\"";
     const size_t dash = text.find('-');
     const size_t colon = text.find(':');
@@ -43,15 +44,12 @@ FrameRange parse_frame_range(const std::string& text, int frame_count) {
         const size_t last_end = colon == std::string::npos ? text.size() : colon;
         ok = colon == std::string::npos || colon > dash;
         ok = ok && parse_index(text, 0, dash, first) && parse_index(text, dash + 1, last_end, last);
-        if (ok && colon != std::string::npos)
-            ok = parse_index(text, colon + 1, text.size(), step);
+        if (ok && colon != std::string::npos) ok = parse_index(text, colon + 1, text.size(), step);
     }
     if (!ok) throw input_error("--frames", "malformed frame range", syntax, found);
     if (step < 1) throw input_error("--frames", "step must be at least 1", syntax, found);
-    if (first > last)
-        throw input_error("--frames", "range runs backwards", syntax, found);
-    if (last >= frame_count)
-        throw input_error("--frames", "frame out of range", syntax, found);
+    if (first > last) throw input_error("--frames", "range runs backwards", syntax, found);
+    if (last >= frame_count) throw input_error("--frames", "frame out of range", syntax, found);
     return make_range(first, last, step);
 }
 

@@ -24,9 +24,12 @@ std::string pointer_token(const std::string& key) {
     // RFC 6901 escaping, so a key containing '/' cannot fake a deeper location.
     std::string out;
     for (char c : key) {
-        if (c == '~') out += "~0";
-        else if (c == '/') out += "~1";
-        else out += c;
+        if (c == '~')
+            out += "~0";
+        else if (c == '/')
+            out += "~1";
+        else
+            out += c;
     }
     return out;
 }
@@ -79,8 +82,8 @@ void check_keys(const Node& n, std::initializer_list<const char*> allowed) {
         bool known = false;
         for (const char* a : allowed) known = known || key == a;
         if (!known)
-            throw input_error(n.where(key), "unknown key",
-                              "one of " + join(allowed), json(key).dump());
+            throw input_error(n.where(key), "unknown key", "one of " + join(allowed),
+                              json(key).dump());
     }
 }
 
@@ -122,8 +125,8 @@ dquat read_quat_xyzw(const Node& n) {
     // 1e-3 accepts quaternions printed with ~4 digits, and catches [x, y, z, w] typed as
     // degrees or Euler angles, which are nowhere near unit length.
     if (std::abs(norm - 1.0) > 1e-3)
-        throw input_error(n.where(), "quaternion is not unit length",
-                          "a norm within 1e-3 of 1", "norm " + format_number(norm));
+        throw input_error(n.where(), "quaternion is not unit length", "a norm within 1e-3 of 1",
+                          "norm " + format_number(norm));
     return glm::normalize(q);
 }
 
@@ -174,8 +177,8 @@ CameraPose read_pose(const Node& n, std::initializer_list<const char*> allowed) 
 
 Move read_move(const Node& n) {
     require_object(n, "an object with \"type\": \"orbit\" or \"spin\"");
-    const std::string type = read_string(required(n, "type", "\"orbit\" or \"spin\""),
-                                         {"orbit", "spin"});
+    const std::string type =
+        read_string(required(n, "type", "\"orbit\" or \"spin\""), {"orbit", "spin"});
     if (type == "orbit") {
         check_keys(n, {"type", "pivot", "axis", "deg_per_frame"});
         OrbitMove m;
@@ -188,10 +191,10 @@ Move read_move(const Node& n) {
     SpinMove m;
     m.axis = read_direction(required(n, "axis", "an array of 3 numbers"));
     m.rad_per_frame = radians(read_number(required(n, "deg_per_frame", "a number")));
-    m.frame = read_string(required(n, "frame", "\"local\" or \"world\""), {"local", "world"}) ==
-                      "local"
-                  ? SpinFrame::local
-                  : SpinFrame::world;
+    m.frame =
+        read_string(required(n, "frame", "\"local\" or \"world\""), {"local", "world"}) == "local"
+            ? SpinFrame::local
+            : SpinFrame::world;
     return m;
 }
 
@@ -249,7 +252,8 @@ json parse_json(const std::string& text, const std::string& file) {
         const std::string msg = e.what();
         int line = 0, column = 0;
         const size_t at = msg.find("at line ");
-        if (at != std::string::npos) std::sscanf(msg.c_str() + at, "at line %d, column %d", &line, &column);
+        if (at != std::string::npos)
+            std::sscanf(msg.c_str() + at, "at line %d, column %d", &line, &column);
         const size_t colon = msg.find(": ", at == std::string::npos ? 0 : at);
         const std::string detail = colon == std::string::npos ? msg : msg.substr(colon + 2);
         throw input_error(file + ":" + std::to_string(line) + ":" + std::to_string(column),
@@ -265,8 +269,10 @@ json parse_json(const std::string& text, const std::string& file) {
             const size_t pos = text.find(literal);
             if (pos != std::string::npos) {
                 const size_t line_start = text.rfind('\n', pos);
-                const size_t line = 1 + size_t(std::count(text.begin(), text.begin() + long(pos), '\n'));
-                const size_t column = pos - (line_start == std::string::npos ? 0 : line_start + 1) + 1;
+                const size_t line =
+                    1 + size_t(std::count(text.begin(), text.begin() + long(pos), '\n'));
+                const size_t column =
+                    pos - (line_start == std::string::npos ? 0 : line_start + 1) + 1;
                 where += ":" + std::to_string(line) + ":" + std::to_string(column);
             }
         }
@@ -284,8 +290,8 @@ CameraPath parse_camera_path(const std::string& json_text, const std::string& fi
     const bool keyframed = root.has("keyframes");
     for (const char* key : {"camera", "moves"})
         if (keyframed && root.has(key))
-            throw input_error(root.where(key), "\"" + std::string(key) +
-                                                   "\" cannot be combined with \"keyframes\"",
+            throw input_error(root.where(key),
+                              "\"" + std::string(key) + "\" cannot be combined with \"keyframes\"",
                               "either camera and moves, or keyframes");
     if (keyframed)
         check_keys(root, {"description", "frames", "fps", "yfov_deg", "keyframes",
@@ -299,7 +305,8 @@ CameraPath parse_camera_path(const std::string& json_text, const std::string& fi
     if (!frames_node.value.is_number_integer())
         throw frames_node.error("wrong type", "a positive integer");
     const std::int64_t frame_count = frames_node.value.get<std::int64_t>();
-    if (frame_count <= 0) throw frames_node.error("frame count must be positive", "an integer >= 1");
+    if (frame_count <= 0)
+        throw frames_node.error("frame count must be positive", "an integer >= 1");
     // Frame numbers are ints everywhere downstream (CLI ranges, output names).
     if (frame_count > (1 << 30)) throw frames_node.error("frame count too large", "at most 2^30");
     const int frames = frames_node.value.get<int>();
@@ -324,7 +331,8 @@ CameraPath parse_camera_path(const std::string& json_text, const std::string& fi
         if (root.has("moves")) {
             const Node list = root.child("moves");
             if (!list.value.is_array()) throw list.error("wrong type", "an array of moves");
-            for (size_t i = 0; i < list.value.size(); ++i) moves.push_back(read_move(list.element(i)));
+            for (size_t i = 0; i < list.value.size(); ++i)
+                moves.push_back(read_move(list.element(i)));
         }
         return CameraPath::from_moves(frames, fps, initial, std::move(moves), yfov);
     }
@@ -349,7 +357,7 @@ CameraPath parse_camera_path(const std::string& json_text, const std::string& fi
     if (root.has("orientation_interpolation")) {
         const std::string s =
             read_string(root.child("orientation_interpolation"), {"step", "slerp", "squad"});
-        orient = s == "step" ? OrientationInterpolation::step
+        orient = s == "step"    ? OrientationInterpolation::step
                  : s == "squad" ? OrientationInterpolation::squad
                                 : OrientationInterpolation::slerp;
     }
@@ -357,7 +365,7 @@ CameraPath parse_camera_path(const std::string& json_text, const std::string& fi
     if (root.has("position_interpolation")) {
         const std::string s =
             read_string(root.child("position_interpolation"), {"step", "linear", "catmull_rom"});
-        pos = s == "step" ? PositionInterpolation::step
+        pos = s == "step"          ? PositionInterpolation::step
               : s == "catmull_rom" ? PositionInterpolation::catmull_rom
                                    : PositionInterpolation::linear;
     }
@@ -367,8 +375,7 @@ CameraPath parse_camera_path(const std::string& json_text, const std::string& fi
 CameraPath load_camera_path(const std::filesystem::path& file) {
     std::ifstream in(file, std::ios::binary);
     if (!in)
-        throw input_error(file.string(), "cannot open camera path file",
-                          "a readable JSON file");
+        throw input_error(file.string(), "cannot open camera path file", "a readable JSON file");
     std::ostringstream text;
     text << in.rdbuf();
     if (in.bad()) throw input_error(file.string(), "cannot read camera path file");

@@ -38,8 +38,8 @@ TEST(FrameRange, Errors) {
     EXPECT_EQ(error_of("3-200", 120), "--frames: frame out of range" + expected + "\"3-200\"");
     EXPECT_EQ(error_of("120", 120), "--frames: frame out of range" + expected + "\"120\"");
     EXPECT_EQ(error_of("3-5:0", 120), "--frames: step must be at least 1" + expected + "\"3-5:0\"");
-    for (const char* bad : {"", "-3", "3-", " 3", "3 ", "+3", "3-5:", "1-2-3", "3:2", "3-5:-1", "1.5",
-                            "99999999999999999999"})
+    for (const char* bad : {"", "-3", "3-", " 3", "3 ", "+3", "3-5:", "1-2-3", "3:2", "3-5:-1",
+                            "1.5", "99999999999999999999"})
         EXPECT_EQ(error_of(bad, 120).rfind("--frames: malformed frame range", 0), 0u) << bad;
 }
 

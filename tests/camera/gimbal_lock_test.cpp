@@ -55,7 +55,9 @@ TEST(GimbalLock, EulerCameraLosesADegreeOfFreedomAtPitch90) {
     const dquat a = euler_camera(0.3, radians(90), 0.5);
     const dquat b = euler_camera(1.3, radians(90), 1.5);
     EXPECT_LT(rotation_angle(a, b), 1e-12);
-    EXPECT_GT(rotation_angle(euler_camera(0.3, radians(80), 0.5), euler_camera(1.3, radians(80), 1.5)), 0.1);
+    EXPECT_GT(
+        rotation_angle(euler_camera(0.3, radians(80), 0.5), euler_camera(1.3, radians(80), 1.5)),
+        0.1);
 }
 
 TEST(GimbalLock, QuaternionCameraKeepsAllThreeAxesAtThePole) {
@@ -90,8 +92,8 @@ TEST(GimbalLock, QuaternionPathTurnsSteadilyThroughThePoles) {
         // The same turn every frame, poles included, and the target stays dead ahead.
         EXPECT_NEAR(rotation_angle(a.orientation, b.orientation), step, 1e-12) << n;
         EXPECT_VEC_NEAR(a.forward(), -glm::normalize(a.position), 1e-12);
-        const double yaw_jump = std::abs(std::remainder(euler_from(b.orientation).x - euler_from(a.orientation).x,
-                                                        2.0 * kPiD));
+        const double yaw_jump = std::abs(
+            std::remainder(euler_from(b.orientation).x - euler_from(a.orientation).x, 2.0 * kPiD));
         max_yaw_jump = std::max(max_yaw_jump, yaw_jump);
     }
     EXPECT_NEAR(step, radians(std::hypot(3.0, 1.0)), radians(0.01));

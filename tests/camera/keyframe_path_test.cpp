@@ -33,11 +33,13 @@ TEST(Slerp, EndpointsSpeedNormAndShortArc) {
     SCOPED_TRACE(test::seed_trace(test::kSeed + 30));
     for (int i = 0; i < 300; ++i) {
         const dquat a = rng.rotation(), b = rng.rotation();
-        const CameraPath path = make_path({{0.0, {{}, a}}, {10.0, {{}, b}}},
-                                          OrientationInterpolation::slerp, PositionInterpolation::linear);
+        const CameraPath path =
+            make_path({{0.0, {{}, a}}, {10.0, {{}, b}}}, OrientationInterpolation::slerp,
+                      PositionInterpolation::linear);
         // Same keys with b given as -b: the same rotation, so the same path.
-        const CameraPath flipped = make_path({{0.0, {{}, a}}, {10.0, {{}, -b}}},
-                                             OrientationInterpolation::slerp, PositionInterpolation::linear);
+        const CameraPath flipped =
+            make_path({{0.0, {{}, a}}, {10.0, {{}, -b}}}, OrientationInterpolation::slerp,
+                      PositionInterpolation::linear);
         EXPECT_LE(rotation_angle(path.pose_at(0).orientation, a), 1e-15);
         EXPECT_LE(rotation_angle(path.pose_at(10).orientation, b), 1e-15);
         // Shortest arc: the total turn is the smaller of the two ways round, at most 180°.
@@ -59,11 +61,13 @@ TEST(Slerp, NearlyEqualAndNearlyOppositeKeysGiveNoNaN) {
     for (double angle : {0.0, 1e-12, 1e-7, radians(179.9999), kPiD - 1e-9, kPiD}) {
         SCOPED_TRACE(angle);
         const dquat b = axis_angle({1, -0.5, 0.25}, angle) * a;
-        const CameraPath path = make_path({{0.0, {{}, a}}, {1.0, {{}, b}}},
-                                          OrientationInterpolation::slerp, PositionInterpolation::linear);
+        const CameraPath path =
+            make_path({{0.0, {{}, a}}, {1.0, {{}, b}}}, OrientationInterpolation::slerp,
+                      PositionInterpolation::linear);
         for (double t = 0.0; t <= 1.0; t += 0.125) {
             const dquat q = path.pose_at(t).orientation;
-            ASSERT_TRUE(std::isfinite(q.w) && std::isfinite(q.x) && std::isfinite(q.y) && std::isfinite(q.z));
+            ASSERT_TRUE(std::isfinite(q.w) && std::isfinite(q.x) && std::isfinite(q.y) &&
+                        std::isfinite(q.z));
             EXPECT_NEAR(glm::length(q), 1.0, 1e-14);
             EXPECT_NEAR(rotation_angle(a, q), t * rotation_angle(a, b), 1e-6);
         }
@@ -90,10 +94,14 @@ TEST(Squad, PassesThroughKeysAndIsC1ThereEvenWithUnevenKeys) {
     double worst_squad_jump = 0.0, worst_slerp_jump = 0.0;
     for (int trial = 0; trial < 100; ++trial) {
         const std::vector<PathKeyframe> keys = random_keys(rng, 5, trial % 2 == 1);
-        const CameraPath squad = make_path(keys, OrientationInterpolation::squad, PositionInterpolation::linear);
-        const CameraPath slerp = make_path(keys, OrientationInterpolation::slerp, PositionInterpolation::linear);
+        const CameraPath squad =
+            make_path(keys, OrientationInterpolation::squad, PositionInterpolation::linear);
+        const CameraPath slerp =
+            make_path(keys, OrientationInterpolation::slerp, PositionInterpolation::linear);
         for (size_t i = 0; i < keys.size(); ++i) {
-            EXPECT_LE(rotation_angle(squad.pose_at(keys[i].frame).orientation, keys[i].pose.orientation), 1e-12);
+            EXPECT_LE(
+                rotation_angle(squad.pose_at(keys[i].frame).orientation, keys[i].pose.orientation),
+                1e-12);
             if (i == 0 || i + 1 == keys.size()) continue;
             const double h = 1e-5, f = keys[i].frame;
             const dvec3 w_in = angular_velocity(squad, f - h, h);
@@ -102,7 +110,8 @@ TEST(Squad, PassesThroughKeysAndIsC1ThereEvenWithUnevenKeys) {
             worst_squad_jump = std::max(worst_squad_jump, glm::length(w_out - w_in) / scale);
             const dvec3 s_in = angular_velocity(slerp, f - h, h);
             const dvec3 s_out = angular_velocity(slerp, f, h);
-            worst_slerp_jump = std::max(worst_slerp_jump, glm::length(s_out - s_in) / glm::length(s_in));
+            worst_slerp_jump =
+                std::max(worst_slerp_jump, glm::length(s_out - s_in) / glm::length(s_in));
         }
         for (double f = keys.front().frame; f <= keys.back().frame; f += 0.37)
             EXPECT_NEAR(glm::length(squad.pose_at(f).orientation), 1.0, 1e-12);
@@ -117,8 +126,10 @@ TEST(CatmullRom, PassesThroughKeysAndIsC1) {
     SCOPED_TRACE(test::seed_trace(test::kSeed + 32));
     for (int trial = 0; trial < 100; ++trial) {
         const std::vector<PathKeyframe> keys = random_keys(rng, 6, true);
-        const CameraPath cr = make_path(keys, OrientationInterpolation::slerp, PositionInterpolation::catmull_rom);
-        const CameraPath lin = make_path(keys, OrientationInterpolation::slerp, PositionInterpolation::linear);
+        const CameraPath cr =
+            make_path(keys, OrientationInterpolation::slerp, PositionInterpolation::catmull_rom);
+        const CameraPath lin =
+            make_path(keys, OrientationInterpolation::slerp, PositionInterpolation::linear);
         for (size_t i = 0; i < keys.size(); ++i) {
             EXPECT_VEC_NEAR(cr.pose_at(keys[i].frame).position, keys[i].pose.position, 1e-12);
             EXPECT_VEC_NEAR(lin.pose_at(keys[i].frame).position, keys[i].pose.position, 1e-12);
@@ -147,8 +158,9 @@ TEST(KeyframePath, StepHoldsEachKeyUntilTheNext) {
 TEST(KeyframePath, FramesOutsideTheKeysHoldTheEndKeys) {
     const dquat a = axis_angle({0, 1, 0}, 0.3), b = axis_angle({1, 0, 0}, 1.2);
     for (auto o : {OrientationInterpolation::slerp, OrientationInterpolation::squad}) {
-        const CameraPath path = make_path({{2.5, {{0, 0, 0}, a}}, {4.5, {{1, 1, 1}, b}}, {7.25, {{1, 2, 3}, b}}},
-                                          o, PositionInterpolation::catmull_rom);
+        const CameraPath path =
+            make_path({{2.5, {{0, 0, 0}, a}}, {4.5, {{1, 1, 1}, b}}, {7.25, {{1, 2, 3}, b}}}, o,
+                      PositionInterpolation::catmull_rom);
         EXPECT_VEC_NEAR(path.pose_at(-10).position, dvec3(0, 0, 0), 0.0);
         EXPECT_LE(rotation_angle(path.pose_at(0).orientation, a), 1e-15);
         EXPECT_VEC_NEAR(path.pose_at(99).position, dvec3(1, 2, 3), 0.0);
@@ -164,8 +176,9 @@ TEST(KeyframePath, SignsAreFixedAtConstruction) {
     const dquat a(1, 0, 0, 0);
     const dquat b = -axis_angle({0, 0, 1}, radians(170));
     const dquat c = axis_angle({0, 0, 1}, radians(340));
-    const CameraPath path = make_path({{0, {{}, a}}, {1, {{}, b}}, {2, {{}, c}}},
-                                      OrientationInterpolation::slerp, PositionInterpolation::linear);
+    const CameraPath path =
+        make_path({{0, {{}, a}}, {1, {{}, b}}, {2, {{}, c}}}, OrientationInterpolation::slerp,
+                  PositionInterpolation::linear);
     EXPECT_NEAR(rotation_angle(path.pose_at(0.5).orientation, a), radians(85), 1e-12);
     EXPECT_NEAR(rotation_angle(path.pose_at(1.5).orientation, b), radians(85), 1e-12);
     // And the quaternions along the path are continuous (no jump to the other hemisphere).
@@ -175,11 +188,14 @@ TEST(KeyframePath, SignsAreFixedAtConstruction) {
 
 TEST(KeyframePath, RejectsUnsortedAndDuplicateKeys) {
     const CameraPose p;
-    EXPECT_THROW(make_path({{1, p}, {1, p}}, OrientationInterpolation::slerp, PositionInterpolation::linear),
+    EXPECT_THROW(
+        make_path({{1, p}, {1, p}}, OrientationInterpolation::slerp, PositionInterpolation::linear),
+        InputError);
+    EXPECT_THROW(
+        make_path({{2, p}, {1, p}}, OrientationInterpolation::slerp, PositionInterpolation::linear),
+        InputError);
+    EXPECT_THROW(make_path({}, OrientationInterpolation::slerp, PositionInterpolation::linear),
                  InputError);
-    EXPECT_THROW(make_path({{2, p}, {1, p}}, OrientationInterpolation::slerp, PositionInterpolation::linear),
-                 InputError);
-    EXPECT_THROW(make_path({}, OrientationInterpolation::slerp, PositionInterpolation::linear), InputError);
 }
 
 }  // namespace

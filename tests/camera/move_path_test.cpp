@@ -32,7 +32,8 @@ std::vector<Move> random_moves(Random& rng) {
         if (pick < 1.0)
             moves.push_back(OrbitMove{rng.vec3(-2, 2), rng.unit_vector(), rate});
         else
-            moves.push_back(SpinMove{rng.unit_vector(), rate, pick < 2.0 ? SpinFrame::local : SpinFrame::world});
+            moves.push_back(SpinMove{rng.unit_vector(), rate,
+                                     pick < 2.0 ? SpinFrame::local : SpinFrame::world});
     }
     return moves;
 }
@@ -49,7 +50,8 @@ TEST(MovePath, ClosedFormMatchesPerFrameCalls) {
         CameraPose iterated = start;
         for (int n = 0; n <= 60; ++n) {
             const CameraPose closed = path.pose_at(n);
-            ASSERT_LE(glm::length(closed.position - iterated.position), 1e-9) << "trial " << trial << " frame " << n;
+            ASSERT_LE(glm::length(closed.position - iterated.position), 1e-9)
+                << "trial " << trial << " frame " << n;
             ASSERT_LE(rotation_angle(closed.orientation, iterated.orientation), 1e-9)
                 << "trial " << trial << " frame " << n;
             iterated = apply_moves(iterated, moves);
@@ -73,7 +75,8 @@ TEST(MovePath, FractionalFramesFollowTheSameMotion) {
         // Continuity at integer frames.
         const int n = int(t);
         EXPECT_LE(glm::length(path.pose_at(n + 1e-9).position - path.pose_at(n).position), 1e-8);
-        EXPECT_LE(rotation_angle(path.pose_at(n - 1e-9).orientation, path.pose_at(n).orientation), 1e-8);
+        EXPECT_LE(rotation_angle(path.pose_at(n - 1e-9).orientation, path.pose_at(n).orientation),
+                  1e-8);
     }
 }
 
@@ -127,7 +130,8 @@ TEST(MovePath, OffsetPivotStaysOnItsOwnPixel) {
         EXPECT_VEC_NEAR(*px, *first, 1e-9);
     }
     // The target, unlike the pivot, wanders off the centre.
-    EXPECT_GT(glm::length(*kProjection.project(path.pose_at(10), dvec3(0.0)) - dvec2(320, 240)), 5.0);
+    EXPECT_GT(glm::length(*kProjection.project(path.pose_at(10), dvec3(0.0)) - dvec2(320, 240)),
+              5.0);
     EXPECT_VEC_NEAR(path.pose_at(120).position, path.pose_at(0).position, 1e-9);
 }
 
@@ -168,7 +172,8 @@ TEST(MovePath, OrbitXyIsPowerOfQxQy) {
         ASSERT_TRUE(px);
         EXPECT_VEC_NEAR(*px, dvec2(320.0, 240.0), 1e-9);
     }
-    EXPECT_GT(rotation_angle(path.pose_at(240).orientation, glm::pow(wrong_order, 240.0) * start), 1e-3);
+    EXPECT_GT(rotation_angle(path.pose_at(240).orientation, glm::pow(wrong_order, 240.0) * start),
+              1e-3);
 }
 
 TEST(MovePath, SevenHundredTwentyHalfDegreesReturnExactly) {
@@ -235,6 +240,18 @@ TEST(MovePath, ScrewOfTwoOrbitsSlidesAlongItsAxis) {
         EXPECT_VEC_NEAR(path.pose_at(n).position, iterated.position, 1e-9);
         iterated = apply_moves(iterated, moves);
     }
+}
+
+TEST(MovePath, RejectsDegenerateMoves) {
+    const CameraPose start;
+    EXPECT_THROW(CameraPath::from_moves(
+                     10, 24.0, start, {SpinMove{dvec3(0.0), 0.1, SpinFrame::local}}, std::nullopt),
+                 InputError);
+    EXPECT_THROW(CameraPath::from_moves(10, 24.0, start, {OrbitMove{dvec3(NAN), {0, 1, 0}, 0.1}},
+                                        std::nullopt),
+                 InputError);
+    EXPECT_THROW(CameraPath::from_moves(0, 24.0, start, {}, std::nullopt), InputError);
+    EXPECT_THROW(CameraPath::from_moves(10, 0.0, start, {}, std::nullopt), InputError);
 }
 
 }  // namespace

@@ -22,7 +22,9 @@ const std::string kCamera = R"("camera": {"position": [0,0,3], "look_at": [0,0,0
 std::string with_moves(const std::string& moves) {
     return kHead + kCamera + R"(, "moves": [)" + moves + "]}";
 }
-std::string with_camera(const std::string& camera) { return kHead + R"("camera": {)" + camera + "}}"; }
+std::string with_camera(const std::string& camera) {
+    return kHead + R"("camera": {)" + camera + "}}";
+}
 const std::string kKey = R"({"frame": 0, "position": [0,0,3], "look_at": [0,0,0]})";
 
 TEST(PathFile, ParsesMovesAndCameraFields) {
@@ -52,65 +54,83 @@ TEST(PathFile, ParsesKeyframesWithDefaults) {
         "keys.json");
     EXPECT_TRUE(path.is_keyframed());
     EXPECT_VEC_NEAR(path.pose_at(2.25).position, dvec3(1.5, 0, 1.5), 1e-15);  // linear default
-    EXPECT_VEC_NEAR(path.pose_at(2.25).forward(), glm::normalize(dvec3(-1, 0, -1)), 1e-12);  // slerp
+    EXPECT_VEC_NEAR(path.pose_at(2.25).forward(), glm::normalize(dvec3(-1, 0, -1)),
+                    1e-12);                                        // slerp
     EXPECT_VEC_NEAR(path.pose_at(0).up(), dvec3(0, 1, 0), 1e-15);  // up defaults to +Y
 }
 
 TEST(PathFile, MalformedJsonGivesLineAndColumn) {
-    EXPECT_EQ(error_of("{\n  \"frames\": 10,\n  \"fps\": 24,\n  \"camera\": {\"position\": [0,0,3],}\n}"),
-              "blog.json:4:34: malformed JSON: syntax error while parsing object key - unexpected '}'; "
-              "expected string literal");
-    EXPECT_EQ(error_of(""), "blog.json:1:1: malformed JSON: syntax error while parsing value - "
-                            "unexpected end of input; expected '[', '{', or a literal");
+    EXPECT_EQ(
+        error_of("{\n  \"frames\": 10,\n  \"fps\": 24,\n  \"camera\": {\"position\": [0,0,3],}\n}"),
+        "blog.json:4:34: malformed JSON: syntax error while parsing object key - unexpected '}'; "
+        "expected string literal");
+    EXPECT_EQ(error_of(""),
+              "blog.json:1:1: malformed JSON: syntax error while parsing value - "
+              "unexpected end of input; expected '[', '{', or a literal");
     EXPECT_EQ(error_of("[1,2]"), "blog.json: wrong type; expected a JSON object, found [1,2]");
 }
 
 TEST(PathFile, NonFiniteNumbers) {
     EXPECT_EQ(error_of(with_camera(R"("position": [0,0,3], "look_at": [0,0,1e999])")),
               "blog.json:1:75: number out of range; expected a finite number, found 1e999");
-    EXPECT_EQ(error_of(with_moves(R"({"type": "orbit", "pivot": [0,0,0], "axis": [0,1,0], "deg_per_frame": null})")),
-              "blog.json:/moves/0/deg_per_frame: wrong type; expected a finite number, found null");
+    EXPECT_EQ(
+        error_of(with_moves(
+            R"({"type": "orbit", "pivot": [0,0,0], "axis": [0,1,0], "deg_per_frame": null})")),
+        "blog.json:/moves/0/deg_per_frame: wrong type; expected a finite number, found null");
 }
 
 TEST(PathFile, UnknownAndDuplicateKeys) {
     EXPECT_EQ(error_of(kHead + R"("colour": 1, )" + kCamera + "}"),
               "blog.json:/colour: unknown key; expected one of description, frames, fps, yfov_deg, "
               "camera, moves, found \"colour\"");
-    EXPECT_EQ(error_of(with_moves(R"({"type": "orbit", "pivot": [0,0,0], "axis": [0,1,0], "deg_per_frame": 3, "axis": [1,0,0]})")),
-              "blog.json:/moves/0/axis: duplicate key; expected each key once, found \"axis\" twice");
-    EXPECT_EQ(error_of(with_moves(R"({"type": "spin", "axis": [0,1,0], "deg_per_frame": 3, "frame": "world", "pivot": [0,0,0]})")),
-              "blog.json:/moves/0/pivot: unknown key; expected one of type, axis, deg_per_frame, frame, "
-              "found \"pivot\"");
-    EXPECT_EQ(error_of(kHead + R"("keyframes": [], )" + kCamera + "}"),
-              "blog.json:/camera: \"camera\" cannot be combined with \"keyframes\"; expected either "
-              "camera and moves, or keyframes");
+    EXPECT_EQ(
+        error_of(with_moves(
+            R"({"type": "orbit", "pivot": [0,0,0], "axis": [0,1,0], "deg_per_frame": 3, "axis": [1,0,0]})")),
+        "blog.json:/moves/0/axis: duplicate key; expected each key once, found \"axis\" twice");
+    EXPECT_EQ(
+        error_of(with_moves(
+            R"({"type": "spin", "axis": [0,1,0], "deg_per_frame": 3, "frame": "world", "pivot": [0,0,0]})")),
+        "blog.json:/moves/0/pivot: unknown key; expected one of type, axis, deg_per_frame, frame, "
+        "found \"pivot\"");
+    EXPECT_EQ(
+        error_of(kHead + R"("keyframes": [], )" + kCamera + "}"),
+        "blog.json:/camera: \"camera\" cannot be combined with \"keyframes\"; expected either "
+        "camera and moves, or keyframes");
 }
 
 TEST(PathFile, WrongTypesAndValues) {
-    EXPECT_EQ(error_of(with_moves(R"({"type": "orbit", "pivot": [0,0,0], "axis": [0,1,0], "deg_per_frame": 3},
+    EXPECT_EQ(error_of(with_moves(
+                  R"({"type": "orbit", "pivot": [0,0,0], "axis": [0,1,0], "deg_per_frame": 3},
                                      {"type": "spin", "axis": "y", "deg_per_frame": 3, "frame": "world"})")),
               "blog.json:/moves/1/axis: wrong type; expected an array of 3 numbers, found \"y\"");
-    EXPECT_EQ(error_of(with_moves(R"({"type": "spin", "axis": [0,1,0], "deg_per_frame": 3, "frame": "camera"})")),
-              "blog.json:/moves/0/frame: unknown value; expected one of local, world, found \"camera\"");
-    EXPECT_EQ(error_of(with_moves(R"({"type": "zoom"})")),
-              "blog.json:/moves/0/type: unknown value; expected one of orbit, spin, found \"zoom\"");
+    EXPECT_EQ(
+        error_of(with_moves(
+            R"({"type": "spin", "axis": [0,1,0], "deg_per_frame": 3, "frame": "camera"})")),
+        "blog.json:/moves/0/frame: unknown value; expected one of local, world, found \"camera\"");
+    EXPECT_EQ(
+        error_of(with_moves(R"({"type": "zoom"})")),
+        "blog.json:/moves/0/type: unknown value; expected one of orbit, spin, found \"zoom\"");
     EXPECT_EQ(error_of(with_moves(R"({"type": "orbit", "pivot": [0,0,0], "axis": [0,1,0]})")),
               "blog.json:/moves/0: missing key \"deg_per_frame\"; expected a number");
     EXPECT_EQ(error_of(kHead + kCamera + R"(, "moves": {}})"),
               "blog.json:/moves: wrong type; expected an array of moves, found {}");
     EXPECT_EQ(error_of(kHead + R"("description": 3, )" + kCamera + "}"),
               "blog.json:/description: wrong type; expected a string, found 3");
-    EXPECT_EQ(error_of(R"({"frames": 10, "fps": 24, "keyframes": [)" + kKey +
-                       R"(], "orientation_interpolation": "cubic"})"),
-              "blog.json:/orientation_interpolation: unknown value; expected one of step, slerp, squad, "
-              "found \"cubic\"");
+    EXPECT_EQ(
+        error_of(R"({"frames": 10, "fps": 24, "keyframes": [)" + kKey +
+                 R"(], "orientation_interpolation": "cubic"})"),
+        "blog.json:/orientation_interpolation: unknown value; expected one of step, slerp, squad, "
+        "found \"cubic\"");
 }
 
 TEST(PathFile, ZeroLengthAxes) {
-    EXPECT_EQ(error_of(with_moves(R"({"type": "spin", "axis": [0,0,0], "deg_per_frame": 3, "frame": "world"})")),
-              "blog.json:/moves/0/axis: zero-length vector; expected a non-zero direction, found [0,0,0]");
-    EXPECT_EQ(error_of(with_camera(R"("position": [0,0,3], "look_at": [0,0,0], "up": [0,0,0])")),
-              "blog.json:/camera/up: zero-length vector; expected a non-zero direction, found [0,0,0]");
+    EXPECT_EQ(error_of(with_moves(
+                  R"({"type": "spin", "axis": [0,0,0], "deg_per_frame": 3, "frame": "world"})")),
+              "blog.json:/moves/0/axis: zero-length vector; expected a non-zero direction, found "
+              "[0,0,0]");
+    EXPECT_EQ(
+        error_of(with_camera(R"("position": [0,0,3], "look_at": [0,0,0], "up": [0,0,0])")),
+        "blog.json:/camera/up: zero-length vector; expected a non-zero direction, found [0,0,0]");
 }
 
 TEST(PathFile, Quaternions) {
@@ -121,14 +141,16 @@ TEST(PathFile, Quaternions) {
               "blog.json:/camera/orientation_xyzw: wrong type; expected an array of 4 numbers "
               "[x, y, z, w], found [0,0,1]");
     // Within tolerance: accepted and normalised.
-    EXPECT_EQ(error_of(with_camera(R"("position": [0,0,3], "orientation_xyzw": [0,0,0,1.0009])")), "no error");
+    EXPECT_EQ(error_of(with_camera(R"("position": [0,0,3], "orientation_xyzw": [0,0,0,1.0009])")),
+              "no error");
 }
 
 TEST(PathFile, FrameCountsAndRates) {
     EXPECT_EQ(error_of(R"({"frames": 0, "fps": 24, )" + kCamera + "}"),
               "blog.json:/frames: frame count must be positive; expected an integer >= 1, found 0");
-    EXPECT_EQ(error_of(R"({"frames": -3, "fps": 24, )" + kCamera + "}"),
-              "blog.json:/frames: frame count must be positive; expected an integer >= 1, found -3");
+    EXPECT_EQ(
+        error_of(R"({"frames": -3, "fps": 24, )" + kCamera + "}"),
+        "blog.json:/frames: frame count must be positive; expected an integer >= 1, found -3");
     EXPECT_EQ(error_of(R"({"frames": 2.5, "fps": 24, )" + kCamera + "}"),
               "blog.json:/frames: wrong type; expected a positive integer, found 2.5");
     EXPECT_EQ(error_of(R"({"frames": 4000000000, "fps": 24, )" + kCamera + "}"),
@@ -138,19 +160,24 @@ TEST(PathFile, FrameCountsAndRates) {
     EXPECT_EQ(error_of(R"({"fps": 24, )" + kCamera + "}"),
               "blog.json: missing key \"frames\"; expected a positive integer");
     EXPECT_EQ(error_of(R"({"frames": 10, "fps": 24, "yfov_deg": 180, )" + kCamera + "}"),
-              "blog.json:/yfov_deg: field of view out of range; expected a number of degrees in (0, 180), "
+              "blog.json:/yfov_deg: field of view out of range; expected a number of degrees in "
+              "(0, 180), "
               "found 180");
     EXPECT_EQ(error_of(R"({"frames": 10, "fps": 24, "yfov_deg": 40,
                            "camera": {"position": [0,0,3], "look_at": [0,0,0], "yfov_deg": 50}})"),
-              "blog.json:/camera/yfov_deg: yfov_deg given twice; expected it either at the top level or in camera");
+              "blog.json:/camera/yfov_deg: yfov_deg given twice; expected it either at the top "
+              "level or in camera");
 }
 
 TEST(PathFile, KeyframeOrder) {
     const std::string key5 = R"({"frame": 5, "position": [0,0,3], "look_at": [0,0,0]})";
-    EXPECT_EQ(error_of(R"({"frames": 10, "fps": 24, "keyframes": [)" + kKey + "," + key5 + "," + key5 + "]}"),
-              "blog.json:/keyframes/2/frame: keyframe frames must strictly increase; expected a frame > 5, found 5");
+    EXPECT_EQ(error_of(R"({"frames": 10, "fps": 24, "keyframes": [)" + kKey + "," + key5 + "," +
+                       key5 + "]}"),
+              "blog.json:/keyframes/2/frame: keyframe frames must strictly increase; expected a "
+              "frame > 5, found 5");
     EXPECT_EQ(error_of(R"({"frames": 10, "fps": 24, "keyframes": [)" + key5 + "," + kKey + "]}"),
-              "blog.json:/keyframes/1/frame: keyframe frames must strictly increase; expected a frame > 5, found 0");
+              "blog.json:/keyframes/1/frame: keyframe frames must strictly increase; expected a "
+              "frame > 5, found 0");
     EXPECT_EQ(error_of(R"({"frames": 10, "fps": 24, "keyframes": []})"),
               "blog.json:/keyframes: no keyframes; expected at least one keyframe, found []");
 }
@@ -159,13 +186,18 @@ TEST(PathFile, OrientationSpecification) {
     EXPECT_EQ(error_of(with_camera(R"("position": [0,0,3], "look_at": [0,0,3])")),
               "blog.json:/camera/look_at: look_at equals position; expected a point other than the "
               "camera position, found [0,0,3]");
-    EXPECT_EQ(error_of(with_camera(R"("position": [0,0,3], "look_at": [0,0,0], "orientation_xyzw": [0,0,0,1])")),
-              "blog.json:/camera: both look_at and orientation_xyzw given; expected exactly one of them");
-    EXPECT_EQ(error_of(with_camera(R"("position": [0,0,3])")),
-              "blog.json:/camera: missing orientation; expected \"look_at\" (with optional \"up\") or "
-              "\"orientation_xyzw\"");
-    EXPECT_EQ(error_of(with_camera(R"("position": [0,0,3], "orientation_xyzw": [0,0,0,1], "up": [0,1,0])")),
-              "blog.json:/camera/up: up is only used with look_at; expected no up next to orientation_xyzw");
+    EXPECT_EQ(
+        error_of(with_camera(
+            R"("position": [0,0,3], "look_at": [0,0,0], "orientation_xyzw": [0,0,0,1])")),
+        "blog.json:/camera: both look_at and orientation_xyzw given; expected exactly one of them");
+    EXPECT_EQ(
+        error_of(with_camera(R"("position": [0,0,3])")),
+        "blog.json:/camera: missing orientation; expected \"look_at\" (with optional \"up\") or "
+        "\"orientation_xyzw\"");
+    EXPECT_EQ(error_of(with_camera(
+                  R"("position": [0,0,3], "orientation_xyzw": [0,0,0,1], "up": [0,1,0])")),
+              "blog.json:/camera/up: up is only used with look_at; expected no up next to "
+              "orientation_xyzw");
 }
 
 TEST(PathFile, MissingFileIsNamed) {
@@ -173,7 +205,9 @@ TEST(PathFile, MissingFileIsNamed) {
         load_camera_path("/nonexistent/blog.json");
         FAIL() << "no error";
     } catch (const InputError& e) {
-        EXPECT_STREQ(e.what(), "/nonexistent/blog.json: cannot open camera path file; expected a readable JSON file");
+        EXPECT_STREQ(
+            e.what(),
+            "/nonexistent/blog.json: cannot open camera path file; expected a readable JSON file");
     }
 }
 

@@ -55,7 +55,8 @@ TEST(Rig, RotateAroundRotatesPositionAboutPivotAndKeepsPivotInCameraSpace) {
         const dvec3 axis = rng.unit_vector();
         const double angle = rng.uniform(-kPiD, kPiD);
         const CameraPose out = rotate_around(pose, pivot, axis, angle);
-        EXPECT_VEC_NEAR(out.position, pivot + rodrigues(axis, angle) * (pose.position - pivot), 1e-12);
+        EXPECT_VEC_NEAR(out.position, pivot + rodrigues(axis, angle) * (pose.position - pivot),
+                        1e-12);
         const dvec3 pivot_cam_before = glm::conjugate(pose.orientation) * (pivot - pose.position);
         const dvec3 pivot_cam_after = glm::conjugate(out.orientation) * (pivot - out.position);
         EXPECT_VEC_NEAR(pivot_cam_after, pivot_cam_before, 1e-12);
@@ -117,9 +118,10 @@ TEST(Rig, LookAtAlongUpFallsBackToPitchedLevelCamera) {
     EXPECT_VEC_NEAR(down * dvec3(0, 0, -1), dvec3(0, -1, 0), 1e-15);
     EXPECT_VEC_NEAR(down * dvec3(0, 1, 0), dvec3(0, 0, -1), 1e-15);
     EXPECT_VEC_NEAR(up * dvec3(0, 1, 0), dvec3(0, 0, 1), 1e-15);
-    EXPECT_LT(test::rotation_angle(
-                  down, rotate_on_self(level, {1, 0, 0}, radians(-90), SpinFrame::local).orientation),
-              1e-15);
+    EXPECT_LT(
+        test::rotation_angle(
+            down, rotate_on_self(level, {1, 0, 0}, radians(-90), SpinFrame::local).orientation),
+        1e-15);
     EXPECT_LT(test::rotation_angle(
                   up, rotate_on_self(level, {1, 0, 0}, radians(90), SpinFrame::local).orientation),
               1e-15);
@@ -170,7 +172,8 @@ TEST(Rig, PoseFromMatrixRemovesScaleAndRoundTrips) {
         EXPECT_NEAR(glm::length(back.orientation), 1.0, 1e-14);
 
         // A mirrored node (negative determinant) keeps its view direction and up.
-        const dvec3 mirror_scale(-rng.uniform(0.5, 2.0), rng.uniform(0.5, 2.0), rng.uniform(0.5, 2.0));
+        const dvec3 mirror_scale(-rng.uniform(0.5, 2.0), rng.uniform(0.5, 2.0),
+                                 rng.uniform(0.5, 2.0));
         const CameraPose mirrored = pose_from_matrix(rigid * glm::scale(dmat4(1.0), mirror_scale));
         EXPECT_LT(test::rotation_angle(mirrored.orientation, pose.orientation), 1e-12);
     }

@@ -49,8 +49,9 @@ TEST(ShippedPaths, SlerpKeyframesKeepTheOriginInView) {
     }
     const int keys[] = {0, 24, 48, 72, 96, 119};
     for (int i = 0; i + 1 < 6; ++i)
-        widest_key_gap = std::max(widest_key_gap, test::rotation_angle(path.pose_at(keys[i]).orientation,
-                                                                       path.pose_at(keys[i + 1]).orientation));
+        widest_key_gap =
+            std::max(widest_key_gap, test::rotation_angle(path.pose_at(keys[i]).orientation,
+                                                          path.pose_at(keys[i + 1]).orientation));
     EXPECT_GT(widest_key_gap, radians(90.0));
 }
 

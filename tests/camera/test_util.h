@@ -22,7 +22,9 @@ struct Random {
     explicit Random(std::uint32_t seed) : engine(seed) {}
     std::mt19937 engine;
 
-    double uniform(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(engine); }
+    double uniform(double lo, double hi) {
+        return std::uniform_real_distribution<double>(lo, hi)(engine);
+    }
     dvec3 vec3(double lo, double hi) { return {uniform(lo, hi), uniform(lo, hi), uniform(lo, hi)}; }
     dvec3 unit_vector() {
         // Rejection sampling in the unit ball gives an isotropic direction.
@@ -63,5 +65,6 @@ inline std::string shipped_path(const std::string& name) {
 
 }  // namespace orbitrace::test
 
-#define EXPECT_SAME_ROTATION(a, b, eps) EXPECT_LE(::orbitrace::test::rotation_mismatch((a), (b)), (eps))
+#define EXPECT_SAME_ROTATION(a, b, eps) \
+    EXPECT_LE(::orbitrace::test::rotation_mismatch((a), (b)), (eps))
 #define EXPECT_VEC_NEAR(a, b, eps) EXPECT_LE(glm::length((a) - (b)), (eps)) << "|" #a " - " #b "|"

@@ -25,8 +25,8 @@ ProcessResult run_orbitrace(const std::string& args) {
     const std::filesystem::path err_file =
         std::filesystem::temp_directory_path() /
         ("orbitrace_path_test_" + std::to_string(::getpid()) + ".err");
-    const std::string cmd = std::string("'") + ORBITRACE_BINARY + "' " + args + " 2>'" +
-                            err_file.string() + "'";
+    const std::string cmd =
+        std::string("'") + ORBITRACE_BINARY + "' " + args + " 2>'" + err_file.string() + "'";
     ProcessResult r;
     FILE* pipe = ::popen(cmd.c_str(), "r");
     if (!pipe) return r;
@@ -105,16 +105,18 @@ TEST(PathCommand, FramesOptionSelectsRows) {
 }
 
 TEST(PathCommand, BadFramesExitTwo) {
-    const ProcessResult r = run_orbitrace("path '" + kSource + "/camera_paths/blog_orbit_y.json' --frames 5-3");
+    const ProcessResult r =
+        run_orbitrace("path '" + kSource + "/camera_paths/blog_orbit_y.json' --frames 5-3");
     EXPECT_EQ(r.exit_code, 2);
     EXPECT_EQ(r.out, "");
-    EXPECT_EQ(r.err, "orbitrace: error: --frames: range runs backwards; expected A-B, A-B:STEP or K with "
-                     "0 <= A <= B <= 119 and STEP >= 1, found \"5-3\"\n");
+    EXPECT_EQ(r.err,
+              "orbitrace: error: --frames: range runs backwards; expected A-B, A-B:STEP or K with "
+              "0 <= A <= B <= 119 and STEP >= 1, found \"5-3\"\n");
 }
 
 TEST(PathCommand, BadFileExitsTwoWithTheMessage) {
-    const std::filesystem::path bad =
-        std::filesystem::temp_directory_path() / ("bad_path_" + std::to_string(::getpid()) + ".json");
+    const std::filesystem::path bad = std::filesystem::temp_directory_path() /
+                                      ("bad_path_" + std::to_string(::getpid()) + ".json");
     {
         std::ofstream out(bad);
         out << R"({"frames": 10, "fps": 24, "camera": {"position": [0,0,3], "look_at": [0,0,0]},)"
@@ -124,13 +126,16 @@ TEST(PathCommand, BadFileExitsTwoWithTheMessage) {
     std::filesystem::remove(bad);
     EXPECT_EQ(r.exit_code, 2);
     EXPECT_EQ(r.out, "");
-    EXPECT_EQ(r.err, "orbitrace: error: " + bad.string() +
-                         ":/moves/0/axis: zero-length vector; expected a non-zero direction, found [0,0,0]\n");
+    EXPECT_EQ(
+        r.err,
+        "orbitrace: error: " + bad.string() +
+            ":/moves/0/axis: zero-length vector; expected a non-zero direction, found [0,0,0]\n");
 
     const ProcessResult missing = run_orbitrace("path /nonexistent/path.json");
     EXPECT_EQ(missing.exit_code, 2);
-    EXPECT_EQ(missing.err, "orbitrace: error: /nonexistent/path.json: cannot open camera path file; "
-                           "expected a readable JSON file\n");
+    EXPECT_EQ(missing.err,
+              "orbitrace: error: /nonexistent/path.json: cannot open camera path file; "
+              "expected a readable JSON file\n");
 }
 
 }  // namespace
