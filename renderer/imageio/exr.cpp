@@ -1,0 +1,387 @@
+#include "imageio/exr.h"
+
+#include "core/error.h"
+
+#include <ImfChannelList.h>
+#include <ImfDoubleAttribute.h>
+#include <ImfFloatAttribute.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfIO.h>
+#include <ImfInputFile.h>
+#include <ImfIntAttribute.h>
+#include <ImfMatrixAttribute.h>
+#include <ImfOutputFile.h>
+#include <ImfStringAttribute.h>
+#include <ImfVecAttribute.h>
+#include <half.h>
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <cstring>
+#include <map>
+#include <set>
+#include <stdexcept>
+
+namespace orbitrace {
+namespace {
+
+// Header attributes the writer owns (single-part scanline files) or that describe file
+// structure; users cannot set them and read_exr does not return them.
+const std::set<std::string> kReservedAttributes = {
+    "channels",   "compression", "dataWindow", "displayWindow", "lineOrder",
+    "pixelAspectRatio", "screenWindowCenter", "screenWindowWidth", "tiles",
+    "name",       "type",        "version",    "chunkCount"};
+
+std::string describe_errno(int err) {
+    if (err == ENOSPC || err == EDQUOT) return std::string("disk full (") + std::strerror(err) + ")";
+    return std::strerror(err);
+}
+
+// glm storage is column-major, m[col][row]; Imath's x[row][col] is the transpose in maths, as
+// explained in exr.h. Copying element [i][j] to [i][j] therefore converts in both directions.
+Imath::M44f to_imath(const glm::mat4& m) {
+    Imath::M44f r;
+    for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j) r.x[i][j] = m[i][j];
+    return r;
+}
+template <typename T>
+glm::mat4 to_glm(const Imath::Matrix44<T>& m) {
+    glm::mat4 r;
+    for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j) r[i][j] = float(m.x[i][j]);
+    return r;
+}
+
+Imf::Compression to_imf(ExrCompression c) {
+    switch (c) {
+    case ExrCompression::none: return Imf::NO_COMPRESSION;
+    case ExrCompression::zip: return Imf::ZIP_COMPRESSION;
+    case ExrCompression::piz: return Imf::PIZ_COMPRESSION;
+    case ExrCompression::dwaa: return Imf::DWAA_COMPRESSION;
+    }
+    throw std::invalid_argument("write_exr: unknown compression");
+}
+
+std::string full_channel_name(const ExrLayer& layer, const std::string& channel) {
+    return layer.name.empty() ? channel : layer.name + "." + channel;
+}
+
+void validate(const ExrImage& image) {
+    auto fail = [](const std::string& what) { throw std::invalid_argument("write_exr: " + what); };
+    if (image.width <= 0 || image.height <= 0)
+        fail("image size must be positive, found " + std::to_string(image.width) + "x" +
+             std::to_string(image.height));
+    if (image.layers.empty()) fail("no layers");
+    std::set<std::string> names;
+    const size_t pixel_count = size_t(image.width) * size_t(image.height);
+    for (const ExrLayer& layer : image.layers) {
+        if (layer.channels.empty()) fail("layer '" + layer.name + "' has no channels");
+        if (layer.pixels.size() != pixel_count * layer.channels.size())
+            fail("layer '" + layer.name + "' has " + std::to_string(layer.pixels.size()) +
+                 " values; expected " + std::to_string(pixel_count * layer.channels.size()));
+        for (const std::string& c : layer.channels) {
+            if (c.empty() || c.find('.') != std::string::npos)
+                fail("bad channel name '" + c + "' in layer '" + layer.name + "'");
+            if (!names.insert(full_channel_name(layer, c)).second)
+                fail("duplicate channel '" + full_channel_name(layer, c) + "'");
+        }
+    }
+    std::set<std::string> attribute_names;
+    for (const auto& [name, value] : image.attributes) {
+        if (name.empty() || kReservedAttributes.count(name))
+            fail("attribute name '" + name + "' is empty or reserved by OpenEXR");
+        if (!attribute_names.insert(name).second) fail("duplicate attribute '" + name + "'");
+    }
+}
+
+void insert_attribute(Imf::Header& header, const std::string& name, const ExrAttributeValue& v) {
+    std::visit(
+        [&](const auto& x) {
+            using T = std::decay_t<decltype(x)>;
+            if constexpr (std::is_same_v<T, int>) header.insert(name, Imf::IntAttribute(x));
+            else if constexpr (std::is_same_v<T, float>) header.insert(name, Imf::FloatAttribute(x));
+            else if constexpr (std::is_same_v<T, double>) header.insert(name, Imf::DoubleAttribute(x));
+            else if constexpr (std::is_same_v<T, std::string>) header.insert(name, Imf::StringAttribute(x));
+            else if constexpr (std::is_same_v<T, glm::mat4>) header.insert(name, Imf::M44fAttribute(to_imath(x)));
+            else if constexpr (std::is_same_v<T, glm::vec3>)
+                header.insert(name, Imf::V3fAttribute(Imath::V3f(x.x, x.y, x.z)));
+        },
+        v);
+}
+
+// An OStream over a file descriptor with a write buffer. The first failure is remembered:
+// OpenEXR's OutputFile destructor writes the line offset table and swallows exceptions, so
+// finish() re-raises it instead of letting a file with a broken table pass as written.
+class FdOStream : public Imf::OStream {
+public:
+    FdOStream(int fd, const std::string& final_name)
+        : Imf::OStream(final_name.c_str()), m_fd(fd), m_final_name(final_name) {}
+
+    void write(const char c[], int n) override {
+        check();
+        m_buffer.insert(m_buffer.end(), c, c + n);
+        if (m_buffer.size() >= kFlushBytes) flush();
+    }
+    uint64_t tellp() override { return m_file_pos + m_buffer.size(); }
+    void seekp(uint64_t pos) override {
+        flush();
+        if (::lseek(m_fd, off_t(pos), SEEK_SET) < 0) fail(errno);
+        m_file_pos = pos;
+    }
+    void finish() {
+        flush();
+        if (::fsync(m_fd) != 0) fail(errno);
+    }
+    const std::string& error() const { return m_error; }
+
+private:
+    static constexpr size_t kFlushBytes = 1 << 20;
+
+    void check() const {
+        if (!m_error.empty()) throw std::runtime_error(m_error);
+    }
+    [[noreturn]] void fail(int err) {
+        if (m_error.empty()) m_error = "writing " + m_final_name + ": " + describe_errno(err);
+        throw std::runtime_error(m_error);
+    }
+    void flush() {
+        check();
+        size_t done = 0;
+        while (done < m_buffer.size()) {
+            const ssize_t n = ::write(m_fd, m_buffer.data() + done, m_buffer.size() - done);
+            if (n < 0 && errno == EINTR) continue;
+            if (n < 0) fail(errno);
+            if (n == 0) fail(ENOSPC);
+            done += size_t(n);
+        }
+        m_file_pos += m_buffer.size();
+        m_buffer.clear();
+    }
+
+    int m_fd;
+    std::string m_final_name;
+    std::vector<char> m_buffer;
+    uint64_t m_file_pos = 0;  // file offset of m_buffer[0]
+    std::string m_error;
+};
+
+// The temp file's descriptor and name; closes and unlinks it unless committed by rename.
+class TempOutput {
+public:
+    TempOutput(const std::filesystem::path& file) : m_final(file) {
+        static std::atomic<unsigned> counter{0};
+        const std::filesystem::path folder =
+            file.parent_path().empty() ? std::filesystem::path(".") : file.parent_path();
+        std::error_code ec;
+        if (!std::filesystem::is_directory(folder, ec))
+            throw input_error(folder.string(), "cannot write output: the folder does not exist");
+        if (std::filesystem::is_directory(file, ec))
+            throw input_error(file.string(), "cannot write output: a folder has this name");
+        // Hidden, and unique per process and call, so concurrent writers never share one.
+        std::string temp_name = ".";  // appended piecewise: GCC 12 warns falsely on "." + s
+        temp_name += file.filename().string();
+        temp_name += ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
+        m_temp = folder / temp_name;
+        m_fd = ::open(m_temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+        if (m_fd < 0) {
+            const int err = errno;
+            if (err == ENOSPC || err == EDQUOT)
+                throw std::runtime_error("writing " + file.string() + ": " + describe_errno(err));
+            throw input_error(folder.string(), "cannot write to the output folder",
+                              "a writable folder", std::strerror(err));
+        }
+    }
+    ~TempOutput() {
+        if (m_fd >= 0) ::close(m_fd);
+        if (!m_committed) ::unlink(m_temp.c_str());
+    }
+    TempOutput(const TempOutput&) = delete;
+    TempOutput& operator=(const TempOutput&) = delete;
+
+    int fd() const { return m_fd; }
+    void commit() {
+        const int fd = m_fd;
+        m_fd = -1;
+        if (::close(fd) != 0)
+            throw std::runtime_error("writing " + m_final.string() + ": " + describe_errno(errno));
+        if (::rename(m_temp.c_str(), m_final.c_str()) != 0)
+            throw std::runtime_error("writing " + m_final.string() + ": cannot rename " +
+                                     m_temp.filename().string() + ": " + std::strerror(errno));
+        m_committed = true;
+        // Make the rename itself durable; a failure here loses nothing already visible.
+        const std::filesystem::path folder =
+            m_final.parent_path().empty() ? std::filesystem::path(".") : m_final.parent_path();
+        const int dir_fd = ::open(folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+        if (dir_fd >= 0) {
+            ::fsync(dir_fd);
+            ::close(dir_fd);
+        }
+    }
+
+private:
+    std::filesystem::path m_final;
+    std::filesystem::path m_temp;
+    int m_fd = -1;
+    bool m_committed = false;
+};
+
+int channel_rank(const std::string& c) {
+    static const char* const kOrder[] = {"R", "G", "B", "A"};
+    for (int i = 0; i < 4; ++i)
+        if (c == kOrder[i]) return i;
+    return 4;
+}
+
+}  // namespace
+
+const ExrLayer* ExrImage::find_layer(const std::string& name) const {
+    for (const ExrLayer& l : layers)
+        if (l.name == name) return &l;
+    return nullptr;
+}
+
+const ExrAttributeValue* ExrImage::find_attribute(const std::string& name) const {
+    for (const auto& [n, v] : attributes)
+        if (n == name) return &v;
+    return nullptr;
+}
+
+void write_exr(const std::filesystem::path& file, const ExrImage& image, ExrPixelType type,
+               ExrCompression compression) {
+    validate(image);
+    Imf::Header header(image.width, image.height);
+    header.compression() = to_imf(compression);
+    const Imf::PixelType file_type = type == ExrPixelType::half ? Imf::HALF : Imf::FLOAT;
+    // OutputFile wants slices of the file's pixel type (only InputFile converts), so half
+    // frames are converted up front; values beyond 65504 become infinity.
+    std::vector<std::vector<Imath::half>> halves;
+    if (type == ExrPixelType::half) {
+        halves.reserve(image.layers.size());
+        for (const ExrLayer& layer : image.layers)
+            halves.emplace_back(layer.pixels.begin(), layer.pixels.end());
+    }
+    Imf::FrameBuffer frame;
+    for (size_t l = 0; l < image.layers.size(); ++l) {
+        const ExrLayer& layer = image.layers[l];
+        const size_t n = layer.channels.size();
+        const size_t value_size = type == ExrPixelType::half ? sizeof(Imath::half) : sizeof(float);
+        // OpenEXR only reads through the slice pointers while writing.
+        char* base = type == ExrPixelType::half
+                         ? reinterpret_cast<char*>(halves[l].data())
+                         : reinterpret_cast<char*>(const_cast<float*>(layer.pixels.data()));
+        for (size_t c = 0; c < n; ++c) {
+            const std::string name = full_channel_name(layer, layer.channels[c]);
+            header.channels().insert(name, Imf::Channel(file_type));
+            frame.insert(name, Imf::Slice(file_type, base + c * value_size, n * value_size,
+                                          n * value_size * size_t(image.width)));
+        }
+    }
+    for (const auto& [name, value] : image.attributes) insert_attribute(header, name, value);
+
+    TempOutput temp(file);
+    FdOStream stream(temp.fd(), file.string());
+    try {
+        {
+            Imf::OutputFile out(stream, header);
+            out.setFrameBuffer(frame);
+            out.writePixels(image.height);
+        }  // the destructor writes the line offset table
+        stream.finish();
+    } catch (const std::exception& e) {
+        throw std::runtime_error(!stream.error().empty() ? stream.error()
+                                                         : "writing " + file.string() + ": " + e.what());
+    }
+    temp.commit();
+}
+
+ExrImage read_exr(const std::filesystem::path& file) {
+    const std::string where = file.string();
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(file, ec))
+        throw input_error(where, std::filesystem::exists(file, ec) ? "not a regular file"
+                                                                  : "EXR file does not exist");
+    try {
+        Imf::InputFile in(file.c_str());
+        const Imf::Header& header = in.header();
+        const Imath::Box2i dw = header.dataWindow();
+        ExrImage image;
+        image.width = dw.max.x - dw.min.x + 1;
+        image.height = dw.max.y - dw.min.y + 1;
+
+        // Layer name -> its channels; std::map sorts layers by name, putting "" first.
+        std::map<std::string, std::vector<std::string>> grouped;
+        for (auto it = header.channels().begin(); it != header.channels().end(); ++it) {
+            const std::string name = it.name();
+            if (it.channel().xSampling != 1 || it.channel().ySampling != 1)
+                throw input_error(where, "subsampled channel '" + name + "' is not supported");
+            const size_t dot = name.rfind('.');
+            if (dot == std::string::npos) grouped[""].push_back(name);
+            else grouped[name.substr(0, dot)].push_back(name.substr(dot + 1));
+        }
+        const size_t pixel_count = size_t(image.width) * size_t(image.height);
+        image.layers.reserve(grouped.size());
+        for (auto& [layer_name, channels] : grouped) {
+            std::stable_sort(channels.begin(), channels.end(), [](const auto& a, const auto& b) {
+                return channel_rank(a) < channel_rank(b);
+            });
+            image.layers.push_back({layer_name, channels, std::vector<float>(pixel_count * channels.size())});
+        }
+        Imf::FrameBuffer frame;
+        for (ExrLayer& layer : image.layers) {
+            const size_t n = layer.channels.size();
+            for (size_t c = 0; c < n; ++c)
+                frame.insert(full_channel_name(layer, layer.channels[c]),
+                             Imf::Slice::Make(Imf::FLOAT, layer.pixels.data() + c, dw,
+                                              n * sizeof(float), n * sizeof(float) * image.width));
+        }
+        in.setFrameBuffer(frame);
+        in.readPixels(dw.min.y, dw.max.y);
+
+        for (auto it = header.begin(); it != header.end(); ++it) {
+            const std::string name = it.name();
+            if (kReservedAttributes.count(name)) continue;
+            const Imf::Attribute& a = it.attribute();
+            if (auto* i = dynamic_cast<const Imf::IntAttribute*>(&a)) image.attributes.emplace_back(name, i->value());
+            else if (auto* f = dynamic_cast<const Imf::FloatAttribute*>(&a)) image.attributes.emplace_back(name, f->value());
+            else if (auto* d = dynamic_cast<const Imf::DoubleAttribute*>(&a)) image.attributes.emplace_back(name, d->value());
+            else if (auto* s = dynamic_cast<const Imf::StringAttribute*>(&a)) image.attributes.emplace_back(name, s->value());
+            else if (auto* m = dynamic_cast<const Imf::M44fAttribute*>(&a)) image.attributes.emplace_back(name, to_glm(m->value()));
+            else if (auto* md = dynamic_cast<const Imf::M44dAttribute*>(&a)) image.attributes.emplace_back(name, to_glm(md->value()));
+            else if (auto* v = dynamic_cast<const Imf::V3fAttribute*>(&a))
+                image.attributes.emplace_back(name, glm::vec3(v->value().x, v->value().y, v->value().z));
+            else if (auto* vd = dynamic_cast<const Imf::V3dAttribute*>(&a))
+                image.attributes.emplace_back(name, glm::vec3(glm::dvec3(vd->value().x, vd->value().y, vd->value().z)));
+        }
+        return image;
+    } catch (const InputError&) {
+        throw;
+    } catch (const std::exception& e) {
+        throw input_error(where, std::string("cannot read OpenEXR file: ") + e.what());
+    }
+}
+
+ExrCompression parse_exr_compression(const std::string& name) {
+    for (ExrCompression c : {ExrCompression::none, ExrCompression::zip, ExrCompression::piz,
+                             ExrCompression::dwaa})
+        if (name == to_string(c)) return c;
+    throw input_error("EXR compression", "unknown compression", "none, zip, piz or dwaa",
+                      "'" + name + "'");
+}
+
+const char* to_string(ExrCompression compression) {
+    switch (compression) {
+    case ExrCompression::none: return "none";
+    case ExrCompression::zip: return "zip";
+    case ExrCompression::piz: return "piz";
+    case ExrCompression::dwaa: return "dwaa";
+    }
+    return "?";
+}
+
+}  // namespace orbitrace

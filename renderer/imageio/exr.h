@@ -1,0 +1,59 @@
+// Multi-layer OpenEXR frames: a main RGBA layer plus named layers ("albedo" -> albedo.R ...) and
+// typed header attributes, written atomically (temp file + fsync + rename) and read back.
+// Pixels are float, row-major, top row first, channels interleaved per layer, as in Image.
+#pragma once
+
+#include "core/math.h"
+
+#include <filesystem>
+#include <string>
+#include <utility>
+#include <variant>
+#include <vector>
+
+namespace orbitrace {
+
+enum class ExrPixelType { half, float32 };
+enum class ExrCompression { none, zip, piz, dwaa };  // dwaa is lossy for half R/G/B/Y channels
+
+struct ExrLayer {
+    std::string name;                   // "" = main layer; "albedo" -> channels "albedo.R", ...
+    std::vector<std::string> channels;  // e.g. {"R", "G", "B", "A"}, {"Z"}; no dots
+    std::vector<float> pixels;          // width * height * channels.size(), interleaved
+};
+
+// glm::mat4 is stored as an OpenEXR M44f. Imath multiplies row vectors (p' = p * M) while glm
+// multiplies column vectors (p' = M * p), so the file holds the transpose of the glm matrix's
+// maths: a reader using Imath gets p_camera = p_world * worldToCamera. glm::vec3 is a V3f.
+using ExrAttributeValue = std::variant<int, float, double, std::string, glm::mat4, glm::vec3>;
+
+struct ExrImage {
+    int width = 0;
+    int height = 0;
+    std::vector<ExrLayer> layers;  // read_exr: main layer first, then the others by name
+    std::vector<std::pair<std::string, ExrAttributeValue>> attributes;  // e.g. "worldToCamera"
+
+    const ExrLayer* find_layer(const std::string& name) const;
+    const ExrAttributeValue* find_attribute(const std::string& name) const;
+};
+
+// Writes to a hidden temp file beside `file`, fsyncs it and renames it over `file`, so a
+// half-written frame never appears under the final name. On failure the temp file is removed,
+// anything already at `file` is untouched, and it throws: InputError naming the folder when it
+// cannot be written to, std::runtime_error("writing <file>: ...") when writing fails (disk full).
+// Malformed images (pixel counts, duplicate or reserved names) throw std::invalid_argument.
+void write_exr(const std::filesystem::path& file, const ExrImage& image, ExrPixelType type,
+               ExrCompression compression);
+
+// Reads part 0 (its data window) of any scanline or tiled EXR: channels are grouped into layers
+// at the last '.', and each layer's channels ordered R, G, B, A, then the rest alphabetically.
+// Attributes other than the required header ones are returned if their type is one of
+// ExrAttributeValue's (M44d and V3d are narrowed to float); other types are skipped.
+// Throws InputError naming the file.
+ExrImage read_exr(const std::filesystem::path& file);
+
+// "none", "zip", "piz" or "dwaa"; InputError otherwise.
+ExrCompression parse_exr_compression(const std::string& name);
+const char* to_string(ExrCompression compression);
+
+}  // namespace orbitrace
