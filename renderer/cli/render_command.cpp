@@ -1,9 +1,176 @@
+// `orbitrace render`: load the scene and build its BVH once, then path trace every selected frame
+// of a camera path (or one pose) and write each as an EXR, atomically.
+#include "camera/camera_path.h"
+#include "camera/frame_range.h"
 #include "cli/commands.h"
+#include "cli/render_setup.h"
 #include "core/error.h"
+#include "film/frame_output.h"
+#include "imageio/exr.h"
+#include "integrator/render.h"
+#include "scene/gltf_loader.h"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <memory>
+#include <mutex>
 
 namespace orbitrace::cli {
-void add_render_command(CLI::App& app, CommandList& commands) {
-    CLI::App* sub = app.add_subcommand("render", "Path trace a glTF scene to OpenEXR");
-    commands.push_back({sub, [] () -> int { throw InputError("render: not built yet"); }});
+
+namespace {
+
+std::atomic<bool> g_interrupted{false};
+std::atomic<int> g_signal{0};
+
+extern "C" void on_signal(int sig) {
+    g_signal = sig;
+    g_interrupted = true;
 }
+
+// Progress on a terminal: one line rewritten in place, throttled to ~10 updates a second.
+class Progress {
+public:
+    Progress(bool enabled, int frames) : m_enabled(enabled), m_frames(frames), m_start(clock::now()) {}
+
+    void tile(int frame_index, int done, int total, double rays_per_tile) {
+        if (!m_enabled) return;
+        std::lock_guard lock(m_mutex);
+        const auto now = clock::now();
+        if (done != total && now - m_last < std::chrono::milliseconds(100)) return;
+        m_last = now;
+        const double frac = (frame_index + double(done) / total) / m_frames;
+        const double elapsed = std::chrono::duration<double>(now - m_start).count();
+        const double eta = frac > 0 ? elapsed * (1.0 - frac) / frac : 0.0;
+        const int width = 30, filled = int(frac * width);
+        std::fprintf(stderr, "\r[%.*s%*s] frame %d/%d %5.1f%%  %.2f Mrays/s  ETA %s ", filled,
+                     "##############################", width - filled, "", frame_index + 1, m_frames, 100.0 * frac,
+                     rays_per_tile * done / std::max(1e-9, m_frame_elapsed()) * 1e-6, format_time(eta).c_str());
+        std::fflush(stderr);
+    }
+    void frame_started() { m_frame_start = clock::now(); }
+    void finish_line() {
+        if (m_enabled) std::fprintf(stderr, "\r\033[K");
+    }
+
+    static std::string format_time(double s) {
+        char buf[32];
+        if (s < 60) std::snprintf(buf, sizeof buf, "%.0fs", s);
+        else if (s < 3600) std::snprintf(buf, sizeof buf, "%dm%02ds", int(s) / 60, int(s) % 60);
+        else std::snprintf(buf, sizeof buf, "%dh%02dm", int(s) / 3600, (int(s) / 60) % 60);
+        return buf;
+    }
+
+private:
+    using clock = std::chrono::steady_clock;
+    double m_frame_elapsed() const { return std::chrono::duration<double>(clock::now() - m_frame_start).count(); }
+    bool m_enabled;
+    int m_frames;
+    clock::time_point m_start, m_last{}, m_frame_start{};
+    std::mutex m_mutex;
+};
+
+int run_render(const RenderArgs& args) {
+    const RenderJob job = prepare_render(args);  // validates everything before any work
+
+    std::vector<int> todo;
+    int skipped = 0;
+    for (int f : job.frames) {
+        const OutputState state = inspect_output(job, f);
+        if (state == OutputState::complete && args.resume) {
+            ++skipped;
+            continue;
+        }
+        if (state == OutputState::complete && !args.overwrite)
+            throw input_error(job.output_for(f).string(), "frame already exists",
+                              "--resume to skip finished frames or --overwrite to render them again");
+        if (state == OutputState::invalid) {
+            if (!args.resume && !args.overwrite)
+                throw input_error(job.output_for(f).string(), "a file that is not a complete frame of this render is in the way",
+                                  "--resume (re-renders it) or --overwrite");
+            std::fprintf(stderr, "orbitrace: warning: %s is not a complete frame of this render (corrupt or from other settings); re-rendering it\n",
+                         job.output_for(f).string().c_str());
+        }
+        todo.push_back(f);
+    }
+    if (!args.quiet && skipped)
+        std::fprintf(stderr, "orbitrace: --resume: %d of %zu frames already complete\n", skipped, job.frames.size());
+
+    const Scene& scene = *job.scene;
+    const auto build_start = std::chrono::steady_clock::now();
+    const Renderer renderer(scene, job.environment);
+    const double build_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - build_start).count();
+    if (!args.quiet)
+        std::fprintf(stderr, "orbitrace: %s: %zu triangles (%zu stored), %zu emissive, %zu punctual lights; BVH %.2f s\n",
+                     args.scene.c_str(), scene.rendered_triangle_count(), scene.stored_triangle_count(),
+                     renderer.lights().emissive_triangle_count(), scene.lights.size(), build_s);
+
+    struct sigaction sa {};
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, nullptr);
+    sigaction(SIGTERM, &sa, nullptr);
+
+    const bool tty = !args.quiet && isatty(STDERR_FILENO);
+    Progress progress(tty, int(todo.size()));
+    int last_done = -1;
+    uint64_t nonfinite_total = 0;
+    for (size_t k = 0; k < todo.size(); ++k) {
+        const int f = todo[k];
+        const FrameCamera cam = job.camera_for(f);
+        RenderControl control;
+        control.cancel = &g_interrupted;
+        const double rays_per_tile_estimate =
+            double(job.settings.spp) * job.settings.tile_size * job.settings.tile_size * 2.5;
+        control.on_tile = [&](int done, int total) { progress.tile(int(k), done, total, rays_per_tile_estimate); };
+        progress.frame_started();
+        RenderOutput out;
+        try {
+            out = renderer.render(cam, job.settings, control);
+        } catch (const std::runtime_error&) {
+            if (!g_interrupted) throw;
+        }
+        if (g_interrupted) {
+            progress.finish_line();
+            std::fprintf(stderr, "orbitrace: interrupted by %s during frame %d; no partial file written; %s\n",
+                         g_signal == SIGTERM ? "SIGTERM" : "SIGINT", f,
+                         last_done >= 0 ? ("last finished frame: " + std::to_string(last_done) + " (" + job.output_for(last_done).string() + ")").c_str()
+                                        : "no frame finished in this run");
+            return kExitInterrupted;
+        }
+        FrameInfo info = job.frame_info(f, cam);
+        info.render_seconds = out.stats.seconds;
+        write_exr(job.output_for(f), make_frame_exr(out, info, job.aovs), job.pixel_type, job.compression);
+        last_done = f;
+        nonfinite_total += out.stats.nonfinite_samples;
+        progress.finish_line();
+        if (!args.quiet) {
+            const double rays = double(out.stats.closest_rays + out.stats.shadow_rays);
+            std::fprintf(stderr, "frame %d (%zu/%zu): %.2f s, %.2f Mrays/s (%.2f M closest, %.2f M shadow) -> %s\n", f, k + 1,
+                         todo.size(), out.stats.seconds, rays / out.stats.seconds * 1e-6, out.stats.closest_rays * 1e-6,
+                         out.stats.shadow_rays * 1e-6, job.output_for(f).string().c_str());
+        }
+        if (out.stats.nonfinite_samples)
+            std::fprintf(stderr, "orbitrace: warning: frame %d: %llu non-finite samples dropped; first at --pixel %d,%d --sample %d\n", f,
+                         (unsigned long long)out.stats.nonfinite_samples, out.stats.first_nonfinite_x,
+                         out.stats.first_nonfinite_y, out.stats.first_nonfinite_sample);
+    }
+    if (!args.quiet && todo.size() > 1)
+        std::fprintf(stderr, "orbitrace: %zu frames rendered, %d skipped, %llu non-finite samples dropped\n", todo.size(),
+                     skipped, (unsigned long long)nonfinite_total);
+    return kExitOk;
+}
+
+}  // namespace
+
+void add_render_command(CLI::App& app, CommandList& commands) {
+    auto args = std::make_shared<RenderArgs>();
+    CLI::App* sub = app.add_subcommand("render", "Path trace a glTF scene to OpenEXR (one frame or a sequence)");
+    add_render_options(*sub, *args);
+    commands.push_back({sub, [args] { return run_render(*args); }});
+}
+
 }  // namespace orbitrace::cli

@@ -645,6 +645,68 @@ void add_light(Context& ctx, Scene& scene, const tinygltf::Node& node, const dma
     if (max_component(l.intensity) > 0.0f) scene.lights.push_back(l);
 }
 
+// Animation channels on nodes (translation / rotation / scale), so a camera can ride the node
+// hierarchy. Two animations driving the same property: the first one wins, with a warning.
+void read_animations(Context& ctx, Scene& scene) {
+    const auto& m = ctx.model;
+    bool animates_meshes = false;
+    for (size_t ai = 0; ai < m.animations.size(); ++ai) {
+        const tinygltf::Animation& a = m.animations[ai];
+        for (size_t ci = 0; ci < a.channels.size(); ++ci) {
+            const tinygltf::AnimationChannel& c = a.channels[ci];
+            const std::string where = idx("animations", ai) + "/channels/" + std::to_string(ci);
+            if (c.target_node < 0) continue;  // the spec allows channels without a node (extensions)
+            if (size_t(c.target_node) >= scene.nodes.size())
+                ctx.fail(where + "/target/node", "node index out of range", "0.." + std::to_string(int(scene.nodes.size()) - 1), std::to_string(c.target_node));
+            if (c.sampler < 0 || size_t(c.sampler) >= a.samplers.size())
+                ctx.fail(where + "/sampler", "sampler index out of range", "0.." + std::to_string(int(a.samplers.size()) - 1), std::to_string(c.sampler));
+            AnimationChannel ch;
+            int components = 3;
+            if (c.target_path == "translation") ch.target = AnimationChannel::Target::translation;
+            else if (c.target_path == "scale") ch.target = AnimationChannel::Target::scale;
+            else if (c.target_path == "rotation") { ch.target = AnimationChannel::Target::rotation; components = 4; }
+            else {
+                ctx.warn_once("animation of '" + c.target_path + "' is not supported; ignored");
+                continue;
+            }
+            const tinygltf::AnimationSampler& smp = a.samplers[c.sampler];
+            const std::string swhere = idx("animations", ai) + "/samplers/" + std::to_string(c.sampler);
+            if (smp.interpolation == "STEP") ch.interpolation = AnimationChannel::Interpolation::step;
+            else if (smp.interpolation == "CUBICSPLINE") ch.interpolation = AnimationChannel::Interpolation::cubic_spline;
+            else if (smp.interpolation == "LINEAR" || smp.interpolation.empty()) ch.interpolation = AnimationChannel::Interpolation::linear;
+            else ctx.fail(swhere + "/interpolation", "unknown interpolation", "LINEAR, STEP or CUBICSPLINE", smp.interpolation);
+            ch.times = read_accessor(ctx, smp.input, 1, swhere + "/input");
+            for (size_t k = 1; k < ch.times.size(); ++k)
+                if (!(ch.times[k] > ch.times[k - 1]))
+                    ctx.fail(swhere + "/input", "key times are not strictly increasing", "t[k] > t[k-1]",
+                             "t[" + std::to_string(k) + "] = " + std::to_string(ch.times[k]) + " after " + std::to_string(ch.times[k - 1]));
+            const std::vector<double> raw = read_accessor(ctx, smp.output, components, swhere + "/output");
+            const size_t per_key = ch.interpolation == AnimationChannel::Interpolation::cubic_spline ? 3 : 1;
+            if (raw.size() != ch.times.size() * per_key * components)
+                ctx.fail(swhere + "/output", "output count does not match the key times",
+                         std::to_string(ch.times.size() * per_key) + " values", std::to_string(raw.size() / components));
+            for (size_t v = 0; v < raw.size() / components; ++v) {
+                dvec4 val(0.0);
+                for (int k = 0; k < components; ++k) val[k] = raw[v * components + k];
+                // Rotations stay in file order (x, y, z, w) until they are turned into dquat.
+                ch.values.push_back(val);
+            }
+            if (ch.times.empty()) continue;
+            SceneNode& node = scene.nodes[c.target_node];
+            bool duplicate = false;
+            for (const AnimationChannel& other : node.channels) duplicate |= other.target == ch.target;
+            if (duplicate) {
+                ctx.warn_once("node '" + node.name + "' has its " + c.target_path + " animated by more than one animation; the first is used");
+                continue;
+            }
+            node.channels.push_back(std::move(ch));
+            animates_meshes |= m.nodes[c.target_node].mesh >= 0;
+        }
+    }
+    if (animates_meshes)
+        ctx.warn_once("animated objects are rendered at rest; only a camera (or a node followed with --path gltf:NODE) is animated");
+}
+
 }  // namespace
 
 Scene load_gltf(const fs::path& file, const LoadOptions& options) {
@@ -728,6 +790,19 @@ Scene load_gltf(const fs::path& file, const LoadOptions& options) {
             for (int c : n.children) if (c >= 0 && size_t(c) < is_child.size()) is_child[c] = true;
         for (size_t i = 0; i < model.nodes.size(); ++i) if (!is_child[i]) roots.push_back(int(i));
     }
+    // Every node's rest transform; parents are set for nodes of the default scene below.
+    scene.nodes.resize(model.nodes.size());
+    for (size_t i = 0; i < model.nodes.size(); ++i) {
+        const tinygltf::Node& n = model.nodes[i];
+        SceneNode& sn = scene.nodes[i];
+        sn.name = n.name;
+        const dmat4 local = local_matrix(ctx, n, i);
+        sn.has_matrix = !n.matrix.empty();
+        sn.matrix = local;
+        if (n.translation.size() == 3) sn.translation = dvec3(n.translation[0], n.translation[1], n.translation[2]);
+        if (n.rotation.size() == 4) sn.rotation = glm::normalize(quat_from_xyzw({n.rotation[0], n.rotation[1], n.rotation[2], n.rotation[3]}));
+        if (n.scale.size() == 3) sn.scale = dvec3(n.scale[0], n.scale[1], n.scale[2]);
+    }
     struct Placement { int node; int mesh; dmat4 world; };
     std::vector<Placement> placements;
     std::vector<int> mesh_uses(model.meshes.size(), 0);
@@ -738,7 +813,9 @@ Scene load_gltf(const fs::path& file, const LoadOptions& options) {
         if (on_stack[ni]) ctx.fail(idx("nodes", ni), "the node hierarchy has a cycle");
         on_stack[ni] = true;
         const tinygltf::Node& node = model.nodes[ni];
-        const dmat4 world = parent * local_matrix(ctx, node, ni);
+        const dmat4 world = parent * scene.nodes[ni].matrix;
+        for (int c : node.children)
+            if (c >= 0 && size_t(c) < scene.nodes.size()) scene.nodes[c].parent = ni;
         if (node.mesh >= 0) {
             if (size_t(node.mesh) >= model.meshes.size())
                 ctx.fail(idx("nodes", ni) + "/mesh", "mesh index out of range", "0.." + std::to_string(int(model.meshes.size()) - 1), std::to_string(node.mesh));
@@ -754,6 +831,8 @@ Scene load_gltf(const fs::path& file, const LoadOptions& options) {
                 SceneCamera cam;
                 cam.name = !gc.name.empty() ? gc.name : !node.name.empty() ? node.name : "camera " + std::to_string(node.camera);
                 cam.pose = pose_from_matrix(world);
+                cam.node = ni;
+                scene.nodes[ni].camera = int32_t(scene.cameras.size());
                 if (!(gc.perspective.yfov > 0.0 && gc.perspective.yfov < kPiD))
                     ctx.fail(idx("cameras", node.camera) + "/perspective/yfov", "field of view out of range", "0 < yfov < pi", std::to_string(gc.perspective.yfov));
                 cam.yfov_rad = gc.perspective.yfov;
@@ -829,11 +908,7 @@ Scene load_gltf(const fs::path& file, const LoadOptions& options) {
     for (const Instance& inst : scene.instances)
         for (const vec3& p : scene.meshes[inst.mesh].positions)
             scene.bounds.extend(inst.identity ? p : vec3(inst.world_from_object * vec4(p, 1.0f)));
-    for (const auto& a : model.animations)
-        if (!a.channels.empty()) {
-            ctx.warn_once("animations of scene objects are not played (only a camera animation, with --path gltf)");
-            break;
-        }
+    read_animations(ctx, scene);
     return scene;
 }
 

@@ -117,8 +117,33 @@ struct PunctualLight {
     std::string name;
 };
 
+// A keyframed property of a node (glTF animation channel + sampler), times in seconds.
+struct AnimationChannel {
+    enum class Target : uint8_t { translation, rotation, scale } target = Target::translation;
+    enum class Interpolation : uint8_t { step, linear, cubic_spline } interpolation = Interpolation::linear;
+    std::vector<double> times;
+    std::vector<dvec4> values;  // xyz (w unused) or a quaternion as stored, [x, y, z, w]; CUBICSPLINE: in, value, out per key
+};
+
+// A node of the default scene with its rest transform and any animation channels on it, so a
+// camera can be placed by the node hierarchy at any time t.
+struct SceneNode {
+    std::string name;
+    int32_t parent = -1;
+    bool has_matrix = false;
+    dmat4 matrix{1.0};
+    dvec3 translation{0.0};
+    dquat rotation{1.0, 0.0, 0.0, 0.0};
+    dvec3 scale{1.0};
+    std::vector<AnimationChannel> channels;
+    int32_t camera = -1;  // index into Scene::cameras
+
+    dmat4 local_at(double t) const;
+};
+
 struct SceneCamera {
     std::string name;
+    int32_t node = -1;  // index into Scene::nodes
     CameraPose pose;
     double yfov_rad = radians(40.0);
     std::optional<double> aspect;
@@ -132,6 +157,7 @@ struct Scene {
     std::vector<Texture> textures;
     std::vector<PunctualLight> lights;
     std::vector<SceneCamera> cameras;  // in node order of the default scene
+    std::vector<SceneNode> nodes;      // glTF nodes (same indices); only those in the default scene have parents set
     Bounds bounds;                     // world-space bounds of all instances
 
     uint32_t material_of(uint32_t instance, uint32_t prim) const {
@@ -140,6 +166,12 @@ struct Scene {
         return inst.primitive_material.empty() ? mesh.triangle_material[prim]
                                                : inst.primitive_material[mesh.triangle_primitive[prim]];
     }
+
+    // World matrix of a node at time t (seconds), with every animation channel on it and its
+    // parents applied; and the time span those channels cover (0, 0 when none).
+    dmat4 node_world_at(int32_t node, double t) const;
+    std::pair<double, double> node_animation_span(int32_t node) const;
+    int32_t find_node(const std::string& name) const;  // -1 if none
 
     size_t stored_triangle_count() const;
     size_t rendered_triangle_count() const;

@@ -1,0 +1,39 @@
+// A rendered frame as an OpenEXR image: RGBA, optional first-hit AOV layers, and header
+// attributes describing the camera (OpenEXR's standard worldToCamera / worldToNDC) and the render.
+#pragma once
+
+#include "camera/camera.h"
+#include "imageio/exr.h"
+#include "integrator/render.h"
+
+#include <string>
+#include <vector>
+
+namespace orbitrace {
+
+struct FrameInfo {
+    int frame = 0;
+    double fps = 24.0;
+    int spp = 0;
+    uint32_t seed = 0;
+    int max_depth = 0;
+    double shutter = 0.0;
+    double render_seconds = 0.0;
+    CameraPose pose;  // at the start of the shutter interval
+    PinholeProjection projection;
+    std::string scene_file;
+};
+
+// OpenEXR camera space is left-handed: +X right, +Y up, +Z the viewing direction, so
+// worldToCamera = diag(1, 1, -1) * camera_from_world (glTF's camera looks down -Z).
+// Returned in glm's column-vector convention; write_exr stores the Imath (row-vector) form.
+mat4 exr_world_to_camera(const CameraPose& pose);
+// NDC: (0,0) top-left and (1,1) bottom-right of the display window, after the homogeneous divide.
+mat4 exr_world_to_ndc(const CameraPose& pose, const PinholeProjection& projection);
+
+// AOV names accepted by --aov.
+const std::vector<std::string>& known_aovs();
+
+ExrImage make_frame_exr(const RenderOutput& out, const FrameInfo& info, const std::vector<std::string>& aovs);
+
+}  // namespace orbitrace
