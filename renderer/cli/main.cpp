@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
     CommandList commands;
     add_path_command(app, commands);
     add_render_command(app, commands);
+    add_diff_command(app, commands);
 
     try {
         app.parse(argc, argv);
