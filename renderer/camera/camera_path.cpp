@@ -200,9 +200,20 @@ CameraPath CameraPath::from_keyframes(int frame_count, double fps, std::vector<P
     return path;
 }
 
+CameraPath CameraPath::from_function(int frame_count, double fps, std::function<CameraPose(double)> pose_at,
+                                     std::optional<double> yfov_rad) {
+    CameraPath path;
+    path.m_frame_count = frame_count;
+    path.m_fps = fps;
+    path.m_yfov_rad = yfov_rad;
+    path.m_data = FunctionData{std::move(pose_at)};
+    return path;
+}
+
 CameraPose CameraPath::pose_at(double frame) const {
     assert(std::isfinite(frame));
     if (const auto* moves = std::get_if<MoveData>(&m_data)) return move_pose_at(*moves, frame);
+    if (const auto* fn = std::get_if<FunctionData>(&m_data)) return fn->pose_at(frame);
     return key_pose_at(std::get<KeyData>(m_data), frame);
 }
 

@@ -5,6 +5,7 @@
 #include "camera/camera.h"
 
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <variant>
@@ -53,6 +54,9 @@ struct KeyPathData {
     OrientationInterpolation orient = OrientationInterpolation::slerp;
     PositionInterpolation pos = PositionInterpolation::linear;
 };
+struct FunctionPathData {
+    std::function<CameraPose(double frame)> pose_at;  // e.g. a glTF node hierarchy sampled at frame / fps
+};
 }  // namespace detail
 
 class CameraPath {
@@ -64,6 +68,10 @@ public:
     static CameraPath from_keyframes(int frame_count, double fps, std::vector<PathKeyframe> keys,
                                      OrientationInterpolation orient, PositionInterpolation pos,
                                      std::optional<double> yfov_rad);
+    // A path whose pose is computed elsewhere (the glTF camera animation); `pose_at` must be
+    // defined for fractional frames too.
+    static CameraPath from_function(int frame_count, double fps, std::function<CameraPose(double frame)> pose_at,
+                                    std::optional<double> yfov_rad);
 
     int frame_count() const { return m_frame_count; }
     double fps() const { return m_fps; }
@@ -79,6 +87,7 @@ public:
 private:
     using MoveData = detail::MovePathData;
     using KeyData = detail::KeyPathData;
+    using FunctionData = detail::FunctionPathData;
 
     CameraPose move_pose_at(const MoveData& data, double frame) const;
     CameraPose key_pose_at(const KeyData& data, double frame) const;
@@ -86,7 +95,7 @@ private:
     int m_frame_count = 1;
     double m_fps = 24.0;
     std::optional<double> m_yfov_rad;
-    std::variant<MoveData, KeyData> m_data;
+    std::variant<MoveData, KeyData, FunctionData> m_data;
 };
 
 // Parses a camera-path JSON file. Throws InputError naming the file, the JSON pointer, what was

@@ -79,6 +79,7 @@ int run_render(const RenderArgs& args) {
     std::vector<int> todo;
     int skipped = 0;
     for (int f : job.frames) {
+        remove_stale_temp_files(job, f);
         const OutputState state = inspect_output(job, f);
         if (state == OutputState::complete && args.resume) {
             ++skipped;

@@ -6,9 +6,12 @@
 #include "imageio/sequence.h"
 #include "scene/gltf_loader.h"
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <charconv>
+#include <csignal>
+#include <cstdlib>
 #include <cmath>
 #include <sstream>
 
@@ -70,11 +73,53 @@ CameraPose framing_pose(const Scene& scene, double yfov_rad, double aspect) {
     return {eye, look_at(eye, centre, dvec3(0.0, 1.0, 0.0))};
 }
 
-bool writable_folder(const fs::path& folder) { return ::access(folder.empty() ? "." : folder.c_str(), W_OK | X_OK) == 0; }
+// Creates and removes a probe file: access(2) says yes to root even on read-only mounts.
+bool writable_folder(const fs::path& folder) {
+    const fs::path probe = (folder.empty() ? fs::path(".") : folder) / (".orbitrace-probe-" + std::to_string(::getpid()));
+    const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+    if (fd < 0) return false;
+    ::close(fd);
+    ::unlink(probe.c_str());
+    return true;
+}
 
 uint64_t physical_memory_bytes() {
     const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
     return pages > 0 && page > 0 ? uint64_t(pages) * uint64_t(page) : 0;
+}
+
+// --path gltf[:NODE]: the scene's own animation, played on the first camera's node or on the
+// named node (a camera node or any other, to ride along with it), sampled at frame / fps from
+// the first key time on. Parents' animations apply too.
+CameraPath gltf_camera_path(std::shared_ptr<const Scene> scene, const std::string& spec, double fps) {
+    int32_t node = -1;
+    std::optional<double> yfov;
+    if (spec.size() > 5) {
+        const std::string name = spec.substr(5);
+        node = scene->find_node(name);
+        if (node < 0) {
+            std::string names;
+            for (const SceneNode& n : scene->nodes)
+                if (!n.name.empty()) names += (names.empty() ? "" : ", ") + n.name;
+            throw input_error("--path " + spec, "no node named '" + name + "' in " + scene->file.string(),
+                              "one of: " + (names.empty() ? std::string("(the nodes have no names)") : names));
+        }
+    } else {
+        if (scene->cameras.empty())
+            throw input_error("--path gltf", scene->file.string() + " has no perspective camera",
+                              "a scene with a camera, or gltf:NODE to follow a named node");
+        node = scene->cameras.front().node;
+    }
+    if (scene->nodes[node].camera >= 0) yfov = scene->cameras[scene->nodes[node].camera].yfov_rad;
+    const auto [t0, t1] = scene->node_animation_span(node);
+    if (t1 <= t0)
+        std::fprintf(stderr, "orbitrace: warning: --path %s: node '%s' is not animated; every frame is the same\n",
+                     spec.c_str(), scene->nodes[node].name.c_str());
+    const int frames = std::max(1, int(std::floor((t1 - t0) * fps + 1e-9)) + 1);
+    const double start = t0;
+    return CameraPath::from_function(
+        frames, fps, [scene, node, start, fps](double frame) { return pose_from_matrix(scene->node_world_at(node, start + frame / fps)); },
+        yfov);
 }
 
 }  // namespace
@@ -82,7 +127,8 @@ uint64_t physical_memory_bytes() {
 void add_render_options(CLI::App& app, RenderArgs& a) {
     app.add_option("scene", a.scene, "glTF 2.0 scene (.gltf or .glb)")->required();
     app.add_option("--out,-o", a.out, "Output EXR; for sequences a pattern with #### or %04d")->required();
-    app.add_option("--path", a.path, "Camera path: a camera_paths/*.json file");
+    app.add_option("--path", a.path, "Camera path: a camera_paths/*.json file, or gltf[:NODE] for the scene's own animation");
+    app.add_option("--fps", a.fps, "Frames per second for --path gltf (default 24; JSON paths carry their own)");
     app.add_option("--frame", a.frame, "Render this one frame of the path");
     app.add_option("--frames", a.frames, "Frames of the path to render: A-B[:STEP] (inclusive) or K");
     app.add_option("--shard", a.shard, "K/N: render only frames f with f mod N == K (for farms)");
@@ -151,17 +197,17 @@ RenderJob prepare_render(const RenderArgs& a) {
     job.out_pattern = a.out;
 
     // Camera path before the scene: a bad path file fails fast.
-    if (!a.path.empty()) {
-        if (a.path.rfind("gltf", 0) == 0 && (a.path.size() == 4 || a.path[4] == ':'))
-            throw input_error("--path " + a.path, "playing the glTF file's own camera animation is not implemented yet",
-                              "a camera_paths/*.json file");
+    const bool gltf_path = a.path.rfind("gltf", 0) == 0 && (a.path.size() == 4 || a.path[4] == ':');
+    if (!a.path.empty() && !gltf_path) {
         job.path = load_camera_path(a.path);
         job.fps = job.path->fps();
     }
+    if (!(a.fps > 0.0 && a.fps <= 1000.0)) throw input_error("--fps", "out of range", "0 < fps <= 1000", std::to_string(a.fps));
 
     job.scene_file = a.scene;
     job.scene = std::make_shared<const Scene>(load_gltf(a.scene));
     const Scene& scene = *job.scene;
+    if (gltf_path) job.path = gltf_camera_path(job.scene, a.path, a.fps);
 
     // Camera source, in priority order: flags, path, the scene's first camera, a framing camera.
     std::optional<double> yfov;
@@ -284,6 +330,21 @@ FrameInfo RenderJob::frame_info(int frame, const FrameCamera& camera) const {
     info.projection = projection;
     info.scene_file = scene_file;
     return info;
+}
+
+void remove_stale_temp_files(const RenderJob& job, int frame) {
+    const fs::path file = job.output_for(frame);
+    const fs::path folder = file.parent_path().empty() ? fs::path(".") : file.parent_path();
+    const std::string prefix = "." + file.filename().string() + ".tmp-";
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(folder, ec)) {
+        const std::string name = e.path().filename().string();
+        if (name.rfind(prefix, 0) != 0) continue;
+        // The writer's pid follows the prefix; leave files of a live writer alone.
+        const long pid = std::strtol(name.c_str() + prefix.size(), nullptr, 10);
+        if (pid > 0 && (::kill(pid_t(pid), 0) == 0 || errno == EPERM)) continue;
+        fs::remove(e.path(), ec);
+    }
 }
 
 OutputState inspect_output(const RenderJob& job, int frame) {

@@ -24,6 +24,7 @@ struct RenderArgs {
     std::string scene;
     std::string out;
     std::string path;         // camera-path JSON, or "gltf[:NAME]"
+    double fps = 24.0;        // for --path gltf
     int frame = -1;           // a single frame of the path
     std::string frames;       // "A-B[:STEP]"
     std::string shard;        // "K/N"
@@ -80,5 +81,8 @@ RenderJob prepare_render(const RenderArgs& args);
 // Whether the output of `frame` already holds a complete frame of this job (right size,
 // readable, same frame number and spp).
 OutputState inspect_output(const RenderJob& job, int frame);
+
+// Removes temporary files that a killed run left beside the frame's output (their writer is gone).
+void remove_stale_temp_files(const RenderJob& job, int frame);
 
 }  // namespace orbitrace::cli

@@ -1,0 +1,264 @@
+// `orbitrace render` end to end: sequences, shards, resume after SIGKILL, SIGINT, EXR metadata
+// and AOV layers, and input errors.
+#include "cli_util.h"
+#include "imageio/exr.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <signal.h>
+
+#include <chrono>
+#include <thread>
+
+namespace orbitrace::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kBlog = quoted(kSourceDir + "/scenes/blog_scene.gltf");
+const std::string kOrbitY = quoted(kSourceDir + "/camera_paths/blog_orbit_y.json");
+
+std::vector<std::string> files_in(const fs::path& dir) {
+    std::vector<std::string> out;
+    for (const auto& e : fs::directory_iterator(dir)) out.push_back(e.path().filename().string());
+    std::sort(out.begin(), out.end());
+    return out;
+}
+
+// Same pixels and same header, except the wall-clock render time.
+void expect_same_frame(const fs::path& a, const fs::path& b) {
+    const ExrImage x = read_exr(a), y = read_exr(b);
+    ASSERT_EQ(x.width, y.width);
+    ASSERT_EQ(x.layers.size(), y.layers.size());
+    for (size_t i = 0; i < x.layers.size(); ++i) {
+        EXPECT_EQ(x.layers[i].channels, y.layers[i].channels);
+        EXPECT_EQ(x.layers[i].pixels, y.layers[i].pixels) << a << " vs " << b << " layer " << x.layers[i].name;
+    }
+    for (const auto& [name, value] : x.attributes) {
+        if (name == "orbitrace:renderSeconds") continue;
+        const ExrAttributeValue* other = y.find_attribute(name);
+        ASSERT_NE(other, nullptr) << name;
+        EXPECT_TRUE(*other == value) << name;
+    }
+}
+
+TEST(RenderCommand, SequenceNamesAndFrameRanges) {
+    const fs::path dir = fresh_dir("seq");
+    const ProcessResult r = run_orbitrace("render " + kBlog + " --path " + kOrbitY + " --frames 2-8:3 --spp 1 --width 16 --height 12 --out " +
+                                          quoted((dir / "frame_####.exr").string()));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_EQ(files_in(dir), (std::vector<std::string>{"frame_0002.exr", "frame_0005.exr", "frame_0008.exr"}));
+    const ProcessResult printf_style = run_orbitrace("render " + kBlog + " --path " + kOrbitY + " --frame 7 --spp 1 --width 16 --height 12 --out " +
+                                                     quoted((dir / "f%03d.exr").string()));
+    ASSERT_EQ(printf_style.exit_code, 0) << printf_style.err;
+    EXPECT_TRUE(fs::exists(dir / "f007.exr"));
+    EXPECT_EQ(std::get<int>(*read_exr(dir / "f007.exr").find_attribute("orbitrace:frame")), 7);
+}
+
+TEST(RenderCommand, TwoShardsGiveTheSameFilesAsOneRun) {
+    const fs::path one = fresh_dir("shard_one"), two = fresh_dir("shard_two");
+    const std::string common = "render " + kBlog + " --path " + kOrbitY + " --frames 0-5 --spp 2 --width 24 --height 18 --quiet --out ";
+    ASSERT_EQ(run_orbitrace(common + quoted((one / "f_####.exr").string())).exit_code, 0);
+    ASSERT_EQ(run_orbitrace(common + quoted((two / "f_####.exr").string()) + " --shard 0/2").exit_code, 0);
+    EXPECT_EQ(files_in(two), (std::vector<std::string>{"f_0000.exr", "f_0002.exr", "f_0004.exr"}));
+    ASSERT_EQ(run_orbitrace(common + quoted((two / "f_####.exr").string()) + " --shard 1/2").exit_code, 0);
+    ASSERT_EQ(files_in(one), files_in(two));
+    for (const std::string& f : files_in(one)) expect_same_frame(one / f, two / f);
+}
+
+// Starts a render in the background and returns its pid.
+pid_t spawn_render(const std::string& args) {
+    const pid_t pid = ::fork();
+    if (pid == 0) {
+        ::setpgid(0, 0);
+        const std::string cmd = "exec " + quoted(ORBITRACE_BINARY) + " " + args + " >/dev/null 2>&1";
+        ::execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+        ::_exit(127);
+    }
+    return pid;
+}
+
+bool wait_for_file(const fs::path& f, double seconds) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    while (std::chrono::steady_clock::now() < end) {
+        if (fs::exists(f)) return true;
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return false;
+}
+
+TEST(RenderCommand, ResumeAfterSigkillCompletesIdentically) {
+    const fs::path ref = fresh_dir("kill_ref"), run = fresh_dir("kill_run");
+    const std::string common = "render " + kBlog + " --path " + kOrbitY + " --frames 0-3 --spp 24 --width 64 --height 48 --quiet --out ";
+    ASSERT_EQ(run_orbitrace(common + quoted((ref / "f_####.exr").string())).exit_code, 0);
+
+    const pid_t pid = spawn_render(common + quoted((run / "f_####.exr").string()));
+    ASSERT_TRUE(wait_for_file(run / "f_0001.exr", 60.0));
+    ::kill(pid, SIGKILL);  // mid-frame 2 (or later): no chance to clean up
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    for (const std::string& f : files_in(run))
+        if (f.rfind("f_", 0) == 0) EXPECT_NO_THROW(read_exr(run / f)) << "a frame under its final name is not complete: " << f;
+
+    const ProcessResult resumed = run_orbitrace(common + quoted((run / "f_####.exr").string()) + " --resume");
+    ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+    for (int f = 0; f < 4; ++f) {
+        const std::string name = "f_000" + std::to_string(f) + ".exr";
+        expect_same_frame(ref / name, run / name);
+    }
+    for (const std::string& f : files_in(run)) EXPECT_EQ(f.find(".tmp"), std::string::npos) << "stale temp file " << f;
+}
+
+TEST(RenderCommand, ResumeRemovesTempFilesOfDeadWriters) {
+    const fs::path dir = fresh_dir("stale");
+    std::ofstream(dir / ".f_0000.exr.tmp-999999999-0") << "half a frame";
+    const ProcessResult r = run_orbitrace("render " + kBlog + " --path " + kOrbitY + " --frames 0-0 --spp 1 --width 8 --height 6 -q --resume --out " +
+                                          quoted((dir / "f_####.exr").string()));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_EQ(files_in(dir), (std::vector<std::string>{"f_0000.exr"}));
+}
+
+TEST(RenderCommand, SigintStopsCleanlyWithExitCode130) {
+    const fs::path dir = fresh_dir("sigint");
+    const pid_t pid = spawn_render("render " + kBlog + " --path " + kOrbitY + " --frames 0-40 --spp 32 --width 96 --height 72 --out " +
+                                   quoted((dir / "f_####.exr").string()));
+    ASSERT_TRUE(wait_for_file(dir / "f_0000.exr", 60.0));
+    ::kill(pid, SIGINT);
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 130);
+    for (const std::string& f : files_in(dir)) {
+        EXPECT_EQ(f.find(".tmp"), std::string::npos) << "partial file left: " << f;
+        EXPECT_NO_THROW(read_exr(dir / f));
+    }
+}
+
+TEST(RenderCommand, SigintMessageNamesTheLastFinishedFrame) {
+    const fs::path dir = fresh_dir("sigint_msg");
+    const fs::path log = dir / "log.txt";
+    const pid_t pid = ::fork();
+    if (pid == 0) {
+        const std::string cmd = "exec " + quoted(ORBITRACE_BINARY) + " render " + kBlog + " --path " + kOrbitY +
+                                " --frames 0-40 --spp 32 --width 96 --height 72 --out " + quoted((dir / "f_####.exr").string()) +
+                                " 2>" + quoted(log.string());
+        ::execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+        ::_exit(127);
+    }
+    ASSERT_TRUE(wait_for_file(dir / "f_0000.exr", 60.0));
+    ::kill(pid, SIGTERM);
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    EXPECT_EQ(WEXITSTATUS(status), 130);
+    std::ifstream in(log);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    EXPECT_THAT(ss.str(), ::testing::HasSubstr("interrupted by SIGTERM during frame"));
+    EXPECT_THAT(ss.str(), ::testing::HasSubstr("last finished frame: "));
+}
+
+TEST(RenderCommand, WorldToNdcProjectsTheSeenPointOntoItsPixel) {
+    const fs::path dir = fresh_dir("ndc");
+    const fs::path f = dir / "f.exr";
+    ASSERT_EQ(run_orbitrace("render " + kBlog + " --path " + kOrbitY + " --frame 10 --spp 4 --width 40 --height 30 --float --aov position,depth --out " +
+                            quoted(f.string())).exit_code, 0);
+    const ExrImage img = read_exr(f);
+    const ExrLayer* pos = img.find_layer("position");
+    const ExrLayer* depth = img.find_layer("depth");
+    ASSERT_NE(pos, nullptr);
+    ASSERT_NE(depth, nullptr);
+    EXPECT_EQ(pos->channels, (std::vector<std::string>{"X", "Y", "Z"}));
+    const mat4 ndc = std::get<glm::mat4>(*img.find_attribute("worldToNDC"));
+    const mat4 cam = std::get<glm::mat4>(*img.find_attribute("worldToCamera"));
+    int checked = 0;
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            const size_t i = size_t(y) * img.width + x;
+            if (!std::isfinite(depth->pixels[i])) continue;  // background
+            const vec3 p(pos->pixels[3 * i], pos->pixels[3 * i + 1], pos->pixels[3 * i + 2]);
+            const vec4 h = ndc * vec4(p, 1.0f);
+            const float px = h.x / h.w * img.width, py = h.y / h.w * img.height;
+            // The position AOV is the mean over the pixel's samples, so near edges it may sit
+            // between two surfaces; inside surfaces it is within the pixel.
+            if (std::abs(px - (x + 0.5f)) < 0.75f && std::abs(py - (y + 0.5f)) < 0.75f) ++checked;
+            // OpenEXR camera space looks down +Z: depth is the camera-space z of the point.
+            EXPECT_NEAR((cam * vec4(p, 1.0f)).z, depth->pixels[i], 1e-3f * depth->pixels[i]);
+        }
+    EXPECT_GT(checked, 0.9 * img.width * img.height * 0.5);
+}
+
+TEST(RenderCommand, AovLayersAreReadableWithTheirChannelNames) {
+    const fs::path f = fresh_dir("aov") / "a.exr";
+    ASSERT_EQ(run_orbitrace("render " + quoted(kSourceDir + "/scenes/cornell_box.gltf") + " --spp 2 --width 16 --height 16 --aov albedo,normal,depth --out " +
+                            quoted(f.string())).exit_code, 0);
+    const ExrImage img = read_exr(f);
+    ASSERT_NE(img.find_layer("albedo"), nullptr);
+    EXPECT_EQ(img.find_layer("albedo")->channels, (std::vector<std::string>{"R", "G", "B"}));
+    EXPECT_EQ(img.find_layer("normal")->channels, (std::vector<std::string>{"X", "Y", "Z"}));
+    EXPECT_EQ(img.find_layer("depth")->channels, (std::vector<std::string>{"Z"}));
+    EXPECT_EQ(img.find_layer("position"), nullptr);
+}
+
+TEST(RenderCommand, ExistingFramesAreNeverOverwrittenWithoutBeingAsked) {
+    const fs::path f = fresh_dir("exists") / "a.exr";
+    const std::string cmd = "render " + quoted(kSourceDir + "/scenes/cornell_box.gltf") + " --spp 1 --width 8 --height 8 -q --out " + quoted(f.string());
+    ASSERT_EQ(run_orbitrace(cmd).exit_code, 0);
+    const ProcessResult again = run_orbitrace(cmd);
+    EXPECT_EQ(again.exit_code, 2);
+    EXPECT_THAT(again.err, ::testing::HasSubstr("frame already exists; expected --resume to skip finished frames or --overwrite"));
+    EXPECT_EQ(run_orbitrace(cmd + " --overwrite").exit_code, 0);
+    EXPECT_EQ(run_orbitrace(cmd + " --resume").exit_code, 0);
+}
+
+TEST(RenderCommand, CorruptFrameIsRerenderedOnResumeWithAWarning) {
+    const fs::path dir = fresh_dir("corrupt");
+    const std::string cmd = "render " + kBlog + " --path " + kOrbitY + " --frames 0-1 --spp 1 --width 8 --height 6 --out " +
+                            quoted((dir / "f_####.exr").string());
+    ASSERT_EQ(run_orbitrace(cmd + " -q").exit_code, 0);
+    std::ofstream(dir / "f_0001.exr", std::ios::trunc) << "not an exr";
+    const ProcessResult r = run_orbitrace(cmd + " --resume");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_THAT(r.err, ::testing::HasSubstr("f_0001.exr is not a complete frame of this render"));
+    EXPECT_NO_THROW(read_exr(dir / "f_0001.exr"));
+}
+
+struct BadFlag {
+    std::string args;
+    std::string message;
+};
+
+class RenderFlagErrors : public ::testing::TestWithParam<BadFlag> {};
+
+TEST_P(RenderFlagErrors, ExitTwoWithAClearMessage) {
+    const std::string out = quoted((fresh_dir("flags") / "x.exr").string());
+    const ProcessResult r = run_orbitrace("render " + kBlog + " --out " + out + " " + GetParam().args);
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_THAT(r.err, ::testing::HasSubstr(GetParam().message));
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Table, RenderFlagErrors,
+    ::testing::Values(
+        BadFlag{"--spp 0", "orbitrace: error: --spp: must be at least 1; expected an integer >= 1, found 0"},
+        BadFlag{"--path " + kOrbitY + " --frames 9-x", "--frames"},
+        BadFlag{"--path " + kOrbitY + " --shard 2/2", "--shard: malformed shard; expected K/N with 0 <= K < N, found '2/2'"},
+        BadFlag{"--width 2000000 --height 2000000", "--width/--height: the frame would exceed memory; expected a resolution that fits in memory, found about"},
+        BadFlag{"--camera-pos 1,2", "--camera-pos: wrong number of values; expected 3 comma-separated numbers x,y,z, found 2 in '1,2'"},
+        BadFlag{"--camera-pos 0,0,3 --camera-quat 1,1,0,0", "--camera-quat: not a unit quaternion"},
+        BadFlag{"--aov albedo,fog", "--aov: unknown AOV; expected a comma-separated list of albedo, normal, depth, position, found 'fog'"},
+        BadFlag{"--compression lzw", "lzw"},
+        BadFlag{"--env /nonexistent.hdr", "--env /nonexistent.hdr: file not found"},
+        BadFlag{"--path " + kOrbitY, "several frames need a frame number in the file name"}));
+
+TEST(RenderCommand, UnwritableOutputFolderIsRefusedBeforeRendering) {
+    const ProcessResult r = run_orbitrace("render " + kBlog + " --out /nonexistent_dir/x.exr");
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_THAT(r.err, ::testing::HasSubstr("output folder does not exist"));
+    const ProcessResult proc = run_orbitrace("render " + kBlog + " --out /proc/x.exr");
+    EXPECT_EQ(proc.exit_code, 2);
+    EXPECT_THAT(proc.err, ::testing::HasSubstr("output folder cannot be written"));
+}
+
+}  // namespace
+}  // namespace orbitrace::test
