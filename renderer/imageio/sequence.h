@@ -1,15 +1,26 @@
-// Frame-sequence file names: a run of '#' (zero-padded to its length) or a printf-style %d /
-// %0Nd field stands for the frame number, e.g. out/frame_####.exr -> out/frame_0007.exr.
+// Frame sequences on disk. A pattern names every frame with one frame field in its file name:
+// a run of '#' ("frame_####.exr" -> frame_0007.exr) or a printf field ("frame_%04d.exr", "%d").
+// Numbers wider than the field are not cut ("#" with frame 12 -> "12"), as with printf.
 #pragma once
 
+#include <filesystem>
 #include <string>
+#include <vector>
 
 namespace orbitrace {
 
-// True when the pattern has exactly one frame-number field.
-bool has_frame_field(const std::string& pattern);
-
-// Throws InputError when the pattern has no frame field or more than one.
+// Throws InputError naming the pattern if it has no frame field, more than one, or an
+// unsupported printf conversion ('%%' is a literal percent sign).
 std::string frame_filename(const std::string& pattern, int frame);
+
+struct SequenceFrame {
+    int frame = 0;
+    std::filesystem::path file;
+};
+
+// The existing files of the pattern, by increasing frame number (exactly the names that
+// frame_filename produces, so "f_####" does not match f_7 or f_00007). The frame field must be
+// in the file name, not in a folder. Throws InputError for a bad pattern or a missing folder.
+std::vector<SequenceFrame> find_sequence_frames(const std::string& pattern);
 
 }  // namespace orbitrace
