@@ -81,6 +81,12 @@ std::string frame_filename(const std::string& pattern, int frame) {
     return p.prefix + format_number(frame, p.width) + p.suffix;
 }
 
+bool has_frame_field(const std::string& pattern) {
+    if (pattern.find_first_of("#%") == std::string::npos) return false;
+    parse_pattern(pattern);
+    return true;
+}
+
 std::vector<SequenceFrame> find_sequence_frames(const std::string& pattern) {
     const ParsedPattern p = parse_pattern(pattern);
     if (p.suffix.find('/') != std::string::npos)

@@ -13,6 +13,10 @@ namespace orbitrace {
 // unsupported printf conversion ('%%' is a literal percent sign).
 std::string frame_filename(const std::string& pattern, int frame);
 
+// True when the name has a frame field; false when it has neither '#' nor '%' (a plain file
+// name); throws like frame_filename when it tries to have one but the field is malformed.
+bool has_frame_field(const std::string& pattern);
+
 struct SequenceFrame {
     int frame = 0;
     std::filesystem::path file;
