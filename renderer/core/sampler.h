@@ -41,11 +41,29 @@ inline uint32_t nested_uniform_scramble(uint32_t x, uint32_t seed) {
 // The first two Sobol dimensions as 32-bit fixed point: van der Corput, and the dimension whose
 // direction numbers are v_1 = 1/2, v_k = v_{k-1} xor (v_{k-1} / 2).
 inline uint32_t sobol_dim0(uint32_t i) { return reverse_bits(i); }
+
+// Dimension 1 is a linear map over GF(2) of the index bits; tabulated per index byte, it takes
+// four lookups instead of a loop over 32 bits (the shuffled indices use all of them).
+struct SobolDim1Table {
+    uint32_t byte[4][256];
+    SobolDim1Table() {
+        uint32_t direction[32];
+        direction[0] = 1u << 31;
+        for (int k = 1; k < 32; ++k) direction[k] = direction[k - 1] ^ (direction[k - 1] >> 1);
+        for (int b = 0; b < 4; ++b)
+            for (uint32_t v = 0; v < 256; ++v) {
+                uint32_t r = 0;
+                for (int k = 0; k < 8; ++k)
+                    if (v & (1u << k)) r ^= direction[8 * b + k];
+                byte[b][v] = r;
+            }
+    }
+};
+inline const SobolDim1Table kSobolDim1;
+
 inline uint32_t sobol_dim1(uint32_t i) {
-    uint32_t r = 0;
-    for (uint32_t v = 1u << 31; i; i >>= 1, v ^= v >> 1)
-        if (i & 1u) r ^= v;
-    return r;
+    const auto& t = kSobolDim1.byte;
+    return t[0][i & 0xFFu] ^ t[1][(i >> 8) & 0xFFu] ^ t[2][(i >> 16) & 0xFFu] ^ t[3][i >> 24];
 }
 
 inline float to_unit_float(uint32_t x) { return float(x >> 8) * 0x1p-24f; }  // [0, 1)

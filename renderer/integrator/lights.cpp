@@ -178,8 +178,13 @@ bool LightSampler::sample(const vec3& p, float u_select, vec2 u, LightSample& ou
         if (std::abs(cos_l) < 1e-7f) return false;
         out.distance = dist;
         out.pdf = p_select * dist2 / (tri.area * std::abs(cos_l));
-        const SurfaceHit s = make_surface_point(m_scene, tri.instance, tri.prim, b.x, b.y);
-        out.radiance = eval_emission(m_scene, m_scene.materials[s.material], s);
+        const Material& m = m_scene.materials[m_scene.material_of(tri.instance, tri.prim)];
+        if (m.emissive_texture.valid()) {  // only textured emitters need the point's UVs
+            const SurfaceHit s = make_surface_point(m_scene, tri.instance, tri.prim, b.x, b.y);
+            out.radiance = eval_emission(m_scene, m, s);
+        } else {
+            out.radiance = m.emissive;
+        }
         out.delta = false;
         return out.pdf > 0.0f && std::isfinite(out.pdf);
     }

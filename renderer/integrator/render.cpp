@@ -22,13 +22,7 @@ float hash_to_unit(uint32_t h) { return to_unit_float(hash_u32(h)); }
 
 uint32_t float_bits(float f) { return std::bit_cast<uint32_t>(f); }
 
-// Camera pose and the float basis the per-sample code uses.
-struct CameraBasis {
-    vec3 origin, right, up, back;  // back = camera +Z in world
-    dvec3 forward_d, origin_d;
-};
-
-CameraBasis make_basis(const CameraPose& pose) {
+Renderer::CameraBasis make_basis(const CameraPose& pose) {
     const dmat3 r = glm::mat3_cast(pose.orientation);
     return {vec3(pose.position), vec3(r[0]), vec3(r[1]), vec3(r[2]), -r[2], pose.position};
 }
@@ -88,17 +82,17 @@ bool Renderer::visible(const vec3& from, const vec3& wi, float distance, uint32_
     return false;
 }
 
-vec3 Renderer::trace_path(const FrameCamera& cam, const RenderSettings& st, int x, int y, int sample,
-                          TraceCounters& c, FirstHit* first) const {
+vec3 Renderer::trace_path(const FrameCamera& cam, const CameraBasis& frame_basis, const RenderSettings& st, int x,
+                          int y, int sample, TraceCounters& c, FirstHit* first) const {
     Sampler sampler(uint32_t(x), uint32_t(y), uint32_t(sample), uint32_t(std::lround(cam.frame)), st.seed);
     float jx, jy;
     sampler.next_2d(jx, jy);  // box filter: uniform over the pixel
     const float u_time = sampler.next_1d();
 
-    CameraPose pose = cam.pose;
-    if (cam.path && cam.shutter > 0.0) pose = cam.path->pose_at(cam.frame + cam.shutter * double(u_time));
-    else if (cam.path) pose = cam.path->pose_at(cam.frame);
-    const CameraBasis basis = make_basis(pose);
+    // A still camera's basis is computed once per frame; a moving shutter needs one per ray.
+    const CameraBasis basis = cam.path && cam.shutter > 0.0
+                                  ? make_basis(cam.path->pose_at(cam.frame + cam.shutter * double(u_time)))
+                                  : frame_basis;
     const dvec3 dc = cam.projection.direction_camera(double(x) + jx, double(y) + jy);
     Ray ray{basis.origin, glm::normalize(basis.right * float(dc.x) + basis.up * float(dc.y) + basis.back * float(dc.z))};
 
@@ -196,6 +190,7 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
         out.position.assign(n, vec3(0.0f));
         out.depth.assign(n, std::numeric_limits<float>::infinity());
     }
+    const CameraBasis basis = make_basis(cam.path ? cam.path->pose_at(cam.frame) : cam.pose);
     const int ts = std::max(1, st.tile_size);
     const int tiles_x = (st.width + ts - 1) / ts, tiles_y = (st.height + ts - 1) / ts;
     const int tiles = tiles_x * tiles_y;
@@ -222,7 +217,7 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
                 double depth = 0.0;
                 for (int s = 0; s < st.spp; ++s) {
                     FirstHit fh;
-                    const vec3 l = trace_path(cam, st, x, y, s, c, &fh);
+                    const vec3 l = trace_path(cam, basis, st, x, y, s, c, &fh);
                     if (!all_finite(l)) {
                         if (bad++ == 0) {
                             std::lock_guard lock(first_bad_mutex);
@@ -281,7 +276,7 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
 
 vec3 Renderer::trace_sample(const FrameCamera& cam, const RenderSettings& st, int x, int y, int sample) const {
     TraceCounters c;
-    return trace_path(cam, st, x, y, sample, c, nullptr);
+    return trace_path(cam, make_basis(cam.path ? cam.path->pose_at(cam.frame) : cam.pose), st, x, y, sample, c, nullptr);
 }
 
 }  // namespace orbitrace

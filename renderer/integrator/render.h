@@ -81,6 +81,12 @@ public:
     // One sample of one pixel, for debugging a NaN (--pixel x,y --sample s).
     vec3 trace_sample(const FrameCamera& camera, const RenderSettings& settings, int x, int y, int sample) const;
 
+    // Camera pose as the float basis the per-sample code uses.
+    struct CameraBasis {
+        vec3 origin, right, up, back;  // back = camera +Z in world
+        dvec3 forward_d, origin_d;
+    };
+
 private:
     struct TraceCounters {
         uint64_t closest = 0, shadow = 0;
@@ -90,8 +96,8 @@ private:
         vec3 albedo{0.0f}, normal{0.0f}, position{0.0f};
         float depth = 0.0f;
     };
-    vec3 trace_path(const FrameCamera& camera, const RenderSettings& settings, int x, int y, int sample,
-                    TraceCounters& counters, FirstHit* first) const;
+    vec3 trace_path(const FrameCamera& camera, const CameraBasis& frame_basis, const RenderSettings& settings, int x,
+                    int y, int sample, TraceCounters& counters, FirstHit* first) const;
     bool next_surface(Ray& ray, Sampler& sampler, Hit& hit, SurfaceHit& s, TraceCounters& c) const;
     bool visible(const vec3& from, const vec3& wi, float distance, uint32_t noise, TraceCounters& c) const;
 
