@@ -122,12 +122,13 @@ Image read_image_memory(std::span<const uint8_t> bytes, const std::string& name)
     const std::string extension = std::filesystem::path(name).extension().string();
     if (format.empty() && extension.size() > 1) format = extension.substr(1);
 
-    // OIIO 2.4's ImageInput::open(name, config, proxy) ignores the proxy and looks for a file
-    // called `name`; creating the reader, handing it the proxy and then opening works.
+    // Declared before the reader so that it outlives it, even when an exception unwinds both.
+    OIIO::Filesystem::IOMemReader memory(bytes.data(), bytes.size());
     std::unique_ptr<OIIO::ImageInput> in;
     if (!format.empty()) in = OIIO::ImageInput::create(format);
+    // OIIO 2.4's ImageInput::open(name, config, proxy) ignores the proxy and looks for a file
+    // called `name`; creating the reader, handing it the proxy and then opening works.
     if (in && in->supports("ioproxy")) {
-        OIIO::Filesystem::IOMemReader memory(bytes.data(), bytes.size());
         if (!in->set_ioproxy(&memory))
             throw input_error(name, "cannot decode image: " + in->geterror());
         OIIO::ImageSpec spec;
