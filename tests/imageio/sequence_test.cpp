@@ -57,6 +57,14 @@ TEST(FrameFilename, BadPatternsAreInputErrors) {
                        "field: a run of '#' or %d / %0Nd");
 }
 
+TEST(HasFrameField, PlainNamesFieldsAndMalformedFields) {
+    EXPECT_FALSE(has_frame_field("out/cornell.exr"));
+    EXPECT_TRUE(has_frame_field("out/f_####.exr"));
+    EXPECT_TRUE(has_frame_field("out/f_%04d.exr"));
+    EXPECT_THROW(has_frame_field("out/f_%s.exr"), InputError);
+    EXPECT_THROW(has_frame_field("out/f_##_##.exr"), InputError);
+}
+
 TEST(FindSequenceFrames, ListsCanonicalNamesInFrameOrder) {
     test::ScratchDir dir;
     for (const char* name : {"f_0010.exr", "f_0002.exr", "f_0003.exr", "f_12345.exr",
