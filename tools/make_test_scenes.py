@@ -6,6 +6,10 @@ byte-identical files). Each scene's glTF asset.extras say what an exact render m
   scenes/test/furnace_ggx_sphere.gltf  the same sphere as a white GGX metal at roughness 1
   scenes/test/plane_directional.gltf   albedo-0.5 Lambert plane under a directional light, E = 3 lux
   scenes/test/plane_point.gltf         the same plane under a point light of 10 cd, 1 m above
+  scenes/blog_scene.gltf               the scene of the quaternion-camera blog's orbits: a cube with a
+                                       different colour on each face at the origin, small markers
+                                       on the six axes, a pivot marker at (-0.5, 0, 0), a checker
+                                       ground below the camera's reach, and two lights
 """
 import base64
 import json
@@ -32,6 +36,15 @@ class Builder:
             acc["min"], acc["max"] = minmax
         self.accessors.append(acc)
         return len(self.accessors) - 1
+
+    def multi_mesh(self, name, parts):
+        """parts: list of (positions, normals, indices, material) -> one mesh, one primitive each."""
+        prims = []
+        for positions, normals, indices, material in parts:
+            self.mesh("_tmp", positions, normals, indices, material)
+            prims += self.meshes.pop()["primitives"]
+        self.meshes.append({"name": name, "primitives": prims})
+        return len(self.meshes) - 1
 
     def mesh(self, name, positions, normals, indices, material):
         flat = [c for p in positions for c in p]
@@ -140,9 +153,102 @@ def plane(kind):
                  ["KHR_materials_specular", "KHR_lights_punctual"], lights))
 
 
+def box(lo, hi):
+    """Axis-aligned box: 6 faces, 4 vertices each, outward normals; returns per-face parts."""
+    faces = []
+    for axis in range(3):
+        for sign in (-1, 1):
+            n = [0, 0, 0]
+            n[axis] = sign
+            u, v = [(a) for a in range(3) if a != axis]
+            corners = []
+            for cu, cv in ((0, 0), (1, 0), (1, 1), (0, 1)):
+                p = [0, 0, 0]
+                p[axis] = hi[axis] if sign > 0 else lo[axis]
+                p[u] = hi[u] if cu else lo[u]
+                p[v] = hi[v] if cv else lo[v]
+                corners.append(tuple(p))
+            # Counter-clockwise seen from outside.
+            e1 = [corners[1][k] - corners[0][k] for k in range(3)]
+            e2 = [corners[2][k] - corners[0][k] for k in range(3)]
+            c = [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]]
+            idx = [0, 1, 2, 0, 2, 3] if sum(c[k] * n[k] for k in range(3)) > 0 else [0, 2, 1, 0, 3, 2]
+            faces.append(((axis, sign), corners, [tuple(n)] * 4, idx))
+    return faces
+
+
+def blog_scene():
+    b = Builder()
+    colours = {  # cube faces, and the marker on the same axis
+        (0, 1): ("px_red", (0.80, 0.05, 0.05)), (0, -1): ("nx_cyan", (0.05, 0.60, 0.70)),
+        (1, 1): ("py_green", (0.10, 0.70, 0.10)), (1, -1): ("ny_magenta", (0.70, 0.10, 0.60)),
+        (2, 1): ("pz_blue", (0.08, 0.15, 0.80)), (2, -1): ("nz_yellow", (0.85, 0.70, 0.05)),
+    }
+    materials, index = [], {}
+    for key, (name, rgb) in colours.items():
+        index[key] = len(materials)
+        materials.append(lambert("cube_" + name, rgb))
+    white = len(materials); materials.append(lambert("white", (0.8, 0.8, 0.8)))
+    light_grey = len(materials); materials.append(lambert("ground_light", (0.6, 0.6, 0.6)))
+    dark_grey = len(materials); materials.append(lambert("ground_dark", (0.15, 0.15, 0.15)))
+    lamp = len(materials)
+    materials.append({"name": "lamp", "pbrMetallicRoughness": {"baseColorFactor": [0, 0, 0, 1], "metallicFactor": 0.0},
+                      "emissiveFactor": [1, 1, 1], "extensions": {"KHR_materials_emissive_strength": {"emissiveStrength": 8.0}}})
+    nodes = []
+    cube = b.multi_mesh("unit_cube", [(c, n, i, index[k]) for k, c, n, i in box((-0.5, -0.5, -0.5), (0.5, 0.5, 0.5))])
+    nodes.append({"name": "unit_cube", "mesh": cube})
+    # Axis markers: small spheres 1.4 m out, dropped 0.75 m so that a camera on their axis sees
+    # them below the cube instead of in front of it (+Y's is pushed sideways for the same reason).
+    p, n, i = uv_sphere(0.14, 32, 16)
+    for key, (name, rgb) in colours.items():
+        axis, sign = key
+        pos = [0.0, -0.75, 0.0]
+        pos[axis] = 1.4 * sign
+        if axis == 1:
+            pos = [0.75, 1.4 * sign, 0.0]
+        m = b.mesh("marker_" + name, p, n, i, index[key])
+        nodes.append({"name": "marker_" + name, "mesh": m, "translation": pos})
+    pp, pn, pi = uv_sphere(0.08, 24, 12)
+    pivot = b.mesh("pivot_marker", pp, pn, pi, white)
+    nodes.append({"name": "pivot_marker", "mesh": pivot, "translation": [-0.5, 0.0, 0.0]})
+    # Checker ground, 2 m tiles, 48 m wide, below every camera position of the blog paths
+    # (radius 3): wide enough to reach into the view of a level camera looking out.
+    y = -3.25
+    parts = {light_grey: ([], [], []), dark_grey: ([], [], [])}
+    for gx in range(-12, 12):
+        for gz in range(-12, 12):
+            mat = light_grey if (gx + gz) % 2 == 0 else dark_grey
+            P, N, I = parts[mat]
+            base = len(P)
+            x0, z0, x1, z1 = 2 * gx, 2 * gz, 2 * gx + 2, 2 * gz + 2
+            P += [(x0, y, z0), (x0, y, z1), (x1, y, z1), (x1, y, z0)]
+            N += [(0, 1, 0)] * 4
+            I += [base, base + 1, base + 2, base, base + 2, base + 3]
+    ground = b.multi_mesh("ground_checker", [(P, N, I, m) for m, (P, N, I) in parts.items()])
+    nodes.append({"name": "ground_checker", "mesh": ground})
+    # A 3 x 3 m lamp 6 m up, facing down (double-sided off: it lights the scene only).
+    s = 1.5
+    lamp_mesh = b.mesh("ceiling_light", [(-s, 6, -s), (s, 6, -s), (s, 6, s), (-s, 6, s)], [(0, -1, 0)] * 4, [0, 1, 2, 0, 2, 3], lamp)
+    nodes.append({"name": "ceiling_light", "mesh": lamp_mesh})
+    # A sun from the front-right-above so that no face of the cube is black.
+    nodes.append({"name": "sun", "rotation": [-0.3535534, 0.3535534, 0.1464466, 0.8535534],
+                  "extensions": {"KHR_lights_punctual": {"light": 0}}})
+    lights = [{"type": "directional", "intensity": 2.0, "color": [1.0, 0.97, 0.92], "name": "sun"}]
+    # Default camera: the blog's, at (0, 0, 3) looking at the origin.
+    nodes.append({"name": "camera", "camera": 0, "translation": [0, 0, 3]})
+    cams = [{"type": "perspective", "perspective": {"yfov": math.radians(40.0), "aspectRatio": 4 / 3, "znear": 0.01}}]
+    extras = {"units": "metres", "orbit_pivots": [[0, 0, 0], [-0.5, 0, 0]],
+              "about": "cube faces: +X red, -X cyan, +Y green, -Y magenta, +Z blue, -Z yellow; "
+                       "a marker sphere of the same colour 1.4 m out on each axis"}
+    doc = b.gltf(extras, materials, nodes, [{"nodes": list(range(len(nodes)))}], cams,
+                 ["KHR_materials_specular", "KHR_materials_emissive_strength", "KHR_lights_punctual"], lights)
+    write(os.path.join(ROOT, "blog_scene.gltf"), doc)
+
+
 if __name__ == "__main__":
     os.makedirs(os.path.join(ROOT, "test"), exist_ok=True)
     furnace_sphere(False)
     furnace_sphere(True)
     plane("directional")
     plane("point")
+    blog_scene()

@@ -92,8 +92,9 @@ int run_render(const RenderArgs& args) {
             if (!args.resume && !args.overwrite)
                 throw input_error(job.output_for(f).string(), "a file that is not a complete frame of this render is in the way",
                                   "--resume (re-renders it) or --overwrite");
-            std::fprintf(stderr, "orbitrace: warning: %s is not a complete frame of this render (corrupt or from other settings); re-rendering it\n",
-                         job.output_for(f).string().c_str());
+            if (args.resume)
+                std::fprintf(stderr, "orbitrace: warning: %s is not a complete frame of this render (corrupt or from other settings); re-rendering it\n",
+                             job.output_for(f).string().c_str());
         }
         todo.push_back(f);
     }
