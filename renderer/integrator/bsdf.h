@@ -28,10 +28,14 @@ public:
         const float r = (ior - 1.0f) / (ior + 1.0f);
         m_f0_dielectric = glm::min(vec3(r * r) * specular_color, vec3(1.0f)) * specular;
         m_f90_dielectric = specular;
+        // No specular layer at all (KHR_materials_specular factor 0, not metallic): pure Lambert,
+        // evaluated without the GGX terms that would be multiplied by zero.
+        m_lambert = metallic <= 0.0f && specular <= 0.0f;
     }
 
     vec3 eval(const vec3& wo, const vec3& wi) const {
         if (wo.z <= 0.0f || wi.z <= 0.0f) return vec3(0.0f);
+        if (m_lambert) return m_base * kInvPi;
         const vec3 h = glm::normalize(wo + wi);
         const float voh = std::max(glm::dot(wo, h), 0.0f);
         const float spec = ggx_d(h.z) * smith_g2(wo.z, wi.z) / (4.0f * wo.z * wi.z);
@@ -45,6 +49,7 @@ public:
 
     float pdf(const vec3& wo, const vec3& wi) const {
         if (wo.z <= 0.0f || wi.z <= 0.0f) return 0.0f;
+        if (m_lambert) return pdf_cosine_hemisphere(wi.z);
         const float ps = specular_probability(wo.z);
         const vec3 h = glm::normalize(wo + wi);
         return ps * pdf_specular(wo, h) + (1.0f - ps) * pdf_cosine_hemisphere(wi.z);
@@ -53,6 +58,12 @@ public:
     // u_lobe picks the lobe, u the direction.
     bool sample(const vec3& wo, float u_lobe, vec2 u, BsdfSample& out) const {
         if (wo.z <= 0.0f) return false;
+        if (m_lambert) {
+            out.wi = sample_cosine_hemisphere(u);
+            out.pdf = pdf_cosine_hemisphere(out.wi.z);
+            out.weight = m_base;  // (base / pi) * cos / (cos / pi)
+            return out.pdf > 0.0f;
+        }
         const float ps = specular_probability(wo.z);
         vec3 wi;
         if (u_lobe < ps) {
@@ -134,6 +145,7 @@ private:
     float m_alpha2 = 1.0f;
     vec3 m_f0_dielectric{0.04f};
     float m_f90_dielectric = 1.0f;
+    bool m_lambert = false;
 };
 
 }  // namespace orbitrace
