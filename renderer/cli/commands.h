@@ -28,5 +28,6 @@ void add_path_command(CLI::App& app, CommandList& commands);
 void add_render_command(CLI::App& app, CommandList& commands);
 void add_diff_command(CLI::App& app, CommandList& commands);
 void add_preview_command(CLI::App& app, CommandList& commands);
+void add_golden_command(CLI::App& app, CommandList& commands);
 
 }  // namespace orbitrace::cli

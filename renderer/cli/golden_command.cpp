@@ -1,0 +1,253 @@
+// `orbitrace golden check DIR` / `orbitrace golden update DIR`: render every case of DIR's
+// golden.json in-process (the render command's validation via prepare_render, one scene load and
+// BVH per case) and compare each frame with DIR/<name>_<frame>.exr, or rewrite those references.
+// check exits 0 when every frame passes, 1 when any fails, 2 on input errors (missing manifest or
+// reference). update is the only way references change, and writes them only after every frame
+// rendered, each file atomically.
+#include "cli/commands.h"
+#include "cli/render_setup.h"
+#include "core/error.h"
+#include "film/frame_output.h"
+#include "film/golden.h"
+#include "imageio/exr.h"
+#include "integrator/render.h"
+
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace orbitrace::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct GoldenArgs {
+    std::string dir;                  // a folder with golden.json, or a manifest file
+    std::string references;           // where the references are read / written (default: the manifest's folder)
+    std::string out_dir;              // check: where failure artifacts go (default DIR/failures)
+    std::vector<std::string> cases;   // only these cases (default all)
+    std::optional<uint32_t> seed;     // replaces every case's seed (noise measurement, seed tolerance)
+    int threads = 0;
+    bool quiet = false;
+};
+
+std::string num(double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.17g", v);
+    return buf;
+}
+
+// The case as render-command flags, so prepare_render validates and sets it up exactly as
+// `orbitrace render` would. The output name is a placeholder: goldens are written here.
+RenderArgs render_args_for(const GoldenCase& c, const GoldenArgs& a) {
+    RenderArgs r;
+    r.scene = c.scene.string();
+    r.out = (fs::temp_directory_path() / "orbitrace_golden_####.exr").string();
+    r.path = c.path.string();
+    if (c.camera_pos) r.camera_pos = num(c.camera_pos->x) + "," + num(c.camera_pos->y) + "," + num(c.camera_pos->z);
+    if (c.camera_quat)
+        r.camera_quat = num(c.camera_quat->w) + "," + num(c.camera_quat->x) + "," + num(c.camera_quat->y) + "," +
+                        num(c.camera_quat->z);
+    r.yfov_deg = c.yfov_deg;
+    r.spp = c.spp;
+    r.width = c.width;
+    r.height = c.height;
+    r.max_depth = c.max_depth;
+    r.env = c.env;
+    r.seed = a.seed.value_or(c.seed);
+    r.threads = a.threads;
+    r.quiet = true;
+    return r;
+}
+
+std::vector<const GoldenCase*> selected_cases(const GoldenManifest& m, const GoldenArgs& a) {
+    std::vector<const GoldenCase*> out;
+    for (const GoldenCase& c : m.cases)
+        if (a.cases.empty() || std::find(a.cases.begin(), a.cases.end(), c.name) != a.cases.end()) out.push_back(&c);
+    for (const std::string& name : a.cases) {
+        bool found = false;
+        for (const GoldenCase& c : m.cases) found = found || c.name == name;
+        if (!found) {
+            std::string names;
+            for (const GoldenCase& c : m.cases) names += (names.empty() ? "" : ", ") + c.name;
+            throw input_error("--case " + name, "no such case in " + m.file.string(), "one of: " + names);
+        }
+    }
+    return out;
+}
+
+// Loads the case's scene and builds its BVH once, then renders each frame and hands it over as
+// a complete EXR frame (camera attributes included, render time left out so references are
+// byte-stable).
+template <class OnFrame>
+void render_case(const GoldenManifest& m, const GoldenCase& c, const GoldenArgs& a, OnFrame&& on_frame) {
+    RenderJob job = prepare_render(render_args_for(c, a));
+    if (job.path) {
+        for (int f : c.frames)
+            if (f >= job.path->frame_count())
+                throw input_error(m.file.string() + ": case '" + c.name + "'", "frame " + std::to_string(f) + " is beyond the path",
+                                  "frames 0 to " + std::to_string(job.path->frame_count() - 1) + " of " + c.path.string());
+        job.frames = c.frames;
+    }
+    const Renderer renderer(*job.scene, job.environment);
+    for (int f : job.frames) {
+        const FrameCamera cam = job.camera_for(f);
+        const RenderOutput out = renderer.render(cam, job.settings);
+        FrameInfo info = job.frame_info(f, cam);
+        info.scene_file = c.scene.lexically_relative(m.dir).string();
+        on_frame(f, make_frame_exr(out, info, {}), out.stats.seconds);
+    }
+}
+
+fs::path reference_dir(const GoldenManifest& m, const GoldenArgs& a) {
+    if (a.references.empty()) return m.dir;
+    std::error_code ec;
+    if (!fs::is_directory(a.references, ec))
+        throw input_error("--references " + a.references, "folder does not exist", "an existing folder");
+    return a.references;
+}
+
+std::string noise_note(const GoldenCase& c, size_t frame_index) {
+    if (!c.noise || frame_index >= c.noise->value.size()) return "";
+    const double noise = c.noise->value[frame_index];
+    char buf[96];
+    if (noise > 0) std::snprintf(buf, sizeof buf, "  (seed noise %.4g, x%.3g)", noise, c.thresholds.threshold / noise);
+    else std::snprintf(buf, sizeof buf, "  (seed noise 0)");
+    return buf;
+}
+
+int run_check(const GoldenArgs& a) {
+    const GoldenManifest m = load_golden_manifest(a.dir);
+    const std::vector<const GoldenCase*> cases = selected_cases(m, a);
+    const fs::path ref_dir = reference_dir(m, a);
+    const std::string update_hint = "run `orbitrace golden update " + a.dir + "` to create it";
+    size_t missing = 0;
+    fs::path first_missing;
+    for (const GoldenCase* c : cases)
+        for (int f : c->frames) {
+            std::error_code ec;
+            if (!fs::is_regular_file(golden_reference(ref_dir, *c, f), ec) && missing++ == 0)
+                first_missing = golden_reference(ref_dir, *c, f);
+        }
+    if (missing)
+        throw input_error(first_missing.string(), "reference image missing" +
+                          (missing > 1 ? " (and " + std::to_string(missing - 1) + " more)" : std::string()),
+                          update_hint);
+
+    const fs::path out_dir = a.out_dir.empty() ? m.dir / "failures" : fs::path(a.out_dir);
+    const auto start = std::chrono::steady_clock::now();
+    int frames = 0, failed = 0;
+    std::printf("golden check %s: %zu case(s)%s\n", m.file.string().c_str(), cases.size(),
+                a.seed ? (", every seed replaced by " + std::to_string(*a.seed)).c_str() : "");
+    for (const GoldenCase* c : cases) {
+        size_t index = 0;
+        render_case(m, *c, a, [&](int f, const ExrImage& actual, double seconds) {
+            const fs::path ref = golden_reference(ref_dir, *c, f);
+            const Image expected = rgb_of(read_exr(ref));
+            const Image actual_rgb = rgb_of(actual);
+            if (expected.width != actual_rgb.width || expected.height != actual_rgb.height)
+                throw input_error(ref.string(), "reference has a different size than the case",
+                                  std::to_string(c->width) + "x" + std::to_string(c->height) + " (" + update_hint + ")",
+                                  std::to_string(expected.width) + "x" + std::to_string(expected.height));
+            const GoldenVerdict v = judge_golden_frame(actual_rgb, expected, c->thresholds);
+            ++frames;
+            std::printf("%s %-28s frame %-4d %s%s %.4g (<= %.4g)%s  outliers %.3g%% (<= %.3g%% over %.3g)  %.2f s\n",
+                        v.pass ? "PASS" : "FAIL", c->name.c_str(), f, to_string(c->thresholds.metric),
+                        c->thresholds.downsample > 1 ? ("/" + std::to_string(c->thresholds.downsample)).c_str() : "", v.value,
+                        c->thresholds.threshold, noise_note(*c, index).c_str(), v.percent_over,
+                        c->thresholds.fail_percent, c->thresholds.pixel_threshold, seconds);
+            if (!v.pass) {
+                ++failed;
+                std::printf("     %s\n", v.failure.c_str());
+                const GoldenArtifacts art = write_golden_failure(out_dir, golden_stem(*c, f), actual, expected, c->thresholds);
+                for (const fs::path* p : {&art.actual_exr, &art.expected_png, &art.actual_png, &art.diff_png})
+                    std::printf("     wrote %s\n", p->string().c_str());
+            }
+            std::fflush(stdout);
+            ++index;
+        });
+    }
+    const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (failed)
+        std::printf("golden check: %d of %d frames FAILED (%.1f s); artifacts in %s; if the change is intended, "
+                    "review them and run `orbitrace golden update %s`\n",
+                    failed, frames, total_s, out_dir.string().c_str(), a.dir.c_str());
+    else std::printf("golden check: all %d frames passed (%.1f s)\n", frames, total_s);
+    std::fflush(stdout);
+    return failed ? kExitCheckFailed : kExitOk;
+}
+
+int run_update(const GoldenArgs& a) {
+    const GoldenManifest m = load_golden_manifest(a.dir);
+    const std::vector<const GoldenCase*> cases = selected_cases(m, a);
+    const fs::path ref_dir = reference_dir(m, a);
+    std::error_code ec;
+
+    // Render everything first: a failing case leaves every reference as it was.
+    struct Pending {
+        const GoldenCase* c;
+        int frame;
+        ExrImage image;
+    };
+    std::vector<Pending> pending;
+    for (const GoldenCase* c : cases)
+        render_case(m, *c, a, [&](int f, const ExrImage& img, double seconds) {
+            if (!a.quiet) std::fprintf(stderr, "rendered %s frame %d in %.2f s\n", c->name.c_str(), f, seconds);
+            pending.push_back({c, f, img});
+        });
+    for (const Pending& p : pending) {
+        const fs::path file = golden_reference(ref_dir, *p.c, p.frame);
+        std::string change = "new";
+        if (fs::is_regular_file(file, ec)) {
+            try {
+                const Image old = rgb_of(read_exr(file));
+                const Image now = rgb_of(p.image);
+                if (old.width == now.width && old.height == now.height) {
+                    const GoldenVerdict v = judge_golden_frame(now, old, p.c->thresholds);
+                    char buf[96];
+                    std::snprintf(buf, sizeof buf, "%s %.4g vs the old reference", to_string(p.c->thresholds.metric), v.value);
+                    change = buf;
+                } else {
+                    change = "size changed";
+                }
+            } catch (const std::exception&) {
+                change = "old reference unreadable";
+            }
+        }
+        write_exr(file, p.image, ExrPixelType::half, ExrCompression::zip);
+        std::printf("wrote %s (%s)\n", file.string().c_str(), change.c_str());
+    }
+    std::fflush(stdout);
+    return kExitOk;
+}
+
+void add_common_options(CLI::App& sub, GoldenArgs& a) {
+    sub.add_option("dir", a.dir, "Folder with golden.json (or the manifest file itself)")->required();
+    sub.add_option("--references", a.references,
+                   "Folder of the reference EXRs (default: the manifest's; tools/measure_golden_noise.py uses another)");
+    sub.add_option("--case", a.cases, "Only this case (repeatable)");
+    sub.add_option("--seed", a.seed, "Render every case with this seed instead of its own");
+    sub.add_option("--threads", a.threads, "Worker threads (default 0 = all cores)")->check(CLI::NonNegativeNumber);
+    sub.add_flag("--quiet,-q", a.quiet, "Print only results and errors");
+}
+
+}  // namespace
+
+void add_golden_command(CLI::App& app, CommandList& commands) {
+    CLI::App* golden = app.add_subcommand("golden", "Golden-image regression checks (docs/golden.md)");
+    golden->require_subcommand(1);
+    auto check_args = std::make_shared<GoldenArgs>();
+    CLI::App* check = golden->add_subcommand("check", "Render every case and compare with its references; exit 1 on any failure");
+    add_common_options(*check, *check_args);
+    check->add_option("--out-dir", check_args->out_dir, "Where failure artifacts go (default DIR/failures)");
+    commands.push_back({check, [check_args] { return run_check(*check_args); }});
+    auto update_args = std::make_shared<GoldenArgs>();
+    CLI::App* update = golden->add_subcommand("update", "Render every case and overwrite its references (review the change first)");
+    add_common_options(*update, *update_args);
+    commands.push_back({update, [update_args] { return run_update(*update_args); }});
+}
+
+}  // namespace orbitrace::cli
