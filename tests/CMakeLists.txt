@@ -20,8 +20,8 @@ function(orbitrace_test_module module)
         ORBITRACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
         ORBITRACE_SHARED_DIR="${ORBITRACE_SHARED_DIR}"
         ORBITRACE_BINARY="$<TARGET_FILE:orbitrace>")
-    if(module STREQUAL "cli")
-        add_dependencies(test_${module} orbitrace)  # CLI tests run the executable
+    if(module STREQUAL "cli" OR module STREQUAL "golden")
+        add_dependencies(test_${module} orbitrace)  # CLI and golden tests run the executable
     endif()
     if(NOT T_LABEL)
         set(T_LABEL unit)
@@ -38,3 +38,4 @@ orbitrace_test_module(accel      DEPS orbitrace_accel)
 orbitrace_test_module(integrator DEPS orbitrace_film)
 orbitrace_test_module(film       DEPS orbitrace_film)
 orbitrace_test_module(cli        DEPS orbitrace_film)
+orbitrace_test_module(golden     DEPS orbitrace_film LABEL golden)
