@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs every Debian bookworm package that building, testing and benchmarking orbitrace need.
-# Idempotent: packages already present are not reinstalled and apt is not updated when nothing is
+# With --bench, also what bench/ needs (Blender for Cycles, perf). Idempotent: packages already present are not reinstalled and apt is not updated when nothing is
 # missing. Run as root (CI and the dev machines are root; elsewhere it uses sudo when available).
 set -euo pipefail
 
@@ -19,6 +19,11 @@ packages=(
     libbenchmark-dev      # benchmarks
     python3 python3-numpy python3-openimageio  # image-checking scripts
 )
+
+# Benchmarks also compare against Blender Cycles and profile with perf: `install_deps.sh --bench`.
+if [ "${1:-}" = "--bench" ]; then
+    packages+=(blender bc linux-perf valgrind)
+fi
 
 missing=()
 for p in "${packages[@]}"; do
