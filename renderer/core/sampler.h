@@ -26,16 +26,18 @@ inline uint32_t hash_u32(uint32_t x) {
 }
 inline uint32_t hash_combine(uint32_t seed, uint32_t v) { return hash_u32(seed ^ (v + 0x9e3779b9u + (seed << 6) + (seed >> 2))); }
 
-// Owen scrambling of a 32-bit fixed-point value: the Laine-Karras style permutation acts from
-// the low bits up, so it runs on the bit-reversed value (Burley's improved constants).
-inline uint32_t nested_uniform_scramble(uint32_t x, uint32_t seed) {
-    x = reverse_bits(x);
+// The Laine-Karras style permutation (Burley's improved constants). It scrambles from the low
+// bits up, so Owen scrambling of a fixed-point value x is reverse(lk(reverse(x))).
+inline uint32_t laine_karras_permutation(uint32_t x, uint32_t seed) {
     x += seed;
     x ^= x * 0x6c50b47cu;
     x ^= x * 0xb82f1e52u;
     x ^= x * 0xc7afe638u;
     x ^= x * 0x8d22f6e6u;
-    return reverse_bits(x);
+    return x;
+}
+inline uint32_t nested_uniform_scramble(uint32_t x, uint32_t seed) {
+    return reverse_bits(laine_karras_permutation(reverse_bits(x), seed));
 }
 
 // The first two Sobol dimensions as 32-bit fixed point: van der Corput, and the dimension whose
@@ -43,9 +45,11 @@ inline uint32_t nested_uniform_scramble(uint32_t x, uint32_t seed) {
 inline uint32_t sobol_dim0(uint32_t i) { return reverse_bits(i); }
 
 // Dimension 1 is a linear map over GF(2) of the index bits; tabulated per index byte, it takes
-// four lookups instead of a loop over 32 bits (the shuffled indices use all of them).
+// four lookups instead of a loop over 32 bits (the shuffled indices use all of them). The table
+// also holds the bit-reversed values, which is what the scrambler consumes.
 struct SobolDim1Table {
     uint32_t byte[4][256];
+    uint32_t reversed[4][256];
     SobolDim1Table() {
         uint32_t direction[32];
         direction[0] = 1u << 31;
@@ -56,6 +60,7 @@ struct SobolDim1Table {
                 for (int k = 0; k < 8; ++k)
                     if (v & (1u << k)) r ^= direction[8 * b + k];
                 byte[b][v] = r;
+                reversed[b][v] = reverse_bits(r);
             }
     }
 };
@@ -65,32 +70,39 @@ inline uint32_t sobol_dim1(uint32_t i) {
     const auto& t = kSobolDim1.byte;
     return t[0][i & 0xFFu] ^ t[1][(i >> 8) & 0xFFu] ^ t[2][(i >> 16) & 0xFFu] ^ t[3][i >> 24];
 }
+inline uint32_t sobol_dim1_reversed(uint32_t i) {
+    const auto& t = kSobolDim1.reversed;
+    return t[0][i & 0xFFu] ^ t[1][(i >> 8) & 0xFFu] ^ t[2][(i >> 16) & 0xFFu] ^ t[3][i >> 24];
+}
 
 inline float to_unit_float(uint32_t x) { return float(x >> 8) * 0x1p-24f; }  // [0, 1)
 
 class Sampler {
 public:
     Sampler(uint32_t pixel_x, uint32_t pixel_y, uint32_t sample_index, uint32_t frame, uint32_t seed)
-        : m_index(sample_index),
+        : m_index_reversed(reverse_bits(sample_index)),
           m_key(hash_combine(hash_combine(hash_combine(hash_u32(seed), frame), pixel_x), pixel_y)) {}
 
     // Next dimension pair. Consumption order is fixed by the integrator, so samples stay aligned
     // across pixels (good stratification) yet differ by scrambling seed.
-    void next_2d(float& a, float& b) {
-        const uint32_t pair_seed = hash_combine(m_key, m_dimension++);
-        const uint32_t i = nested_uniform_scramble(m_index, pair_seed);
-        a = to_unit_float(nested_uniform_scramble(sobol_dim0(i), hash_combine(pair_seed, 1u)));
-        b = to_unit_float(nested_uniform_scramble(sobol_dim1(i), hash_combine(pair_seed, 2u)));
+    //   shuffled index  i' = owen(i, s0)
+    //   x = owen(sobol0(i'), s1),  y = owen(sobol1(i'), s2)
+    // written with the bit reversals cancelled: sobol0(i') = reverse(i') and owen = rev.lk.rev.
+    [[gnu::always_inline]] void next_2d(float& a, float& b) {
+        const uint32_t s0 = hash_combine(m_key, m_dimension++);
+        const uint32_t shuffled = reverse_bits(laine_karras_permutation(m_index_reversed, s0));
+        a = to_unit_float(reverse_bits(laine_karras_permutation(shuffled, hash_u32(s0 ^ 0x5bd1e995u))));
+        b = to_unit_float(reverse_bits(laine_karras_permutation(sobol_dim1_reversed(shuffled), hash_u32(s0 ^ 0x27d4eb2fu))));
     }
-    float next_1d() {
-        const uint32_t pair_seed = hash_combine(m_key, m_dimension++);
-        const uint32_t i = nested_uniform_scramble(m_index, pair_seed);
-        return to_unit_float(nested_uniform_scramble(sobol_dim0(i), hash_combine(pair_seed, 1u)));
+    [[gnu::always_inline]] float next_1d() {
+        const uint32_t s0 = hash_combine(m_key, m_dimension++);
+        const uint32_t shuffled = reverse_bits(laine_karras_permutation(m_index_reversed, s0));
+        return to_unit_float(reverse_bits(laine_karras_permutation(shuffled, hash_u32(s0 ^ 0x5bd1e995u))));
     }
     uint32_t dimension() const { return m_dimension; }
 
 private:
-    uint32_t m_index;
+    uint32_t m_index_reversed;
     uint32_t m_key;
     uint32_t m_dimension = 0;
 };

@@ -1,0 +1,70 @@
+// The sampler: deterministic, in [0,1), and each dimension pair is a (0,2)-sequence: any 2^m
+// consecutive-from-zero samples put exactly one point in every elementary interval of area 2^-m,
+// which Owen scrambling and the index shuffle must preserve.
+#include "core/sampler.h"
+
+#include <gtest/gtest.h>
+
+#include <set>
+#include <vector>
+
+namespace orbitrace {
+namespace {
+
+TEST(Sobol, Dimension1TableMatchesTheDirectionNumbers) {
+    for (uint32_t i : {0u, 1u, 2u, 3u, 255u, 256u, 12345u, 0xFFFFFFFFu, 0x80000001u}) {
+        uint32_t expected = 0;
+        for (uint32_t v = 1u << 31, k = i; k; k >>= 1, v ^= v >> 1)
+            if (k & 1u) expected ^= v;
+        EXPECT_EQ(sobol_dim1(i), expected) << i;
+        EXPECT_EQ(sobol_dim1_reversed(i), reverse_bits(expected));
+    }
+}
+
+TEST(Sampler, EveryDimensionPairIsA02Sequence) {
+    const int m = 8, n = 1 << m;
+    for (uint32_t pixel = 0; pixel < 4; ++pixel)
+        for (int dim = 0; dim < 6; ++dim) {
+            std::vector<std::pair<float, float>> pts;
+            for (int s = 0; s < n; ++s) {
+                Sampler smp(pixel, 7, uint32_t(s), 3, 11);
+                float a = 0, b = 0;
+                for (int d = 0; d <= dim; ++d) smp.next_2d(a, b);
+                ASSERT_GE(a, 0.0f);
+                ASSERT_LT(a, 1.0f);
+                ASSERT_GE(b, 0.0f);
+                ASSERT_LT(b, 1.0f);
+                pts.emplace_back(a, b);
+            }
+            for (int ax = 0; ax <= m; ++ax) {  // intervals of 2^ax x 2^(m-ax) cells
+                std::set<std::pair<int, int>> cells;
+                for (auto [a, b] : pts) cells.insert({int(a * float(1 << ax)), int(b * float(1 << (m - ax)))});
+                EXPECT_EQ(int(cells.size()), n) << "pixel " << pixel << " dim " << dim << " split " << ax;
+            }
+        }
+}
+
+TEST(Sampler, DeterministicAndDecorrelatedAcrossPixelsFramesAndSeeds) {
+    auto first = [](uint32_t x, uint32_t y, uint32_t s, uint32_t f, uint32_t seed) {
+        Sampler smp(x, y, s, f, seed);
+        float a, b;
+        smp.next_2d(a, b);
+        return std::make_pair(a, b);
+    };
+    EXPECT_EQ(first(1, 2, 3, 4, 5), first(1, 2, 3, 4, 5));
+    EXPECT_NE(first(1, 2, 3, 4, 5), first(2, 2, 3, 4, 5));
+    EXPECT_NE(first(1, 2, 3, 4, 5), first(1, 2, 3, 5, 5));
+    EXPECT_NE(first(1, 2, 3, 4, 5), first(1, 2, 3, 4, 6));
+    // Over many pixels, sample 0's first pair has mean ~1/2 in each coordinate.
+    double sa = 0, sb = 0;
+    for (uint32_t x = 0; x < 4096; ++x) {
+        auto [a, b] = first(x, 0, 0, 0, 0);
+        sa += a;
+        sb += b;
+    }
+    EXPECT_NEAR(sa / 4096, 0.5, 0.02);
+    EXPECT_NEAR(sb / 4096, 0.5, 0.02);
+}
+
+}  // namespace
+}  // namespace orbitrace
