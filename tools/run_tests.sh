@@ -1,8 +1,31 @@
 #!/usr/bin/env bash
-# Installs what is missing, builds orbitrace and runs every test (ctest). CI runs exactly this.
+# Installs what is missing, builds orbitrace and runs every test. CI runs exactly this.
+#   1. the unit tests of the libraries under AddressSanitizer + UndefinedBehaviorSanitizer,
+#   2. the libFuzzer targets (camera paths, glTF/GLB) for 60 s each (ORBITRACE_FUZZ_SECONDS),
+#   3. the whole suite on the Release build through ctest (labels unit, golden).
+# Arguments go to the final ctest, e.g. `bash tools/run_tests.sh -L unit`.
+# ORBITRACE_QUICK=1 skips steps 1 and 2.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/install_deps.sh
+jobs=$(nproc)
+
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release
-cmake --build build -j"$(nproc)"
-ctest --test-dir build --output-on-failure -j"$(nproc)" "$@"
+cmake --build build -j"$jobs"
+
+if [ "${ORBITRACE_QUICK:-0}" != 1 ]; then
+    echo "== unit tests under ASan + UBSan"
+    cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DORBITRACE_SANITIZERS=ON -DORBITRACE_BENCHMARKS=OFF
+    asan_tests=(test_core test_camera test_scene test_accel test_imageio test_integrator)
+    cmake --build build-asan -j"$jobs" --target "${asan_tests[@]}"
+    for t in "${asan_tests[@]}"; do
+        # Third-party libraries (OpenImageIO's caches, TBB's pools) keep allocations until exit.
+        ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+            "build-asan/tests/$t" --gtest_brief=1
+    done
+    echo "== fuzzers"
+    bash tools/run_fuzzers.sh "${ORBITRACE_FUZZ_SECONDS:-60}"
+fi
+
+echo "== test suite (Release)"
+ctest --test-dir build --output-on-failure -j"$jobs" "$@"

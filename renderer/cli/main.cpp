@@ -2,11 +2,15 @@
 #include "cli/commands.h"
 #include "core/error.h"
 
+#include <csignal>
 #include <cstdio>
 #include <exception>
 
 int main(int argc, char** argv) {
     using namespace orbitrace::cli;
+    // A file-size limit (ulimit -f) must make a frame write fail with EFBIG, which the atomic
+    // writer reports and cleans up, rather than kill the process mid-write.
+    std::signal(SIGXFSZ, SIG_IGN);
     CLI::App app{"orbitrace " ORBITRACE_VERSION
                  ": a CPU path tracer that renders glTF scenes along quaternion camera paths"};
     app.set_version_flag("--version", "orbitrace " ORBITRACE_VERSION);

@@ -42,7 +42,13 @@ struct Context {
     }
 };
 
-std::string idx(const char* kind, size_t i) { return "/" + std::string(kind) + "/" + std::to_string(i); }
+std::string idx(const char* kind, size_t i) {
+    std::string s = "/";  // built piecewise: GCC 12 warns falsely (-Wrestrict) on "/" + string
+    s += kind;
+    s += '/';
+    s += std::to_string(i);
+    return s;
+}
 
 // ---- Accessors --------------------------------------------------------------------------------
 
@@ -146,11 +152,16 @@ std::vector<double> read_accessor(const Context& ctx, int accessor_index, int ex
     if (expected_components && nc != expected_components)
         ctx.fail(apath + "/type", "wrong accessor type for " + where,
                  std::to_string(expected_components) + " components", std::to_string(nc));
+    // Bounds first, allocation second: a forged count must not become a huge allocation.
+    size_t stride = 0;
+    const unsigned char* base = nullptr;
+    if (acc.bufferView >= 0)
+        base = view_data(ctx, acc.bufferView, acc.byteOffset, acc.count, size_t(nc) * cs, &stride, apath);
+    else if (acc.count > (size_t(1) << 26))
+        ctx.fail(apath + "/count", "accessor without a bufferView is too large", "at most 2^26 elements",
+                 std::to_string(acc.count));
     std::vector<double> out(acc.count * size_t(nc), 0.0);
-    if (acc.bufferView >= 0) {
-        size_t stride = 0;
-        const unsigned char* base = view_data(ctx, acc.bufferView, acc.byteOffset, acc.count,
-                                              size_t(nc) * cs, &stride, apath);
+    if (base) {
         for (size_t i = 0; i < acc.count; ++i)
             for (int c = 0; c < nc; ++c)
                 out[i * nc + c] = read_component(base + i * stride + size_t(c) * cs, acc.componentType,
@@ -714,28 +725,39 @@ Scene load_gltf(const fs::path& file, const LoadOptions& options) {
     std::error_code ec;
     if (!fs::exists(file, ec)) throw input_error(fname, "scene file not found");
     if (fs::is_directory(file, ec)) throw input_error(fname, "is a folder", "a .gltf or .glb file");
+    FILE* f = std::fopen(fname.c_str(), "rb");
+    if (!f) throw input_error(fname, "cannot open scene file", "a readable file", std::strerror(errno));
+    std::vector<uint8_t> bytes;
+    uint8_t buf[1 << 16];
+    for (size_t n; (n = std::fread(buf, 1, sizeof buf, f)) > 0;) bytes.insert(bytes.end(), buf, buf + n);
+    const bool read_error = std::ferror(f);
+    std::fclose(f);
+    if (read_error) throw input_error(fname, "cannot read scene file", "a readable file", std::strerror(errno));
+    std::string ext = file.extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+    if (ext == ".glb" && bytes.size() < 12)
+        throw input_error(fname, "truncated GLB file", "a 12-byte header", std::to_string(bytes.size()) + " bytes");
+    if (ext == ".glb" && std::memcmp(bytes.data(), "glTF", 4) != 0)
+        throw input_error(fname, "not a GLB file", "the magic 'glTF'", "other bytes");
+    Scene scene = load_gltf_memory(bytes, file.parent_path(), fname, options);
+    scene.file = file;
+    return scene;
+}
 
+Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir, const std::string& fname,
+                       const LoadOptions& options) {
     tinygltf::Model model;
     tinygltf::TinyGLTF loader;
     ImageCache images;
     loader.SetImageLoader(decode_image, &images);
     std::string err, warn;
-    std::string ext = file.extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
     bool ok = false;
-    // Sniff the GLB magic rather than trusting the extension alone.
-    char magic[4] = {};
-    if (FILE* f = std::fopen(fname.c_str(), "rb")) {
-        const size_t got = std::fread(magic, 1, 4, f);
-        std::fclose(f);
-        if (got < 4 && ext == ".glb") throw input_error(fname, "truncated GLB file", "a 12-byte header", std::to_string(got) + " bytes");
-    } else {
-        throw input_error(fname, "cannot open scene file", "a readable file", std::strerror(errno));
-    }
-    const bool is_glb = std::memcmp(magic, "glTF", 4) == 0;
-    if (is_glb) ok = loader.LoadBinaryFromFile(&model, &err, &warn, fname);
-    else if (ext == ".glb") throw input_error(fname, "not a GLB file", "the magic 'glTF'", "other bytes");
-    else ok = loader.LoadASCIIFromFile(&model, &err, &warn, fname);
+    // The GLB magic decides, not the name.
+    const bool is_glb = bytes.size() >= 4 && std::memcmp(bytes.data(), "glTF", 4) == 0;
+    const std::string base = base_dir.empty() ? std::string(".") : base_dir.string();
+    if (bytes.size() > 0xFFFFFFFFu) throw input_error(fname, "file too large", "at most 4 GiB");
+    if (is_glb) ok = loader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(), unsigned(bytes.size()), base);
+    else ok = loader.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(bytes.data()), unsigned(bytes.size()), base);
 
     Context ctx{model, fname, options.warn ? options.warn : [](const std::string& m) {
         std::fprintf(stderr, "orbitrace: warning: %s\n", m.c_str());
@@ -752,7 +774,8 @@ Scene load_gltf(const fs::path& file, const LoadOptions& options) {
         size_t end = warn.find('\n', start);
         if (end == std::string::npos) end = warn.size();
         const std::string line = warn.substr(start, end - start);
-        if (!line.empty()) ctx.warn_once(line);
+        const bool image_noise = line.rfind("File not found", 0) == 0 || line.rfind("Failed to load external 'uri' for image", 0) == 0;
+        if (!line.empty() && !image_noise) ctx.warn_once(line);
         start = end + 1;
     }
 
@@ -765,7 +788,7 @@ Scene load_gltf(const fs::path& file, const LoadOptions& options) {
         if (!kSupportedExtensions.count(e)) ctx.warn_once("extension " + e + " is not supported; it is ignored");
 
     Scene scene;
-    scene.file = file;
+    scene.file = fname;
 
     // Materials (plus a default one, glTF's default material, for primitives without).
     MaterialBuilder mb(ctx, images, scene);

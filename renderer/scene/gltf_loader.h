@@ -5,7 +5,9 @@
 #include "scene/scene.h"
 
 #include <filesystem>
+#include <cstdint>
 #include <functional>
+#include <span>
 #include <string>
 
 namespace orbitrace {
@@ -18,5 +20,10 @@ struct LoadOptions {
 
 // Throws InputError naming the file and the problem for anything malformed.
 Scene load_gltf(const std::filesystem::path& file, const LoadOptions& options = {});
+
+// The same from bytes already in memory (a .gltf's JSON or a whole .glb); external buffers and
+// images are looked up in base_dir. `name` is used in messages.
+Scene load_gltf_memory(std::span<const uint8_t> bytes, const std::filesystem::path& base_dir,
+                       const std::string& name, const LoadOptions& options = {});
 
 }  // namespace orbitrace

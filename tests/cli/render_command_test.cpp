@@ -241,7 +241,8 @@ INSTANTIATE_TEST_SUITE_P(
     Table, RenderFlagErrors,
     ::testing::Values(
         BadFlag{"--spp 0", "orbitrace: error: --spp: must be at least 1; expected an integer >= 1, found 0"},
-        BadFlag{"--path " + kOrbitY + " --frames 9-x", "--frames"},
+        BadFlag{"--path " + kOrbitY + " --frames 9-x", "orbitrace: error: --frames: "},
+        BadFlag{"--frames 1-2", "orbitrace: error: --frames: needs --path; expected a camera path to take frames from"},
         BadFlag{"--path " + kOrbitY + " --shard 2/2", "--shard: malformed shard; expected K/N with 0 <= K < N, found '2/2'"},
         BadFlag{"--width 2000000 --height 2000000", "--width/--height: the frame would exceed memory; expected a resolution that fits in memory, found about"},
         BadFlag{"--camera-pos 1,2", "--camera-pos: wrong number of values; expected 3 comma-separated numbers x,y,z, found 2 in '1,2'"},
@@ -250,6 +251,27 @@ INSTANTIATE_TEST_SUITE_P(
         BadFlag{"--compression lzw", "lzw"},
         BadFlag{"--env /nonexistent.hdr", "--env /nonexistent.hdr: file not found"},
         BadFlag{"--path " + kOrbitY, "several frames need a frame number in the file name"}));
+
+TEST(RenderCommand, DiskFullMidSequenceKeepsFinishedFramesAndLeavesNoPartialFile) {
+    const fs::path dir = fresh_dir("diskfull");
+    // Frame 0 is written with room to spare; then a 40 KiB file-size limit (ulimit -f) makes the
+    // second frame's write fail the way a full disk does (ulimit counts 512- or 1024-byte blocks).
+    const std::string cmd = "render " + kBlog + " --path " + kOrbitY + " --spp 1 --width 160 --height 120 --float --compression none -q --out " +
+                            quoted((dir / "f_####.exr").string());
+    ASSERT_EQ(run_orbitrace(cmd + " --frames 0-0").exit_code, 0);
+    const auto size0 = fs::file_size(dir / "f_0000.exr");
+    ASSERT_GT(size0, 40u * 1024u);
+    const std::string limited = "sh -c " + quoted("ulimit -f 40; exec " + quoted(ORBITRACE_BINARY) + " " + cmd + " --frames 0-1 --resume") ;
+    const int status = std::system((limited + " 2>" + quoted((dir.parent_path() / "diskfull.err").string())).c_str());
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 3);
+    std::ifstream in(dir.parent_path() / "diskfull.err");
+    std::stringstream ss;
+    ss << in.rdbuf();
+    EXPECT_THAT(ss.str(), ::testing::HasSubstr("orbitrace: render failed: writing " + (dir / "f_0001.exr").string() + ": File too large"));
+    EXPECT_EQ(files_in(dir), (std::vector<std::string>{"f_0000.exr"}));
+    EXPECT_EQ(fs::file_size(dir / "f_0000.exr"), size0);
+}
 
 TEST(RenderCommand, UnwritableOutputFolderIsRefusedBeforeRendering) {
     const ProcessResult r = run_orbitrace("render " + kBlog + " --out /nonexistent_dir/x.exr");

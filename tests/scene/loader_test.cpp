@@ -32,15 +32,17 @@ fs::path temp_dir() {
 }
 
 // A one-triangle glTF with the buffer as a data URI; `patch` edits the JSON text.
+// The default buffer: positions (0,0,0) (1,0,0) (0,1,0); indices 0 1 2.
+const std::string kTriangle = "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAAAAABAAIAAAA=";
+
 std::string write_triangle_gltf(const std::string& name, const std::string& extra_top = "",
-                                const std::string& node = R"({"mesh": 0})", const std::string& indices_count = "3") {
+                                const std::string& node = R"({"mesh": 0})", const std::string& indices_count = "3",
+                                const std::string& buffer_uri = kTriangle, const std::string& primitive_extra = "") {
     // 3 float3 positions (36 bytes) + 3 uint16 indices (6 bytes, padded to 8).
-    const std::string b64 =  // positions (0,0,0) (1,0,0) (0,1,0); indices 0 1 2
-        "AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAAAAABAAIAAAA=";
     std::string json = R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
       "nodes": [)" + node + R"(],
-      "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
-      "buffers": [{"byteLength": 44, "uri": "data:application/octet-stream;base64,)" + b64 + R"("}],
+      "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1)" + primitive_extra + R"(}]}],
+      "buffers": [{"byteLength": 44, "uri": ")" + buffer_uri + R"("}],
       "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 36}, {"buffer": 0, "byteOffset": 36, "byteLength": 6}],
       "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]},
                     {"bufferView": 1, "componentType": 5123, "count": )" + indices_count + R"(, "type": "SCALAR"}])" +
@@ -138,10 +140,58 @@ TEST(LoaderErrors, MissingFileNamesIt) {
     }
 }
 
+std::string error_of(const std::string& file) {
+    try {
+        load_gltf(file);
+    } catch (const InputError& e) {
+        return e.what();
+    }
+    return "(no error)";
+}
+
 TEST(LoaderErrors, TruncatedGlb) {
     const fs::path p = temp_dir() / "truncated.glb";
     std::ofstream(p, std::ios::binary) << "glTF\x02";
-    EXPECT_THROW(load_gltf(p), InputError);
+    EXPECT_EQ(error_of(p), p.string() + ": truncated GLB file; expected a 12-byte header, found 5 bytes");
+}
+
+TEST(LoaderErrors, MissingBinNamesIt) {
+    const std::string f = write_triangle_gltf("nobin.gltf", "", R"({"mesh": 0})", "3", "missing.bin");
+    EXPECT_EQ(error_of(f), f + ": File not found : missing.bin");
+}
+
+TEST(LoaderErrors, VertexIndexOutOfRange) {
+    // Indices 0 1 5 on three vertices.
+    const std::string f = write_triangle_gltf("index5.gltf", "", R"({"mesh": 0})", "3",
+                                              "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAAAAABAAUAAAA=");
+    EXPECT_EQ(error_of(f), f + ":/accessors/1: vertex index out of range in /meshes/0/primitives/0; expected < 3, found 5");
+}
+
+TEST(LoaderWarnings, MissingTextureWarnsOnceAndKeepsTheFactor) {
+    const std::string f = write_triangle_gltf(
+        "notex.gltf",
+        R"(, "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [0.2, 0.4, 0.6, 1], "baseColorTexture": {"index": 0}}}],
+           "textures": [{"source": 0}], "images": [{"uri": "nowhere.png"}])",
+        R"({"mesh": 0})", "3", kTriangle, R"(, "material": 0)");
+    std::vector<std::string> w;
+    const Scene s = load_collecting(f, &w);
+    ASSERT_EQ(w.size(), 1u) << w[0];
+    EXPECT_EQ(w[0], f + ": cannot load texture 'nowhere.png' (file missing or unreadable); using the material's factor alone "
+                        "(/materials/0/pbrMetallicRoughness/baseColorTexture)");
+    EXPECT_FALSE(s.materials[0].base_color_texture.valid());
+    EXPECT_EQ(s.materials[0].base_color, vec4(0.2f, 0.4f, 0.6f, 1.0f));
+}
+
+TEST(LoaderWarnings, DegenerateAndZeroAreaEmittersAreDropped) {
+    // One triangle whose three corners coincide, with an emissive material.
+    const std::string f = write_triangle_gltf(
+        "zero.gltf", R"(, "materials": [{"emissiveFactor": [1, 1, 1]}])", R"({"mesh": 0})", "3",
+        "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAABAAIAAAA=", R"(, "material": 0)");
+    std::vector<std::string> w;
+    const Scene s = load_collecting(f, &w);
+    ASSERT_EQ(w.size(), 1u);
+    EXPECT_EQ(w[0], f + ": 1 degenerate (zero-area) triangles dropped from mesh 0");
+    EXPECT_EQ(s.rendered_triangle_count(), 0u);
 }
 
 TEST(LoaderErrors, IndexOutOfRangeIsNamed) {
@@ -156,8 +206,9 @@ TEST(LoaderErrors, IndexOutOfRangeIsNamed) {
 }
 
 TEST(LoaderErrors, NanInANodeTransform) {
+    // JSON has no NaN literal; an overflowing number is how one reaches a file.
     const std::string f = write_triangle_gltf("nan.gltf", "", R"({"mesh": 0, "translation": [0, 1e999, 0]})");
-    EXPECT_THROW(load_gltf(f), InputError);
+    EXPECT_EQ(error_of(f), f + ": [json.exception.out_of_range.406] number overflow parsing '1e999'");
 }
 
 TEST(LoaderErrors, UnknownRequiredExtension) {
@@ -175,6 +226,38 @@ TEST(LoaderErrors, UnsupportedUsedExtensionWarnsOnce) {
     load_collecting(write_triangle_gltf("used.gltf", R"(, "extensionsUsed": ["EXT_fancy"])"), &w);
     ASSERT_EQ(w.size(), 1u);
     EXPECT_THAT(w[0], ::testing::HasSubstr("extension EXT_fancy is not supported; it is ignored"));
+}
+
+}  // namespace
+}  // namespace orbitrace
+
+namespace orbitrace {
+namespace {
+
+TEST(LoaderRegressions, EveryReproducerGivesAnInputErrorOrAValidScene) {
+    int files = 0;
+    for (const auto& e : fs::directory_iterator(source("tests/fuzz_regressions"))) {
+        if (e.path().extension() != ".gltf" && e.path().extension() != ".glb") continue;
+        ++files;
+        SCOPED_TRACE(e.path().string());
+        try {
+            std::vector<std::string> w;
+            const Scene s = load_collecting(e.path().string(), &w);
+            for (const Instance& inst : s.instances)
+                for (uint32_t i : s.meshes[inst.mesh].indices) ASSERT_LT(i, s.meshes[inst.mesh].positions.size());
+        } catch (const InputError&) {
+        }
+    }
+    EXPECT_GE(files, 3);
+}
+
+TEST(LoaderRegressions, ForgedCountsAndSparseIndicesAreNamed) {
+    EXPECT_THAT(error_of(source("tests/fuzz_regressions/huge_count.gltf")),
+                ::testing::HasSubstr("/accessors/0: accessor reads past the end of its bufferView"));
+    EXPECT_THAT(error_of(source("tests/fuzz_regressions/sparse_out_of_range.gltf")),
+                ::testing::HasSubstr("/accessors/0/sparse/indices: sparse index out of range; expected < 3, found 16256"));
+    EXPECT_THAT(error_of(source("tests/fuzz_regressions/node_cycle.gltf")),
+                ::testing::HasSubstr("/nodes/0: the node hierarchy has a cycle"));
 }
 
 }  // namespace

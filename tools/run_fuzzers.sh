@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets with clang (ASan + UBSan) and runs each for a bounded time
+# (default 60 s) on seed corpora made from the shipped files and ../shared/gltf-samples.
+# Exits non-zero on any finding; the crashing input is left in build-fuzz/findings/.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+seconds=${1:-60}
+shared=${ORBITRACE_SHARED_DIR:-../shared}
+cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
+    -DORBITRACE_FUZZ=ON >/dev/null
+cmake --build build-fuzz -j"$(nproc)" --target fuzz_camera_path fuzz_gltf
+rm -rf build-fuzz/corpus build-fuzz/findings
+mkdir -p build-fuzz/corpus/camera_path build-fuzz/corpus/gltf build-fuzz/findings
+cp camera_paths/*.json build-fuzz/corpus/camera_path/
+cp scenes/test/plane_*.gltf scenes/cornell_box.gltf scenes/furnace_box.gltf build-fuzz/corpus/gltf/
+cp tests/fuzz_regressions/* build-fuzz/corpus/gltf/ 2>/dev/null || true
+if [ -d "$shared/gltf-samples" ]; then
+    find "$shared/gltf-samples" -name '*.gltf' -size -200k -exec cp {} build-fuzz/corpus/gltf/ \;
+fi
+export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+for target in camera_path gltf; do
+    echo "fuzz_$target: ${seconds} s"
+    build-fuzz/fuzz/fuzz_$target build-fuzz/corpus/$target -max_total_time="$seconds" -max_len=65536 \
+        -timeout=10 -rss_limit_mb=4096 -artifact_prefix=build-fuzz/findings/$target- -print_final_stats=1 \
+        2>build-fuzz/fuzz_$target.log || { tail -40 build-fuzz/fuzz_$target.log; echo "fuzz_$target found a bug: build-fuzz/findings/"; exit 1; }
+    grep -E "stat::number_of_executed_units|stat::peak_rss_mb" build-fuzz/fuzz_$target.log || true
+done
