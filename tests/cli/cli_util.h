@@ -22,12 +22,13 @@ inline const std::string kSourceDir = ORBITRACE_SOURCE_DIR;
 
 inline std::string quoted(const std::string& s) { return "'" + s + "'"; }
 
-// Runs `orbitrace <args>` (args already shell-quoted where needed).
-inline ProcessResult run_orbitrace(const std::string& args) {
+// Runs `orbitrace <args>` (args already shell-quoted where needed), in `working_dir` if given.
+inline ProcessResult run_orbitrace(const std::string& args, const std::filesystem::path& working_dir = {}) {
     static int counter = 0;
     const std::filesystem::path err_file = std::filesystem::temp_directory_path() /
         ("orbitrace_cli_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".err");
-    const std::string cmd = quoted(ORBITRACE_BINARY) + " " + args + " 2>" + quoted(err_file.string()) + " </dev/null";
+    const std::string cd = working_dir.empty() ? "" : "cd " + quoted(working_dir.string()) + " && ";
+    const std::string cmd = cd + quoted(ORBITRACE_BINARY) + " " + args + " 2>" + quoted(err_file.string()) + " </dev/null";
     ProcessResult r;
     FILE* pipe = ::popen(cmd.c_str(), "r");
     if (!pipe) return r;
@@ -42,6 +43,10 @@ inline ProcessResult run_orbitrace(const std::string& args) {
     r.err = ss.str();
     std::filesystem::remove(err_file);
     return r;
+}
+
+inline ProcessResult run_orbitrace(const std::filesystem::path& working_dir, const std::string& args) {
+    return run_orbitrace(args, working_dir);
 }
 
 // A fresh, empty folder for one test.

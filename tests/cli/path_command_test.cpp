@@ -1,6 +1,8 @@
 // `orbitrace path`: runs the real executable and checks its CSV, --frames and exit codes.
 #include <gtest/gtest.h>
 
+#include "cli_util.h"
+
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -14,34 +16,8 @@
 
 namespace {
 
-struct ProcessResult {
-    int exit_code = -1;
-    std::string out;
-    std::string err;
-};
-
-// Runs orbitrace with `args` (already shell-quoted where needed), capturing stdout and stderr.
-ProcessResult run_orbitrace(const std::string& args) {
-    const std::filesystem::path err_file =
-        std::filesystem::temp_directory_path() /
-        ("orbitrace_path_test_" + std::to_string(::getpid()) + ".err");
-    const std::string cmd =
-        std::string("'") + ORBITRACE_BINARY + "' " + args + " 2>'" + err_file.string() + "'";
-    ProcessResult r;
-    FILE* pipe = ::popen(cmd.c_str(), "r");
-    if (!pipe) return r;
-    char buf[4096];
-    size_t n;
-    while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0) r.out.append(buf, n);
-    const int status = ::pclose(pipe);
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    std::ifstream in(err_file);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    r.err = ss.str();
-    std::filesystem::remove(err_file);
-    return r;
-}
+using orbitrace::test::ProcessResult;
+using orbitrace::test::run_orbitrace;
 
 std::vector<std::string> lines(const std::string& text) {
     std::vector<std::string> out;

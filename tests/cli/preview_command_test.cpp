@@ -7,6 +7,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "cli_util.h"
+
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -22,30 +24,8 @@ namespace {
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
 
-struct RunResult {
-    int exit_code = -1;
-    std::string out, err;
-};
-
-// Runs orbitrace with `args` (shell-quoted by the caller) in `dir`, capturing stdout and stderr.
-RunResult run_orbitrace(const fs::path& dir, const std::string& args) {
-    const fs::path err_file = dir / "stderr.txt";
-    const std::string cmd = std::string("cd '") + dir.string() + "' && '" + ORBITRACE_BINARY +
-                            "' " + args + " 2>'" + err_file.string() + "'";
-    RunResult r;
-    FILE* pipe = ::popen(cmd.c_str(), "r");
-    if (!pipe) return r;
-    char buf[4096];
-    for (size_t n; (n = std::fread(buf, 1, sizeof buf, pipe)) > 0;) r.out.append(buf, n);
-    const int status = ::pclose(pipe);
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    std::ifstream in(err_file);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    r.err = ss.str();
-    fs::remove(err_file);
-    return r;
-}
+using RunResult = test::ProcessResult;
+using test::run_orbitrace;
 
 class PreviewCommand : public ::testing::Test {
 protected:

@@ -6,6 +6,7 @@
 #include "core/error.h"
 #include "film/golden.h"
 #include "scene/gltf_loader.h"
+#include "cli/cli_util.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -32,41 +33,11 @@ using ::testing::HasSubstr;
 const fs::path kSource = ORBITRACE_SOURCE_DIR;
 const fs::path kGolden = kSource / "tests" / "golden";
 
-struct ProcessResult {
-    int exit_code = -1;
-    std::string out;
-    std::string err;
-};
+using test::ProcessResult;
+using test::quoted;
+using test::run_orbitrace;
 
-std::string quoted(const std::string& s) { return "'" + s + "'"; }
-
-ProcessResult run_orbitrace(const std::string& args) {
-    static int counter = 0;
-    const fs::path err_file = fs::temp_directory_path() /
-                              ("orbitrace_golden_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".err");
-    const std::string cmd = quoted(ORBITRACE_BINARY) + " " + args + " 2>" + quoted(err_file.string()) + " </dev/null";
-    ProcessResult r;
-    FILE* pipe = ::popen(cmd.c_str(), "r");
-    if (!pipe) return r;
-    char buf[4096];
-    size_t n;
-    while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0) r.out.append(buf, n);
-    const int status = ::pclose(pipe);
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    std::ifstream in(err_file);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    r.err = ss.str();
-    fs::remove(err_file);
-    return r;
-}
-
-fs::path fresh_dir(const std::string& name) {
-    const fs::path d = fs::temp_directory_path() / ("orbitrace_golden_" + name + "_" + std::to_string(::getpid()));
-    fs::remove_all(d);
-    fs::create_directories(d);
-    return d;
-}
+fs::path fresh_dir(const std::string& name) { return test::fresh_dir("golden_" + name); }
 
 json read_json(const fs::path& file) {
     std::ifstream in(file);
