@@ -97,12 +97,17 @@ CameraPath gltf_camera_path(std::shared_ptr<const Scene> scene, const std::strin
     if (spec.size() > 5) {
         const std::string name = spec.substr(5);
         node = scene->find_node(name);
+        // Unnamed nodes (common in exported files) are reached by their glTF index.
+        if (node < 0 && !name.empty() && name.find_first_not_of("0123456789") == std::string::npos &&
+            name.size() < 9 && std::stoi(name) < int(scene->nodes.size()))
+            node = std::stoi(name);
         if (node < 0) {
             std::string names;
             for (const SceneNode& n : scene->nodes)
                 if (!n.name.empty()) names += (names.empty() ? "" : ", ") + n.name;
             throw input_error("--path " + spec, "no node named '" + name + "' in " + scene->file.string(),
-                              "one of: " + (names.empty() ? std::string("(the nodes have no names)") : names));
+                              "a node index 0.." + std::to_string(int(scene->nodes.size()) - 1) + " or one of: " +
+                                  (names.empty() ? std::string("(the nodes have no names)") : names));
         }
     } else {
         if (scene->cameras.empty())

@@ -96,7 +96,8 @@ float Environment::pdf(const vec3& dir) const {
     const vec2 uv = direction_to_uv(dir);
     const int x = std::clamp(int(uv.x * m_width), 0, m_width - 1);
     const int y = std::clamp(int(uv.y * m_height), 0, m_height - 1);
-    const float sin_theta = std::sin(kPi * uv.y);
+    // sin(theta) straight from the direction: sin(acos(d.y)) loses precision near the poles.
+    const float sin_theta = std::sqrt(std::max(0.0f, dir.x * dir.x + dir.z * dir.z));
     if (sin_theta <= 0.0f) return 0.0f;
     const float pdf_uv = m_rows.probability(y) * m_columns[y].probability(x) * float(m_width) * float(m_height);
     return pdf_uv / (2.0f * kPi * kPi * sin_theta);

@@ -284,3 +284,27 @@ TEST(RenderCommand, UnwritableOutputFolderIsRefusedBeforeRendering) {
 
 }  // namespace
 }  // namespace orbitrace::test
+
+namespace orbitrace::test {
+namespace {
+
+TEST(RenderCommand, GltfAnimationPathFollowsANodeAtTheRequestedFps) {
+    const fs::path dir = fresh_dir("gltf_path");
+    const std::string scene = quoted(std::string(ORBITRACE_SHARED_DIR) + "/gltf-samples/InterpolationTest/glTF/InterpolationTest.gltf");
+    // Cube.005's rotation keys run from t = 0 to t = 1.70833 s: floor(1.70833 * 24) + 1 = 42 frames.
+    const ProcessResult r = run_orbitrace("render " + scene + " --path gltf:Cube.005 --frames 0-41:41 --spp 1 --width 8 --height 6 -q --out " +
+                                          quoted((dir / "f_####.exr").string()));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_EQ(files_in(dir), (std::vector<std::string>{"f_0000.exr", "f_0041.exr"}));
+    const ExrImage last = read_exr(dir / "f_0041.exr");
+    const vec3 p = std::get<glm::vec3>(*last.find_attribute("orbitrace:cameraPosition"));
+    EXPECT_NEAR(glm::distance(p, vec3(-3.311399f, 3.356412f, 0.0f)), 0.0f, 1e-4f);
+    // One frame past the animation is refused with the range.
+    const ProcessResult past = run_orbitrace("render " + scene + " --path gltf:Cube.005 --frame 42 --spp 1 --width 8 --height 6 -q --out " +
+                                             quoted((dir / "x.exr").string()));
+    EXPECT_EQ(past.exit_code, 2);
+    EXPECT_THAT(past.err, ::testing::HasSubstr("--frames"));
+}
+
+}  // namespace
+}  // namespace orbitrace::test
