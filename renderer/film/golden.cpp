@@ -1,5 +1,6 @@
 #include "film/golden.h"
 
+#include "camera/json_input.h"
 #include "core/error.h"
 #include "imageio/preview.h"
 
@@ -16,64 +17,9 @@
 namespace orbitrace {
 
 namespace fs = std::filesystem;
-using nlohmann::json;
+using namespace json_input;  // strict JSON with JSON-pointer errors, shared with camera paths
 
 namespace {
-
-// The camera-path parser's pattern (camera/path_file.cpp): every value is read through a Node
-// that knows its JSON pointer, so each error names file:/pointer, expectation and finding.
-std::string pointer_token(const std::string& key) {
-    std::string out;
-    for (char c : key) out += c == '~' ? "~0" : c == '/' ? "~1" : std::string(1, c);
-    return out;
-}
-
-std::string describe(const json& v) {
-    std::string s = v.dump();
-    if (s.size() > 40) s = s.substr(0, 37) + "...";
-    return s;
-}
-
-std::string join(std::initializer_list<const char*> names) {
-    std::string out;
-    for (const char* n : names) out += (out.empty() ? "" : ", ") + std::string(n);
-    return out;
-}
-
-struct Node {
-    const json& value;
-    std::string pointer;
-    const std::string& file;
-
-    std::string where() const { return pointer.empty() ? file : file + ":" + pointer; }
-    std::string where(const std::string& key) const { return file + ":" + pointer + "/" + pointer_token(key); }
-    Node child(const std::string& key) const { return {value.at(key), pointer + "/" + pointer_token(key), file}; }
-    Node element(size_t i) const { return {value.at(i), pointer + "/" + std::to_string(i), file}; }
-    bool has(const char* key) const { return value.contains(key); }
-    InputError error(const std::string& what, const std::string& expected) const {
-        return input_error(where(), what, expected, describe(value));
-    }
-};
-
-void check_keys(const Node& n, std::initializer_list<const char*> allowed) {
-    for (const auto& [key, value] : n.value.items()) {
-        bool known = false;
-        for (const char* a : allowed) known = known || key == a;
-        if (!known) throw input_error(n.where(key), "unknown key", "one of " + join(allowed), json(key).dump());
-    }
-}
-
-Node required(const Node& n, const char* key, const std::string& expected) {
-    if (!n.has(key)) throw input_error(n.where(), "missing key \"" + std::string(key) + "\"", expected);
-    return n.child(key);
-}
-
-double read_number(const Node& n, const std::string& expected = "a finite number") {
-    if (!n.value.is_number()) throw n.error("wrong type", expected);
-    const double x = n.value.get<double>();
-    if (!std::isfinite(x)) throw n.error("non-finite number", expected);
-    return x;
-}
 
 double read_non_negative(const Node& n) {
     const double x = read_number(n, "a number >= 0");
@@ -251,12 +197,7 @@ double metric_value(const DiffStats& s, GoldenMetric metric) {
 
 GoldenManifest parse_golden_manifest(const std::string& text, const fs::path& file) {
     const std::string name = file.string();
-    json root;
-    try {
-        root = json::parse(text);
-    } catch (const json::parse_error& e) {
-        throw input_error(name, "not valid JSON", "a golden manifest (docs/golden.md)", e.what());
-    }
+    const json root = parse_json(text, name);
     const Node n{root, "", name};
     if (!root.is_object()) throw n.error("wrong type", "an object with \"cases\"");
     check_keys(n, {"description", "cases"});
