@@ -18,6 +18,7 @@ packages=(
     libgtest-dev libgmock-dev  # tests
     libbenchmark-dev      # benchmarks
     python3 python3-numpy python3-openimageio  # image-checking scripts
+    slurm-wlm munge       # farm test: a throwaway single-node Slurm cluster (tests/farm/slurm_test.sh)
 )
 
 # Benchmarks also compare against Blender Cycles and profile with perf: `install_deps.sh --bench`.
