@@ -36,7 +36,7 @@ class Progress {
 public:
     Progress(bool enabled, int frames) : m_enabled(enabled), m_frames(frames), m_start(clock::now()) {}
 
-    void tile(int frame_index, int done, int total, double rays_per_tile) {
+    void tile(int frame_index, int done, int total, uint64_t rays_this_frame) {
         if (!m_enabled) return;
         std::lock_guard lock(m_mutex);
         const auto now = clock::now();
@@ -48,7 +48,7 @@ public:
         const int width = 30, filled = int(frac * width);
         std::fprintf(stderr, "\r[%.*s%*s] frame %d/%d %5.1f%%  %.2f Mrays/s  ETA %s ", filled,
                      "##############################", width - filled, "", frame_index + 1, m_frames, 100.0 * frac,
-                     rays_per_tile * done / std::max(1e-9, m_frame_elapsed()) * 1e-6, format_time(eta).c_str());
+                     double(rays_this_frame) / std::max(1e-9, m_frame_elapsed()) * 1e-6, format_time(eta).c_str());
         std::fflush(stderr);
     }
     void frame_started() { m_frame_start = clock::now(); }
@@ -125,9 +125,9 @@ int run_render(const RenderArgs& args) {
         const FrameCamera cam = job.camera_for(f);
         RenderControl control;
         control.cancel = &g_interrupted;
-        const double rays_per_tile_estimate =
-            double(job.settings.spp) * job.settings.tile_size * job.settings.tile_size * 2.5;
-        control.on_tile = [&](int done, int total) { progress.tile(int(k), done, total, rays_per_tile_estimate); };
+        std::atomic<uint64_t> rays{0};
+        control.rays_traced = &rays;
+        control.on_tile = [&](int done, int total) { progress.tile(int(k), done, total, rays.load()); };
         progress.frame_started();
         RenderOutput out;
         try {

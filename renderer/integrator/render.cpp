@@ -253,6 +253,7 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
             }
         closest += c.closest;
         shadow += c.shadow;
+        if (control.rays_traced) *control.rays_traced += c.closest + c.shadow;
         nonfinite += bad;
         const int d = ++done;
         if (control.on_tile) control.on_tile(d, tiles);

@@ -63,6 +63,7 @@ struct RenderOutput {
 struct RenderControl {
     std::function<void(int done, int total)> on_tile;  // called from worker threads
     const std::atomic<bool>* cancel = nullptr;          // checked between tiles
+    std::atomic<uint64_t>* rays_traced = nullptr;       // if set, rays of finished tiles are added (progress)
 };
 
 class Renderer {
