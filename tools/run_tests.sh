@@ -2,7 +2,7 @@
 # Installs what is missing, builds orbitrace and runs every test. CI runs exactly this.
 #   1. the unit tests of the libraries under AddressSanitizer + UndefinedBehaviorSanitizer,
 #   2. the libFuzzer targets (camera paths, glTF/GLB) for 60 s each (ORBITRACE_FUZZ_SECONDS),
-#   3. the whole suite on the Release build through ctest (labels unit, golden).
+#   3. the whole suite on the Release build through ctest (labels unit, golden, farm).
 # Arguments go to the final ctest, e.g. `bash tools/run_tests.sh -L unit`.
 # ORBITRACE_QUICK=1 skips steps 1 and 2.
 set -euo pipefail
