@@ -2,6 +2,8 @@
 # Builds the libFuzzer targets with clang (ASan + UBSan) and runs each for a bounded time
 # (default 60 s) on seed corpora made from the shipped files and ../shared/gltf-samples.
 # Exits non-zero on any finding; the crashing input is left in build-fuzz/findings/.
+# The mutation seed is fixed (ORBITRACE_FUZZ_SEED, default 1) so a CI run explores the same inputs
+# as a local one of the same length; set it to 0 for a fresh random seed when hunting bugs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-60}
@@ -21,7 +23,7 @@ export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktra
 for target in camera_path gltf; do
     echo "fuzz_$target: ${seconds} s"
     build-fuzz/fuzz/fuzz_$target build-fuzz/corpus/$target -max_total_time="$seconds" -max_len=65536 \
-        -timeout=10 -rss_limit_mb=4096 -artifact_prefix=build-fuzz/findings/$target- -print_final_stats=1 \
+        -seed="${ORBITRACE_FUZZ_SEED:-1}" -timeout=10 -rss_limit_mb=4096 -artifact_prefix=build-fuzz/findings/$target- -print_final_stats=1 \
         2>build-fuzz/fuzz_$target.log || { tail -40 build-fuzz/fuzz_$target.log; echo "fuzz_$target found a bug: build-fuzz/findings/"; exit 1; }
     grep -E "stat::number_of_executed_units|stat::peak_rss_mb" build-fuzz/fuzz_$target.log || true
 done

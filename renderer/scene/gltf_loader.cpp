@@ -50,6 +50,18 @@ std::string idx(const char* kind, size_t i) {
     return s;
 }
 
+// tinygltf's GetNumberAsInt casts a double to int unchecked (undefined for 1e30); values that are
+// not numbers or do not fit an int read as -1, which every caller rejects as out of range.
+int number_as_int(const tinygltf::Value& v) {
+    if (!v.IsNumber()) return -1;
+    const double d = v.GetNumberAsDouble();
+    return d >= -2147483648.0 && d <= 2147483647.0 && d == std::floor(d) ? int(d) : -1;
+}
+
+std::string describe_value(const tinygltf::Value& v) {
+    return v.IsNumber() ? std::to_string(v.GetNumberAsDouble()) : std::string("a non-number");
+}
+
 // ---- Accessors --------------------------------------------------------------------------------
 
 int component_count(int type) {
@@ -171,7 +183,12 @@ std::vector<double> read_accessor(const Context& ctx, int accessor_index, int ex
         const auto& sp = acc.sparse;
         size_t istride = 0, vstride = 0;
         const int ics = component_size(sp.indices.componentType);
-        if (ics == 0) ctx.fail(apath + "/sparse/indices/componentType", "unknown componentType");
+        if (sp.indices.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
+            sp.indices.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
+            sp.indices.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
+            ctx.fail(apath + "/sparse/indices/componentType", "sparse indices must be unsigned integers",
+                     "5121, 5123 or 5125", std::to_string(sp.indices.componentType));
+        if (sp.count < 0) ctx.fail(apath + "/sparse/count", "negative count", "a count >= 0", std::to_string(sp.count));
         const unsigned char* ib = view_data(ctx, sp.indices.bufferView, sp.indices.byteOffset,
                                             sp.count, ics, &istride, apath + "/sparse/indices");
         const unsigned char* vb = view_data(ctx, sp.values.bufferView, sp.values.byteOffset, sp.count,
@@ -353,13 +370,15 @@ private:
         const tinygltf::Value& t = obj.Get(key);
         const std::string twhere = where + "/" + key;
         if (!t.Has("index") || !t.Get("index").IsNumber()) m_ctx.fail(twhere + "/index", "missing texture index", "an integer");
-        const int texcoord = t.Has("texCoord") ? t.Get("texCoord").GetNumberAsInt() : 0;
+        const int texcoord = t.Has("texCoord") ? number_as_int(t.Get("texCoord")) : 0;
         tinygltf::ExtensionMap exts;
         if (t.Has("extensions")) {
             const tinygltf::Value& e = t.Get("extensions");
             for (const std::string& k : e.Keys()) exts[k] = e.Get(k);
         }
-        return texture_ref(t.Get("index").GetNumberAsInt(), texcoord, exts, srgb, twhere);
+        const int index = number_as_int(t.Get("index"));
+        if (index < 0) m_ctx.fail(twhere + "/index", "texture index out of range", "a texture index", describe_value(t.Get("index")));
+        return texture_ref(index, texcoord, exts, srgb, twhere);
     }
 
     TextureRef texture_ref(int texture_index, int texcoord, const tinygltf::ExtensionMap& exts, bool srgb,
@@ -385,7 +404,7 @@ private:
             if (ext.Has("offset")) offset = vec2(value_vec(ext.Get("offset"), 2, ewhere + "/offset"));
             if (ext.Has("scale")) scale = vec2(value_vec(ext.Get("scale"), 2, ewhere + "/scale"));
             const float rotation = number(ext, "rotation", 0.0, ewhere);
-            if (ext.Has("texCoord")) ref.texcoord = uint8_t(std::clamp(ext.Get("texCoord").GetNumberAsInt(), 0, 1));
+            if (ext.Has("texCoord")) ref.texcoord = uint8_t(std::clamp(number_as_int(ext.Get("texCoord")), 0, 1));
             // translation * rotation * scale. The rotation turns UVs so that the texture turns
             // counter-clockwise on screen: glTF's V axis points down, so in (u, v) this is
             // [[c, s], [-s, c]] (columns (c, -s), (s, c)), the sign that Khronos's
@@ -530,6 +549,13 @@ Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const
 
         std::vector<uint32_t> raw;
         if (gp.indices >= 0) {
+            if (size_t(gp.indices) < ctx.model.accessors.size()) {
+                const int ct = ctx.model.accessors[gp.indices].componentType;
+                if (ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
+                    ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
+                    ctx.fail(idx("accessors", gp.indices) + "/componentType", "indices must be unsigned integers",
+                             "5121, 5123 or 5125", std::to_string(ct));
+            }
             for (double v : read_accessor(ctx, gp.indices, 1, where + "/indices")) {
                 if (v >= double(nv))
                     ctx.fail(idx("accessors", gp.indices), "vertex index out of range in " + where,
@@ -629,7 +655,7 @@ void bake_transform(Mesh& mesh, const mat4& m) {
 void add_light(Context& ctx, Scene& scene, const tinygltf::Node& node, const dmat4& world) {
     auto ext = node.extensions.find("KHR_lights_punctual");
     if (ext == node.extensions.end() || !ext->second.Has("light")) return;
-    const int li = ext->second.Get("light").GetNumberAsInt();
+    const int li = number_as_int(ext->second.Get("light"));
     if (li < 0 || size_t(li) >= ctx.model.lights.size())
         ctx.fail("/nodes/" + node.name + "/extensions/KHR_lights_punctual/light", "light index out of range",
                  "0.." + std::to_string(int(ctx.model.lights.size()) - 1), std::to_string(li));
