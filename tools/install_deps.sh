@@ -11,7 +11,7 @@ packages=(
     libembree-dev         # BVH build and traversal (accel module)
     libopenimageio-dev openimageio-tools  # image I/O, diffs, idiff/oiiotool
     libopenexr-dev libimath-dev           # EXR attributes (film module)
-    openexr               # exrheader: inspect what lands in EXR headers (docs/images.md)
+    openexr               # exrheader: inspect what lands in EXR headers (README, "EXR frame layout")
     libtbb-dev            # parallel tiles
     nlohmann-json3-dev    # camera-path and manifest JSON
     libcli11-dev          # command line

@@ -1,4 +1,4 @@
-// Camera-path JSON files (format in docs/camera_paths.md). Every value is checked where it is
+// Camera-path JSON files (format in the README, "Camera paths"). Every value is checked where it is
 // read, so an error names the file, the JSON pointer of the bad value, what was expected and
 // what was found. Degrees become radians here and nowhere else.
 #include "camera/camera_path.h"

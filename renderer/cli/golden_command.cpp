@@ -237,7 +237,7 @@ void add_common_options(CLI::App& sub, GoldenArgs& a) {
 }  // namespace
 
 void add_golden_command(CLI::App& app, CommandList& commands) {
-    CLI::App* golden = app.add_subcommand("golden", "Golden-image regression checks (docs/golden.md)");
+    CLI::App* golden = app.add_subcommand("golden", "Golden-image regression checks (README: Golden-frame tests)");
     golden->require_subcommand(1);
     auto check_args = std::make_shared<GoldenArgs>();
     CLI::App* check = golden->add_subcommand("check", "Render every case and compare with its references; exit 1 on any failure");

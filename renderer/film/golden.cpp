@@ -129,7 +129,7 @@ GoldenCase read_case(const Node& n, const fs::path& base) {
         c.yfov_deg = read_number(y, "degrees in (0, 180)");
         if (!(c.yfov_deg > 0.0 && c.yfov_deg < 180.0)) throw y.error("field of view out of range", "degrees in (0, 180)");
     }
-    // Golden renders are tiny by design (docs/golden.md); the limits catch typos like 9600.
+    // Golden renders are tiny by design (README, "Golden-frame tests"); the limits catch typos like 9600.
     c.width = read_int(required(n, "width", "pixels, 1 to 1024"), 1, 1024, "pixels, 1 to 1024");
     c.height = read_int(required(n, "height", "pixels, 1 to 1024"), 1, 1024, "pixels, 1 to 1024");
     c.spp = read_int(required(n, "spp", "samples per pixel, 1 to 4096"), 1, 4096, "samples per pixel, 1 to 4096");
@@ -221,7 +221,7 @@ GoldenManifest load_golden_manifest(const fs::path& location) {
     const fs::path file = fs::is_directory(location, ec) ? location / "golden.json" : location;
     if (!fs::is_regular_file(file, ec))
         throw input_error(file.string(), "golden manifest not found",
-                          "a folder with golden.json or a manifest file (docs/golden.md)");
+                          "a folder with golden.json or a manifest file (README: Golden-frame tests)");
     std::ifstream in(file);
     std::stringstream ss;
     ss << in.rdbuf();

@@ -1,4 +1,4 @@
-// Golden-image regression checks: a manifest (DIR/golden.json, format in docs/golden.md) lists
+// Golden-image regression checks: a manifest (DIR/golden.json, format in the README, "Golden-frame tests") lists
 // render cases with tolerances measured from seed-to-seed noise; each frame's reference is
 // DIR/<name>_<frame>.exr. Rendering is the caller's (`orbitrace golden` reuses the render
 // command's setup); this module parses the manifest, judges a frame and writes failure artifacts.

@@ -5,7 +5,7 @@
 #
 #   sbatch --array=0-7 tools/farm/render_array.sbatch SCENE PATH.json 'OUT/frame_####.exr' [render flags]
 #
-# or, with the contact sheet and summary as a dependent job: tools/farm/submit.sh (docs/farm.md).
+# or, with the contact sheet and summary as a dependent job: tools/farm/submit.sh (README, "Render farms").
 # Scene, path and output folder must be on storage every node sees. The job runs in the folder
 # sbatch was called from; ORBITRACE (default build/orbitrace, relative to that folder) is the
 # executable. Options on the sbatch command line override the #SBATCH lines below.
