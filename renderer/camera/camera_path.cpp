@@ -200,6 +200,10 @@ CameraPath CameraPath::from_keyframes(int frame_count, double fps, std::vector<P
     return path;
 }
 
+// GCC 12 warns (-Wfree-nonheap-object) about freeing the default MoveData's empty vectors when
+// the variant switches alternative; a known false positive of its inliner.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wfree-nonheap-object"
 CameraPath CameraPath::from_function(int frame_count, double fps, std::function<CameraPose(double)> pose_at,
                                      std::optional<double> yfov_rad) {
     CameraPath path;
@@ -209,6 +213,7 @@ CameraPath CameraPath::from_function(int frame_count, double fps, std::function<
     path.m_data = FunctionData{std::move(pose_at)};
     return path;
 }
+#pragma GCC diagnostic pop
 
 CameraPose CameraPath::pose_at(double frame) const {
     assert(std::isfinite(frame));

@@ -125,9 +125,9 @@ int run_render(const RenderArgs& args) {
         const FrameCamera cam = job.camera_for(f);
         RenderControl control;
         control.cancel = &g_interrupted;
-        std::atomic<uint64_t> rays{0};
-        control.rays_traced = &rays;
-        control.on_tile = [&](int done, int total) { progress.tile(int(k), done, total, rays.load()); };
+        std::atomic<uint64_t> rays_so_far{0};
+        control.rays_traced = &rays_so_far;
+        control.on_tile = [&](int done, int total) { progress.tile(int(k), done, total, rays_so_far.load()); };
         progress.frame_started();
         RenderOutput out;
         try {
