@@ -127,12 +127,7 @@ CameraPath CameraPath::from_moves(int frame_count, double fps, const CameraPose&
         }
     }
     data.moves = std::move(moves);
-    CameraPath path;
-    path.m_frame_count = frame_count;
-    path.m_fps = fps;
-    path.m_yfov_rad = yfov_rad;
-    path.m_data = std::move(data);
-    return path;
+    return CameraPath(frame_count, fps, yfov_rad, std::move(data));
 }
 
 CameraPath CameraPath::from_keyframes(int frame_count, double fps, std::vector<PathKeyframe> keys,
@@ -192,28 +187,13 @@ CameraPath CameraPath::from_keyframes(int frame_count, double fps, std::vector<P
     data.orient = orient;
     data.pos = pos;
 
-    CameraPath path;
-    path.m_frame_count = frame_count;
-    path.m_fps = fps;
-    path.m_yfov_rad = yfov_rad;
-    path.m_data = std::move(data);
-    return path;
+    return CameraPath(frame_count, fps, yfov_rad, std::move(data));
 }
 
-// GCC 12 warns (-Wfree-nonheap-object) about freeing the default MoveData's empty vectors when
-// the variant switches alternative; a known false positive of its inliner.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wfree-nonheap-object"
 CameraPath CameraPath::from_function(int frame_count, double fps, std::function<CameraPose(double)> pose_at,
                                      std::optional<double> yfov_rad) {
-    CameraPath path;
-    path.m_frame_count = frame_count;
-    path.m_fps = fps;
-    path.m_yfov_rad = yfov_rad;
-    path.m_data = FunctionData{std::move(pose_at)};
-    return path;
+    return CameraPath(frame_count, fps, yfov_rad, FunctionData{std::move(pose_at)});
 }
-#pragma GCC diagnostic pop
 
 CameraPose CameraPath::pose_at(double frame) const {
     assert(std::isfinite(frame));

@@ -95,7 +95,12 @@ private:
     int m_frame_count = 1;
     double m_fps = 24.0;
     std::optional<double> m_yfov_rad;
-    std::variant<MoveData, KeyData, FunctionData> m_data;
+    using Data = std::variant<MoveData, KeyData, FunctionData>;
+    Data m_data;
+
+    CameraPath() = default;
+    CameraPath(int frame_count, double fps, std::optional<double> yfov_rad, Data data)
+        : m_frame_count(frame_count), m_fps(fps), m_yfov_rad(yfov_rad), m_data(std::move(data)) {}
 };
 
 // Parses a camera-path JSON file. Throws InputError naming the file, the JSON pointer, what was

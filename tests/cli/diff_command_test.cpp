@@ -28,9 +28,7 @@ using test::run_orbitrace;
 class DiffCommand : public ::testing::Test {
 protected:
     void SetUp() override {
-        m_dir = fs::temp_directory_path() / ("orbitrace-diff-cli-" + std::to_string(::getpid()));
-        fs::remove_all(m_dir);
-        fs::create_directories(m_dir);
+        m_dir = test::fresh_dir("diff-cli");
         write("ref.exr", 4, 4, {"R", "G", "B"}, {});
     }
     void TearDown() override { fs::remove_all(m_dir); }

@@ -30,8 +30,7 @@ using test::run_orbitrace;
 class PreviewCommand : public ::testing::Test {
 protected:
     void SetUp() override {
-        m_dir = fs::temp_directory_path() / ("orbitrace-preview-cli-" + std::to_string(::getpid()));
-        fs::remove_all(m_dir);
+        m_dir = test::fresh_dir("preview-cli");
         fs::create_directories(m_dir / "out");
         for (int f = 1; f <= 3; ++f) write_frame("out/f_000" + std::to_string(f) + ".exr", 8, 4, 0.18f);
     }
