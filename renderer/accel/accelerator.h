@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <span>
 
 namespace orbitrace {
 
@@ -24,6 +25,18 @@ public:
     virtual bool intersect(const Ray& ray, Hit& hit) const = 0;
     // Any hit with t in (0, ray.tmax).
     virtual bool occluded(const Ray& ray) const = 0;
+
+    // Batches, answering exactly what the single-ray calls answer. found[i] / blocked[i] say
+    // whether ray i hit; hits[i] is filled where found. intersect_coherent suits rays that
+    // travel together (one pixel's camera rays): Embree traces them as packets of
+    // kPacketSize. occluded_many suits any set of shadow rays (one call for the lot).
+    static constexpr int kPacketSize = 16;
+    virtual void intersect_coherent(std::span<const Ray> rays, std::span<Hit> hits, std::span<bool> found) const {
+        for (size_t i = 0; i < rays.size(); ++i) found[i] = intersect(rays[i], hits[i]);
+    }
+    virtual void occluded_many(std::span<const Ray> rays, std::span<bool> blocked) const {
+        for (size_t i = 0; i < rays.size(); ++i) blocked[i] = occluded(rays[i]);
+    }
 };
 
 struct AccelStats {

@@ -5,7 +5,9 @@
 
 #include <embree3/rtcore.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <cstring>
 #include <mutex>
 #include <stdexcept>
@@ -33,7 +35,7 @@ class EmbreeAccelerator final : public Accelerator {
 public:
     EmbreeAccelerator(const Scene& scene, AccelStats* stats) {
         const auto start = std::chrono::steady_clock::now();
-        m_device = rtcNewDevice(nullptr);
+        m_device = rtcNewDevice(std::getenv("ORBITRACE_EMBREE_CONFIG"));
         if (!m_device) throw std::runtime_error("Embree: cannot create a device (error " +
                                                 std::to_string(int(rtcGetDeviceError(nullptr))) + ")");
         rtcSetDeviceErrorFunction(m_device, on_embree_error, &m_errors);
@@ -111,6 +113,56 @@ public:
         fill_ray(ray, r);
         rtcOccluded1(m_scene, &ctx, &r);
         return r.tfar < 0.0f;  // Embree sets tfar = -inf on a hit
+    }
+
+    void intersect_coherent(std::span<const Ray> rays, std::span<Hit> hits, std::span<bool> found) const override {
+        RTCIntersectContext ctx;
+        rtcInitIntersectContext(&ctx);
+        ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+        for (size_t base = 0; base < rays.size(); base += kPacketSize) {
+            const size_t n = std::min<size_t>(kPacketSize, rays.size() - base);
+            alignas(64) int valid[kPacketSize];
+            alignas(64) RTCRayHit16 rh;
+            for (size_t k = 0; k < size_t(kPacketSize); ++k) {
+                valid[k] = k < n ? -1 : 0;
+                const Ray& r = rays[base + std::min(k, n - 1)];
+                rh.ray.org_x[k] = r.origin.x; rh.ray.org_y[k] = r.origin.y; rh.ray.org_z[k] = r.origin.z;
+                rh.ray.dir_x[k] = r.direction.x; rh.ray.dir_y[k] = r.direction.y; rh.ray.dir_z[k] = r.direction.z;
+                rh.ray.tnear[k] = 0.0f;
+                rh.ray.tfar[k] = r.tmax;
+                rh.ray.time[k] = 0.0f;
+                rh.ray.mask[k] = 0xFFFFFFFFu;
+                rh.ray.id[k] = unsigned(k);
+                rh.ray.flags[k] = 0;
+                rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+                rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+            }
+            rtcIntersect16(valid, m_scene, &ctx, &rh);
+            for (size_t k = 0; k < n; ++k) {
+                found[base + k] = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+                if (!found[base + k]) continue;
+                Hit& h = hits[base + k];
+                h.t = rh.ray.tfar[k];
+                h.instance = rh.hit.instID[0][k] != RTC_INVALID_GEOMETRY_ID ? rh.hit.instID[0][k] : rh.hit.geomID[k];
+                h.prim = rh.hit.primID[k];
+                h.b1 = rh.hit.u[k];
+                h.b2 = rh.hit.v[k];
+            }
+        }
+    }
+
+    void occluded_many(std::span<const Ray> rays, std::span<bool> blocked) const override {
+        RTCIntersectContext ctx;
+        rtcInitIntersectContext(&ctx);
+        ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+        constexpr size_t kChunk = 64;
+        RTCRay chunk[kChunk];
+        for (size_t base = 0; base < rays.size(); base += kChunk) {
+            const size_t n = std::min(kChunk, rays.size() - base);
+            for (size_t k = 0; k < n; ++k) fill_ray(rays[base + k], chunk[k]);
+            rtcOccluded1M(m_scene, &ctx, chunk, unsigned(n), sizeof(RTCRay));
+            for (size_t k = 0; k < n; ++k) blocked[base + k] = chunk[k].tfar < 0.0f;
+        }
     }
 
 private:

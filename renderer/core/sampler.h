@@ -79,6 +79,7 @@ inline float to_unit_float(uint32_t x) { return float(x >> 8) * 0x1p-24f; }  // 
 
 class Sampler {
 public:
+    Sampler() = default;
     Sampler(uint32_t pixel_x, uint32_t pixel_y, uint32_t sample_index, uint32_t frame, uint32_t seed)
         : m_index_reversed(reverse_bits(sample_index)),
           m_key(hash_combine(hash_combine(hash_combine(hash_u32(seed), frame), pixel_x), pixel_y)) {}
@@ -102,8 +103,8 @@ public:
     uint32_t dimension() const { return m_dimension; }
 
 private:
-    uint32_t m_index_reversed;
-    uint32_t m_key;
+    uint32_t m_index_reversed = 0;
+    uint32_t m_key = 0;
     uint32_t m_dimension = 0;
 };
 

@@ -9,6 +9,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include <array>
 #include <chrono>
 #include <mutex>
 #include <stdexcept>
@@ -40,10 +41,17 @@ Renderer::~Renderer() = default;
 
 // Finds the next surface the ray really stops at: MASK texels below the cutoff and BLEND
 // surfaces (with probability 1 - alpha, "stochastic opacity") are passed through.
-bool Renderer::next_surface(Ray& ray, Sampler& sampler, Hit& hit, SurfaceHit& s, TraceCounters& c) const {
+bool Renderer::next_surface(Ray& ray, Sampler& sampler, Hit& hit, SurfaceHit& s, TraceCounters& c,
+                            const TracedHit* known) const {
     for (int skips = 0; skips < 256; ++skips) {
-        ++c.closest;
-        if (!m_accel->intersect(ray, hit)) return false;
+        if (skips == 0 && known) {
+            if (!known->found) return false;
+            hit = known->hit;
+        } else {
+            ++c.closest;
+            if (c.log_closest) c.log_closest->push_back(ray);
+            if (!m_accel->intersect(ray, hit)) return false;
+        }
         s = make_surface_hit(m_scene, hit, ray);
         const Material& m = m_scene.materials[s.material];
         if (!m.has_alpha()) return true;
@@ -62,11 +70,13 @@ bool Renderer::visible(const vec3& from, const vec3& wi, float distance, uint32_
     Ray ray{from, wi, std::isinf(distance) ? distance : distance * (1.0f - 1e-4f)};
     if (!m_has_alpha) {
         ++c.shadow;
+        if (c.log_shadow) c.log_shadow->push_back(ray);
         return !m_accel->occluded(ray);
     }
     for (int skips = 0; skips < 256; ++skips) {
         Hit hit;
         ++c.closest;
+        if (c.log_closest) c.log_closest->push_back(ray);
         if (!m_accel->intersect(ray, hit)) return true;
         const SurfaceHit s = make_surface_hit(m_scene, hit, ray);
         const Material& m = m_scene.materials[s.material];
@@ -82,27 +92,33 @@ bool Renderer::visible(const vec3& from, const vec3& wi, float distance, uint32_
     return false;
 }
 
-vec3 Renderer::trace_path(const FrameCamera& cam, const CameraBasis& frame_basis, const RenderSettings& st, int x,
-                          int y, int sample, TraceCounters& c, FirstHit* first) const {
-    Sampler sampler(uint32_t(x), uint32_t(y), uint32_t(sample), uint32_t(std::lround(cam.frame)), st.seed);
+Renderer::CameraSample Renderer::camera_sample(const FrameCamera& cam, const CameraBasis& frame_basis,
+                                               const RenderSettings& st, int x, int y, int sample) const {
+    CameraSample cs{{}, Sampler(uint32_t(x), uint32_t(y), uint32_t(sample), uint32_t(std::lround(cam.frame)), st.seed),
+                    frame_basis};
     float jx, jy;
-    sampler.next_2d(jx, jy);  // box filter: uniform over the pixel
-    const float u_time = sampler.next_1d();
-
+    cs.sampler.next_2d(jx, jy);  // box filter: uniform over the pixel
+    const float u_time = cs.sampler.next_1d();
     // A still camera's basis is computed once per frame; a moving shutter needs one per ray.
-    const CameraBasis basis = cam.path && cam.shutter > 0.0
-                                  ? make_basis(cam.path->pose_at(cam.frame + cam.shutter * double(u_time)))
-                                  : frame_basis;
+    if (cam.path && cam.shutter > 0.0) cs.basis = make_basis(cam.path->pose_at(cam.frame + cam.shutter * double(u_time)));
     const dvec3 dc = cam.projection.direction_camera(double(x) + jx, double(y) + jy);
-    Ray ray{basis.origin, glm::normalize(basis.right * float(dc.x) + basis.up * float(dc.y) + basis.back * float(dc.z))};
+    cs.ray = Ray{cs.basis.origin, glm::normalize(cs.basis.right * float(dc.x) + cs.basis.up * float(dc.y) +
+                                                 cs.basis.back * float(dc.z))};
+    return cs;
+}
 
+vec3 Renderer::trace_path(CameraSample& cs, const RenderSettings& st, int sample, const TracedHit* camera_hit,
+                          TraceCounters& c, FirstHit* first) const {
+    Sampler& sampler = cs.sampler;
+    const CameraBasis& basis = cs.basis;
+    Ray ray = cs.ray;
     vec3 radiance(0.0f), beta(1.0f);
     float prev_pdf = 0.0f;  // solid-angle pdf of the BSDF sample that made `ray`; 0 = camera ray
     vec3 prev_p = ray.origin;
     for (int bounce = 0;; ++bounce) {
         Hit hit;
         SurfaceHit s;
-        if (!next_surface(ray, sampler, hit, s, c)) {
+        if (!next_surface(ray, sampler, hit, s, c, bounce == 0 ? camera_hit : nullptr)) {
             if (!m_env.is_black()) {
                 const vec3 le = m_env.eval(ray.direction);
                 const float w = prev_pdf > 0.0f ? power_heuristic(prev_pdf, m_lights->pdf_environment(ray.direction)) : 1.0f;
@@ -208,7 +224,17 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
         const int x0 = (tile % tiles_x) * ts, y0 = (tile / tiles_x) * ts;
         const int x1 = std::min(x0 + ts, st.width), y1 = std::min(y0 + ts, st.height);
         TraceCounters c;
+        std::vector<Ray> log_camera, log_closest, log_shadow;
+        if (control.ray_log) {
+            c.log_closest = &log_closest;
+            c.log_shadow = &log_shadow;
+        }
         uint64_t bad = 0;
+        constexpr int kPacket = Accelerator::kPacketSize;
+        std::array<CameraSample, kPacket> cams;
+        std::array<Ray, kPacket> packet;
+        std::array<Hit, kPacket> packet_hits;
+        std::array<bool, kPacket> packet_found;
         for (int y = y0; y < y1; ++y)
             for (int x = x0; x < x1; ++x) {
                 dvec3 sum(0.0);
@@ -216,8 +242,21 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
                 dvec3 albedo(0.0), normal(0.0), position(0.0);
                 double depth = 0.0;
                 for (int s = 0; s < st.spp; ++s) {
+                    // A pixel's camera rays are nearly parallel: trace them as one packet.
+                    const int k = s % kPacket;
+                    if (k == 0) {
+                        const int count = std::min(kPacket, st.spp - s);
+                        for (int j = 0; j < count; ++j) {
+                            cams[j] = camera_sample(cam, basis, st, x, y, s + j);
+                            packet[j] = cams[j].ray;
+                        }
+                        m_accel->intersect_coherent({packet.data(), size_t(count)}, packet_hits, packet_found);
+                        c.closest += uint64_t(count);
+                        if (control.ray_log) log_camera.insert(log_camera.end(), packet.begin(), packet.begin() + count);
+                    }
+                    const TracedHit camera_hit{packet_found[k], packet_hits[k]};
                     FirstHit fh;
-                    const vec3 l = trace_path(cam, basis, st, x, y, s, c, &fh);
+                    const vec3 l = trace_path(cams[k], st, s, &camera_hit, c, &fh);
                     if (!all_finite(l)) {
                         if (bad++ == 0) {
                             std::lock_guard lock(first_bad_mutex);
@@ -253,6 +292,13 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
             }
         closest += c.closest;
         shadow += c.shadow;
+        if (control.ray_log) {
+            std::lock_guard lock(control.ray_log->mutex);
+            auto append = [](std::vector<Ray>& to, const std::vector<Ray>& from) { to.insert(to.end(), from.begin(), from.end()); };
+            append(control.ray_log->camera, log_camera);
+            append(control.ray_log->closest, log_closest);
+            append(control.ray_log->shadow, log_shadow);
+        }
         if (control.rays_traced) *control.rays_traced += c.closest + c.shadow;
         nonfinite += bad;
         const int d = ++done;
@@ -277,7 +323,8 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
 
 vec3 Renderer::trace_sample(const FrameCamera& cam, const RenderSettings& st, int x, int y, int sample) const {
     TraceCounters c;
-    return trace_path(cam, make_basis(cam.path ? cam.path->pose_at(cam.frame) : cam.pose), st, x, y, sample, c, nullptr);
+    CameraSample cs = camera_sample(cam, make_basis(cam.path ? cam.path->pose_at(cam.frame) : cam.pose), st, x, y, sample);
+    return trace_path(cs, st, sample, nullptr, c, nullptr);
 }
 
 }  // namespace orbitrace

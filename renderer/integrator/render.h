@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <vector>
 
 namespace orbitrace {
@@ -60,10 +61,18 @@ struct RenderOutput {
     RenderStats stats;
 };
 
+// Every ray a render traced, for replaying the integrator's exact ray mix against raw Embree
+// (bench/). Tiles append in completion order.
+struct RayLog {
+    std::mutex mutex;
+    std::vector<Ray> camera, closest, shadow;  // closest = bounce and alpha-skip rays
+};
+
 struct RenderControl {
     std::function<void(int done, int total)> on_tile;  // called from worker threads
     const std::atomic<bool>* cancel = nullptr;          // checked between tiles
     std::atomic<uint64_t>* rays_traced = nullptr;       // if set, rays of finished tiles are added (progress)
+    RayLog* ray_log = nullptr;                          // if set, every ray traced is recorded (slow)
 };
 
 class Renderer {
@@ -91,15 +100,34 @@ public:
 private:
     struct TraceCounters {
         uint64_t closest = 0, shadow = 0;
+        std::vector<Ray>* log_closest = nullptr;  // set when the render records its rays
+        std::vector<Ray>* log_shadow = nullptr;
     };
     struct FirstHit {
         bool hit = false;
         vec3 albedo{0.0f}, normal{0.0f}, position{0.0f};
         float depth = 0.0f;
     };
-    vec3 trace_path(const FrameCamera& camera, const CameraBasis& frame_basis, const RenderSettings& settings, int x,
-                    int y, int sample, TraceCounters& counters, FirstHit* first) const;
-    bool next_surface(Ray& ray, Sampler& sampler, Hit& hit, SurfaceHit& s, TraceCounters& c) const;
+    // A camera sample: the ray, the sampler positioned after the camera's dimensions, and the
+    // camera basis at the sample's time.
+    struct CameraSample {
+        Ray ray;
+        Sampler sampler;
+        CameraBasis basis;
+    };
+    CameraSample camera_sample(const FrameCamera& camera, const CameraBasis& frame_basis, const RenderSettings& settings,
+                               int x, int y, int sample) const;
+    // A closest-hit query already answered (the camera rays of a pixel go through Embree as a packet).
+    struct TracedHit {
+        bool found = false;
+        Hit hit;
+    };
+    // Follows a path from its camera ray; `camera_hit` is that ray's answer when the caller has
+    // traced it, or nullptr to trace it here.
+    vec3 trace_path(CameraSample& cs, const RenderSettings& settings, int sample, const TracedHit* camera_hit,
+                    TraceCounters& counters, FirstHit* first) const;
+    bool next_surface(Ray& ray, Sampler& sampler, Hit& hit, SurfaceHit& s, TraceCounters& c,
+                      const TracedHit* known = nullptr) const;
     bool visible(const vec3& from, const vec3& wi, float distance, uint32_t noise, TraceCounters& c) const;
 
     const Scene& m_scene;

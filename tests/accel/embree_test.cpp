@@ -46,6 +46,47 @@ void compare_on_random_rays(const Scene& scene, int rays, uint32_t seed) {
     EXPECT_GT(hits, rays / 4);
 }
 
+// The packet and stream calls give what the single-ray calls give (to float rounding: other
+// kernels), including for a partial last packet (37 rays) and rays cut short by tmax.
+void compare_batches_with_single_rays(const Scene& scene, uint32_t seed) {
+    const auto embree = make_embree_accelerator(scene);
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    const vec3 c = scene.bounds.centre();
+    const float r = scene.bounds.radius();
+    std::vector<Ray> rays(37);
+    const vec3 eye = c + 1.5f * r * vec3(0.3f, 0.4f, 1.0f);
+    for (size_t i = 0; i < rays.size(); ++i) {
+        rays[i].origin = i % 2 ? eye : c + 1.5f * r * vec3(u(rng), u(rng), u(rng));
+        rays[i].direction = glm::normalize(c + 0.5f * r * vec3(u(rng), u(rng), u(rng)) - rays[i].origin);
+        if (i % 5 == 0) rays[i].tmax = r * (1.0f + u(rng));
+    }
+    std::vector<Hit> hits(rays.size());
+    std::unique_ptr<bool[]> found(new bool[rays.size()]), blocked(new bool[rays.size()]);
+    embree->intersect_coherent(rays, hits, {found.get(), rays.size()});
+    embree->occluded_many(rays, {blocked.get(), rays.size()});
+    int n_found = 0;
+    for (size_t i = 0; i < rays.size(); ++i) {
+        Hit single;
+        const bool f = embree->intersect(rays[i], single);
+        ASSERT_EQ(found[i], f) << "ray " << i;
+        EXPECT_EQ(blocked[i], embree->occluded(rays[i])) << "ray " << i;
+        if (!f) continue;
+        ++n_found;
+        EXPECT_NEAR(hits[i].t, single.t, 1e-6f * std::max(1.0f, single.t)) << "ray " << i;
+        EXPECT_EQ(hits[i].instance, single.instance) << "ray " << i;
+        EXPECT_EQ(hits[i].prim, single.prim) << "ray " << i;
+        EXPECT_NEAR(hits[i].b1, single.b1, 1e-6f) << "ray " << i;
+        EXPECT_NEAR(hits[i].b2, single.b2, 1e-6f) << "ray " << i;
+    }
+    EXPECT_GT(n_found, 5);
+    EXPECT_LT(n_found, int(rays.size()));
+}
+
+TEST(Embree, BatchesMatchSingleRays) {
+    compare_batches_with_single_rays(load_gltf(std::string(ORBITRACE_SOURCE_DIR) + "/scenes/blog_scene.gltf"), 3);
+}
+
 TEST(Embree, MatchesBruteForceOnBakedMeshes) {
     const Scene s = load_gltf(std::string(ORBITRACE_SOURCE_DIR) + "/scenes/blog_scene.gltf");
     compare_on_random_rays(s, 500, 7);
@@ -72,6 +113,7 @@ TEST(Embree, MatchesBruteForceOnInstances) {
         for (const vec3& p : m.positions) s.bounds.extend(vec3(inst.world_from_object * vec4(p, 1.0f)));
     }
     compare_on_random_rays(s, 2000, 11);
+    compare_batches_with_single_rays(s, 5);
 }
 
 }  // namespace
