@@ -31,16 +31,26 @@ void on_embree_error(void* user, RTCError code, const char* str) {
         sink->message = "Embree error " + std::to_string(int(code)) + ": " + (str ? str : "(no message)");
 }
 
+// SAH without spatial splits. Replaying the integrator's recorded rays (bench/) gave, per ray,
+// the same speed as HIGH (SAH with spatial splits) on the blog scene, AlphaBlendModeTest and the
+// 1 M-triangle MetalRoughSpheres, and 12% less time on the Cornell box, whose large wall
+// triangles spatial splits cut into many references; LOW (Morton) was fastest on the Cornell
+// box but 25% slower on the million triangles. The scene is built once per animation, so build
+// time does not decide this.
+constexpr RTCBuildQuality kBuildQuality = RTC_BUILD_QUALITY_MEDIUM;
+
 class EmbreeAccelerator final : public Accelerator {
 public:
     EmbreeAccelerator(const Scene& scene, AccelStats* stats) {
         const auto start = std::chrono::steady_clock::now();
+        // ORBITRACE_EMBREE_CONFIG passes Embree's own device configuration string through (e.g.
+        // "verbose=1" or "isa=avx2"), for experiments; unset is Embree's default.
         m_device = rtcNewDevice(std::getenv("ORBITRACE_EMBREE_CONFIG"));
         if (!m_device) throw std::runtime_error("Embree: cannot create a device (error " +
                                                 std::to_string(int(rtcGetDeviceError(nullptr))) + ")");
         rtcSetDeviceErrorFunction(m_device, on_embree_error, &m_errors);
         m_scene = rtcNewScene(m_device);
-        rtcSetSceneBuildQuality(m_scene, RTC_BUILD_QUALITY_HIGH);
+        rtcSetSceneBuildQuality(m_scene, kBuildQuality);
 
         std::vector<RTCScene> child(scene.meshes.size(), nullptr);
         size_t instanced = 0;
@@ -55,7 +65,7 @@ public:
             }
             if (!child[inst.mesh]) {
                 child[inst.mesh] = rtcNewScene(m_device);
-                rtcSetSceneBuildQuality(child[inst.mesh], RTC_BUILD_QUALITY_HIGH);
+                rtcSetSceneBuildQuality(child[inst.mesh], kBuildQuality);
                 RTCGeometry g = make_triangles(mesh);
                 rtcAttachGeometryByID(child[inst.mesh], g, 0);
                 rtcReleaseGeometry(g);

@@ -9,6 +9,10 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#if defined(__SSE__)
+#include <xmmintrin.h>
+#endif
+
 #include <array>
 #include <chrono>
 #include <mutex>
@@ -23,9 +27,31 @@ float hash_to_unit(uint32_t h) { return to_unit_float(hash_u32(h)); }
 
 uint32_t float_bits(float f) { return std::bit_cast<uint32_t>(f); }
 
-Renderer::CameraBasis make_basis(const CameraPose& pose) {
+// Flush-to-zero and denormals-are-zero for the scope of a tile, as Embree asks of its callers
+// (denormal arithmetic is slow; no radiance we keep is that small). The worker's previous mode
+// is restored, so threads the renderer borrows are left as they were.
+class DenormalsAreZero {
+public:
+#if defined(__SSE__)
+    DenormalsAreZero() : m_saved(_mm_getcsr()) { _mm_setcsr(m_saved | 0x8040u); }  // FTZ | DAZ
+    ~DenormalsAreZero() { _mm_setcsr(m_saved); }
+    DenormalsAreZero(const DenormalsAreZero&) = delete;
+    DenormalsAreZero& operator=(const DenormalsAreZero&) = delete;
+
+private:
+    unsigned m_saved;
+#endif
+};
+
+// The pixel -> direction map of PinholeProjection::direction_camera, folded into world space
+// once per pose (in double): direction(px, py) = normalize(corner + px * du + py * dv).
+Renderer::CameraBasis make_basis(const CameraPose& pose, const PinholeProjection& proj) {
     const dmat3 r = glm::mat3_cast(pose.orientation);
-    return {vec3(pose.position), vec3(r[0]), vec3(r[1]), vec3(r[2]), -r[2], pose.position};
+    const double tan_half = std::tan(0.5 * proj.yfov_rad), half_w = tan_half * proj.aspect();
+    const dvec3 du = r[0] * (2.0 * half_w / double(proj.width));
+    const dvec3 dv = r[1] * (-2.0 * tan_half / double(proj.height));
+    const dvec3 corner = -r[2] - r[0] * half_w + r[1] * tan_half;
+    return {vec3(pose.position), vec3(corner), vec3(du), vec3(dv), -r[2], pose.position};
 }
 
 }  // namespace
@@ -100,10 +126,10 @@ Renderer::CameraSample Renderer::camera_sample(const FrameCamera& cam, const Cam
     cs.sampler.next_2d(jx, jy);  // box filter: uniform over the pixel
     const float u_time = cs.sampler.next_1d();
     // A still camera's basis is computed once per frame; a moving shutter needs one per ray.
-    if (cam.path && cam.shutter > 0.0) cs.basis = make_basis(cam.path->pose_at(cam.frame + cam.shutter * double(u_time)));
-    const dvec3 dc = cam.projection.direction_camera(double(x) + jx, double(y) + jy);
-    cs.ray = Ray{cs.basis.origin, glm::normalize(cs.basis.right * float(dc.x) + cs.basis.up * float(dc.y) +
-                                                 cs.basis.back * float(dc.z))};
+    if (cam.path && cam.shutter > 0.0)
+        cs.basis = make_basis(cam.path->pose_at(cam.frame + cam.shutter * double(u_time)), cam.projection);
+    const CameraBasis& b = cs.basis;
+    cs.ray = Ray{b.origin, glm::normalize(b.corner + (float(x) + jx) * b.du + (float(y) + jy) * b.dv)};
     return cs;
 }
 
@@ -206,7 +232,7 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
         out.position.assign(n, vec3(0.0f));
         out.depth.assign(n, std::numeric_limits<float>::infinity());
     }
-    const CameraBasis basis = make_basis(cam.path ? cam.path->pose_at(cam.frame) : cam.pose);
+    const CameraBasis basis = make_basis(cam.path ? cam.path->pose_at(cam.frame) : cam.pose, cam.projection);
     const int ts = std::max(1, st.tile_size);
     const int tiles_x = (st.width + ts - 1) / ts, tiles_y = (st.height + ts - 1) / ts;
     const int tiles = tiles_x * tiles_y;
@@ -221,6 +247,7 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
             cancelled = true;
             return;
         }
+        const DenormalsAreZero ftz;
         const int x0 = (tile % tiles_x) * ts, y0 = (tile / tiles_x) * ts;
         const int x1 = std::min(x0 + ts, st.width), y1 = std::min(y0 + ts, st.height);
         TraceCounters c;
@@ -323,7 +350,7 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
 
 vec3 Renderer::trace_sample(const FrameCamera& cam, const RenderSettings& st, int x, int y, int sample) const {
     TraceCounters c;
-    CameraSample cs = camera_sample(cam, make_basis(cam.path ? cam.path->pose_at(cam.frame) : cam.pose), st, x, y, sample);
+    CameraSample cs = camera_sample(cam, make_basis(cam.path ? cam.path->pose_at(cam.frame) : cam.pose, cam.projection), st, x, y, sample);
     return trace_path(cs, st, sample, nullptr, c, nullptr);
 }
 

@@ -91,9 +91,10 @@ public:
     // One sample of one pixel, for debugging a NaN (--pixel x,y --sample s).
     vec3 trace_sample(const FrameCamera& camera, const RenderSettings& settings, int x, int y, int sample) const;
 
-    // Camera pose as the float basis the per-sample code uses.
+    // Camera pose and projection as the float basis the per-sample code uses: the world-space
+    // direction through continuous pixel (px, py) is normalize(corner + px * du + py * dv).
     struct CameraBasis {
-        vec3 origin, right, up, back;  // back = camera +Z in world
+        vec3 origin, corner, du, dv;
         dvec3 forward_d, origin_d;
     };
 
