@@ -1,28 +1,66 @@
-// Renderer throughput against Embree's own limit, on the Cornell box and on generated meshes of
-// 10k / 100k / 1M triangles (one mesh, or the same count as 16 instances):
-//   build/orbitrace_bench [--benchmark_filter=...] [--benchmark_format=json]
-// Render/<scene>/threads:T  a 64x64, 16 spp frame; counter rays_per_s = closest + shadow rays
-// Raw/<scene>               the same number of rays, an equivalent mix (camera rays, cosine
-//                           bounces from their hits, shadow rays towards the lights) traced with
-//                           nothing else in the loop; counter rays_per_s
-// Build/<scene>             BVH build
-// After the runs, a table gives Render rays/s / Raw rays/s per scene (single-threaded).
+// What issue 6 asks the benchmarks to measure, on the Cornell box (256x256, 64 spp, max depth 8),
+// the blog scene (its glTF camera) and generated spheres of 10k / 100k / 1M triangles as one mesh
+// ("meshNk") or as 16 instances ("instNk"); kScenes gives each scene's frame settings.
+//   bash bench/run_all.sh                       everything, JSON + markdown table in bench/results/
+//   build/orbitrace_bench [--benchmark_filter=...] [--benchmark_min_time=0.1] [--benchmark_repetitions=3]
+// Per scene, in this order (the order matters for the memory figures, see Memory):
+//   Memory/<scene>/threads:T  peak resident memory of building a Renderer and rendering one frame
+//   Build/<scene>             Embree BVH build alone (make_embree_accelerator)
+//   Frame/<scene>/threads:T   one frame rendered, then the rays that frame traced (recorded once
+//                             through RenderControl::ray_log) replayed through raw Embree with
+//                             the same thread count: rtcIntersect1 for camera and bounce rays,
+//                             rtcOccluded1 for shadow rays. Render and replay alternate in every
+//                             iteration, so the ratio is measured side by side. Time = the render;
+//                             cores_used = process CPU seconds per render second (shows when
+//                             other work on the machine took a core from a 2-thread render).
+//   Packets/<scene>           the recorded camera rays one per call and as the renderer's
+//                             packets of 16; the recorded shadow rays one per call and all in one
+//                             rtcOccluded1M batch (1 thread)
+// and at the end: Animation/blog/W/H/SPP  an 8-frame orbit rendered and written as EXR the way
+//                             `orbitrace render --path` does, against the same frames rendered alone.
+// Rates are plain counters (count / seconds, computed here), so they do not depend on Google
+// Benchmark's time base. bench/results_table.py turns the JSON into the README's table.
+#include "camera/camera_path.h"
 #include "core/sampling.h"
+#include "film/frame_output.h"
+#include "imageio/exr.h"
 #include "integrator/render.h"
 #include "scene/gltf_loader.h"
 
 #include <benchmark/benchmark.h>
+#include <embree3/rtcore_config.h>
 #include <glm/gtc/matrix_transform.hpp>
+#include <malloc.h>
+#include <xmmintrin.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
+#include <atomic>
+#include <chrono>
 #include <cstdio>
-#include <map>
+#include <ctime>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <memory>
-#include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace orbitrace {
 namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double process_cpu_seconds() {  // all threads of the process
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+std::string source_path(const std::string& rel) { return std::string(ORBITRACE_SOURCE_DIR) + "/" + rel; }
 
 // A sphere of about `triangles` triangles, as one mesh or as 16 instances of a 16x smaller one,
 // over a ground quad, lit by an emissive quad.
@@ -85,140 +123,446 @@ Scene generated_scene(int triangles, bool instanced) {
     return s;
 }
 
-struct BenchScene {
-    std::unique_ptr<Scene> scene;
-    Environment env = Environment::constant(vec3(0.0f));
-    std::unique_ptr<Renderer> renderer;
-    FrameCamera camera;
+// A benchmarked scene and the frame it is rendered at.
+struct SceneSpec {
+    const char* name;
+    int width, height, spp, max_depth;
+};
+// Cornell at the issue's settings; the blog scene at its camera's 4:3; the generated scenes small.
+const SceneSpec kScenes[] = {
+    {"cornell", 256, 256, 64, 8},  {"blog", 256, 192, 16, 8},    {"mesh10k", 64, 64, 16, 8},
+    {"mesh100k", 64, 64, 16, 8},   {"mesh1M", 64, 64, 16, 8},     {"inst10k", 64, 64, 16, 8},
+    {"inst100k", 64, 64, 16, 8},   {"inst1M", 64, 64, 16, 8},
 };
 
+Scene load_quietly(const std::string& rel) {
+    LoadOptions quiet;
+    quiet.warn = [](const std::string&) {};
+    return load_gltf(source_path(rel), quiet);
+}
+
+struct BenchScene {
+    SceneSpec spec;
+    std::unique_ptr<Scene> scene;
+    Environment env = Environment::constant(vec3(0.0f));  // the CLI's default: black
+    FrameCamera camera;
+    std::unique_ptr<Renderer> renderer;  // built on first use
+    std::unique_ptr<RayLog> log;         // the rays of one frame, recorded on first use
+    RenderStats log_stats;               // what that recording render counted
+
+    RenderSettings settings(int threads) const {
+        RenderSettings st;
+        st.width = spec.width;
+        st.height = spec.height;
+        st.spp = spec.spp;
+        st.max_depth = spec.max_depth;
+        st.threads = threads;
+        return st;
+    }
+};
+
+// One scene at a time: switching scenes frees the previous one (and hands the memory back to the
+// system), so that Memory's baseline holds only the scene it measures.
 BenchScene& bench_scene(const std::string& name) {
-    static std::map<std::string, BenchScene> cache;
-    auto it = cache.find(name);
-    if (it != cache.end()) return it->second;
-    BenchScene b;
-    if (name == "cornell") {
-        LoadOptions quiet;
-        quiet.warn = [](const std::string&) {};
-        b.scene = std::make_unique<Scene>(load_gltf(std::string(ORBITRACE_SOURCE_DIR) + "/scenes/cornell_box.gltf", quiet));
-        b.camera.pose = b.scene->cameras.at(0).pose;
-        b.camera.projection.yfov_rad = b.scene->cameras.at(0).yfov_rad;
+    static std::unique_ptr<BenchScene> current;
+    if (current && name == current->spec.name) return *current;
+    current.reset();
+    malloc_trim(0);
+    const SceneSpec* spec = nullptr;
+    for (const SceneSpec& s : kScenes)
+        if (name == s.name) spec = &s;
+    if (!spec) throw std::invalid_argument("unknown bench scene " + name);
+    auto b = std::make_unique<BenchScene>();
+    b->spec = *spec;
+    if (name == "cornell" || name == "blog") {
+        b->scene = std::make_unique<Scene>(load_quietly(name == "cornell" ? "scenes/cornell_box.gltf" : "scenes/blog_scene.gltf"));
+        b->camera.pose = b->scene->cameras.at(0).pose;  // the scene's first glTF camera
+        b->camera.projection.yfov_rad = b->scene->cameras.at(0).yfov_rad;
     } else {
         const bool inst = name.find("inst") != std::string::npos;
         const int tris = name.find("1M") != std::string::npos ? 1'000'000 : name.find("100k") != std::string::npos ? 100'000 : 10'000;
-        b.scene = std::make_unique<Scene>(generated_scene(tris, inst));
+        b->scene = std::make_unique<Scene>(generated_scene(tris, inst));
         const dvec3 eye(0.0, 1.0, 4.0);
-        b.camera.pose = {eye, look_at(eye, dvec3(0.0), dvec3(0, 1, 0))};
-        b.camera.projection.yfov_rad = radians(45.0);
+        b->camera.pose = {eye, look_at(eye, dvec3(0.0), dvec3(0, 1, 0))};
+        b->camera.projection.yfov_rad = radians(45.0);
     }
-    b.camera.projection.width = b.camera.projection.height = 64;
-    b.renderer = std::make_unique<Renderer>(*b.scene, b.env);
-    return cache.emplace(name, std::move(b)).first->second;
+    b->camera.projection.width = spec->width;
+    b->camera.projection.height = spec->height;
+    current = std::move(b);
+    return *current;
 }
 
-RenderSettings bench_settings(int threads) {
-    RenderSettings st;
-    st.width = st.height = 64;
-    st.spp = 16;
-    st.max_depth = 8;
-    st.threads = threads;
-    return st;
+const Renderer& renderer_of(BenchScene& b) {
+    if (!b.renderer) b.renderer = std::make_unique<Renderer>(*b.scene, b.env);
+    return *b.renderer;
 }
 
-void Render(benchmark::State& state, const std::string& name) {
-    BenchScene& b = bench_scene(name);
-    const RenderSettings st = bench_settings(int(state.range(0)));
-    uint64_t rays = 0, samples = 0;
-    for (auto _ : state) {
-        const RenderOutput out = b.renderer->render(b.camera, st);
-        rays += out.stats.closest_rays + out.stats.shadow_rays;
-        samples += out.stats.camera_rays;
+// Recorded single-threaded, so tiles (and their rays) come in a fixed order.
+const RayLog& ray_log_of(BenchScene& b) {
+    if (!b.log) {
+        b.log = std::make_unique<RayLog>();
+        RenderControl control;
+        control.ray_log = b.log.get();
+        b.log_stats = renderer_of(b).render(b.camera, b.settings(1), control).stats;
     }
-    state.counters["rays_per_s"] = benchmark::Counter(double(rays), benchmark::Counter::kIsRate);
-    state.counters["samples_per_s"] = benchmark::Counter(double(samples), benchmark::Counter::kIsRate);
+    return *b.log;
 }
 
-// An equivalent ray mix: per camera ray, a cosine bounce from its hit and a shadow ray towards
-// a random point of the scene's upper half (the lights are there in every bench scene).
-void Raw(benchmark::State& state, const std::string& name) {
-    BenchScene& b = bench_scene(name);
-    const Accelerator& accel = b.renderer->accelerator();
-    std::vector<Ray> closest, shadow;
-    std::mt19937 rng(1);
-    std::uniform_real_distribution<float> u(0.0f, 1.0f);
-    const dmat3 r = glm::mat3_cast(b.camera.pose.orientation);
-    for (int i = 0; i < 64 * 64 * 16; ++i) {
-        const dvec3 dc = b.camera.projection.direction_camera(64.0 * u(rng), 64.0 * u(rng));
-        Ray ray{vec3(b.camera.pose.position), glm::normalize(vec3(r * dc))};
-        closest.push_back(ray);
+// Rays counted by RenderStats minus rays recorded (each should be 0): camera, closest, shadow.
+struct CountCheck {
+    int64_t camera = 0, closest = 0, shadow = 0;
+    bool ok() const { return camera == 0 && closest == 0 && shadow == 0; }
+};
+CountCheck check_counts(const RenderStats& s, const RayLog& log) {
+    return {int64_t(s.camera_rays) - int64_t(log.camera.size()),
+            int64_t(s.closest_rays) - int64_t(log.camera.size() + log.closest.size()),
+            int64_t(s.shadow_rays) - int64_t(log.shadow.size())};
+}
+
+long status_kb(const char* field) {  // a "VmXxx:  123 kB" line of /proc/self/status
+    std::ifstream in("/proc/self/status");
+    std::string line;
+    const std::string key = std::string(field) + ":";
+    while (std::getline(in, line))
+        if (line.rfind(key, 0) == 0) return std::strtol(line.c_str() + key.size(), nullptr, 10);
+    return -1;
+}
+
+bool reset_peak_rss() {  // VmHWM := VmRSS
+    std::ofstream out("/proc/self/clear_refs");
+    out << "5";
+    out.flush();
+    return bool(out);
+}
+
+std::atomic<uint64_t> g_sink{0};  // keeps the replayed queries' answers alive
+
+// Flush-to-zero and denormals-are-zero while replaying, as Embree asks of its callers and as the
+// renderer's tiles run; the thread's previous mode is restored.
+class DenormalsAreZero {
+public:
+    DenormalsAreZero() : m_saved(_mm_getcsr()) { _mm_setcsr(m_saved | 0x8040u); }
+    ~DenormalsAreZero() { _mm_setcsr(m_saved); }
+    DenormalsAreZero(const DenormalsAreZero&) = delete;
+    DenormalsAreZero& operator=(const DenormalsAreZero&) = delete;
+
+private:
+    unsigned m_saved;
+};
+
+// Replays a ray log through the single-ray calls (rtcIntersect1 / rtcOccluded1); seconds taken.
+double replay_raw(const Accelerator& accel, const RayLog& log, tbb::task_arena* arena) {
+    const auto t0 = Clock::now();
+    if (!arena) {
+        const DenormalsAreZero ftz;
+        uint64_t n = 0;
         Hit hit;
-        if (!accel.intersect(ray, hit)) continue;
-        const vec3 p = ray.origin + hit.t * ray.direction;
-        const Frame f = Frame::from_normal(-ray.direction);
-        closest.push_back({p - 1e-3f * ray.direction, f.to_world(sample_cosine_hemisphere({u(rng), u(rng)}))});
-        const Bounds bb = b.scene->bounds;
-        const vec3 target = bb.lo + (bb.hi - bb.lo) * vec3(u(rng), 0.5f + 0.5f * u(rng), u(rng));
-        const vec3 d = target - p;
-        shadow.push_back({p - 1e-3f * ray.direction, glm::normalize(d), glm::length(d)});
+        for (const Ray& r : log.camera) n += accel.intersect(r, hit);
+        for (const Ray& r : log.closest) n += accel.intersect(r, hit);
+        for (const Ray& r : log.shadow) n += accel.occluded(r);
+        g_sink += n;
+    } else {
+        arena->execute([&] {
+            auto closest = [&](const std::vector<Ray>& rays) {
+                tbb::parallel_for(tbb::blocked_range<size_t>(0, rays.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
+                    const DenormalsAreZero ftz;
+                    uint64_t n = 0;
+                    Hit hit;
+                    for (size_t i = r.begin(); i != r.end(); ++i) n += accel.intersect(rays[i], hit);
+                    g_sink += n;
+                });
+            };
+            closest(log.camera);
+            closest(log.closest);
+            tbb::parallel_for(tbb::blocked_range<size_t>(0, log.shadow.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
+                const DenormalsAreZero ftz;
+                uint64_t n = 0;
+                for (size_t i = r.begin(); i != r.end(); ++i) n += accel.occluded(log.shadow[i]);
+                g_sink += n;
+            });
+        });
     }
-    uint64_t rays = 0;
+    return seconds_since(t0);
+}
+
+// Peak resident memory (VmHWM) from building the Renderer to the end of one rendered frame. The
+// peak is reset (clear_refs 5) just before the Renderer is built, when the process holds the
+// program, its libraries, Google Benchmark and the loaded Scene only; base_mb is that resident
+// size, renderer_mb = peak_mb - base_mb what the Renderer and the frame added.
+void Memory(benchmark::State& state, const std::string& name) {
+    BenchScene& b = bench_scene(name);
+    b.renderer.reset();
+    b.log.reset();
+    malloc_trim(0);
+    const RenderSettings st = b.settings(int(state.range(0)));
+    double base = 0, peak = 0, build = 0;
     for (auto _ : state) {
-        for (const Ray& ray : closest) {
-            Hit hit;
-            benchmark::DoNotOptimize(accel.intersect(ray, hit));
+        base = status_kb("VmRSS");
+        if (!reset_peak_rss()) {
+            state.SkipWithError("cannot write /proc/self/clear_refs");
+            return;
         }
-        for (const Ray& ray : shadow) benchmark::DoNotOptimize(accel.occluded(ray));
-        rays += closest.size() + shadow.size();
+        const Renderer r(*b.scene, b.env);
+        build = r.accel_stats().build_seconds;
+        benchmark::DoNotOptimize(r.render(b.camera, st).rgba.data());
+        peak = status_kb("VmHWM");
     }
-    state.counters["rays_per_s"] = benchmark::Counter(double(rays), benchmark::Counter::kIsRate);
+    state.counters["peak_mb"] = peak / 1024.0;
+    state.counters["base_mb"] = base / 1024.0;
+    state.counters["renderer_mb"] = (peak - base) / 1024.0;
+    state.counters["bvh_build_s"] = build;
 }
 
 void Build(benchmark::State& state, const std::string& name) {
     BenchScene& b = bench_scene(name);
-    for (auto _ : state) benchmark::DoNotOptimize(make_embree_accelerator(*b.scene));
+    double seconds = 0;
+    for (auto _ : state) {
+        AccelStats stats;
+        benchmark::DoNotOptimize(make_embree_accelerator(*b.scene, &stats));
+        seconds += stats.build_seconds;
+    }
+    state.counters["build_s"] = seconds / double(state.iterations());
     state.counters["triangles"] = double(b.scene->rendered_triangle_count());
 }
 
-const char* kScenes[] = {"cornell", "mesh10k", "mesh100k", "mesh1M", "inst10k", "inst100k", "inst1M"};
-
-// Collects rays_per_s of every run for the ratio table.
-class RatioReporter : public benchmark::ConsoleReporter {
-public:
-    std::map<std::string, double> rate;
-    void ReportRuns(const std::vector<Run>& runs) override {
-        for (const Run& r : runs) {
-            auto it = r.counters.find("rays_per_s");
-            if (it != r.counters.end()) rate[r.benchmark_name()] = it->second;
-        }
-        ConsoleReporter::ReportRuns(runs);
+void RenderFrame(benchmark::State& state, const std::string& name) {
+    BenchScene& b = bench_scene(name);
+    const int threads = int(state.range(0));
+    const Renderer& r = renderer_of(b);
+    const RayLog& log = ray_log_of(b);
+    const RenderSettings st = b.settings(threads);
+    tbb::task_arena arena(threads);
+    double render_s = 0, render_cpu_s = 0, raw_s = 0;
+    uint64_t camera = 0, closest = 0, shadow = 0, frames = 0;
+    CountCheck counted = check_counts(b.log_stats, log), worst;
+    for (auto _ : state) {
+        const double c0 = process_cpu_seconds();
+        const auto t0 = Clock::now();
+        const RenderOutput out = r.render(b.camera, st);
+        const double s = seconds_since(t0);
+        render_cpu_s += process_cpu_seconds() - c0;
+        state.SetIterationTime(s);
+        render_s += s;
+        raw_s += replay_raw(r.accelerator(), log, threads > 1 ? &arena : nullptr);
+        camera += out.stats.camera_rays;
+        closest += out.stats.closest_rays;
+        shadow += out.stats.shadow_rays;
+        ++frames;
+        const CountCheck c = check_counts(out.stats, log);  // every frame traces the recorded rays
+        if (!c.ok()) worst = c;
     }
-};
+    const double rays = double(closest + shadow), recorded = double(log.camera.size() + log.closest.size() + log.shadow.size());
+    auto& k = state.counters;
+    k["s_per_frame"] = render_s / double(frames);
+    k["samples_per_s"] = double(camera) / render_s;
+    k["closest_rays_per_s"] = double(closest) / render_s;
+    k["shadow_rays_per_s"] = double(shadow) / render_s;
+    k["rays_per_s"] = rays / render_s;
+    k["raw_rays_per_s"] = recorded * double(frames) / raw_s;
+    k["ratio"] = (rays / render_s) / (recorded * double(frames) / raw_s);
+    k["rays_per_frame"] = rays / double(frames);
+    // CPU seconds of the process per second of a render: how many cores the render really got
+    // (with other work on the machine, 2 threads may get less than 2).
+    k["cores_used"] = render_cpu_s / render_s;
+    k["recorded_rays"] = recorded;
+    k["width"] = st.width;
+    k["height"] = st.height;
+    k["spp"] = st.spp;
+    k["max_depth"] = st.max_depth;
+    k["triangles"] = double(b.scene->rendered_triangle_count());
+    // Counted minus recorded rays, of the recording render and of any timed frame that differed.
+    k["count_diff_camera"] = double(counted.ok() ? worst.camera : counted.camera);
+    k["count_diff_closest"] = double(counted.ok() ? worst.closest : counted.closest);
+    k["count_diff_shadow"] = double(counted.ok() ? worst.shadow : counted.shadow);
+}
+
+void Packets(benchmark::State& state, const std::string& name) {
+    BenchScene& b = bench_scene(name);
+    const Accelerator& accel = renderer_of(b).accelerator();
+    const RayLog& log = ray_log_of(b);
+    const size_t spp = size_t(b.spec.spp), k16 = size_t(Accelerator::kPacketSize);
+    if (log.camera.size() % spp != 0) {
+        state.SkipWithError("camera rays are not whole pixels");
+        return;
+    }
+    std::vector<Hit> hits(k16);
+    std::unique_ptr<bool[]> found(new bool[k16]), blocked(new bool[log.shadow.size() + 1]);
+    double cam1 = 0, cam16 = 0, sh1 = 0, shm = 0;
+    int64_t hit_diff = 0, block_diff = 0;
+    const DenormalsAreZero ftz;
+    for (auto _ : state) {
+        uint64_t h1 = 0, h16 = 0, b1 = 0, bm = 0;
+        auto t0 = Clock::now();
+        Hit hit;
+        for (const Ray& r : log.camera) h1 += accel.intersect(r, hit);
+        cam1 += seconds_since(t0);
+        t0 = Clock::now();
+        // As the renderer groups them: each pixel's rays, in runs of up to 16.
+        for (size_t p = 0; p < log.camera.size(); p += spp)
+            for (size_t s = 0; s < spp; s += k16) {
+                const size_t n = std::min(k16, spp - s);
+                accel.intersect_coherent({log.camera.data() + p + s, n}, {hits.data(), n}, {found.get(), n});
+                for (size_t i = 0; i < n; ++i) h16 += found[i];
+            }
+        cam16 += seconds_since(t0);
+        t0 = Clock::now();
+        for (const Ray& r : log.shadow) b1 += accel.occluded(r);
+        sh1 += seconds_since(t0);
+        t0 = Clock::now();
+        accel.occluded_many(log.shadow, {blocked.get(), log.shadow.size()});
+        shm += seconds_since(t0);
+        for (size_t i = 0; i < log.shadow.size(); ++i) bm += blocked[i];
+        hit_diff = int64_t(h16) - int64_t(h1);
+        block_diff = int64_t(bm) - int64_t(b1);
+        g_sink += h1 + b1;
+    }
+    const double it = double(state.iterations()), nc = double(log.camera.size()) * it, ns = double(log.shadow.size()) * it;
+    auto& k = state.counters;
+    k["camera_single_rays_per_s"] = nc / cam1;
+    k["camera_packet16_rays_per_s"] = nc / cam16;
+    k["camera_packet_speedup"] = cam1 / cam16;
+    k["shadow_single_rays_per_s"] = ns / sh1;
+    k["shadow_1M_rays_per_s"] = ns / shm;
+    k["shadow_1M_speedup"] = sh1 / shm;
+    k["camera_rays"] = double(log.camera.size());
+    k["shadow_rays"] = double(log.shadow.size());
+    // Batched minus single-ray answers (hits / occluded rays found): both should be 0.
+    k["hit_diff"] = double(hit_diff);
+    k["blocked_diff"] = double(block_diff);
+}
+
+// An N-frame orbit of the blog scene as `orbitrace render --path` runs it: one Renderer built,
+// then per frame the camera of the path, render, make_frame_exr and write_exr (half, zip, atomic
+// with fsync) into a temporary folder. Against: the same N frames, each rendered by
+// Renderer::render alone (on a Renderer built beforehand). Each frame's render alone runs next to
+// that frame of the sequence, before or after it in turn, so changing machine load falls on both
+// sides alike; the sequence's time is its build plus its frames, nothing else runs in between.
+// Args: width, height, spp.
+constexpr int kAnimFrames = 8;
+
+void Animation(benchmark::State& state) {
+    BenchScene& b = bench_scene("blog");
+    const CameraPath path = load_camera_path(source_path("camera_paths/blog_orbit_y.json"));
+    PinholeProjection projection;
+    projection.yfov_rad = path.yfov_rad().value_or(radians(40.0));
+    projection.width = int(state.range(0));
+    projection.height = int(state.range(1));
+    RenderSettings st;
+    st.width = projection.width;
+    st.height = projection.height;
+    st.spp = int(state.range(2));
+    st.max_depth = 8;
+    st.threads = 0;  // the CLI's default: all cores
+    const Renderer alone(*b.scene, b.env);
+    std::string dir_template = (fs::temp_directory_path() / "orbitrace_bench_XXXXXX").string();
+    if (!mkdtemp(dir_template.data())) {
+        state.SkipWithError("cannot create a temporary folder");
+        return;
+    }
+    const fs::path dir = dir_template;
+    auto camera_for = [&](int f) {  // RenderJob::camera_for
+        FrameCamera cam;
+        cam.projection = projection;
+        cam.path = &path;
+        cam.frame = f;
+        return cam;
+    };
+    double seq_s = 0, build_s = 0, exr_s = 0, seq_render_s = 0, alone_s = 0;
+    // One frame of run_render's loop; seconds.
+    auto sequence_frame = [&](const Renderer& renderer, int f) {
+        const auto t0 = Clock::now();
+        const FrameCamera cam = camera_for(f);
+        std::atomic<bool> cancel{false};
+        std::atomic<uint64_t> rays{0};
+        RenderControl control;  // as run_render sets it up (its progress line is off without a tty)
+        control.cancel = &cancel;
+        control.rays_traced = &rays;
+        control.on_tile = [&](int, int) { g_sink += rays.load() & 1; };
+        const auto tr = Clock::now();
+        const RenderOutput out = renderer.render(cam, st, control);
+        seq_render_s += seconds_since(tr);
+        const auto tw = Clock::now();
+        FrameInfo info;  // RenderJob::frame_info
+        info.frame = f;
+        info.fps = path.fps();
+        info.spp = st.spp;
+        info.seed = st.seed;
+        info.max_depth = st.max_depth;
+        info.pose = path.pose_at(f);
+        info.projection = projection;
+        info.scene_file = source_path("scenes/blog_scene.gltf");
+        info.render_seconds = out.stats.seconds;
+        char name[32];
+        std::snprintf(name, sizeof name, "frame_%04d.exr", f);
+        write_exr(dir / name, make_frame_exr(out, info, {}), ExrPixelType::half, ExrCompression::zip);
+        exr_s += seconds_since(tw);
+        return seconds_since(t0);
+    };
+    auto alone_frame = [&](int f) {
+        const auto t0 = Clock::now();
+        benchmark::DoNotOptimize(alone.render(camera_for(f), st).rgba.data());
+        alone_s += seconds_since(t0);
+    };
+    int64_t pass = 0;
+    for (auto _ : state) {
+        const auto t0 = Clock::now();
+        const Renderer renderer(*b.scene, b.env);  // the sequence's one build
+        double pass_s = seconds_since(t0);
+        build_s += pass_s;
+        for (int f = 0; f < kAnimFrames; ++f) {
+            const bool alone_first = (f + pass) % 2 == 1;
+            if (alone_first) alone_frame(f);
+            pass_s += sequence_frame(renderer, f);
+            if (!alone_first) alone_frame(f);
+        }
+        seq_s += pass_s;
+        state.SetIterationTime(pass_s);
+        ++pass;
+    }
+    std::error_code ec;
+    fs::remove_all(dir, ec);
+    auto& k = state.counters;
+    k["frames"] = kAnimFrames;
+    k["width"] = st.width;
+    k["height"] = st.height;
+    k["spp"] = st.spp;
+    k["threads"] = double(tbb::this_task_arena::max_concurrency());
+    k["sequence_s"] = seq_s / double(pass);
+    k["frames_alone_s"] = alone_s / double(pass);
+    k["overhead"] = seq_s / alone_s;  // goal <= 1.02
+    k["overhead_without_build"] = (seq_s - build_s) / alone_s;
+    k["build_s"] = build_s / double(pass);
+    k["exr_s"] = exr_s / double(pass);  // make_frame_exr + write_exr, all frames
+    k["sequence_render_s"] = seq_render_s / double(pass);
+    k["render_overhead"] = seq_render_s / alone_s;  // the renders inside the sequence vs alone
+}
 
 }  // namespace
 }  // namespace orbitrace
 
 int main(int argc, char** argv) {
     using namespace orbitrace;
-    for (const char* s : kScenes) {
-        const std::string name = s;
-        benchmark::RegisterBenchmark(("Render/" + name).c_str(), [name](benchmark::State& st) { Render(st, name); })
-            ->Arg(1)->Arg(2)->ArgName("threads")->Unit(benchmark::kMillisecond)->UseRealTime();
-        benchmark::RegisterBenchmark(("Raw/" + name).c_str(), [name](benchmark::State& st) { Raw(st, name); })
-            ->Unit(benchmark::kMillisecond);
+    for (const SceneSpec& s : kScenes) {
+        const std::string name = s.name;
+        benchmark::RegisterBenchmark(("Memory/" + name).c_str(), [name](benchmark::State& st) { Memory(st, name); })
+            ->Arg(1)->Arg(2)->ArgName("threads")->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime();
         benchmark::RegisterBenchmark(("Build/" + name).c_str(), [name](benchmark::State& st) { Build(st, name); })
-            ->Unit(benchmark::kMillisecond);
+            ->Unit(benchmark::kMillisecond)->UseRealTime();
+        benchmark::RegisterBenchmark(("Frame/" + name).c_str(), [name](benchmark::State& st) { RenderFrame(st, name); })
+            ->Arg(1)->Arg(2)->ArgName("threads")->Unit(benchmark::kMillisecond)->UseManualTime();
+        benchmark::RegisterBenchmark(("Packets/" + name).c_str(), [name](benchmark::State& st) { Packets(st, name); })
+            ->Unit(benchmark::kMillisecond)->UseRealTime();
     }
+    // A small frame, where the per-frame EXR write weighs most, and the blog frame at 64 spp.
+    benchmark::RegisterBenchmark("Animation/blog", [](benchmark::State& st) { Animation(st); })
+        ->Args({160, 120, 16})->Iterations(4)->Unit(benchmark::kMillisecond)->UseManualTime();
+    benchmark::RegisterBenchmark("Animation/blog", [](benchmark::State& st) { Animation(st); })
+        ->Args({256, 192, 64})->Iterations(2)->Unit(benchmark::kMillisecond)->UseManualTime();
+    benchmark::AddCustomContext("embree_version", RTC_VERSION_STRING);
+    benchmark::AddCustomContext("hardware_threads", std::to_string(std::thread::hardware_concurrency()));
     benchmark::Initialize(&argc, argv);
-    RatioReporter reporter;
-    benchmark::RunSpecifiedBenchmarks(&reporter);
-    std::printf("\n%-10s %16s %16s %8s %12s\n", "scene", "render rays/s", "raw rays/s", "ratio", "2T/1T");
-    for (const char* s : kScenes) {
-        const std::string n = s;
-        const double r1 = reporter.rate["Render/" + n + "/threads:1/real_time"];
-        const double r2 = reporter.rate["Render/" + n + "/threads:2/real_time"];
-        const double raw = reporter.rate["Raw/" + n];
-        if (r1 > 0 && raw > 0) std::printf("%-10s %16.3e %16.3e %8.3f %12.2f\n", s, r1, raw, r1 / raw, r2 / r1);
-    }
+    if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+    benchmark::RunSpecifiedBenchmarks();
     benchmark::Shutdown();
     return 0;
 }
