@@ -100,6 +100,11 @@ public:
         const uint32_t shuffled = reverse_bits(laine_karras_permutation(m_index_reversed, s0));
         return to_unit_float(reverse_bits(laine_karras_permutation(shuffled, hash_u32(s0 ^ 0x5bd1e995u))));
     }
+    // A uniform number from a plain hash of (pixel, sample, dimension): for decisions such as
+    // Russian roulette that gain nothing from stratification, at a fraction of the cost.
+    [[gnu::always_inline]] float next_hashed() {
+        return to_unit_float(hash_combine(hash_combine(m_key, m_index_reversed), m_dimension++));
+    }
     uint32_t dimension() const { return m_dimension; }
 
 private:

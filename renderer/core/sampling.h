@@ -5,21 +5,38 @@
 #include "core/math.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <span>
 #include <vector>
 
 namespace orbitrace {
 
-// Cosine-weighted hemisphere around +Z (Malley's method over a concentric disk).
-inline vec3 sample_cosine_hemisphere(vec2 u) {
+// sin and cos of t in [-pi/4, pi/4] by their Taylor polynomials, accurate there to 3e-7 (the
+// first omitted terms are t^9/9! and t^10/10!): the concentric map only needs that range.
+inline void sincos_quarter(float t, float& s, float& c) {
+    const float t2 = t * t;
+    s = t * (1.0f + t2 * (-1.0f / 6.0f + t2 * (1.0f / 120.0f + t2 * (-1.0f / 5040.0f))));
+    c = 1.0f + t2 * (-0.5f + t2 * (1.0f / 24.0f + t2 * (-1.0f / 720.0f + t2 * (1.0f / 40320.0f))));
+}
+
+// Shirley-Chiu concentric map of [0,1)^2 onto the unit disk.
+inline vec2 sample_concentric_disk(vec2 u) {
     const float a = 2.0f * u.x - 1.0f, b = 2.0f * u.y - 1.0f;
-    float r = 0.0f, phi = 0.0f;
-    if (a != 0.0f || b != 0.0f) {
-        if (a * a > b * b) { r = a; phi = (kPi / 4.0f) * (b / a); }
-        else { r = b; phi = kPi / 2.0f - (kPi / 4.0f) * (a / b); }
+    if (a == 0.0f && b == 0.0f) return vec2(0.0f);
+    float s, c;
+    if (a * a > b * b) {  // r = a, phi = (pi/4) b/a
+        sincos_quarter((kPi / 4.0f) * (b / a), s, c);
+        return {a * c, a * s};
     }
-    const float x = r * std::cos(phi), y = r * std::sin(phi);
-    return {x, y, std::sqrt(std::max(0.0f, 1.0f - x * x - y * y))};
+    // r = b, phi = pi/2 - t with t = (pi/4) a/b: cos(phi) = sin t, sin(phi) = cos t
+    sincos_quarter((kPi / 4.0f) * (a / b), s, c);
+    return {b * s, b * c};
+}
+
+// Cosine-weighted hemisphere around +Z (Malley's method over the concentric disk).
+inline vec3 sample_cosine_hemisphere(vec2 u) {
+    const vec2 d = sample_concentric_disk(u);
+    return {d.x, d.y, std::sqrt(std::max(0.0f, 1.0f - d.x * d.x - d.y * d.y))};
 }
 inline float pdf_cosine_hemisphere(float cos_theta) { return std::max(cos_theta, 0.0f) * kInvPi; }
 
@@ -85,6 +102,60 @@ public:
 private:
     std::vector<float> m_pdf, m_cdf;
     float m_total = 0.0f;
+};
+
+// Walker's alias method (Vose's construction): O(1) sampling of a discrete distribution with
+// one comparison, for choosing among many lights per shading point.
+class AliasTable {
+public:
+    void build(std::span<const float> weights) {
+        const size_t n = weights.size();
+        m_bins.assign(n, Bin{});
+        double total = 0.0;
+        for (float w : weights) total += std::max(0.0, double(w));
+        if (n == 0 || !(total > 0.0)) {
+            m_bins.clear();
+            return;
+        }
+        std::vector<double> scaled(n);
+        std::vector<uint32_t> small, large;
+        for (size_t i = 0; i < n; ++i) {
+            m_bins[i].probability = float(std::max(0.0, double(weights[i])) / total);
+            scaled[i] = std::max(0.0, double(weights[i])) / total * double(n);
+            (scaled[i] < 1.0 ? small : large).push_back(uint32_t(i));
+        }
+        while (!small.empty() && !large.empty()) {
+            const uint32_t s = small.back(), l = large.back();
+            small.pop_back();
+            m_bins[s].threshold = float(scaled[s]);
+            m_bins[s].alias = l;
+            scaled[l] -= 1.0 - scaled[s];
+            if (scaled[l] < 1.0) {
+                large.pop_back();
+                small.push_back(l);
+            }
+        }
+        // What is left is full up to rounding: such a bin always keeps its own index.
+        for (uint32_t i : small) { m_bins[i].threshold = 1.0f; m_bins[i].alias = i; }
+        for (uint32_t i : large) { m_bins[i].threshold = 1.0f; m_bins[i].alias = i; }
+    }
+    bool empty() const { return m_bins.empty(); }
+    size_t size() const { return m_bins.size(); }
+    float probability(size_t i) const { return m_bins[i].probability; }
+    size_t sample(float u) const {
+        const float scaled = u * float(m_bins.size());
+        const size_t i = std::min(size_t(scaled), m_bins.size() - 1);
+        const Bin& b = m_bins[i];
+        return scaled - float(i) < b.threshold ? i : b.alias;
+    }
+
+private:
+    struct Bin {
+        float threshold = 1.0f;  // keep bin i when the fraction within it is below this
+        uint32_t alias = 0;
+        float probability = 0.0f;
+    };
+    std::vector<Bin> m_bins;
 };
 
 }  // namespace orbitrace

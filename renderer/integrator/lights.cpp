@@ -133,7 +133,8 @@ LightSampler::LightSampler(const Scene& scene, const Environment* environment)
                 const vec3 p = mesh.positions[mesh.indices[3 * t + k]];
                 return inst.identity ? p : vec3(inst.world_from_object * vec4(p, 1.0f));
             };
-            EmissiveTriangle tri{i, t, world(0), world(1) - world(0), world(2) - world(0), vec3(0.0f), 0.0f, m.double_sided};
+            EmissiveTriangle tri{i, t, world(0), world(1) - world(0), world(2) - world(0), vec3(0.0f), 0.0f, m.double_sided,
+                                 m.emissive_texture.valid() ? &m : nullptr, m.emissive};
             const vec3 c = glm::cross(tri.e1, tri.e2);
             tri.area = 0.5f * glm::length(c);
             if (!(tri.area > 0.0f)) continue;  // a zero-area emitter emits nothing
@@ -159,6 +160,7 @@ LightSampler::LightSampler(const Scene& scene, const Environment* environment)
         power.push_back(4.0f * kPi * kPi * r * r * m_env->average_luminance());
     }
     if (!power.empty()) m_select.build(power);
+    for (size_t i = 0; i < m_triangles.size(); ++i) m_triangles[i].pdf_scale = m_select.probability(i) / m_triangles[i].area;
 }
 
 bool LightSampler::sample(const vec3& p, float u_select, vec2 u, LightSample& out) const {
@@ -178,13 +180,12 @@ bool LightSampler::sample(const vec3& p, float u_select, vec2 u, LightSample& ou
         if (cos_l <= 0.0f && !tri.double_sided) return false;
         if (std::abs(cos_l) < 1e-7f) return false;
         out.distance = dist;
-        out.pdf = p_select * dist2 / (tri.area * std::abs(cos_l));
-        const Material& m = m_scene.materials[m_scene.material_of(tri.instance, tri.prim)];
-        if (m.emissive_texture.valid()) {  // only textured emitters need the point's UVs
+        out.pdf = tri.pdf_scale * dist2 / std::abs(cos_l);
+        if (tri.textured) {  // only textured emitters need the point's UVs
             const SurfaceHit s = make_surface_point(m_scene, tri.instance, tri.prim, b.x, b.y);
-            out.radiance = eval_emission(m_scene, m, s);
+            out.radiance = eval_emission(m_scene, *tri.textured, s);
         } else {
-            out.radiance = m.emissive;
+            out.radiance = tri.emission;
         }
         out.delta = false;
         return out.pdf > 0.0f && std::isfinite(out.pdf);
@@ -235,7 +236,7 @@ float LightSampler::pdf_emissive(const Hit& hit, const vec3& from, const Surface
     const float dist2 = glm::dot(d, d);
     const float cos_l = std::abs(glm::dot(tri.n, d)) / std::sqrt(dist2);
     if (cos_l <= 0.0f) return 0.0f;
-    return m_select.probability(it->second) * dist2 / (tri.area * cos_l);
+    return tri.pdf_scale * dist2 / cos_l;
 }
 
 float LightSampler::pdf_environment(const vec3& dir) const {

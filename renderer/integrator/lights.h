@@ -67,6 +67,9 @@ private:
         vec3 p0, e1, e2, n;
         float area;
         bool double_sided;
+        const Material* textured;  // set when the emission needs a texture lookup
+        vec3 emission;             // the material's emissive radiance (times the texture where textured)
+        float pdf_scale = 0.0f;    // selection probability / area: pdf = pdf_scale * dist^2 / |cos|
     };
     static uint64_t key(uint32_t instance, uint32_t prim) { return (uint64_t(instance) << 32) | prim; }
 
@@ -74,7 +77,7 @@ private:
     const Environment* m_env;
     std::vector<EmissiveTriangle> m_triangles;
     std::unordered_map<uint64_t, uint32_t> m_triangle_of;
-    Distribution1D m_select;  // over [triangles..., punctual lights..., environment]
+    AliasTable m_select;  // over [triangles..., punctual lights..., environment], by power
     size_t m_env_index = SIZE_MAX;
 };
 

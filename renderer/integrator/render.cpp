@@ -92,13 +92,15 @@ bool Renderer::next_surface(Ray& ray, Sampler& sampler, Hit& hit, SurfaceHit& s,
 
 // True when nothing blocks the segment. With alpha-tested or blended surfaces in the scene,
 // occlusion walks the hits and treats them stochastically, as camera and bounce rays do.
-bool Renderer::visible(const vec3& from, const vec3& wi, float distance, uint32_t noise, TraceCounters& c) const {
+bool Renderer::visible(const vec3& from, const vec3& wi, float distance, uint32_t sample, const vec3& p,
+                       TraceCounters& c) const {
     Ray ray{from, wi, std::isinf(distance) ? distance : distance * (1.0f - 1e-4f)};
     if (!m_has_alpha) {
         ++c.shadow;
         if (c.log_shadow) c.log_shadow->push_back(ray);
         return !m_accel->occluded(ray);
     }
+    const uint32_t noise = hash_combine(sample, float_bits(p.x) ^ float_bits(p.z));
     for (int skips = 0; skips < 256; ++skips) {
         Hit hit;
         ++c.closest;
@@ -124,6 +126,8 @@ Renderer::CameraSample Renderer::camera_sample(const FrameCamera& cam, const Cam
                     frame_basis};
     float jx, jy;
     cs.sampler.next_2d(jx, jy);  // box filter: uniform over the pixel
+    // Drawn with or without a shutter, so that turning motion blur on changes nothing but the
+    // blur (the rest of the sample sequence stays the same).
     const float u_time = cs.sampler.next_1d();
     // A still camera's basis is computed once per frame; a moving shutter needs one per ray.
     if (cam.path && cam.shutter > 0.0)
@@ -169,6 +173,9 @@ vec3 Renderer::trace_path(CameraSample& cs, const RenderSettings& st, int sample
         const GltfBsdf bsdf(sp.base_color, sp.metallic, sp.roughness, mat.ior, mat.specular, mat.specular_color);
         if (first && bounce == 0) {
             first->hit = true;
+            if (!st.aovs) first = nullptr;  // only the coverage (alpha) is needed
+        }
+        if (first && bounce == 0) {
             first->albedo = bsdf.albedo();
             first->normal = ns;
             first->position = s.p;
@@ -180,24 +187,22 @@ vec3 Renderer::trace_path(CameraSample& cs, const RenderSettings& st, int sample
         const vec3 wo_local = frame.to_local(wo);
         const vec3 origin = offset_ray_origin(s.p, ng);
 
-        // Next-event estimation.
-        float u_light;
-        float ul0, ul1;
-        u_light = sampler.next_1d();
+        // Next-event estimation. Per bounce the sampler gives three pairs: (light choice, lobe
+        // choice), the point on the light, the BSDF direction.
+        float u_light, u_lobe, ul0, ul1;
+        sampler.next_2d(u_light, u_lobe);
         sampler.next_2d(ul0, ul1);
         LightSample ls;
         if (!m_lights->empty() && m_lights->sample(s.p, u_light, vec2(ul0, ul1), ls) && glm::dot(ls.wi, ng) > 0.0f) {
             const vec3 wi_local = frame.to_local(ls.wi);
             const vec3 f = bsdf.eval(wo_local, wi_local) * std::abs(wi_local.z);
-            if (max_component(f * ls.radiance) > 0.0f &&
-                visible(origin, ls.wi, ls.distance, hash_combine(uint32_t(sample), float_bits(s.p.x) ^ float_bits(s.p.z)), c)) {
+            if (max_component(f * ls.radiance) > 0.0f && visible(origin, ls.wi, ls.distance, uint32_t(sample), s.p, c)) {
                 const float w = ls.delta ? 1.0f : power_heuristic(ls.pdf, bsdf.pdf(wo_local, wi_local));
                 radiance += beta * f * ls.radiance * (w / ls.pdf);
             }
         }
 
         // Continue the path by sampling the BSDF.
-        const float u_lobe = sampler.next_1d();
         float ub0, ub1;
         sampler.next_2d(ub0, ub1);
         BsdfSample bs;
@@ -207,8 +212,8 @@ vec3 Renderer::trace_path(CameraSample& cs, const RenderSettings& st, int sample
         beta *= bs.weight;
         prev_pdf = bs.pdf;
         prev_p = s.p;
-        const float u_rr = sampler.next_1d();
         if (bounce + 1 >= st.rr_depth) {
+            const float u_rr = sampler.next_hashed();  // a coin toss gains nothing from stratification
             const float q = std::min(0.95f, max_component(beta));
             if (u_rr >= q) break;
             beta /= q;

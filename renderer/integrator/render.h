@@ -129,7 +129,8 @@ private:
                     TraceCounters& counters, FirstHit* first) const;
     bool next_surface(Ray& ray, Sampler& sampler, Hit& hit, SurfaceHit& s, TraceCounters& c,
                       const TracedHit* known = nullptr) const;
-    bool visible(const vec3& from, const vec3& wi, float distance, uint32_t noise, TraceCounters& c) const;
+    // Stochastic opacity along the segment is keyed on the sample index and the shaded point p.
+    bool visible(const vec3& from, const vec3& wi, float distance, uint32_t sample, const vec3& p, TraceCounters& c) const;
 
     const Scene& m_scene;
     const Environment& m_env;
