@@ -29,9 +29,13 @@ public:
     // Batches, answering exactly what the single-ray calls answer. found[i] / blocked[i] say
     // whether ray i hit; hits[i] is filled where found. intersect_coherent suits rays that
     // travel together (one pixel's camera rays): Embree traces them as packets of
-    // kPacketSize. occluded_many suits any set of shadow rays (one call for the lot).
+    // kPacketSize. intersect_many and occluded_many suit any set of rays (bounce and shadow
+    // rays of many paths): one call for the lot saves Embree's per-call overhead.
     static constexpr int kPacketSize = 16;
     virtual void intersect_coherent(std::span<const Ray> rays, std::span<Hit> hits, std::span<bool> found) const {
+        for (size_t i = 0; i < rays.size(); ++i) found[i] = intersect(rays[i], hits[i]);
+    }
+    virtual void intersect_many(std::span<const Ray> rays, std::span<Hit> hits, std::span<bool> found) const {
         for (size_t i = 0; i < rays.size(); ++i) found[i] = intersect(rays[i], hits[i]);
     }
     virtual void occluded_many(std::span<const Ray> rays, std::span<bool> blocked) const {

@@ -107,13 +107,7 @@ public:
         rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
         rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
         rtcIntersect1(m_scene, &ctx, &rh);
-        if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
-        hit.t = rh.ray.tfar;
-        hit.instance = rh.hit.instID[0] != RTC_INVALID_GEOMETRY_ID ? rh.hit.instID[0] : rh.hit.geomID;
-        hit.prim = rh.hit.primID;
-        hit.b1 = rh.hit.u;
-        hit.b2 = rh.hit.v;
-        return true;
+        return read_hit(rh, hit);
     }
 
     bool occluded(const Ray& ray) const override {
@@ -161,6 +155,24 @@ public:
         }
     }
 
+    void intersect_many(std::span<const Ray> rays, std::span<Hit> hits, std::span<bool> found) const override {
+        RTCIntersectContext ctx;
+        rtcInitIntersectContext(&ctx);
+        ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+        constexpr size_t kChunk = 64;
+        RTCRayHit chunk[kChunk];
+        for (size_t base = 0; base < rays.size(); base += kChunk) {
+            const size_t n = std::min(kChunk, rays.size() - base);
+            for (size_t k = 0; k < n; ++k) {
+                fill_ray(rays[base + k], chunk[k].ray);
+                chunk[k].hit.geomID = RTC_INVALID_GEOMETRY_ID;
+                chunk[k].hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+            }
+            rtcIntersect1M(m_scene, &ctx, chunk, unsigned(n), sizeof(RTCRayHit));
+            for (size_t k = 0; k < n; ++k) found[base + k] = read_hit(chunk[k], hits[base + k]);
+        }
+    }
+
     void occluded_many(std::span<const Ray> rays, std::span<bool> blocked) const override {
         RTCIntersectContext ctx;
         rtcInitIntersectContext(&ctx);
@@ -176,6 +188,15 @@ public:
     }
 
 private:
+    static bool read_hit(const RTCRayHit& rh, Hit& hit) {
+        if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
+        hit.t = rh.ray.tfar;
+        hit.instance = rh.hit.instID[0] != RTC_INVALID_GEOMETRY_ID ? rh.hit.instID[0] : rh.hit.geomID;
+        hit.prim = rh.hit.primID;
+        hit.b1 = rh.hit.u;
+        hit.b2 = rh.hit.v;
+        return true;
+    }
     static void fill_ray(const Ray& ray, RTCRay& r) {
         r.org_x = ray.origin.x; r.org_y = ray.origin.y; r.org_z = ray.origin.z;
         r.dir_x = ray.direction.x; r.dir_y = ray.direction.y; r.dir_z = ray.direction.z;

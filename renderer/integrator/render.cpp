@@ -92,9 +92,7 @@ bool Renderer::next_surface(Ray& ray, Sampler& sampler, Hit& hit, SurfaceHit& s,
 
 // True when nothing blocks the segment. With alpha-tested or blended surfaces in the scene,
 // occlusion walks the hits and treats them stochastically, as camera and bounce rays do.
-bool Renderer::visible(const vec3& from, const vec3& wi, float distance, uint32_t sample, const vec3& p,
-                       TraceCounters& c) const {
-    Ray ray{from, wi, std::isinf(distance) ? distance : distance * (1.0f - 1e-4f)};
+bool Renderer::visible(Ray ray, uint32_t sample, const vec3& p, TraceCounters& c) const {
     if (!m_has_alpha) {
         ++c.shadow;
         if (c.log_shadow) c.log_shadow->push_back(ray);
@@ -123,7 +121,7 @@ bool Renderer::visible(const vec3& from, const vec3& wi, float distance, uint32_
 Renderer::CameraSample Renderer::camera_sample(const FrameCamera& cam, const CameraBasis& frame_basis,
                                                const RenderSettings& st, int x, int y, int sample) const {
     CameraSample cs{{}, Sampler(uint32_t(x), uint32_t(y), uint32_t(sample), uint32_t(std::lround(cam.frame)), st.seed),
-                    frame_basis};
+                    frame_basis, sample};
     float jx, jy;
     cs.sampler.next_2d(jx, jy);  // box filter: uniform over the pixel
     // Drawn with or without a shutter, so that turning motion blur on changes nothing but the
@@ -137,91 +135,171 @@ Renderer::CameraSample Renderer::camera_sample(const FrameCamera& cam, const Cam
     return cs;
 }
 
-vec3 Renderer::trace_path(CameraSample& cs, const RenderSettings& st, int sample, const TracedHit* camera_hit,
-                          TraceCounters& c, FirstHit* first) const {
-    Sampler& sampler = cs.sampler;
-    const CameraBasis& basis = cs.basis;
-    Ray ray = cs.ray;
-    vec3 radiance(0.0f), beta(1.0f);
-    float prev_pdf = 0.0f;  // solid-angle pdf of the BSDF sample that made `ray`; 0 = camera ray
-    vec3 prev_p = ray.origin;
-    for (int bounce = 0;; ++bounce) {
-        Hit hit;
-        SurfaceHit s;
-        if (!next_surface(ray, sampler, hit, s, c, bounce == 0 ? camera_hit : nullptr)) {
-            if (!m_env.is_black()) {
-                const vec3 le = m_env.eval(ray.direction);
-                const float w = prev_pdf > 0.0f ? power_heuristic(prev_pdf, m_lights->pdf_environment(ray.direction)) : 1.0f;
-                radiance += beta * le * w;
-            }
-            break;
+bool Renderer::shade(PathState& path, int bounce, bool found, const Hit& hit, const SurfaceHit& s,
+                     const CameraBasis& basis, const RenderSettings& st, FirstHit* first, ShadowQuery& shadow) const {
+    shadow.wanted = false;
+    Sampler& sampler = path.sampler;
+    const Ray& ray = path.ray;
+    vec3& radiance = path.radiance;
+    vec3& beta = path.beta;
+    float& prev_pdf = path.prev_pdf;
+    if (!found) {
+        if (!m_env.is_black()) {
+            const vec3 le = m_env.eval(ray.direction);
+            const float w = prev_pdf > 0.0f ? power_heuristic(prev_pdf, m_lights->pdf_environment(ray.direction)) : 1.0f;
+            radiance += beta * le * w;
         }
-        const Material& mat = m_scene.materials[s.material];
-        const ShadingPoint sp = eval_material(m_scene, s);
-        const vec3 wo = -ray.direction;
-        // Back faces reflect like front faces with the normal flipped; they emit only when
-        // the material is double-sided.
-        const vec3 ng = s.front_face ? s.ng : -s.ng;
-        vec3 ns = s.front_face ? sp.normal : -sp.normal;
-        if (glm::dot(ns, wo) <= 0.0f) ns = ng;  // interpolated / mapped normal faces away: use the true one
+        return false;
+    }
+    const Material& mat = m_scene.materials[s.material];
+    const ShadingPoint sp = eval_material(m_scene, s);
+    const vec3 wo = -ray.direction;
+    // Back faces reflect like front faces with the normal flipped; they emit only when
+    // the material is double-sided.
+    const vec3 ng = s.front_face ? s.ng : -s.ng;
+    vec3 ns = s.front_face ? sp.normal : -sp.normal;
+    if (glm::dot(ns, wo) <= 0.0f) ns = ng;  // interpolated / mapped normal faces away: use the true one
 
-        if (max_component(sp.emission) > 0.0f && (s.front_face || mat.double_sided)) {
-            float w = 1.0f;
-            if (prev_pdf > 0.0f) w = power_heuristic(prev_pdf, m_lights->pdf_emissive(hit, prev_p, s));
-            radiance += beta * sp.emission * w;
-        }
-        const GltfBsdf bsdf(sp.base_color, sp.metallic, sp.roughness, mat.ior, mat.specular, mat.specular_color);
-        if (first && bounce == 0) {
-            first->hit = true;
-            if (!st.aovs) first = nullptr;  // only the coverage (alpha) is needed
-        }
-        if (first && bounce == 0) {
+    if (max_component(sp.emission) > 0.0f && (s.front_face || mat.double_sided)) {
+        float w = 1.0f;
+        if (prev_pdf > 0.0f) w = power_heuristic(prev_pdf, m_lights->pdf_emissive(hit, path.prev_p, s));
+        radiance += beta * sp.emission * w;
+    }
+    const GltfBsdf bsdf(sp.base_color, sp.metallic, sp.roughness, mat.ior, mat.specular, mat.specular_color);
+    if (first && bounce == 0) {
+        first->hit = true;  // the coverage (alpha) is always needed, the rest with AOVs only
+        if (st.aovs) {
             first->albedo = bsdf.albedo();
             first->normal = ns;
             first->position = s.p;
             first->depth = float(glm::dot(dvec3(s.p) - basis.origin_d, basis.forward_d));
         }
-        if (bounce == st.max_depth + 1) break;
-
-        const Frame frame = Frame::from_normal(ns);
-        const vec3 wo_local = frame.to_local(wo);
-        const vec3 origin = offset_ray_origin(s.p, ng);
-
-        // Next-event estimation. Per bounce the sampler gives three pairs: (light choice, lobe
-        // choice), the point on the light, the BSDF direction.
-        float u_light, u_lobe, ul0, ul1;
-        sampler.next_2d(u_light, u_lobe);
-        sampler.next_2d(ul0, ul1);
-        LightSample ls;
-        if (!m_lights->empty() && m_lights->sample(s.p, u_light, vec2(ul0, ul1), ls) && glm::dot(ls.wi, ng) > 0.0f) {
-            const vec3 wi_local = frame.to_local(ls.wi);
-            const vec3 f = bsdf.eval(wo_local, wi_local) * std::abs(wi_local.z);
-            if (max_component(f * ls.radiance) > 0.0f && visible(origin, ls.wi, ls.distance, uint32_t(sample), s.p, c)) {
-                const float w = ls.delta ? 1.0f : power_heuristic(ls.pdf, bsdf.pdf(wo_local, wi_local));
-                radiance += beta * f * ls.radiance * (w / ls.pdf);
-            }
-        }
-
-        // Continue the path by sampling the BSDF.
-        float ub0, ub1;
-        sampler.next_2d(ub0, ub1);
-        BsdfSample bs;
-        if (!bsdf.sample(wo_local, u_lobe, vec2(ub0, ub1), bs)) break;
-        const vec3 wi = frame.to_world(bs.wi);
-        if (glm::dot(wi, ng) <= 0.0f) break;  // below the true surface: no light leaks through
-        beta *= bs.weight;
-        prev_pdf = bs.pdf;
-        prev_p = s.p;
-        if (bounce + 1 >= st.rr_depth) {
-            const float u_rr = sampler.next_hashed();  // a coin toss gains nothing from stratification
-            const float q = std::min(0.95f, max_component(beta));
-            if (u_rr >= q) break;
-            beta /= q;
-        }
-        if (max_component(beta) <= 0.0f) break;
-        ray = Ray{origin, glm::normalize(wi)};
     }
-    return radiance;
+    if (bounce == st.max_depth + 1) return false;
+
+    const Frame frame = Frame::from_normal(ns);
+    const vec3 wo_local = frame.to_local(wo);
+    const vec3 origin = offset_ray_origin(s.p, ng);
+
+    // Next-event estimation. Per bounce the sampler gives three pairs: (light choice, lobe
+    // choice), the point on the light, the BSDF direction.
+    float u_light, u_lobe, ul0, ul1;
+    sampler.next_2d(u_light, u_lobe);
+    sampler.next_2d(ul0, ul1);
+    LightSample ls;
+    if (!m_lights->empty() && m_lights->sample(s.p, u_light, vec2(ul0, ul1), ls) && glm::dot(ls.wi, ng) > 0.0f) {
+        const vec3 wi_local = frame.to_local(ls.wi);
+        const vec3 f = bsdf.eval(wo_local, wi_local) * std::abs(wi_local.z);
+        if (max_component(f * ls.radiance) > 0.0f) {
+            const float w = ls.delta ? 1.0f : power_heuristic(ls.pdf, bsdf.pdf(wo_local, wi_local));
+            shadow.wanted = true;
+            shadow.ray = Ray{origin, ls.wi, std::isinf(ls.distance) ? ls.distance : ls.distance * (1.0f - 1e-4f)};
+            shadow.p = s.p;
+            shadow.contribution = beta * f * ls.radiance * (w / ls.pdf);
+        }
+    }
+
+    // Continue the path by sampling the BSDF.
+    float ub0, ub1;
+    sampler.next_2d(ub0, ub1);
+    BsdfSample bs;
+    if (!bsdf.sample(wo_local, u_lobe, vec2(ub0, ub1), bs)) return false;
+    const vec3 wi = frame.to_world(bs.wi);
+    if (glm::dot(wi, ng) <= 0.0f) return false;  // below the true surface: no light leaks through
+    beta *= bs.weight;
+    prev_pdf = bs.pdf;
+    path.prev_p = s.p;
+    if (bounce + 1 >= st.rr_depth) {
+        const float u_rr = sampler.next_hashed();  // a coin toss gains nothing from stratification
+        const float q = std::min(0.95f, max_component(beta));
+        if (u_rr >= q) return false;
+        beta /= q;
+    }
+    if (max_component(beta) <= 0.0f) return false;
+    path.ray = Ray{origin, glm::normalize(wi)};
+    return true;
+}
+
+vec3 Renderer::trace_path(CameraSample& cs, const RenderSettings& st, int sample, const TracedHit* camera_hit,
+                          TraceCounters& c, FirstHit* first) const {
+    PathState path{cs.ray, cs.sampler, vec3(0.0f), vec3(1.0f), 0.0f, cs.ray.origin, uint32_t(sample)};
+    for (int bounce = 0;; ++bounce) {
+        Hit hit;
+        SurfaceHit s;
+        const bool found = next_surface(path.ray, path.sampler, hit, s, c, bounce == 0 ? camera_hit : nullptr);
+        ShadowQuery q;
+        const bool more = shade(path, bounce, found, hit, s, cs.basis, st, first, q);
+        if (q.wanted && visible(q.ray, path.sample, q.p, c)) path.radiance += q.contribution;
+        if (!more) break;
+    }
+    return path.radiance;
+}
+
+void Renderer::trace_group(std::span<CameraSample> cams, const RenderSettings& st, TraceCounters& c,
+                           std::span<vec3> radiance, std::span<FirstHit> first, std::vector<Ray>* log_camera) const {
+    const size_t n = cams.size();
+    std::array<PathState, kGroup> paths;
+    std::array<Ray, kGroup> rays;
+    std::array<Hit, kGroup> hits;
+    std::array<bool, kGroup> found;
+    std::array<uint16_t, kGroup> alive;  // indices of the paths still going, in order
+    std::array<Ray, kGroup> shadow_rays;
+    std::array<vec3, kGroup> shadow_add;
+    std::array<uint16_t, kGroup> shadow_path;
+    std::array<bool, kGroup> blocked;
+    for (size_t j = 0; j < n; ++j) {
+        paths[j] = PathState{cams[j].ray, cams[j].sampler, vec3(0.0f), vec3(1.0f), 0.0f, cams[j].ray.origin,
+                             uint32_t(cams[j].sample)};
+        rays[j] = cams[j].ray;
+        alive[j] = uint16_t(j);
+    }
+    // Camera rays: a pixel's are nearly parallel, so Embree traces them as packets.
+    for (size_t base = 0; base < n; base += Accelerator::kPacketSize) {
+        const size_t count = std::min<size_t>(Accelerator::kPacketSize, n - base);
+        m_accel->intersect_coherent({rays.data() + base, count}, {hits.data() + base, count}, {found.data() + base, count});
+    }
+    c.closest += n;
+    if (log_camera) log_camera->insert(log_camera->end(), rays.begin(), rays.begin() + n);
+
+    size_t n_alive = n;
+    for (int bounce = 0; n_alive > 0; ++bounce) {
+        if (bounce > 0) {
+            for (size_t k = 0; k < n_alive; ++k) rays[k] = paths[alive[k]].ray;
+            m_accel->intersect_many({rays.data(), n_alive}, {hits.data(), n_alive}, {found.data(), n_alive});
+            c.closest += n_alive;
+            if (c.log_closest) c.log_closest->insert(c.log_closest->end(), rays.begin(), rays.begin() + n_alive);
+        }
+        size_t n_next = 0, n_shadow = 0;
+        for (size_t k = 0; k < n_alive; ++k) {
+            const uint16_t j = alive[k];
+            PathState& path = paths[j];
+            Hit hit;
+            SurfaceHit s;
+            const TracedHit known{found[k], hits[k]};
+            const bool hit_surface = next_surface(path.ray, path.sampler, hit, s, c, &known);  // alpha skips, if any
+            ShadowQuery q;
+            const bool more = shade(path, bounce, hit_surface, hit, s, cams[j].basis, st, &first[j], q);
+            if (q.wanted) {
+                if (m_has_alpha) {  // stochastic opacity walks the segment one hit at a time
+                    if (visible(q.ray, path.sample, q.p, c)) path.radiance += q.contribution;
+                } else {
+                    shadow_rays[n_shadow] = q.ray;
+                    shadow_add[n_shadow] = q.contribution;
+                    shadow_path[n_shadow++] = j;
+                }
+            }
+            if (more) alive[n_next++] = j;  // n_next <= k: compaction in place
+        }
+        n_alive = n_next;
+        if (n_shadow) {
+            m_accel->occluded_many({shadow_rays.data(), n_shadow}, {blocked.data(), n_shadow});
+            c.shadow += n_shadow;
+            if (c.log_shadow) c.log_shadow->insert(c.log_shadow->end(), shadow_rays.begin(), shadow_rays.begin() + n_shadow);
+            for (size_t i = 0; i < n_shadow; ++i)
+                if (!blocked[i]) paths[shadow_path[i]].radiance += shadow_add[i];
+        }
+    }
+    for (size_t j = 0; j < n; ++j) radiance[j] = paths[j].radiance;
 }
 
 RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, const RenderControl& control) const {
@@ -262,11 +340,9 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
             c.log_shadow = &log_shadow;
         }
         uint64_t bad = 0;
-        constexpr int kPacket = Accelerator::kPacketSize;
-        std::array<CameraSample, kPacket> cams;
-        std::array<Ray, kPacket> packet;
-        std::array<Hit, kPacket> packet_hits;
-        std::array<bool, kPacket> packet_found;
+        std::array<CameraSample, kGroup> cams;
+        std::array<vec3, kGroup> group_radiance;
+        std::array<FirstHit, kGroup> group_first;
         for (int y = y0; y < y1; ++y)
             for (int x = x0; x < x1; ++x) {
                 dvec3 sum(0.0);
@@ -274,21 +350,18 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
                 dvec3 albedo(0.0), normal(0.0), position(0.0);
                 double depth = 0.0;
                 for (int s = 0; s < st.spp; ++s) {
-                    // A pixel's camera rays are nearly parallel: trace them as one packet.
-                    const int k = s % kPacket;
-                    if (k == 0) {
-                        const int count = std::min(kPacket, st.spp - s);
+                    const int k = s % kGroup;
+                    if (k == 0) {  // the next group of this pixel's samples
+                        const int count = std::min(kGroup, st.spp - s);
                         for (int j = 0; j < count; ++j) {
                             cams[j] = camera_sample(cam, basis, st, x, y, s + j);
-                            packet[j] = cams[j].ray;
+                            group_first[j] = FirstHit{};
                         }
-                        m_accel->intersect_coherent({packet.data(), size_t(count)}, packet_hits, packet_found);
-                        c.closest += uint64_t(count);
-                        if (control.ray_log) log_camera.insert(log_camera.end(), packet.begin(), packet.begin() + count);
+                        trace_group({cams.data(), size_t(count)}, st, c, group_radiance, group_first,
+                                    control.ray_log ? &log_camera : nullptr);
                     }
-                    const TracedHit camera_hit{packet_found[k], packet_hits[k]};
-                    FirstHit fh;
-                    const vec3 l = trace_path(cams[k], st, s, &camera_hit, c, &fh);
+                    const vec3 l = group_radiance[k];
+                    const FirstHit& fh = group_first[k];
                     if (!all_finite(l)) {
                         if (bad++ == 0) {
                             std::lock_guard lock(first_bad_mutex);

@@ -15,6 +15,7 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <span>
 #include <vector>
 
 namespace orbitrace {
@@ -115,6 +116,7 @@ private:
         Ray ray;
         Sampler sampler;
         CameraBasis basis;
+        int sample = 0;
     };
     CameraSample camera_sample(const FrameCamera& camera, const CameraBasis& frame_basis, const RenderSettings& settings,
                                int x, int y, int sample) const;
@@ -123,14 +125,41 @@ private:
         bool found = false;
         Hit hit;
     };
-    // Follows a path from its camera ray; `camera_hit` is that ray's answer when the caller has
-    // traced it, or nullptr to trace it here.
+    // A path between bounces.
+    struct PathState {
+        Ray ray;
+        Sampler sampler;
+        vec3 radiance{0.0f}, beta{1.0f};
+        float prev_pdf = 0.0f;  // solid-angle pdf of the BSDF sample that made `ray`; 0 = camera ray
+        vec3 prev_p{0.0f};
+        uint32_t sample = 0;
+    };
+    // Next-event estimation's shadow ray, and what it adds to the path when the segment is clear.
+    struct ShadowQuery {
+        bool wanted = false;
+        Ray ray;
+        vec3 p{0.0f};  // the shaded point (keys stochastic opacity along the segment)
+        vec3 contribution{0.0f};
+    };
+    // Shades where the path's ray stopped (found = false: it escaped): emission, the first-hit
+    // AOVs, an NEE query in `shadow` (the caller traces it), then the next ray. Returns false
+    // when the path ends; a query made on the way must still be traced.
+    bool shade(PathState& p, int bounce, bool found, const Hit& hit, const SurfaceHit& s, const CameraBasis& basis,
+               const RenderSettings& settings, FirstHit* first, ShadowQuery& shadow) const;
+    // One path, one ray at a time (the reference the batched tracer is tested against);
+    // `camera_hit` is the camera ray's answer when the caller has traced it.
     vec3 trace_path(CameraSample& cs, const RenderSettings& settings, int sample, const TracedHit* camera_hit,
                     TraceCounters& counters, FirstHit* first) const;
+    // Up to kGroup paths (one pixel's samples) in lock step: camera rays as packets, then per
+    // bounce one Embree call for all bounce rays and one for all shadow rays. Gives the same
+    // per-path radiance as trace_path.
+    static constexpr int kGroup = 64;
+    void trace_group(std::span<CameraSample> cams, const RenderSettings& settings, TraceCounters& counters,
+                     std::span<vec3> radiance, std::span<FirstHit> first, std::vector<Ray>* log_camera) const;
     bool next_surface(Ray& ray, Sampler& sampler, Hit& hit, SurfaceHit& s, TraceCounters& c,
                       const TracedHit* known = nullptr) const;
     // Stochastic opacity along the segment is keyed on the sample index and the shaded point p.
-    bool visible(const vec3& from, const vec3& wi, float distance, uint32_t sample, const vec3& p, TraceCounters& c) const;
+    bool visible(Ray ray, uint32_t sample, const vec3& p, TraceCounters& c) const;
 
     const Scene& m_scene;
     const Environment& m_env;

@@ -63,13 +63,22 @@ void compare_batches_with_single_rays(const Scene& scene, uint32_t seed) {
     }
     std::vector<Hit> hits(rays.size());
     std::unique_ptr<bool[]> found(new bool[rays.size()]), blocked(new bool[rays.size()]);
+    std::vector<Hit> many_hits(rays.size());
+    std::unique_ptr<bool[]> many_found(new bool[rays.size()]);
     embree->intersect_coherent(rays, hits, {found.get(), rays.size()});
+    embree->intersect_many(rays, many_hits, {many_found.get(), rays.size()});
     embree->occluded_many(rays, {blocked.get(), rays.size()});
     int n_found = 0;
     for (size_t i = 0; i < rays.size(); ++i) {
         Hit single;
         const bool f = embree->intersect(rays[i], single);
         ASSERT_EQ(found[i], f) << "ray " << i;
+        ASSERT_EQ(many_found[i], f) << "ray " << i;
+        if (f) {
+            EXPECT_EQ(many_hits[i].t, single.t) << "ray " << i;  // the same single-ray kernel
+            EXPECT_EQ(many_hits[i].prim, single.prim) << "ray " << i;
+            EXPECT_EQ(many_hits[i].instance, single.instance) << "ray " << i;
+        }
         EXPECT_EQ(blocked[i], embree->occluded(rays[i])) << "ray " << i;
         if (!f) continue;
         ++n_found;
