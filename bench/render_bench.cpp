@@ -23,6 +23,7 @@
 #include "camera/camera_path.h"
 #include "core/sampling.h"
 #include "film/frame_output.h"
+#include "film/frame_writer.h"
 #include "imageio/exr.h"
 #include "integrator/render.h"
 #include "scene/gltf_loader.h"
@@ -468,6 +469,7 @@ void Animation(benchmark::State& state) {
         return cam;
     };
     double seq_s = 0, build_s = 0, exr_s = 0, seq_render_s = 0, alone_s = 0;
+    std::unique_ptr<FrameWriter> writer;
     // One frame of run_render's loop; seconds.
     auto sequence_frame = [&](const Renderer& renderer, int f) {
         const auto t0 = Clock::now();
@@ -479,7 +481,7 @@ void Animation(benchmark::State& state) {
         control.rays_traced = &rays;
         control.on_tile = [&](int, int) { g_sink += rays.load() & 1; };
         const auto tr = Clock::now();
-        const RenderOutput out = renderer.render(cam, st, control);
+        auto out = std::make_shared<RenderOutput>(renderer.render(cam, st, control));
         seq_render_s += seconds_since(tr);
         const auto tw = Clock::now();
         FrameInfo info;  // RenderJob::frame_info
@@ -491,10 +493,13 @@ void Animation(benchmark::State& state) {
         info.pose = path.pose_at(f);
         info.projection = projection;
         info.scene_file = source_path("scenes/blog_scene.gltf");
-        info.render_seconds = out.stats.seconds;
+        info.render_seconds = out->stats.seconds;
         char name[32];
         std::snprintf(name, sizeof name, "frame_%04d.exr", f);
-        write_exr(dir / name, make_frame_exr(out, info, {}), ExrPixelType::half, ExrCompression::zip);
+        // As run_render: written in the background while the next frame renders (the time
+        // counted here is the wait for the previous write).
+        writer->submit(dir / name, [out, info] { return make_frame_exr(*out, info, {}); }, ExrPixelType::half,
+                       ExrCompression::zip);
         exr_s += seconds_since(tw);
         return seconds_since(t0);
     };
@@ -507,6 +512,7 @@ void Animation(benchmark::State& state) {
     for (auto _ : state) {
         const auto t0 = Clock::now();
         const Renderer renderer(*b.scene, b.env);  // the sequence's one build
+        writer = std::make_unique<FrameWriter>();
         double pass_s = seconds_since(t0);
         build_s += pass_s;
         for (int f = 0; f < kAnimFrames; ++f) {
@@ -515,6 +521,11 @@ void Animation(benchmark::State& state) {
             pass_s += sequence_frame(renderer, f);
             if (!alone_first) alone_frame(f);
         }
+        const auto tf = Clock::now();
+        writer->finish();  // the last frame's write is part of the sequence
+        const double last_write = seconds_since(tf);
+        pass_s += last_write;
+        exr_s += last_write;
         seq_s += pass_s;
         state.SetIterationTime(pass_s);
         ++pass;
@@ -532,7 +543,7 @@ void Animation(benchmark::State& state) {
     k["overhead"] = seq_s / alone_s;  // goal <= 1.02
     k["overhead_without_build"] = (seq_s - build_s) / alone_s;
     k["build_s"] = build_s / double(pass);
-    k["exr_s"] = exr_s / double(pass);  // make_frame_exr + write_exr, all frames
+    k["exr_s"] = exr_s / double(pass);  // time the sequence waited for its background writes, all frames
     k["sequence_render_s"] = seq_render_s / double(pass);
     k["render_overhead"] = seq_render_s / alone_s;  // the renders inside the sequence vs alone
 }

@@ -267,11 +267,12 @@ def main():
     # Animation.
     if anims:
         p("Animation overhead: 8 frames of `camera_paths/blog_orbit_y.json` on `scenes/blog_scene.gltf`, all cores, "
-          "as `orbitrace render --path` runs them (one Renderer built once, then per frame render + `make_frame_exr` + "
-          "`write_exr`, half, zip, atomic with fsync, into a temporary folder), against the same 8 frames each "
-          "rendered by `Renderer::render` alone; the two alternate.")
+          "as `orbitrace render --path` runs them (one Renderer built once; each frame rendered, then handed to the "
+          "`FrameWriter` that runs `make_frame_exr` + `write_exr` — half, zip, atomic with fsync, into a temporary "
+          "folder — in the background while the next frame renders), against the same 8 frames each rendered by "
+          "`Renderer::render` alone; the two alternate.")
         p("")
-        p("| frame | sequence s | frames alone s | overhead (goal ≤ 1.02) | of which: BVH build s | EXR s (all frames) | renders in the sequence / alone |")
+        p("| frame | sequence s | frames alone s | overhead (goal ≤ 1.02) | of which: BVH build s | waiting for EXR writes s (all frames) | renders in the sequence / alone |")
         p("|---|---|---|---|---|---|---|")
         for a in anims:
             p(f"| {int(a['width'])}×{int(a['height'])}, {int(a['spp'])} spp | {a['sequence_s']:.3f} | {a['frames_alone_s']:.3f} | "

@@ -6,6 +6,7 @@
 #include "cli/render_setup.h"
 #include "core/error.h"
 #include "film/frame_output.h"
+#include "film/frame_writer.h"
 #include "imageio/exr.h"
 #include "integrator/render.h"
 #include "scene/gltf_loader.h"
@@ -18,6 +19,7 @@
 #include <cstdio>
 #include <memory>
 #include <mutex>
+#include <string>
 
 namespace orbitrace::cli {
 
@@ -54,6 +56,14 @@ public:
     void frame_started() { m_frame_start = clock::now(); }
     void finish_line() {
         if (m_enabled) std::fprintf(stderr, "\r\033[K");
+    }
+    // A line of its own from any thread (the frame writer's): clears the bar first; the next
+    // tile redraws it.
+    void print(const std::string& line) {
+        std::lock_guard lock(m_mutex);
+        if (m_enabled) std::fprintf(stderr, "\r\033[K");
+        std::fprintf(stderr, "%s\n", line.c_str());
+        m_last = {};
     }
 
     static std::string format_time(double s) {
@@ -118,7 +128,10 @@ int run_render(const RenderArgs& args) {
 
     const bool tty = !args.quiet && isatty(STDERR_FILENO);
     Progress progress(tty, int(todo.size()));
-    int last_done = -1;
+    // Frame k is written in the background while frame k+1 renders; last_written is the last
+    // frame whose file is complete under its final name.
+    std::atomic<int> last_written{-1};
+    FrameWriter writer;  // after everything its callbacks use, so it is destroyed (and waited for) first
     uint64_t nonfinite_total = 0;
     for (size_t k = 0; k < todo.size(); ++k) {
         const int f = todo[k];
@@ -129,37 +142,47 @@ int run_render(const RenderArgs& args) {
         control.rays_traced = &rays_so_far;
         control.on_tile = [&](int done, int total) { progress.tile(int(k), done, total, rays_so_far.load()); };
         progress.frame_started();
-        RenderOutput out;
+        auto out = std::make_shared<RenderOutput>();
         try {
-            out = renderer.render(cam, job.settings, control);
+            *out = renderer.render(cam, job.settings, control);
         } catch (const std::runtime_error&) {
             if (!g_interrupted) throw;
         }
         if (g_interrupted) {
             progress.finish_line();
+            writer.finish();  // the previous frame lands (or its error is reported) first
+            const int last = last_written.load();
             std::fprintf(stderr, "orbitrace: interrupted by %s during frame %d; no partial file written; %s\n",
                          g_signal == SIGTERM ? "SIGTERM" : "SIGINT", f,
-                         last_done >= 0 ? ("last finished frame: " + std::to_string(last_done) + " (" + job.output_for(last_done).string() + ")").c_str()
-                                        : "no frame finished in this run");
+                         last >= 0 ? ("last finished frame: " + std::to_string(last) + " (" + job.output_for(last).string() + ")").c_str()
+                                   : "no frame finished in this run");
             return kExitInterrupted;
         }
         FrameInfo info = job.frame_info(f, cam);
-        info.render_seconds = out.stats.seconds;
-        write_exr(job.output_for(f), make_frame_exr(out, info, job.aovs), job.pixel_type, job.compression);
-        last_done = f;
-        nonfinite_total += out.stats.nonfinite_samples;
-        progress.finish_line();
+        info.render_seconds = out->stats.seconds;
+        const RenderStats stats = out->stats;
+        std::string line;
         if (!args.quiet) {
-            const double rays = double(out.stats.closest_rays + out.stats.shadow_rays);
-            std::fprintf(stderr, "frame %d (%zu/%zu): %.2f s, %.2f Mrays/s (%.2f M closest, %.2f M shadow) -> %s\n", f, k + 1,
-                         todo.size(), out.stats.seconds, rays / out.stats.seconds * 1e-6, out.stats.closest_rays * 1e-6,
-                         out.stats.shadow_rays * 1e-6, job.output_for(f).string().c_str());
+            const double rays = double(stats.closest_rays + stats.shadow_rays);
+            char buf[256];
+            std::snprintf(buf, sizeof buf, "frame %d (%zu/%zu): %.2f s, %.2f Mrays/s (%.2f M closest, %.2f M shadow) -> ", f, k + 1,
+                          todo.size(), stats.seconds, rays / stats.seconds * 1e-6, stats.closest_rays * 1e-6, stats.shadow_rays * 1e-6);
+            line = buf + job.output_for(f).string();
         }
-        if (out.stats.nonfinite_samples)
+        progress.finish_line();
+        writer.submit(
+            job.output_for(f), [out, info, &job] { return make_frame_exr(*out, info, job.aovs); }, job.pixel_type,
+            job.compression, [&last_written, &progress, f, line] {
+                last_written = f;
+                if (!line.empty()) progress.print(line);
+            });
+        nonfinite_total += stats.nonfinite_samples;
+        if (stats.nonfinite_samples)
             std::fprintf(stderr, "orbitrace: warning: frame %d: %llu non-finite samples dropped; first at --pixel %d,%d --sample %d\n", f,
-                         (unsigned long long)out.stats.nonfinite_samples, out.stats.first_nonfinite_x,
-                         out.stats.first_nonfinite_y, out.stats.first_nonfinite_sample);
+                         (unsigned long long)stats.nonfinite_samples, stats.first_nonfinite_x, stats.first_nonfinite_y,
+                         stats.first_nonfinite_sample);
     }
+    writer.finish();
     if (!args.quiet && todo.size() > 1)
         std::fprintf(stderr, "orbitrace: %zu frames rendered, %d skipped, %llu non-finite samples dropped\n", todo.size(),
                      skipped, (unsigned long long)nonfinite_total);

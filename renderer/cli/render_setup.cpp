@@ -257,8 +257,10 @@ RenderJob prepare_render(const RenderArgs& a) {
         job.camera_description = "a camera framing the scene bounds";
     }
 
-    // Memory: the accumulation and output buffers of one frame. Refuse what cannot fit.
-    const double per_pixel = 16.0 /*rgba*/ + 16.0 /*exr copy*/ + (job.aovs.empty() ? 0.0 : 2.0 * 40.0);
+    // Memory: the output buffers of two frames (one rendering while the last is written) and
+    // the EXR copy being written. Refuse what cannot fit.
+    const double per_frame = 16.0 /*rgba*/ + (job.aovs.empty() ? 0.0 : 40.0 /*albedo, normal, position, depth*/);
+    const double per_pixel = 2.0 * per_frame + 16.0 + (job.aovs.empty() ? 0.0 : 40.0) /*exr copy*/;
     const double need = double(w) * double(h) * per_pixel;
     const uint64_t have = physical_memory_bytes();
     if (have && need > 0.75 * double(have)) {

@@ -23,14 +23,15 @@ inline void sincos_quarter(float t, float& s, float& c) {
 inline vec2 sample_concentric_disk(vec2 u) {
     const float a = 2.0f * u.x - 1.0f, b = 2.0f * u.y - 1.0f;
     if (a == 0.0f && b == 0.0f) return vec2(0.0f);
+    // Written with selects rather than branches: which wedge a point falls in is a coin toss
+    // the branch predictor cannot learn.
+    //   |a| > |b|: r = a, phi = t            with t = (pi/4) b/a
+    //   else:      r = b, phi = pi/2 - t     with t = (pi/4) a/b: cos(phi) = sin t, sin(phi) = cos t
+    const bool wide = a * a > b * b;
+    const float r = wide ? a : b;
     float s, c;
-    if (a * a > b * b) {  // r = a, phi = (pi/4) b/a
-        sincos_quarter((kPi / 4.0f) * (b / a), s, c);
-        return {a * c, a * s};
-    }
-    // r = b, phi = pi/2 - t with t = (pi/4) a/b: cos(phi) = sin t, sin(phi) = cos t
-    sincos_quarter((kPi / 4.0f) * (a / b), s, c);
-    return {b * s, b * c};
+    sincos_quarter((kPi / 4.0f) * ((wide ? b : a) / r), s, c);
+    return {r * (wide ? c : s), r * (wide ? s : c)};
 }
 
 // Cosine-weighted hemisphere around +Z (Malley's method over the concentric disk).

@@ -216,7 +216,7 @@ bool Renderer::shade(PathState& path, int bounce, bool found, const Hit& hit, co
         beta /= q;
     }
     if (max_component(beta) <= 0.0f) return false;
-    path.ray = Ray{origin, glm::normalize(wi)};
+    path.ray = Ray{origin, wi};  // unit: a unit local direction through an orthonormal frame
     return true;
 }
 
