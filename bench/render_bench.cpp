@@ -14,8 +14,9 @@
 //                             cores_used = process CPU seconds per render second (shows when
 //                             other work on the machine took a core from a 2-thread render).
 //   Packets/<scene>           the recorded camera rays one per call and as the renderer's
-//                             packets of 16; the recorded shadow rays one per call and all in one
-//                             rtcOccluded1M batch (1 thread)
+//                             packets of 16; the recorded bounce and shadow rays one per call and
+//                             in the renderer's batches of up to 64 (rtcIntersect1M / rtcOccluded1M),
+//                             1 thread
 // and at the end: Animation/blog/W/H/SPP  an 8-frame orbit rendered and written as EXR the way
 //                             `orbitrace render --path` does, against the same frames rendered alone.
 // Rates are plain counters (count / seconds, computed here), so they do not depend on Google
@@ -388,11 +389,14 @@ void Packets(benchmark::State& state, const std::string& name) {
     }
     std::vector<Hit> hits(k16);
     std::unique_ptr<bool[]> found(new bool[k16]), blocked(new bool[log.shadow.size() + 1]);
-    double cam1 = 0, cam16 = 0, sh1 = 0, shm = 0;
-    int64_t hit_diff = 0, block_diff = 0;
+    constexpr size_t kBatch = 64;
+    std::vector<Hit> many_hits(kBatch);
+    std::unique_ptr<bool[]> many_found(new bool[kBatch]);
+    double cam1 = 0, cam16 = 0, bo1 = 0, bom = 0, sh1 = 0, shm = 0;
+    int64_t hit_diff = 0, block_diff = 0, bounce_diff = 0;
     const DenormalsAreZero ftz;
     for (auto _ : state) {
-        uint64_t h1 = 0, h16 = 0, b1 = 0, bm = 0;
+        uint64_t h1 = 0, h16 = 0, b1 = 0, bm = 0, c1 = 0, cm = 0;
         auto t0 = Clock::now();
         Hit hit;
         for (const Ray& r : log.camera) h1 += accel.intersect(r, hit);
@@ -407,14 +411,29 @@ void Packets(benchmark::State& state, const std::string& name) {
             }
         cam16 += seconds_since(t0);
         t0 = Clock::now();
+        for (const Ray& r : log.closest) c1 += accel.intersect(r, hit);
+        bo1 += seconds_since(t0);
+        t0 = Clock::now();
+        // The renderer's batches: one call per bounce for up to 64 paths (one pixel's group).
+        for (size_t base = 0; base < log.closest.size(); base += kBatch) {
+            const size_t n = std::min(kBatch, log.closest.size() - base);
+            accel.intersect_many({log.closest.data() + base, n}, {many_hits.data(), n}, {many_found.get(), n});
+            for (size_t i = 0; i < n; ++i) cm += many_found[i];
+        }
+        bom += seconds_since(t0);
+        t0 = Clock::now();
         for (const Ray& r : log.shadow) b1 += accel.occluded(r);
         sh1 += seconds_since(t0);
         t0 = Clock::now();
-        accel.occluded_many(log.shadow, {blocked.get(), log.shadow.size()});
+        for (size_t base = 0; base < log.shadow.size(); base += kBatch) {
+            const size_t n = std::min(kBatch, log.shadow.size() - base);
+            accel.occluded_many({log.shadow.data() + base, n}, {blocked.get() + base, n});
+        }
         shm += seconds_since(t0);
         for (size_t i = 0; i < log.shadow.size(); ++i) bm += blocked[i];
         hit_diff = int64_t(h16) - int64_t(h1);
         block_diff = int64_t(bm) - int64_t(b1);
+        bounce_diff = int64_t(cm) - int64_t(c1);
         g_sink += h1 + b1;
     }
     const double it = double(state.iterations()), nc = double(log.camera.size()) * it, ns = double(log.shadow.size()) * it;
@@ -422,6 +441,11 @@ void Packets(benchmark::State& state, const std::string& name) {
     k["camera_single_rays_per_s"] = nc / cam1;
     k["camera_packet16_rays_per_s"] = nc / cam16;
     k["camera_packet_speedup"] = cam1 / cam16;
+    const double nb = double(log.closest.size()) * it;
+    k["bounce_single_rays_per_s"] = nb / bo1;
+    k["bounce_1M_rays_per_s"] = nb / bom;
+    k["bounce_1M_speedup"] = bo1 / bom;
+    k["bounce_diff"] = double(bounce_diff);
     k["shadow_single_rays_per_s"] = ns / sh1;
     k["shadow_1M_rays_per_s"] = ns / shm;
     k["shadow_1M_speedup"] = sh1 / shm;

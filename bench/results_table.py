@@ -252,16 +252,21 @@ def main():
         p("Packets against single rays, on the recorded rays, 1 thread:")
         p("")
         p("| scene | camera rays, 1 per call (`rtcIntersect1`) | in packets of 16 (`rtcIntersect16`, coherent) | speed-up | "
-          "shadow rays, 1 per call (`rtcOccluded1`) | one `rtcOccluded1M` batch | speed-up | same answers |")
-        p("|---|---|---|---|---|---|---|---|")
+          "bounce rays, 1 per call (`rtcIntersect1`) | in batches of 64 (`rtcIntersect1M`) | speed-up | "
+          "shadow rays, 1 per call (`rtcOccluded1`) | in batches of 64 (`rtcOccluded1M`) | speed-up | same answers |")
+        p("|---|---|---|---|---|---|---|---|---|---|---|")
         for s, b in pk:
-            same = "yes" if b["hit_diff"] == 0 and b["blocked_diff"] == 0 else f"NO (hits {int(b['hit_diff']):+d}, occluded {int(b['blocked_diff']):+d})"
+            ok = b["hit_diff"] == 0 and b["blocked_diff"] == 0 and b.get("bounce_diff", 0) == 0
+            same = "yes" if ok else (f"NO (camera hits {int(b['hit_diff']):+d}, bounce hits {int(b.get('bounce_diff', 0)):+d}, "
+                                     f"occluded {int(b['blocked_diff']):+d})")
             p(f"| {s} | {si(b['camera_single_rays_per_s'])} | {si(b['camera_packet16_rays_per_s'])} | "
-              f"{b['camera_packet_speedup']:.2f}× | {si(b['shadow_single_rays_per_s'])} | {si(b['shadow_1M_rays_per_s'])} | "
+              f"{b['camera_packet_speedup']:.2f}× | {si(b['bounce_single_rays_per_s'])} | {si(b['bounce_1M_rays_per_s'])} | "
+              f"{b['bounce_1M_speedup']:.2f}× | {si(b['shadow_single_rays_per_s'])} | {si(b['shadow_1M_rays_per_s'])} | "
               f"{b['shadow_1M_speedup']:.2f}× | {same} |")
         p("")
-        p("Camera rays are grouped as the renderer groups them (each pixel's samples, in runs of up to 16); "
-          "the renderer uses packets for camera rays and single `rtcOccluded1` calls for shadow rays.")
+        p("Camera rays are grouped as the renderer groups them (each pixel's samples, in runs of up to 16), bounce and "
+          "shadow rays in consecutive runs of 64 (the renderer makes one call per bounce for a pixel's group of up to 64 "
+          "paths, so its batches are often smaller). The renderer uses all three batched forms.")
         p("")
 
     # Animation.
