@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Side-by-side speed and accuracy of orbitrace and Blender Cycles on the Cornell box, interleaved
-# runs in one invocation (ratios are the figures that count; absolute seconds are context).
+# runs in one invocation (ratios are the figures that count; absolute seconds are context): the
+# time ratio at equal spp, RMSE against the reference at equal spp, and RMSE at equal time.
 #   bash bench/compare_cycles.sh [runs=3]
 # Needs Debian's blender (apt-get install -y blender) and ../shared/peers/cycles/.
 set -euo pipefail
@@ -39,6 +40,12 @@ o_med=$(median "${o_all[@]}"); c_med=$(median "${c_all[@]}")
 echo "median: orbitrace $o_med s, cycles $c_med s, cycles/orbitrace = $(echo "$c_med / $o_med" | bc -l | cut -c1-5)"
 
 echo "RMSE against the 4096-spp Cycles reference, 128x128, 64 spp:"
-orbitrace_time 128 128 64 "$out/o128.exr" >/dev/null
-cycles_time 128 128 64 "$out/c128.exr" >/dev/null
-echo "  orbitrace $(rmse "$out/o128.exr")   cycles $(rmse "$out/c128.exr")"
+read -r o128_s _ < <(orbitrace_time 128 128 64 "$out/o128.exr")
+c128_s=$(cycles_time 128 128 64 "$out/c128.exr")
+echo "  orbitrace $(rmse "$out/o128.exr") ($o128_s s)   cycles $(rmse "$out/c128.exr") ($c128_s s)"
+# Equal time: as many samples as orbitrace renders in Cycles's 64-spp time at 128x128 (the time
+# ratio measured just above, rounded down), then its RMSE; Cycles's 64-spp RMSE is the comparison.
+eq_spp=$(echo "64 * $c128_s / $o128_s" | bc -l | cut -d. -f1)
+[ "${eq_spp:-0}" -ge 64 ] || eq_spp=64
+read -r oeq_s _ < <(orbitrace_time 128 128 "$eq_spp" "$out/oeq.exr")
+echo "RMSE at equal time (128x128): orbitrace $eq_spp spp in $oeq_s s: $(rmse "$out/oeq.exr")   cycles 64 spp in $c128_s s: $(rmse "$out/c128.exr")"
