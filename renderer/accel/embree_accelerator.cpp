@@ -100,19 +100,15 @@ public:
     EmbreeAccelerator& operator=(const EmbreeAccelerator&) = delete;
 
     bool intersect(const Ray& ray, Hit& hit) const override {
-        RTCIntersectContext ctx;
-        rtcInitIntersectContext(&ctx);
+        RTCIntersectContext ctx = context(RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT);
         RTCRayHit rh;
-        fill_ray(ray, rh.ray);
-        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-        rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+        fill_ray_hit(ray, rh);
         rtcIntersect1(m_scene, &ctx, &rh);
         return read_hit(rh, hit);
     }
 
     bool occluded(const Ray& ray) const override {
-        RTCIntersectContext ctx;
-        rtcInitIntersectContext(&ctx);
+        RTCIntersectContext ctx = context(RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT);
         RTCRay r;
         fill_ray(ray, r);
         rtcOccluded1(m_scene, &ctx, &r);
@@ -120,9 +116,7 @@ public:
     }
 
     void intersect_coherent(std::span<const Ray> rays, std::span<Hit> hits, std::span<bool> found) const override {
-        RTCIntersectContext ctx;
-        rtcInitIntersectContext(&ctx);
-        ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+        RTCIntersectContext ctx = context(RTC_INTERSECT_CONTEXT_FLAG_COHERENT);
         for (size_t base = 0; base < rays.size(); base += kPacketSize) {
             const size_t n = std::min<size_t>(kPacketSize, rays.size() - base);
             alignas(64) int valid[kPacketSize];
@@ -156,31 +150,21 @@ public:
     }
 
     void intersect_many(std::span<const Ray> rays, std::span<Hit> hits, std::span<bool> found) const override {
-        RTCIntersectContext ctx;
-        rtcInitIntersectContext(&ctx);
-        ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
-        constexpr size_t kChunk = 64;
-        RTCRayHit chunk[kChunk];
-        for (size_t base = 0; base < rays.size(); base += kChunk) {
-            const size_t n = std::min(kChunk, rays.size() - base);
-            for (size_t k = 0; k < n; ++k) {
-                fill_ray(rays[base + k], chunk[k].ray);
-                chunk[k].hit.geomID = RTC_INVALID_GEOMETRY_ID;
-                chunk[k].hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-            }
+        RTCIntersectContext ctx = context(RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT);
+        RTCRayHit chunk[kStreamChunk];
+        for (size_t base = 0; base < rays.size(); base += kStreamChunk) {
+            const size_t n = std::min(kStreamChunk, rays.size() - base);
+            for (size_t k = 0; k < n; ++k) fill_ray_hit(rays[base + k], chunk[k]);
             rtcIntersect1M(m_scene, &ctx, chunk, unsigned(n), sizeof(RTCRayHit));
             for (size_t k = 0; k < n; ++k) found[base + k] = read_hit(chunk[k], hits[base + k]);
         }
     }
 
     void occluded_many(std::span<const Ray> rays, std::span<bool> blocked) const override {
-        RTCIntersectContext ctx;
-        rtcInitIntersectContext(&ctx);
-        ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
-        constexpr size_t kChunk = 64;
-        RTCRay chunk[kChunk];
-        for (size_t base = 0; base < rays.size(); base += kChunk) {
-            const size_t n = std::min(kChunk, rays.size() - base);
+        RTCIntersectContext ctx = context(RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT);
+        RTCRay chunk[kStreamChunk];
+        for (size_t base = 0; base < rays.size(); base += kStreamChunk) {
+            const size_t n = std::min(kStreamChunk, rays.size() - base);
             for (size_t k = 0; k < n; ++k) fill_ray(rays[base + k], chunk[k]);
             rtcOccluded1M(m_scene, &ctx, chunk, unsigned(n), sizeof(RTCRay));
             for (size_t k = 0; k < n; ++k) blocked[base + k] = chunk[k].tfar < 0.0f;
@@ -188,6 +172,19 @@ public:
     }
 
 private:
+    static constexpr size_t kStreamChunk = 64;  // rays per rtcIntersect1M / rtcOccluded1M call
+
+    static RTCIntersectContext context(RTCIntersectContextFlags flags) {
+        RTCIntersectContext ctx;
+        rtcInitIntersectContext(&ctx);
+        ctx.flags = flags;
+        return ctx;
+    }
+    static void fill_ray_hit(const Ray& ray, RTCRayHit& rh) {
+        fill_ray(ray, rh.ray);
+        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+        rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    }
     static bool read_hit(const RTCRayHit& rh, Hit& hit) {
         if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
         hit.t = rh.ray.tfar;
