@@ -220,15 +220,14 @@ bool Renderer::shade(PathState& path, int bounce, bool found, const Hit& hit, co
     return true;
 }
 
-vec3 Renderer::trace_path(CameraSample& cs, const RenderSettings& st, int sample, const TracedHit* camera_hit,
-                          TraceCounters& c, FirstHit* first) const {
-    PathState path{cs.ray, cs.sampler, vec3(0.0f), vec3(1.0f), 0.0f, cs.ray.origin, uint32_t(sample)};
+vec3 Renderer::trace_path(const CameraSample& cs, const RenderSettings& st, TraceCounters& c) const {
+    PathState path{cs.ray, cs.sampler, vec3(0.0f), vec3(1.0f), 0.0f, cs.ray.origin, uint32_t(cs.sample)};
     for (int bounce = 0;; ++bounce) {
         Hit hit;
         SurfaceHit s;
-        const bool found = next_surface(path.ray, path.sampler, hit, s, c, bounce == 0 ? camera_hit : nullptr);
+        const bool found = next_surface(path.ray, path.sampler, hit, s, c);
         ShadowQuery q;
-        const bool more = shade(path, bounce, found, hit, s, cs.basis, st, first, q);
+        const bool more = shade(path, bounce, found, hit, s, cs.basis, st, nullptr, q);
         if (q.wanted && visible(q.ray, path.sample, q.p, c)) path.radiance += q.contribution;
         if (!more) break;
     }
@@ -428,8 +427,8 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
 
 vec3 Renderer::trace_sample(const FrameCamera& cam, const RenderSettings& st, int x, int y, int sample) const {
     TraceCounters c;
-    CameraSample cs = camera_sample(cam, make_basis(cam.path ? cam.path->pose_at(cam.frame) : cam.pose, cam.projection), st, x, y, sample);
-    return trace_path(cs, st, sample, nullptr, c, nullptr);
+    const CameraBasis basis = make_basis(cam.path ? cam.path->pose_at(cam.frame) : cam.pose, cam.projection);
+    return trace_path(camera_sample(cam, basis, st, x, y, sample), st, c);
 }
 
 }  // namespace orbitrace

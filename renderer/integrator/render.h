@@ -120,7 +120,7 @@ private:
     };
     CameraSample camera_sample(const FrameCamera& camera, const CameraBasis& frame_basis, const RenderSettings& settings,
                                int x, int y, int sample) const;
-    // A closest-hit query already answered (the camera rays of a pixel go through Embree as a packet).
+    // A closest-hit query already answered (trace_group traces a group's rays in one call).
     struct TracedHit {
         bool found = false;
         Hit hit;
@@ -146,10 +146,9 @@ private:
     // when the path ends; a query made on the way must still be traced.
     bool shade(PathState& p, int bounce, bool found, const Hit& hit, const SurfaceHit& s, const CameraBasis& basis,
                const RenderSettings& settings, FirstHit* first, ShadowQuery& shadow) const;
-    // One path, one ray at a time (the reference the batched tracer is tested against);
-    // `camera_hit` is the camera ray's answer when the caller has traced it.
-    vec3 trace_path(CameraSample& cs, const RenderSettings& settings, int sample, const TracedHit* camera_hit,
-                    TraceCounters& counters, FirstHit* first) const;
+    // One path, one ray at a time: trace_sample's tracer, and the reference the batched tracer
+    // is tested against.
+    vec3 trace_path(const CameraSample& cs, const RenderSettings& settings, TraceCounters& counters) const;
     // Up to kGroup paths (one pixel's samples) in lock step: camera rays as packets, then per
     // bounce one Embree call for all bounce rays and one for all shadow rays. Gives the same
     // per-path radiance as trace_path.
