@@ -221,7 +221,7 @@ bool Renderer::shade(PathState& path, int bounce, bool found, const Hit& hit, co
 }
 
 vec3 Renderer::trace_path(const CameraSample& cs, const RenderSettings& st, TraceCounters& c) const {
-    PathState path{cs.ray, cs.sampler, vec3(0.0f), vec3(1.0f), 0.0f, cs.ray.origin, uint32_t(cs.sample)};
+    PathState path(cs);
     for (int bounce = 0;; ++bounce) {
         Hit hit;
         SurfaceHit s;
@@ -235,7 +235,7 @@ vec3 Renderer::trace_path(const CameraSample& cs, const RenderSettings& st, Trac
 }
 
 void Renderer::trace_group(std::span<CameraSample> cams, const RenderSettings& st, TraceCounters& c,
-                           std::span<vec3> radiance, std::span<FirstHit> first, std::vector<Ray>* log_camera) const {
+                           std::span<vec3> radiance, std::span<FirstHit> first) const {
     const size_t n = cams.size();
     std::array<PathState, kGroup> paths;
     std::array<Ray, kGroup> rays;
@@ -247,8 +247,7 @@ void Renderer::trace_group(std::span<CameraSample> cams, const RenderSettings& s
     std::array<uint16_t, kGroup> shadow_path;
     std::array<bool, kGroup> blocked;
     for (size_t j = 0; j < n; ++j) {
-        paths[j] = PathState{cams[j].ray, cams[j].sampler, vec3(0.0f), vec3(1.0f), 0.0f, cams[j].ray.origin,
-                             uint32_t(cams[j].sample)};
+        paths[j] = PathState(cams[j]);
         rays[j] = cams[j].ray;
         alive[j] = uint16_t(j);
     }
@@ -258,7 +257,7 @@ void Renderer::trace_group(std::span<CameraSample> cams, const RenderSettings& s
         m_accel->intersect_coherent({rays.data() + base, count}, {hits.data() + base, count}, {found.data() + base, count});
     }
     c.closest += n;
-    if (log_camera) log_camera->insert(log_camera->end(), rays.begin(), rays.begin() + n);
+    if (c.log_camera) c.log_camera->insert(c.log_camera->end(), rays.begin(), rays.begin() + n);
 
     size_t n_alive = n;
     for (int bounce = 0; n_alive > 0; ++bounce) {
@@ -335,6 +334,7 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
         TraceCounters c;
         std::vector<Ray> log_camera, log_closest, log_shadow;
         if (control.ray_log) {
+            c.log_camera = &log_camera;
             c.log_closest = &log_closest;
             c.log_shadow = &log_shadow;
         }
@@ -356,8 +356,7 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
                             cams[j] = camera_sample(cam, basis, st, x, y, s + j);
                             group_first[j] = FirstHit{};
                         }
-                        trace_group({cams.data(), size_t(count)}, st, c, group_radiance, group_first,
-                                    control.ray_log ? &log_camera : nullptr);
+                        trace_group({cams.data(), size_t(count)}, st, c, group_radiance, group_first);
                     }
                     const vec3 l = group_radiance[k];
                     const FirstHit& fh = group_first[k];

@@ -102,7 +102,8 @@ public:
 private:
     struct TraceCounters {
         uint64_t closest = 0, shadow = 0;
-        std::vector<Ray>* log_closest = nullptr;  // set when the render records its rays
+        std::vector<Ray>* log_camera = nullptr;  // set when the render records its rays
+        std::vector<Ray>* log_closest = nullptr;
         std::vector<Ray>* log_shadow = nullptr;
     };
     struct FirstHit {
@@ -127,6 +128,9 @@ private:
     };
     // A path between bounces.
     struct PathState {
+        PathState() = default;
+        explicit PathState(const CameraSample& cs)
+            : ray(cs.ray), sampler(cs.sampler), prev_p(cs.ray.origin), sample(uint32_t(cs.sample)) {}
         Ray ray;
         Sampler sampler;
         vec3 radiance{0.0f}, beta{1.0f};
@@ -154,7 +158,7 @@ private:
     // per-path radiance as trace_path.
     static constexpr int kGroup = 64;
     void trace_group(std::span<CameraSample> cams, const RenderSettings& settings, TraceCounters& counters,
-                     std::span<vec3> radiance, std::span<FirstHit> first, std::vector<Ray>* log_camera) const;
+                     std::span<vec3> radiance, std::span<FirstHit> first) const;
     bool next_surface(Ray& ray, Sampler& sampler, Hit& hit, SurfaceHit& s, TraceCounters& c,
                       const TracedHit* known = nullptr) const;
     // Stochastic opacity along the segment is keyed on the sample index and the shaded point p.
