@@ -118,27 +118,35 @@ bool Renderer::visible(Ray ray, uint32_t sample, const vec3& p, TraceCounters& c
     return false;
 }
 
-Renderer::CameraSample Renderer::camera_sample(const FrameCamera& cam, const CameraBasis& frame_basis,
-                                               const RenderSettings& st, int x, int y, int sample) const {
-    CameraSample cs{{}, Sampler(uint32_t(x), uint32_t(y), uint32_t(sample), uint32_t(std::lround(cam.frame)), st.seed),
-                    frame_basis, sample};
-    float jx, jy;
-    cs.sampler.next_2d(jx, jy);  // box filter: uniform over the pixel
-    // Drawn with or without a shutter, so that turning motion blur on changes nothing but the
-    // blur (the rest of the sample sequence stays the same).
-    const float u_time = cs.sampler.next_1d();
-    // A still camera's basis is computed once per frame; a moving shutter needs one per ray.
-    if (cam.path && cam.shutter > 0.0)
-        cs.basis = make_basis(cam.path->pose_at(cam.frame + cam.shutter * double(u_time)), cam.projection);
-    const CameraBasis& b = cs.basis;
-    cs.ray = Ray{b.origin, glm::normalize(b.corner + (float(x) + jx) * b.du + (float(y) + jy) * b.dv)};
-    return cs;
+void Renderer::camera_samples(const FrameCamera& cam, const CameraBasis& frame_basis, int x,
+                              int y, int first_sample, std::span<CameraSample> out, PixelSeeds& seeds) const {
+    const size_t n = out.size();
+    std::array<uint32_t, kGroup> index;
+    for (size_t j = 0; j < n; ++j) index[j] = reverse_bits(uint32_t(first_sample) + uint32_t(j));
+    // Dimension 0: the position in the pixel (box filter: uniform over it); 1: the time in the
+    // shutter, drawn with or without one, so that turning motion blur on changes nothing but
+    // the blur (the rest of the sample sequence stays the same).
+    std::array<float, kGroup> jx, jy, u_time;
+    draw_2d({index.data(), n}, seeds.at(0), jx.data(), jy.data());
+    draw_1d({index.data(), n}, seeds.at(1), u_time.data());
+    for (size_t j = 0; j < n; ++j) {
+        CameraSample& cs = out[j];
+        cs.sample = first_sample + int(j);
+        cs.sampler = Sampler(uint32_t(cs.sample), seeds);
+        cs.sampler.skip(2);
+        cs.basis = frame_basis;
+        // A still camera's basis is computed once per frame; a moving shutter needs one per ray.
+        if (cam.path && cam.shutter > 0.0)
+            cs.basis = make_basis(cam.path->pose_at(cam.frame + cam.shutter * double(u_time[j])), cam.projection);
+        const CameraBasis& b = cs.basis;
+        cs.ray = Ray{b.origin, glm::normalize(b.corner + (float(x) + jx[j]) * b.du + (float(y) + jy[j]) * b.dv)};
+    }
 }
 
 bool Renderer::shade(PathState& path, int bounce, bool found, const Hit& hit, const SurfaceHit& s,
-                     const CameraBasis& basis, const RenderSettings& st, FirstHit* first, ShadowQuery& shadow) const {
+                     const CameraBasis& basis, const RenderSettings& st, FirstHit* first, ShadowQuery& shadow,
+                     const BounceSamples* drawn) const {
     shadow.wanted = false;
-    Sampler& sampler = path.sampler;
     const Ray& ray = path.ray;
     vec3& radiance = path.radiance;
     vec3& beta = path.beta;
@@ -181,13 +189,12 @@ bool Renderer::shade(PathState& path, int bounce, bool found, const Hit& hit, co
     const vec3 wo_local = frame.to_local(wo);
     const vec3 origin = offset_ray_origin(s.p, ng);
 
-    // Next-event estimation. Per bounce the sampler gives three pairs: (light choice, lobe
-    // choice), the point on the light, the BSDF direction.
-    float u_light, u_lobe, ul0, ul1;
-    sampler.next_2d(u_light, u_lobe);
-    sampler.next_2d(ul0, ul1);
+    const BounceSamples u = drawn ? *drawn : BounceSamples::draw(path.sampler, bounce + 1 >= st.rr_depth);
+
+    // Next-event estimation.
     LightSample ls;
-    if (!m_lights->empty() && m_lights->sample(s.p, u_light, vec2(ul0, ul1), ls) && glm::dot(ls.wi, ng) > 0.0f) {
+    if (!m_lights->empty() && m_lights->sample(s.p, u.light_choice, vec2(u.light[0], u.light[1]), ls) &&
+        glm::dot(ls.wi, ng) > 0.0f) {
         const vec3 wi_local = frame.to_local(ls.wi);
         const vec3 f = bsdf.eval(wo_local, wi_local) * std::abs(wi_local.z);
         if (max_component(f * ls.radiance) > 0.0f) {
@@ -200,19 +207,16 @@ bool Renderer::shade(PathState& path, int bounce, bool found, const Hit& hit, co
     }
 
     // Continue the path by sampling the BSDF.
-    float ub0, ub1;
-    sampler.next_2d(ub0, ub1);
     BsdfSample bs;
-    if (!bsdf.sample(wo_local, u_lobe, vec2(ub0, ub1), bs)) return false;
+    if (!bsdf.sample(wo_local, u.lobe, vec2(u.bsdf[0], u.bsdf[1]), bs)) return false;
     const vec3 wi = frame.to_world(bs.wi);
     if (glm::dot(wi, ng) <= 0.0f) return false;  // below the true surface: no light leaks through
     beta *= bs.weight;
     prev_pdf = bs.pdf;
     path.prev_p = s.p;
     if (bounce + 1 >= st.rr_depth) {
-        const float u_rr = sampler.next_hashed();  // a coin toss gains nothing from stratification
         const float q = std::min(0.95f, max_component(beta));
-        if (u_rr >= q) return false;
+        if (u.rr >= q) return false;
         beta /= q;
     }
     if (max_component(beta) <= 0.0f) return false;
@@ -227,15 +231,34 @@ vec3 Renderer::trace_path(const CameraSample& cs, const RenderSettings& st, Trac
         SurfaceHit s;
         const bool found = next_surface(path.ray, path.sampler, hit, s, c);
         ShadowQuery q;
-        const bool more = shade(path, bounce, found, hit, s, cs.basis, st, nullptr, q);
+        const bool more = shade(path, bounce, found, hit, s, cs.basis, st, nullptr, q, nullptr);
         if (q.wanted && visible(q.ray, path.sample, q.p, c)) path.radiance += q.contribution;
         if (!more) break;
     }
     return path.radiance;
 }
 
+void Renderer::draw_bounce_samples(std::span<PathState> paths, std::span<const uint16_t> alive, bool with_rr,
+                                   PixelSeeds& seeds, std::span<BounceSamples> out) {
+    const size_t n = alive.size();
+    if (n == 0) return;
+    std::array<uint32_t, kGroup> index;
+    for (size_t k = 0; k < n; ++k) index[k] = paths[alive[k]].sampler.index_reversed();
+    const std::span<const uint32_t> lanes{index.data(), n};
+    const uint32_t d = paths[alive[0]].sampler.dimension();
+    std::array<float, kGroup> v[7];
+    draw_2d(lanes, seeds.at(d), v[0].data(), v[1].data());
+    draw_2d(lanes, seeds.at(d + 1), v[2].data(), v[3].data());
+    draw_2d(lanes, seeds.at(d + 2), v[4].data(), v[5].data());
+    if (with_rr) draw_hashed(lanes, seeds.key(), d + 3, v[6].data());
+    for (size_t k = 0; k < n; ++k) {
+        out[k] = BounceSamples{v[0][k], v[1][k], {v[2][k], v[3][k]}, {v[4][k], v[5][k]}, with_rr ? v[6][k] : 0.0f};
+        paths[alive[k]].sampler.skip(with_rr ? 4 : 3);
+    }
+}
+
 void Renderer::trace_group(std::span<CameraSample> cams, const RenderSettings& st, TraceCounters& c,
-                           std::span<vec3> radiance, std::span<FirstHit> first) const {
+                           std::span<vec3> radiance, std::span<FirstHit> first, PixelSeeds& seeds) const {
     const size_t n = cams.size();
     std::array<PathState, kGroup> paths;
     std::array<Ray, kGroup> rays;
@@ -246,6 +269,7 @@ void Renderer::trace_group(std::span<CameraSample> cams, const RenderSettings& s
     std::array<vec3, kGroup> shadow_add;
     std::array<uint16_t, kGroup> shadow_path;
     std::array<bool, kGroup> blocked;
+    std::array<BounceSamples, kGroup> drawn;
     for (size_t j = 0; j < n; ++j) {
         paths[j] = PathState(cams[j]);
         rays[j] = cams[j].ray;
@@ -267,6 +291,10 @@ void Renderer::trace_group(std::span<CameraSample> cams, const RenderSettings& s
             c.closest += n_alive;
             if (c.log_closest) c.log_closest->insert(c.log_closest->end(), rays.begin(), rays.begin() + n_alive);
         }
+        // Without alpha nothing draws between bounces, so every path is at the same sampler
+        // dimension: the bounce's numbers are drawn for all of them at once, in SIMD.
+        const bool batch_draw = !m_has_alpha && bounce <= st.max_depth;
+        if (batch_draw) draw_bounce_samples({paths.data(), n}, {alive.data(), n_alive}, bounce + 1 >= st.rr_depth, seeds, drawn);
         size_t n_next = 0, n_shadow = 0;
         for (size_t k = 0; k < n_alive; ++k) {
             const uint16_t j = alive[k];
@@ -276,7 +304,8 @@ void Renderer::trace_group(std::span<CameraSample> cams, const RenderSettings& s
             const TracedHit known{found[k], hits[k]};
             const bool hit_surface = next_surface(path.ray, path.sampler, hit, s, c, &known);  // alpha skips, if any
             ShadowQuery q;
-            const bool more = shade(path, bounce, hit_surface, hit, s, cams[j].basis, st, &first[j], q);
+            const bool more = shade(path, bounce, hit_surface, hit, s, cams[j].basis, st, &first[j], q,
+                                    batch_draw ? &drawn[k] : nullptr);
             if (q.wanted) {
                 if (m_has_alpha) {  // stochastic opacity walks the segment one hit at a time
                     if (visible(q.ray, path.sample, q.p, c)) path.radiance += q.contribution;
@@ -340,10 +369,12 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
         }
         uint64_t bad = 0;
         std::array<CameraSample, kGroup> cams;
+        PixelSeeds seeds;
         std::array<vec3, kGroup> group_radiance;
         std::array<FirstHit, kGroup> group_first;
         for (int y = y0; y < y1; ++y)
             for (int x = x0; x < x1; ++x) {
+                seeds.reset(Sampler::pixel_key(uint32_t(x), uint32_t(y), uint32_t(std::lround(cam.frame)), st.seed));
                 dvec3 sum(0.0);
                 int valid = 0, hits = 0;
                 dvec3 albedo(0.0), normal(0.0), position(0.0);
@@ -352,11 +383,9 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
                     const int k = s % kGroup;
                     if (k == 0) {  // the next group of this pixel's samples
                         const int count = std::min(kGroup, st.spp - s);
-                        for (int j = 0; j < count; ++j) {
-                            cams[j] = camera_sample(cam, basis, st, x, y, s + j);
-                            group_first[j] = FirstHit{};
-                        }
-                        trace_group({cams.data(), size_t(count)}, st, c, group_radiance, group_first);
+                        camera_samples(cam, basis, x, y, s, {cams.data(), size_t(count)}, seeds);
+                        for (int j = 0; j < count; ++j) group_first[j] = FirstHit{};
+                        trace_group({cams.data(), size_t(count)}, st, c, group_radiance, group_first, seeds);
                     }
                     const vec3 l = group_radiance[k];
                     const FirstHit& fh = group_first[k];
@@ -427,7 +456,10 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
 vec3 Renderer::trace_sample(const FrameCamera& cam, const RenderSettings& st, int x, int y, int sample) const {
     TraceCounters c;
     const CameraBasis basis = make_basis(cam.path ? cam.path->pose_at(cam.frame) : cam.pose, cam.projection);
-    return trace_path(camera_sample(cam, basis, st, x, y, sample), st, c);
+    PixelSeeds seeds(Sampler::pixel_key(uint32_t(x), uint32_t(y), uint32_t(std::lround(cam.frame)), st.seed));
+    CameraSample cs;
+    camera_samples(cam, basis, x, y, sample, {&cs, 1}, seeds);
+    return trace_path(cs, st, c);
 }
 
 }  // namespace orbitrace

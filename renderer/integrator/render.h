@@ -119,8 +119,9 @@ private:
         CameraBasis basis;
         int sample = 0;
     };
-    CameraSample camera_sample(const FrameCamera& camera, const CameraBasis& frame_basis, const RenderSettings& settings,
-                               int x, int y, int sample) const;
+    // Pixel (x, y)'s camera samples first_sample, first_sample + 1, ... (at most kGroup).
+    void camera_samples(const FrameCamera& camera, const CameraBasis& frame_basis, int x, int y, int first_sample,
+                        std::span<CameraSample> out, PixelSeeds& seeds) const;
     // A closest-hit query already answered (trace_group traces a group's rays in one call).
     struct TracedHit {
         bool found = false;
@@ -145,11 +146,25 @@ private:
         vec3 p{0.0f};  // the shaded point (keys stochastic opacity along the segment)
         vec3 contribution{0.0f};
     };
+    // The sampler's numbers for one bounce: (light choice, lobe choice), the point on the
+    // light, the BSDF direction, and from the Russian-roulette bounce on its coin.
+    struct BounceSamples {
+        float light_choice = 0.0f, lobe = 0.0f, light[2]{}, bsdf[2]{}, rr = 0.0f;
+        static BounceSamples draw(Sampler& s, bool with_rr) {
+            BounceSamples b;
+            s.next_2d(b.light_choice, b.lobe);
+            s.next_2d(b.light[0], b.light[1]);
+            s.next_2d(b.bsdf[0], b.bsdf[1]);
+            if (with_rr) b.rr = s.next_hashed();  // a coin toss gains nothing from stratification
+            return b;
+        }
+    };
     // Shades where the path's ray stopped (found = false: it escaped): emission, the first-hit
     // AOVs, an NEE query in `shadow` (the caller traces it), then the next ray. Returns false
-    // when the path ends; a query made on the way must still be traced.
+    // when the path ends; a query made on the way must still be traced. The bounce's sampler
+    // numbers are `drawn` (from draw_bounce_samples) or, when null, drawn from the path's sampler.
     bool shade(PathState& p, int bounce, bool found, const Hit& hit, const SurfaceHit& s, const CameraBasis& basis,
-               const RenderSettings& settings, FirstHit* first, ShadowQuery& shadow) const;
+               const RenderSettings& settings, FirstHit* first, ShadowQuery& shadow, const BounceSamples* drawn) const;
     // One path, one ray at a time: trace_sample's tracer, and the reference the batched tracer
     // is tested against.
     vec3 trace_path(const CameraSample& cs, const RenderSettings& settings, TraceCounters& counters) const;
@@ -158,7 +173,10 @@ private:
     // per-path radiance as trace_path.
     static constexpr int kGroup = 64;
     void trace_group(std::span<CameraSample> cams, const RenderSettings& settings, TraceCounters& counters,
-                     std::span<vec3> radiance, std::span<FirstHit> first) const;
+                     std::span<vec3> radiance, std::span<FirstHit> first, PixelSeeds& seeds) const;
+    // BounceSamples::draw for the paths `alive` (all at the same sampler dimension), in SIMD.
+    static void draw_bounce_samples(std::span<PathState> paths, std::span<const uint16_t> alive, bool with_rr,
+                                    PixelSeeds& seeds, std::span<BounceSamples> out);
     bool next_surface(Ray& ray, Sampler& sampler, Hit& hit, SurfaceHit& s, TraceCounters& c,
                       const TracedHit* known = nullptr) const;
     // Stochastic opacity along the segment is keyed on the sample index and the shaded point p.

@@ -66,5 +66,45 @@ TEST(Sampler, DeterministicAndDecorrelatedAcrossPixelsFramesAndSeeds) {
     EXPECT_NEAR(sb / 4096, 0.5, 0.02);
 }
 
+TEST(Sampler, ReverseBitsMirrorsTheWord) {
+    for (uint32_t x : {0u, 1u, 0x80000000u, 0x12345678u, 0xFFFFFFFFu, 0x0000FFFFu, 0xA5A5A5A5u}) {
+        uint32_t expected = 0;
+        for (int k = 0; k < 32; ++k)
+            if (x & (1u << k)) expected |= 1u << (31 - k);
+        EXPECT_EQ(reverse_bits(x), expected) << x;
+    }
+}
+
+// The cached seeds, and the batch draws of a pixel's samples, give exactly the one-at-a-time
+// sequence (the renderer mixes them: batches for the lock-step group, single draws otherwise).
+TEST(Sampler, CachedSeedsAndBatchDrawsGiveTheSameNumbers) {
+    const uint32_t x = 5, y = 9, frame = 2, seed = 77;
+    PixelSeeds seeds(Sampler::pixel_key(x, y, frame, seed));
+    const int n = 37;  // not a multiple of any SIMD width
+    std::vector<uint32_t> index(n);
+    for (int s = 0; s < n; ++s) index[size_t(s)] = Sampler(uint32_t(100 + s), seeds).index_reversed();
+    std::vector<float> a(n), b(n), c(n), h(n);
+    for (uint32_t dim = 0; dim < PixelSeeds::kDimensions + 6; dim += 5) {  // past the cached dimensions too
+        draw_2d(index, seeds.at(dim), a.data(), b.data());
+        draw_1d(index, seeds.at(dim + 1), c.data());
+        draw_hashed(index, seeds.key(), dim + 2, h.data());
+        for (int s = 0; s < n; ++s) {
+            Sampler plain(x, y, uint32_t(100 + s), frame, seed), cached(uint32_t(100 + s), seeds);
+            plain.skip(dim);
+            cached.skip(dim);
+            float pa, pb, ca, cb;
+            plain.next_2d(pa, pb);
+            cached.next_2d(ca, cb);
+            EXPECT_EQ(pa, ca);
+            EXPECT_EQ(pb, cb);
+            EXPECT_EQ(pa, a[size_t(s)]) << "dim " << dim << " sample " << s;
+            EXPECT_EQ(pb, b[size_t(s)]);
+            EXPECT_EQ(plain.next_1d(), c[size_t(s)]);
+            EXPECT_EQ(cached.next_1d(), c[size_t(s)]);
+            EXPECT_EQ(plain.next_hashed(), h[size_t(s)]);
+        }
+    }
+}
+
 }  // namespace
 }  // namespace orbitrace
