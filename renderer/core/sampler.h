@@ -44,36 +44,19 @@ inline uint32_t nested_uniform_scramble(uint32_t x, uint32_t seed) {
 // direction numbers are v_1 = 1/2, v_k = v_{k-1} xor (v_{k-1} / 2).
 inline uint32_t sobol_dim0(uint32_t i) { return reverse_bits(i); }
 
-// Dimension 1 is a linear map over GF(2) of the index bits; tabulated per index byte, it takes
-// four lookups instead of a loop over 32 bits (the shuffled indices use all of them). The table
-// also holds the bit-reversed values, which is what the scrambler consumes.
-struct SobolDim1Table {
-    uint32_t byte[4][256];
-    uint32_t reversed[4][256];
-    SobolDim1Table() {
-        uint32_t direction[32];
-        direction[0] = 1u << 31;
-        for (int k = 1; k < 32; ++k) direction[k] = direction[k - 1] ^ (direction[k - 1] >> 1);
-        for (int b = 0; b < 4; ++b)
-            for (uint32_t v = 0; v < 256; ++v) {
-                uint32_t r = 0;
-                for (int k = 0; k < 8; ++k)
-                    if (v & (1u << k)) r ^= direction[8 * b + k];
-                byte[b][v] = r;
-                reversed[b][v] = reverse_bits(r);
-            }
-    }
-};
-inline const SobolDim1Table kSobolDim1;
-
-inline uint32_t sobol_dim1(uint32_t i) {
-    const auto& t = kSobolDim1.byte;
-    return t[0][i & 0xFFu] ^ t[1][(i >> 8) & 0xFFu] ^ t[2][(i >> 16) & 0xFFu] ^ t[3][i >> 24];
-}
+// Dimension 1's direction numbers are v_0 = 1/2, v_k = v_{k-1} xor (v_{k-1} / 2): bit j of v_k
+// (counting from the top) is binomial(k, j) mod 2, which by Lucas's theorem is 1 exactly when
+// j's bits are a subset of k's. So bit j of the bit-reversed value is the xor of the index bits
+// k that are supersets of j: a "superset xor" transform over the five bits of the position, one
+// shift-and-xor per bit. No table lookups, so it vectorises (see draw_2d).
 inline uint32_t sobol_dim1_reversed(uint32_t i) {
-    const auto& t = kSobolDim1.reversed;
-    return t[0][i & 0xFFu] ^ t[1][(i >> 8) & 0xFFu] ^ t[2][(i >> 16) & 0xFFu] ^ t[3][i >> 24];
+    i ^= (i >> 1) & 0x55555555u;
+    i ^= (i >> 2) & 0x33333333u;
+    i ^= (i >> 4) & 0x0F0F0F0Fu;
+    i ^= (i >> 8) & 0x00FF00FFu;
+    return i ^ (i >> 16);
 }
+inline uint32_t sobol_dim1(uint32_t i) { return reverse_bits(sobol_dim1_reversed(i)); }
 
 inline float to_unit_float(uint32_t x) { return float(x >> 8) * 0x1p-24f; }  // [0, 1)
 

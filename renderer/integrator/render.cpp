@@ -27,6 +27,11 @@ float hash_to_unit(uint32_t h) { return to_unit_float(hash_u32(h)); }
 
 uint32_t float_bits(float f) { return std::bit_cast<uint32_t>(f); }
 
+// The batch draws run whole SIMD vectors (up to 16 lanes): the lanes past the n asked for, up to
+// the arrays' capacity, are computed and ignored, which is cheaper than a remainder loop one
+// lane at a time.
+size_t simd_lanes(size_t n, size_t capacity) { return std::min((n + 15) & ~size_t(15), capacity); }
+
 // Flush-to-zero and denormals-are-zero for the scope of a tile, as Embree asks of its callers
 // (denormal arithmetic is slow; no radiance we keep is that small). The worker's previous mode
 // is restored, so threads the renderer borrows are left as they were.
@@ -121,14 +126,15 @@ bool Renderer::visible(Ray ray, uint32_t sample, const vec3& p, TraceCounters& c
 void Renderer::camera_samples(const FrameCamera& cam, const CameraBasis& frame_basis, int x,
                               int y, int first_sample, std::span<CameraSample> out, PixelSeeds& seeds) const {
     const size_t n = out.size();
-    std::array<uint32_t, kGroup> index;
+    std::array<uint32_t, kGroup> index{};
     for (size_t j = 0; j < n; ++j) index[j] = reverse_bits(uint32_t(first_sample) + uint32_t(j));
+    const std::span<const uint32_t> lanes{index.data(), simd_lanes(n, kGroup)};
     // Dimension 0: the position in the pixel (box filter: uniform over it); 1: the time in the
     // shutter, drawn with or without one, so that turning motion blur on changes nothing but
     // the blur (the rest of the sample sequence stays the same).
     std::array<float, kGroup> jx, jy, u_time;
-    draw_2d({index.data(), n}, seeds.at(0), jx.data(), jy.data());
-    draw_1d({index.data(), n}, seeds.at(1), u_time.data());
+    draw_2d(lanes, seeds.at(0), jx.data(), jy.data());
+    draw_1d(lanes, seeds.at(1), u_time.data());
     for (size_t j = 0; j < n; ++j) {
         CameraSample& cs = out[j];
         cs.sample = first_sample + int(j);
@@ -242,9 +248,9 @@ void Renderer::draw_bounce_samples(std::span<PathState> paths, std::span<const u
                                    PixelSeeds& seeds, std::span<BounceSamples> out) {
     const size_t n = alive.size();
     if (n == 0) return;
-    std::array<uint32_t, kGroup> index;
+    std::array<uint32_t, kGroup> index{};
     for (size_t k = 0; k < n; ++k) index[k] = paths[alive[k]].sampler.index_reversed();
-    const std::span<const uint32_t> lanes{index.data(), n};
+    const std::span<const uint32_t> lanes{index.data(), simd_lanes(n, kGroup)};
     const uint32_t d = paths[alive[0]].sampler.dimension();
     std::array<float, kGroup> v[7];
     draw_2d(lanes, seeds.at(d), v[0].data(), v[1].data());

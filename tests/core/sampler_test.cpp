@@ -11,8 +11,8 @@
 namespace orbitrace {
 namespace {
 
-TEST(Sobol, Dimension1TableMatchesTheDirectionNumbers) {
-    for (uint32_t i : {0u, 1u, 2u, 3u, 255u, 256u, 12345u, 0xFFFFFFFFu, 0x80000001u}) {
+TEST(Sobol, Dimension1MatchesTheDirectionNumbers) {
+    for (uint32_t i : {0u, 1u, 2u, 3u, 255u, 256u, 12345u, 0xFFFFFFFFu, 0x80000001u, 0xDEADBEEFu, 0x00010000u}) {
         uint32_t expected = 0;
         for (uint32_t v = 1u << 31, k = i; k; k >>= 1, v ^= v >> 1)
             if (k & 1u) expected ^= v;
