@@ -10,6 +10,8 @@
 #include <sstream>
 #include <string>
 
+#include "scratch.h"
+
 namespace orbitrace::test {
 
 struct ProcessResult {
@@ -49,12 +51,7 @@ inline ProcessResult run_orbitrace(const std::filesystem::path& working_dir, con
     return run_orbitrace(args, working_dir);
 }
 
-// A fresh, empty folder for one test.
-inline std::filesystem::path fresh_dir(const std::string& name) {
-    const auto d = std::filesystem::temp_directory_path() / ("orbitrace_" + name + "_" + std::to_string(::getpid()));
-    std::filesystem::remove_all(d);
-    std::filesystem::create_directories(d);
-    return d;
-}
+// A fresh, empty folder for one test, removed when it passes.
+inline std::filesystem::path fresh_dir(const std::string& name) { return scratch_dir(name); }
 
 }  // namespace orbitrace::test

@@ -99,7 +99,9 @@ TEST(RenderCommand, ResumeAfterSigkillCompletesIdentically) {
     int status = 0;
     ::waitpid(pid, &status, 0);
     for (const std::string& f : files_in(run))
-        if (f.rfind("f_", 0) == 0) EXPECT_NO_THROW(read_exr(run / f)) << "a frame under its final name is not complete: " << f;
+        if (f.rfind("f_", 0) == 0) {
+            EXPECT_NO_THROW(read_exr(run / f)) << "a frame under its final name is not complete: " << f;
+        }
 
     const ProcessResult resumed = run_orbitrace(common + quoted((run / "f_####.exr").string()) + " --resume");
     ASSERT_EQ(resumed.exit_code, 0) << resumed.err;

@@ -2,6 +2,8 @@
 // flight, and a failed write is reported by the next submit() or by finish().
 #include "film/frame_writer.h"
 
+#include "scratch.h"
+
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -31,12 +33,7 @@ fs::path frame_file(const fs::path& dir, int f) {
     return dir / name;
 }
 
-fs::path fresh(const std::string& name) {
-    const fs::path d = fs::temp_directory_path() / ("orbitrace_writer_" + name + "_" + std::to_string(::getpid()));
-    fs::remove_all(d);
-    fs::create_directories(d);
-    return d;
-}
+fs::path fresh(const std::string& name) { return test::scratch_dir("writer_" + name); }
 
 TEST(FrameWriter, WritesEveryFrameInOrderWithOneInFlight) {
     const fs::path dir = fresh("order");

@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 #include <tiny_gltf.h>
 
+#include "scratch.h"
+
 #include <filesystem>
 #include <fstream>
 
@@ -26,8 +28,7 @@ Scene load_collecting(const std::string& file, std::vector<std::string>* warning
 }
 
 fs::path temp_dir() {
-    const fs::path d = fs::temp_directory_path() / ("orbitrace_loader_test_" + std::to_string(::getpid()));
-    fs::create_directories(d);
+    static const fs::path d = test::scratch_dir("loader_test", /*whole_program=*/true);
     return d;
 }
 
