@@ -14,6 +14,7 @@
 #endif
 
 #include <array>
+#include <cassert>
 #include <chrono>
 #include <mutex>
 #include <stdexcept>
@@ -258,6 +259,7 @@ void Renderer::draw_bounce_samples(std::span<PathState> paths, std::span<const u
     draw_2d(lanes, seeds.at(d + 2), v[4].data(), v[5].data());
     if (with_rr) draw_hashed(lanes, seeds.key(), d + 3, v[6].data());
     for (size_t k = 0; k < n; ++k) {
+        assert(paths[alive[k]].sampler.dimension() == d);  // the caller's promise: nothing drew out of step
         out[k] = BounceSamples{v[0][k], v[1][k], {v[2][k], v[3][k]}, {v[4][k], v[5][k]}, with_rr ? v[6][k] : 0.0f};
         paths[alive[k]].sampler.skip(with_rr ? 4 : 3);
     }
