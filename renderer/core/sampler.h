@@ -40,8 +40,8 @@ inline uint32_t nested_uniform_scramble(uint32_t x, uint32_t seed) {
     return reverse_bits(laine_karras_permutation(reverse_bits(x), seed));
 }
 
-// The first two Sobol dimensions as 32-bit fixed point: van der Corput, and the dimension whose
-// direction numbers are v_1 = 1/2, v_k = v_{k-1} xor (v_{k-1} / 2).
+// The first two Sobol dimensions as 32-bit fixed point: dimension 0 is van der Corput,
+// dimension 1 follows.
 inline uint32_t sobol_dim0(uint32_t i) { return reverse_bits(i); }
 
 // Dimension 1's direction numbers are v_0 = 1/2, v_k = v_{k-1} xor (v_{k-1} / 2): bit j of v_k
