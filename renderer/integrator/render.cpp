@@ -33,6 +33,10 @@ uint32_t float_bits(float f) { return std::bit_cast<uint32_t>(f); }
 // lane at a time.
 size_t simd_lanes(size_t n, size_t capacity) { return std::min((n + 15) & ~size_t(15), capacity); }
 
+// Whether Russian roulette decides the path's continuation after this bounce: the one rule both
+// the coin's draw (batched or not) and its use follow, so the sampler dimensions stay in step.
+bool roulette_after(int bounce, const RenderSettings& st) { return bounce + 1 >= st.rr_depth; }
+
 // Flush-to-zero and denormals-are-zero for the scope of a tile, as Embree asks of its callers
 // (denormal arithmetic is slow; no radiance we keep is that small). The worker's previous mode
 // is restored, so threads the renderer borrows are left as they were.
@@ -196,7 +200,7 @@ bool Renderer::shade(PathState& path, int bounce, bool found, const Hit& hit, co
     const vec3 wo_local = frame.to_local(wo);
     const vec3 origin = offset_ray_origin(s.p, ng);
 
-    const BounceSamples u = drawn ? *drawn : BounceSamples::draw(path.sampler, bounce + 1 >= st.rr_depth);
+    const BounceSamples u = drawn ? *drawn : BounceSamples::draw(path.sampler, roulette_after(bounce, st));
 
     // Next-event estimation.
     LightSample ls;
@@ -221,7 +225,7 @@ bool Renderer::shade(PathState& path, int bounce, bool found, const Hit& hit, co
     beta *= bs.weight;
     prev_pdf = bs.pdf;
     path.prev_p = s.p;
-    if (bounce + 1 >= st.rr_depth) {
+    if (roulette_after(bounce, st)) {
         const float q = std::min(0.95f, max_component(beta));
         if (u.rr >= q) return false;
         beta /= q;
@@ -302,7 +306,7 @@ void Renderer::trace_group(std::span<CameraSample> cams, const RenderSettings& s
         // Without alpha nothing draws between bounces, so every path is at the same sampler
         // dimension: the bounce's numbers are drawn for all of them at once, in SIMD.
         const bool batch_draw = !m_has_alpha && bounce <= st.max_depth;
-        if (batch_draw) draw_bounce_samples({paths.data(), n}, {alive.data(), n_alive}, bounce + 1 >= st.rr_depth, seeds, drawn);
+        if (batch_draw) draw_bounce_samples({paths.data(), n}, {alive.data(), n_alive}, roulette_after(bounce, st), seeds, drawn);
         size_t n_next = 0, n_shadow = 0;
         for (size_t k = 0; k < n_alive; ++k) {
             const uint16_t j = alive[k];
