@@ -129,7 +129,8 @@ bool Renderer::visible(Ray ray, uint32_t sample, const vec3& p, TraceCounters& c
 }
 
 void Renderer::camera_samples(const FrameCamera& cam, const CameraBasis& frame_basis, int x,
-                              int y, int first_sample, std::span<CameraSample> out, PixelSeeds& seeds) const {
+                              int y, int first_sample, std::span<CameraSample> out, std::span<CameraBasis> moving,
+                              PixelSeeds& seeds) const {
     const size_t n = out.size();
     std::array<uint32_t, kGroup> index{};
     for (size_t j = 0; j < n; ++j) index[j] = reverse_bits(uint32_t(first_sample) + uint32_t(j));
@@ -145,18 +146,20 @@ void Renderer::camera_samples(const FrameCamera& cam, const CameraBasis& frame_b
         cs.sample = first_sample + int(j);
         cs.sampler = Sampler(uint32_t(cs.sample), seeds);
         cs.sampler.skip(2);
-        cs.basis = frame_basis;
         // A still camera's basis is computed once per frame; a moving shutter needs one per ray.
-        if (cam.path && cam.shutter > 0.0)
-            cs.basis = make_basis(cam.path->pose_at(cam.frame + cam.shutter * double(u_time[j])), cam.projection);
-        const CameraBasis& b = cs.basis;
+        cs.basis = &frame_basis;
+        if (cam.path && cam.shutter > 0.0) {
+            moving[j] = make_basis(cam.path->pose_at(cam.frame + cam.shutter * double(u_time[j])), cam.projection);
+            cs.basis = &moving[j];
+        }
+        const CameraBasis& b = *cs.basis;
         cs.ray = Ray{b.origin, glm::normalize(b.corner + (float(x) + jx[j]) * b.du + (float(y) + jy[j]) * b.dv)};
     }
 }
 
 bool Renderer::shade(PathState& path, int bounce, bool found, const Hit& hit, const SurfaceHit& s,
                      const CameraBasis& basis, const RenderSettings& st, FirstHit* first, ShadowQuery& shadow,
-                     const BounceSamples* drawn) const {
+                     const BounceSamples* drawn, const LightPick* light) const {
     shadow.wanted = false;
     const Ray& ray = path.ray;
     vec3& radiance = path.radiance;
@@ -203,9 +206,11 @@ bool Renderer::shade(PathState& path, int bounce, bool found, const Hit& hit, co
     const BounceSamples u = drawn ? *drawn : BounceSamples::draw(path.sampler, roulette_after(bounce, st));
 
     // Next-event estimation.
-    LightSample ls;
-    if (!m_lights->empty() && m_lights->sample(s.p, u.light_choice, vec2(u.light[0], u.light[1]), ls) &&
-        glm::dot(ls.wi, ng) > 0.0f) {
+    LightPick pick;
+    if (light) pick = *light;
+    else if (!m_lights->empty()) pick.found = m_lights->sample(s.p, u.light_choice, vec2(u.light[0], u.light[1]), pick.sample);
+    const LightSample& ls = pick.sample;
+    if (pick.found && glm::dot(ls.wi, ng) > 0.0f) {
         const vec3 wi_local = frame.to_local(ls.wi);
         const vec3 f = bsdf.eval(wo_local, wi_local) * std::abs(wi_local.z);
         if (max_component(f * ls.radiance) > 0.0f) {
@@ -242,7 +247,7 @@ vec3 Renderer::trace_path(const CameraSample& cs, const RenderSettings& st, Trac
         SurfaceHit s;
         const bool found = next_surface(path.ray, path.sampler, hit, s, c);
         ShadowQuery q;
-        const bool more = shade(path, bounce, found, hit, s, cs.basis, st, nullptr, q, nullptr);
+        const bool more = shade(path, bounce, found, hit, s, *cs.basis, st, nullptr, q, nullptr, nullptr);
         if (q.wanted && visible(q.ray, path.sample, q.p, c)) path.radiance += q.contribution;
         if (!more) break;
     }
@@ -282,8 +287,11 @@ void Renderer::trace_group(std::span<CameraSample> cams, const RenderSettings& s
     std::array<uint16_t, kGroup> shadow_path;
     std::array<bool, kGroup> blocked;
     std::array<BounceSamples, kGroup> drawn;
+    std::array<bool, kGroup> stopped;  // the ray stopped at a surface (not passed through, not escaped)
+    std::array<SurfaceHit, kGroup> surfaces;
+    std::array<LightPick, kGroup> lights;
     for (size_t j = 0; j < n; ++j) {
-        paths[j] = PathState(cams[j]);
+        paths[j].start(cams[j]);  // in place: a temporary's copy stalls on store forwarding
         rays[j] = cams[j].ray;
         alive[j] = uint16_t(j);
     }
@@ -307,17 +315,26 @@ void Renderer::trace_group(std::span<CameraSample> cams, const RenderSettings& s
         // dimension: the bounce's numbers are drawn for all of them at once, in SIMD.
         const bool batch_draw = !m_has_alpha && bounce <= st.max_depth;
         if (batch_draw) draw_bounce_samples({paths.data(), n}, {alive.data(), n_alive}, roulette_after(bounce, st), seeds, drawn);
+        // The bounce in stages, each a loop over the group: short loop bodies let the CPU overlap
+        // independent paths' long-latency arithmetic (square roots, divisions), which one long
+        // body per path serialises. First where each ray really stopped (alpha skips, if any).
+        for (size_t k = 0; k < n_alive; ++k) {
+            const TracedHit known{found[k], hits[k]};
+            stopped[k] = next_surface(paths[alive[k]].ray, paths[alive[k]].sampler, hits[k], surfaces[k], c, &known);
+        }
+        // Then next-event estimation's light samples, when the bounce's numbers are known up front.
+        const bool batch_light = batch_draw && !m_lights->empty();
+        if (batch_light)
+            for (size_t k = 0; k < n_alive; ++k)
+                lights[k].found = stopped[k] && m_lights->sample(surfaces[k].p, drawn[k].light_choice,
+                                                       vec2(drawn[k].light[0], drawn[k].light[1]), lights[k].sample);
         size_t n_next = 0, n_shadow = 0;
         for (size_t k = 0; k < n_alive; ++k) {
             const uint16_t j = alive[k];
             PathState& path = paths[j];
-            Hit hit;
-            SurfaceHit s;
-            const TracedHit known{found[k], hits[k]};
-            const bool hit_surface = next_surface(path.ray, path.sampler, hit, s, c, &known);  // alpha skips, if any
             ShadowQuery q;
-            const bool more = shade(path, bounce, hit_surface, hit, s, cams[j].basis, st, &first[j], q,
-                                    batch_draw ? &drawn[k] : nullptr);
+            const bool more = shade(path, bounce, stopped[k], hits[k], surfaces[k], *cams[j].basis, st, &first[j], q,
+                                    batch_draw ? &drawn[k] : nullptr, batch_light ? &lights[k] : nullptr);
             if (q.wanted) {
                 if (m_has_alpha) {  // stochastic opacity walks the segment one hit at a time
                     if (visible(q.ray, path.sample, q.p, c)) path.radiance += q.contribution;
@@ -381,6 +398,7 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
         }
         uint64_t bad = 0;
         std::array<CameraSample, kGroup> cams;
+        std::array<CameraBasis, kGroup> moving_bases;
         PixelSeeds seeds;
         std::array<vec3, kGroup> group_radiance;
         std::array<FirstHit, kGroup> group_first;
@@ -395,7 +413,7 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
                     const int k = s % kGroup;
                     if (k == 0) {  // the next group of this pixel's samples
                         const int count = std::min(kGroup, st.spp - s);
-                        camera_samples(cam, basis, x, y, s, {cams.data(), size_t(count)}, seeds);
+                        camera_samples(cam, basis, x, y, s, {cams.data(), size_t(count)}, moving_bases, seeds);
                         for (int j = 0; j < count; ++j) group_first[j] = FirstHit{};
                         trace_group({cams.data(), size_t(count)}, st, c, group_radiance, group_first, seeds);
                     }
@@ -470,7 +488,8 @@ vec3 Renderer::trace_sample(const FrameCamera& cam, const RenderSettings& st, in
     const CameraBasis basis = make_basis(cam.path ? cam.path->pose_at(cam.frame) : cam.pose, cam.projection);
     PixelSeeds seeds(Sampler::pixel_key(uint32_t(x), uint32_t(y), uint32_t(std::lround(cam.frame)), st.seed));
     CameraSample cs;
-    camera_samples(cam, basis, x, y, sample, {&cs, 1}, seeds);
+    CameraBasis moving;
+    camera_samples(cam, basis, x, y, sample, {&cs, 1}, {&moving, 1}, seeds);
     return trace_path(cs, st, c);
 }
 

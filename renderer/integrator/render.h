@@ -116,12 +116,14 @@ private:
     struct CameraSample {
         Ray ray;
         Sampler sampler;
-        CameraBasis basis;
+        const CameraBasis* basis = nullptr;
         int sample = 0;
     };
-    // Pixel (x, y)'s camera samples first_sample, first_sample + 1, ... (at most kGroup).
+    // Pixel (x, y)'s camera samples first_sample, first_sample + 1, ... (at most kGroup). A
+    // still camera's samples point at frame_basis; with a moving shutter sample j's basis is
+    // made in moving[j].
     void camera_samples(const FrameCamera& camera, const CameraBasis& frame_basis, int x, int y, int first_sample,
-                        std::span<CameraSample> out, PixelSeeds& seeds) const;
+                        std::span<CameraSample> out, std::span<CameraBasis> moving, PixelSeeds& seeds) const;
     // A closest-hit query already answered (trace_group traces a group's rays in one call).
     struct TracedHit {
         bool found = false;
@@ -130,8 +132,16 @@ private:
     // A path between bounces.
     struct PathState {
         PathState() = default;
-        explicit PathState(const CameraSample& cs)
-            : ray(cs.ray), sampler(cs.sampler), prev_p(cs.ray.origin), sample(uint32_t(cs.sample)) {}
+        explicit PathState(const CameraSample& cs) { start(cs); }
+        void start(const CameraSample& cs) {
+            ray = cs.ray;
+            sampler = cs.sampler;
+            radiance = vec3(0.0f);
+            beta = vec3(1.0f);
+            prev_pdf = 0.0f;
+            prev_p = cs.ray.origin;
+            sample = uint32_t(cs.sample);
+        }
         Ray ray;
         Sampler sampler;
         vec3 radiance{0.0f}, beta{1.0f};
@@ -159,12 +169,19 @@ private:
             return b;
         }
     };
+    // A light sample for next-event estimation; found = false when the light gave none.
+    struct LightPick {
+        bool found = false;
+        LightSample sample;
+    };
     // Shades where the path's ray stopped (found = false: it escaped): emission, the first-hit
     // AOVs, an NEE query in `shadow` (the caller traces it), then the next ray. Returns false
     // when the path ends; a query made on the way must still be traced. The bounce's sampler
-    // numbers are `drawn` (from draw_bounce_samples) or, when null, drawn from the path's sampler.
+    // numbers are `drawn` (from draw_bounce_samples) or, when null, drawn from the path's sampler;
+    // the light sample is `light` (taken with drawn's numbers) or, when null, taken here.
     bool shade(PathState& p, int bounce, bool found, const Hit& hit, const SurfaceHit& s, const CameraBasis& basis,
-               const RenderSettings& settings, FirstHit* first, ShadowQuery& shadow, const BounceSamples* drawn) const;
+               const RenderSettings& settings, FirstHit* first, ShadowQuery& shadow, const BounceSamples* drawn,
+               const LightPick* light) const;
     // One path, one ray at a time: trace_sample's tracer, and the reference the batched tracer
     // is tested against.
     vec3 trace_path(const CameraSample& cs, const RenderSettings& settings, TraceCounters& counters) const;
