@@ -47,6 +47,11 @@ target_compile_definitions(orbitrace_options INTERFACE
     GLM_ENABLE_EXPERIMENTAL
     ORBITRACE_VERSION="${PROJECT_VERSION}")
 target_include_directories(orbitrace_options INTERFACE ${PROJECT_SOURCE_DIR}/renderer)
+# Floating point exactly as written: no contraction into FMA (an image is the same on every
+# x86-64 CPU, whichever SIMD clone runs), and neither errno from math functions nor FP traps,
+# which nothing here reads or enables. Without those two, square roots and selects are
+# branches and the integrator's lane loops over a group of paths do not vectorise.
+target_compile_options(orbitrace_options INTERFACE -ffp-contract=off -fno-math-errno -fno-trapping-math)
 if(ORBITRACE_FUZZ)
     target_compile_options(orbitrace_options INTERFACE -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
     target_link_options(orbitrace_options INTERFACE -fsanitize=address,undefined)

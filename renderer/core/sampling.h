@@ -22,16 +22,17 @@ inline void sincos_quarter(float t, float& s, float& c) {
 // Shirley-Chiu concentric map of [0,1)^2 onto the unit disk.
 inline vec2 sample_concentric_disk(vec2 u) {
     const float a = 2.0f * u.x - 1.0f, b = 2.0f * u.y - 1.0f;
-    if (a == 0.0f && b == 0.0f) return vec2(0.0f);
     // Written with selects rather than branches: which wedge a point falls in is a coin toss
-    // the branch predictor cannot learn.
+    // the branch predictor cannot learn, and branch-free code vectorises over a group of paths.
     //   |a| > |b|: r = a, phi = t            with t = (pi/4) b/a
     //   else:      r = b, phi = pi/2 - t     with t = (pi/4) a/b: cos(phi) = sin t, sin(phi) = cos t
+    // r = 0 exactly at the centre (a = b = 0), where t is 0/0 and the point is the origin.
     const bool wide = a * a > b * b;
     const float r = wide ? a : b;
     float s, c;
     sincos_quarter((kPi / 4.0f) * ((wide ? b : a) / r), s, c);
-    return {r * (wide ? c : s), r * (wide ? s : c)};
+    const bool centre = r == 0.0f;
+    return {centre ? 0.0f : r * (wide ? c : s), centre ? 0.0f : r * (wide ? s : c)};
 }
 
 // Cosine-weighted hemisphere around +Z (Malley's method over the concentric disk).

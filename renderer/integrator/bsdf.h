@@ -55,11 +55,13 @@ public:
         return ps * pdf_specular(wo, h) + (1.0f - ps) * pdf_cosine_hemisphere(wi.z);
     }
 
-    // u_lobe picks the lobe, u the direction.
-    bool sample(const vec3& wo, float u_lobe, vec2 u, BsdfSample& out) const {
+    // u_lobe picks the lobe, u the direction; cosine_wi must be sample_cosine_hemisphere(u), the
+    // diffuse lobe's direction, which depends on u alone (the integrator computes it for a group
+    // of paths at once, in SIMD).
+    bool sample(const vec3& wo, float u_lobe, vec2 u, const vec3& cosine_wi, BsdfSample& out) const {
         if (wo.z <= 0.0f) return false;
         if (m_lambert) {
-            out.wi = sample_cosine_hemisphere(u);
+            out.wi = cosine_wi;
             out.pdf = pdf_cosine_hemisphere(out.wi.z);
             out.weight = m_base;  // (base / pi) * cos / (cos / pi)
             return out.pdf > 0.0f;
@@ -71,7 +73,7 @@ public:
             wi = glm::reflect(-wo, h);
             if (wi.z <= 0.0f) return false;
         } else {
-            wi = sample_cosine_hemisphere(u);
+            wi = cosine_wi;
             if (wi.z <= 0.0f) return false;
         }
         out.wi = wi;

@@ -224,7 +224,7 @@ bool Renderer::shade(PathState& path, int bounce, bool found, const Hit& hit, co
 
     // Continue the path by sampling the BSDF.
     BsdfSample bs;
-    if (!bsdf.sample(wo_local, u.lobe, vec2(u.bsdf[0], u.bsdf[1]), bs)) return false;
+    if (!bsdf.sample(wo_local, u.lobe, vec2(u.bsdf[0], u.bsdf[1]), u.cosine, bs)) return false;
     const vec3 wi = frame.to_world(bs.wi);
     if (glm::dot(wi, ng) <= 0.0f) return false;  // below the true surface: no light leaks through
     beta *= bs.weight;
@@ -267,9 +267,17 @@ void Renderer::draw_bounce_samples(std::span<PathState> paths, std::span<const u
     draw_2d(lanes, seeds.at(d + 1), v[2].data(), v[3].data());
     draw_2d(lanes, seeds.at(d + 2), v[4].data(), v[5].data());
     if (with_rr) draw_hashed(lanes, seeds.key(), d + 3, v[6].data());
+    std::array<float, kGroup> cx, cy, cz;  // the diffuse direction, lane by lane (vectorised)
+    for (size_t k = 0; k < lanes.size(); ++k) {
+        const vec3 w = sample_cosine_hemisphere(vec2(v[4][k], v[5][k]));
+        cx[k] = w.x;
+        cy[k] = w.y;
+        cz[k] = w.z;
+    }
     for (size_t k = 0; k < n; ++k) {
         assert(paths[alive[k]].sampler.dimension() == d);  // the caller's promise: nothing drew out of step
-        out[k] = BounceSamples{v[0][k], v[1][k], {v[2][k], v[3][k]}, {v[4][k], v[5][k]}, with_rr ? v[6][k] : 0.0f};
+        out[k] = BounceSamples{v[0][k], v[1][k], {v[2][k], v[3][k]}, {v[4][k], v[5][k]}, with_rr ? v[6][k] : 0.0f,
+                               vec3(cx[k], cy[k], cz[k])};
         paths[alive[k]].sampler.skip(with_rr ? 4 : 3);
     }
 }

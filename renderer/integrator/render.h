@@ -157,15 +157,18 @@ private:
         vec3 contribution{0.0f};
     };
     // The sampler's numbers for one bounce: (light choice, lobe choice), the point on the
-    // light, the BSDF direction, and from the Russian-roulette bounce on its coin.
+    // light, the BSDF direction, and from the Russian-roulette bounce on its coin; with the
+    // diffuse lobe's direction sample_cosine_hemisphere(bsdf), which depends on them alone.
     struct BounceSamples {
         float light_choice = 0.0f, lobe = 0.0f, light[2]{}, bsdf[2]{}, rr = 0.0f;
+        vec3 cosine{0.0f, 0.0f, 1.0f};
         static BounceSamples draw(Sampler& s, bool with_rr) {
             BounceSamples b;
             s.next_2d(b.light_choice, b.lobe);
             s.next_2d(b.light[0], b.light[1]);
             s.next_2d(b.bsdf[0], b.bsdf[1]);
             if (with_rr) b.rr = s.next_hashed();  // a coin toss gains nothing from stratification
+            b.cosine = sample_cosine_hemisphere(vec2(b.bsdf[0], b.bsdf[1]));
             return b;
         }
     };
