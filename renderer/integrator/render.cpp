@@ -88,7 +88,7 @@ bool Renderer::next_surface(Ray& ray, Sampler& sampler, Hit& hit, SurfaceHit& s,
             if (c.log_closest) c.log_closest->push_back(ray);
             if (!m_accel->intersect(ray, hit)) return false;
         }
-        s = make_surface_hit(m_scene, hit, ray);
+        make_surface_hit(m_scene, hit, ray, s);
         const Material& m = m_scene.materials[s.material];
         if (!m.has_alpha()) return true;
         const float a = eval_opacity(m_scene, m, s);

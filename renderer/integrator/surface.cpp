@@ -8,14 +8,14 @@ vec4 sample_texture(const Scene& scene, const TextureRef& ref, const SurfaceHit&
     return scene.textures[ref.texture].sample(ref.apply(s.uv[ref.texcoord]));
 }
 
-}  // namespace
-
-SurfaceHit make_surface_point(const Scene& scene, uint32_t instance, uint32_t prim, float b1, float b2) {
+// Everything but front_face, which needs the ray.
+void fill_surface_point(const Scene& scene, uint32_t instance, uint32_t prim, float b1, float b2, SurfaceHit& s) {
     const Instance& inst = scene.instances[instance];
     const Mesh& mesh = scene.meshes[inst.mesh];
     const uint32_t i0 = mesh.indices[3 * prim], i1 = mesh.indices[3 * prim + 1], i2 = mesh.indices[3 * prim + 2];
     const float b0 = 1.0f - b1 - b2;
-    SurfaceHit s;
+    s.tangent = vec4(0.0f);
+    s.uv[0] = s.uv[1] = vec2(0.0f);
     vec3 p0 = mesh.positions[i0], p1 = mesh.positions[i1], p2 = mesh.positions[i2];
     vec3 n = b0 * mesh.normals[i0] + b1 * mesh.normals[i1] + b2 * mesh.normals[i2];
     if (!mesh.tangents.empty()) s.tangent = b0 * mesh.tangents[i0] + b1 * mesh.tangents[i1] + b2 * mesh.tangents[i2];
@@ -35,12 +35,25 @@ SurfaceHit make_surface_point(const Scene& scene, uint32_t instance, uint32_t pr
     if (!mesh.uv0.empty()) s.uv[0] = b0 * mesh.uv0[i0] + b1 * mesh.uv0[i1] + b2 * mesh.uv0[i2];
     if (!mesh.uv1.empty()) s.uv[1] = b0 * mesh.uv1[i0] + b1 * mesh.uv1[i1] + b2 * mesh.uv1[i2];
     s.material = scene.material_of(instance, prim);
+    s.front_face = true;
+}
+
+}  // namespace
+
+SurfaceHit make_surface_point(const Scene& scene, uint32_t instance, uint32_t prim, float b1, float b2) {
+    SurfaceHit s;
+    fill_surface_point(scene, instance, prim, b1, b2, s);
     return s;
 }
 
-SurfaceHit make_surface_hit(const Scene& scene, const Hit& hit, const Ray& ray) {
-    SurfaceHit s = make_surface_point(scene, hit.instance, hit.prim, hit.b1, hit.b2);
+void make_surface_hit(const Scene& scene, const Hit& hit, const Ray& ray, SurfaceHit& s) {
+    fill_surface_point(scene, hit.instance, hit.prim, hit.b1, hit.b2, s);
     s.front_face = glm::dot(ray.direction, s.ng) < 0.0f;
+}
+
+SurfaceHit make_surface_hit(const Scene& scene, const Hit& hit, const Ray& ray) {
+    SurfaceHit s;
+    make_surface_hit(scene, hit, ray, s);
     return s;
 }
 

@@ -27,6 +27,9 @@ struct ShadingPoint {
 };
 
 SurfaceHit make_surface_hit(const Scene& scene, const Hit& hit, const Ray& ray);
+// The same, written into `out` (assigning a returned SurfaceHit copies it through the stack,
+// which stalls on store forwarding when it is read right away).
+void make_surface_hit(const Scene& scene, const Hit& hit, const Ray& ray, SurfaceHit& out);
 
 // Position and normal of a point given by barycentrics on a triangle (for light sampling).
 SurfaceHit make_surface_point(const Scene& scene, uint32_t instance, uint32_t prim, float b1, float b2);
