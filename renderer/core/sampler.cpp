@@ -1,15 +1,10 @@
 #include "core/sampler.h"
 
+#include "core/simd.h"
+
 namespace orbitrace {
 
-// Each function is compiled three times, and the loader picks the widest the CPU runs (GCC
-// function multi-versioning): the loops are plain lane-independent integer arithmetic, which
-// the compiler vectorises; the baseline x86-64 build would have no 32-bit vector multiply.
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define ORBITRACE_SIMD_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
-#else
-#define ORBITRACE_SIMD_CLONES
-#endif
+// The loops are integer arithmetic: the baseline x86-64 build would have no 32-bit vector multiply.
 
 ORBITRACE_SIMD_CLONES void draw_2d(std::span<const uint32_t> index_reversed, const DimensionSeeds& d, float* a, float* b) {
     const DimensionSeeds seeds = d;

@@ -267,13 +267,8 @@ void Renderer::draw_bounce_samples(std::span<PathState> paths, std::span<const u
     draw_2d(lanes, seeds.at(d + 1), v[2].data(), v[3].data());
     draw_2d(lanes, seeds.at(d + 2), v[4].data(), v[5].data());
     if (with_rr) draw_hashed(lanes, seeds.key(), d + 3, v[6].data());
-    std::array<float, kGroup> cx, cy, cz;  // the diffuse direction, lane by lane (vectorised)
-    for (size_t k = 0; k < lanes.size(); ++k) {
-        const vec3 w = sample_cosine_hemisphere(vec2(v[4][k], v[5][k]));
-        cx[k] = w.x;
-        cy[k] = w.y;
-        cz[k] = w.z;
-    }
+    std::array<float, kGroup> cx, cy, cz;  // the diffuse direction
+    sample_cosine_hemisphere_many(lanes.size(), v[4].data(), v[5].data(), cx.data(), cy.data(), cz.data());
     for (size_t k = 0; k < n; ++k) {
         assert(paths[alive[k]].sampler.dimension() == d);  // the caller's promise: nothing drew out of step
         out[k] = BounceSamples{v[0][k], v[1][k], {v[2][k], v[3][k]}, {v[4][k], v[5][k]}, with_rr ? v[6][k] : 0.0f,
