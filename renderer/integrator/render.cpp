@@ -321,9 +321,14 @@ void Renderer::trace_group(std::span<CameraSample> cams, const RenderSettings& s
         // The bounce in stages, each a loop over the group: short loop bodies let the CPU overlap
         // independent paths' long-latency arithmetic (square roots, divisions), which one long
         // body per path serialises. First where each ray really stopped (alpha skips, if any).
-        for (size_t k = 0; k < n_alive; ++k) {
-            const TracedHit known{found[k], hits[k]};
-            stopped[k] = next_surface(paths[alive[k]].ray, paths[alive[k]].sampler, hits[k], surfaces[k], c, &known);
+        if (!m_has_alpha) {  // every surface stops a ray: the traced hits are the surfaces
+            for (size_t k = 0; k < n_alive; ++k)
+                if ((stopped[k] = found[k])) make_surface_hit(m_scene, hits[k], paths[alive[k]].ray, surfaces[k]);
+        } else {
+            for (size_t k = 0; k < n_alive; ++k) {
+                const TracedHit known{found[k], hits[k]};
+                stopped[k] = next_surface(paths[alive[k]].ray, paths[alive[k]].sampler, hits[k], surfaces[k], c, &known);
+            }
         }
         // Then next-event estimation's light samples, when the bounce's numbers are known up front.
         const bool batch_light = batch_draw && !m_lights->empty();
