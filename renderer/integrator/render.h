@@ -29,7 +29,7 @@ struct RenderSettings {
     uint32_t seed = 0;       // decorrelates renders of the same frame
     int threads = 0;         // 0 = all cores
     bool aovs = false;       // fill albedo / normal / depth / position
-    int tile_size = 16;
+    int tile_size = 8;       // px; small tiles balance the cores at the end of a small frame (16: 2-3 % slower at 64x64, 2 threads)
 };
 
 // The camera for one frame. With a path and a shutter > 0, each camera ray samples a time in
