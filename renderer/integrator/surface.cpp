@@ -69,7 +69,7 @@ vec3 eval_emission(const Scene& scene, const Material& m, const SurfaceHit& s) {
     return e;
 }
 
-ShadingPoint eval_material(const Scene& scene, const SurfaceHit& s) {
+ShadingPoint eval_textured_material(const Scene& scene, const SurfaceHit& s) {
     const Material& m = scene.materials[s.material];
     ShadingPoint sp;
     vec4 base = m.base_color;

@@ -37,6 +37,23 @@ SurfaceHit make_surface_point(const Scene& scene, uint32_t instance, uint32_t pr
 // Alpha (base colour alpha x texture alpha) without evaluating the rest of the material.
 float eval_opacity(const Scene& scene, const Material& m, const SurfaceHit& s);
 vec3 eval_emission(const Scene& scene, const Material& m, const SurfaceHit& s);
-ShadingPoint eval_material(const Scene& scene, const SurfaceHit& s);
+// The material at s with its textures applied (any material).
+ShadingPoint eval_textured_material(const Scene& scene, const SurfaceHit& s);
+// The same; inline for a material without textures, whose shading point is its factors, so the
+// integrator's shading works on registers, not on a ShadingPoint returned through memory.
+inline ShadingPoint eval_material(const Scene& scene, const SurfaceHit& s) {
+    const Material& m = scene.materials[s.material];
+    if (m.base_color_texture.valid() || m.metallic_roughness_texture.valid() || m.emissive_texture.valid() ||
+        m.normal_texture.valid())
+        return eval_textured_material(scene, s);
+    ShadingPoint sp;
+    sp.base_color = glm::clamp(vec3(m.base_color), vec3(0.0f), vec3(1.0f));
+    sp.opacity = m.base_color.a;
+    sp.metallic = m.metallic;
+    sp.roughness = m.roughness;
+    sp.emission = m.emissive;
+    sp.normal = s.ns;
+    return sp;
+}
 
 }  // namespace orbitrace
