@@ -153,12 +153,25 @@ private:
     PixelSeeds* m_seeds = nullptr;
 };
 
-// next_2d / next_1d / next_hashed of one dimension for many samples of one pixel at once, given
-// by their reversed indices (Sampler::index_reversed). The same numbers as the one-at-a-time
-// calls, computed as independent SIMD lanes (AVX-512 or AVX2 when the CPU has them): a pixel's
-// samples, traced in lock step, are all at the same dimension when the scene has no alpha.
+// next_2d / next_1d of one dimension for many samples of one pixel at once, given by their
+// reversed indices (Sampler::index_reversed). The same numbers as the one-at-a-time calls,
+// computed as independent SIMD lanes (AVX-512 or AVX2 when the CPU has them): a pixel's samples,
+// traced in lock step, are all at the same dimension when the scene has no alpha.
 void draw_2d(std::span<const uint32_t> index_reversed, const DimensionSeeds& d, float* a, float* b);
 void draw_1d(std::span<const uint32_t> index_reversed, const DimensionSeeds& d, float* a);
-void draw_hashed(std::span<const uint32_t> index_reversed, uint32_t key, uint32_t dimension, float* a);
+
+// One path vertex's numbers for many samples of one pixel, from dimension d on: the pairs d,
+// d + 1 and d + 2, the hashed number of d + 3 (next_hashed) and the cosine-weighted direction
+// sample_cosine_hemisphere makes of pair d + 2 -- the integrator's per-bounce draw (light and
+// lobe choice, point on the light, BSDF direction, roulette coin, diffuse direction) in one SIMD
+// loop. field[f][k] is number f of lane k, the same bits as the one-at-a-time calls.
+struct VertexNumbers {
+    static constexpr size_t kLanes = 64;
+    enum Field { choice_a, choice_b, light_u, light_v, bsdf_u, bsdf_v, coin, diffuse_x, diffuse_y, diffuse_z, kFields };
+    float field[kFields][kLanes];
+};
+// At most VertexNumbers::kLanes lanes.
+void draw_vertex_numbers(std::span<const uint32_t> index_reversed, PixelSeeds& seeds, uint32_t dimension,
+                         VertexNumbers& out);
 
 }  // namespace orbitrace

@@ -40,8 +40,6 @@ inline vec3 sample_cosine_hemisphere(vec2 u) {
     const vec2 d = sample_concentric_disk(u);
     return {d.x, d.y, std::sqrt(std::max(0.0f, 1.0f - d.x * d.x - d.y * d.y))};
 }
-// sample_cosine_hemisphere of (u0[k], u1[k]) for k < n, the same bits, in SIMD lanes.
-void sample_cosine_hemisphere_many(size_t n, const float* u0, const float* u1, float* x, float* y, float* z);
 inline float pdf_cosine_hemisphere(float cos_theta) { return std::max(cos_theta, 0.0f) * kInvPi; }
 
 inline vec3 sample_uniform_sphere(vec2 u) {

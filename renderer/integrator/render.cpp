@@ -262,17 +262,16 @@ void Renderer::draw_bounce_samples(std::span<PathState> paths, std::span<const u
     for (size_t k = 0; k < n; ++k) index[k] = paths[alive[k]].sampler.index_reversed();
     const std::span<const uint32_t> lanes{index.data(), simd_lanes(n, kGroup)};
     const uint32_t d = paths[alive[0]].sampler.dimension();
-    std::array<float, kGroup> v[7];
-    draw_2d(lanes, seeds.at(d), v[0].data(), v[1].data());
-    draw_2d(lanes, seeds.at(d + 1), v[2].data(), v[3].data());
-    draw_2d(lanes, seeds.at(d + 2), v[4].data(), v[5].data());
-    if (with_rr) draw_hashed(lanes, seeds.key(), d + 3, v[6].data());
-    std::array<float, kGroup> cx, cy, cz;  // the diffuse direction
-    sample_cosine_hemisphere_many(lanes.size(), v[4].data(), v[5].data(), cx.data(), cy.data(), cz.data());
+    static_assert(VertexNumbers::kLanes == size_t(kGroup));
+    VertexNumbers v;
+    draw_vertex_numbers(lanes, seeds, d, v);
+    using F = VertexNumbers::Field;
+    auto at = [&](F f, size_t k) { return v.field[f][k]; };
     for (size_t k = 0; k < n; ++k) {
         assert(paths[alive[k]].sampler.dimension() == d);  // the caller's promise: nothing drew out of step
-        out[k] = BounceSamples{v[0][k], v[1][k], {v[2][k], v[3][k]}, {v[4][k], v[5][k]}, with_rr ? v[6][k] : 0.0f,
-                               vec3(cx[k], cy[k], cz[k])};
+        out[k] = BounceSamples{at(F::choice_a, k), at(F::choice_b, k), {at(F::light_u, k), at(F::light_v, k)},
+                               {at(F::bsdf_u, k), at(F::bsdf_v, k)}, with_rr ? at(F::coin, k) : 0.0f,
+                               vec3(at(F::diffuse_x, k), at(F::diffuse_y, k), at(F::diffuse_z, k))};
         paths[alive[k]].sampler.skip(with_rr ? 4 : 3);
     }
 }

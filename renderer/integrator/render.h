@@ -29,7 +29,8 @@ struct RenderSettings {
     uint32_t seed = 0;       // decorrelates renders of the same frame
     int threads = 0;         // 0 = all cores
     bool aovs = false;       // fill albedo / normal / depth / position
-    int tile_size = 8;       // px; small tiles balance the cores at the end of a small frame (16: 2-3 % slower at 64x64, 2 threads)
+    int tile_size = 8;       // px; small tiles keep the cores busy to the end of a small frame
+                             // (16 px was 2-3 % slower on 64x64 frames with 2 threads)
 };
 
 // The camera for one frame. With a path and a shutter > 0, each camera ray samples a time in

@@ -2,9 +2,11 @@
 // consecutive-from-zero samples put exactly one point in every elementary interval of area 2^-m,
 // which Owen scrambling and the index shuffle must preserve.
 #include "core/sampler.h"
+#include "core/sampling.h"
 
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <set>
 #include <vector>
 
@@ -83,11 +85,10 @@ TEST(Sampler, CachedSeedsAndBatchDrawsGiveTheSameNumbers) {
     const int n = 37;  // not a multiple of any SIMD width
     std::vector<uint32_t> index(n);
     for (int s = 0; s < n; ++s) index[size_t(s)] = Sampler(uint32_t(100 + s), seeds).index_reversed();
-    std::vector<float> a(n), b(n), c(n), h(n);
+    std::vector<float> a(n), b(n), c(n);
     for (uint32_t dim = 0; dim < PixelSeeds::kDimensions + 6; dim += 5) {  // past the cached dimensions too
         draw_2d(index, seeds.at(dim), a.data(), b.data());
         draw_1d(index, seeds.at(dim + 1), c.data());
-        draw_hashed(index, seeds.key(), dim + 2, h.data());
         for (int s = 0; s < n; ++s) {
             Sampler plain(x, y, uint32_t(100 + s), frame, seed), cached(uint32_t(100 + s), seeds);
             plain.skip(dim);
@@ -101,7 +102,36 @@ TEST(Sampler, CachedSeedsAndBatchDrawsGiveTheSameNumbers) {
             EXPECT_EQ(pb, b[size_t(s)]);
             EXPECT_EQ(plain.next_1d(), c[size_t(s)]);
             EXPECT_EQ(cached.next_1d(), c[size_t(s)]);
-            EXPECT_EQ(plain.next_hashed(), h[size_t(s)]);
+        }
+    }
+}
+
+uint32_t bits(float f) { return std::bit_cast<uint32_t>(f); }
+
+// A vertex's numbers in SIMD lanes are bit for bit the scalar draws and warp the one-path tracer
+// uses: three pairs, the hashed coin, the cosine-weighted direction of the third pair.
+TEST(Sampler, VertexNumbersInLanesAreTheScalarDrawsBitForBit) {
+    const uint32_t x = 3, y = 11, frame = 4, seed = 5;
+    PixelSeeds seeds(Sampler::pixel_key(x, y, frame, seed));
+    const size_t n = 61;  // not a multiple of any SIMD width
+    std::vector<uint32_t> index(n);
+    for (size_t s = 0; s < n; ++s) index[s] = Sampler(uint32_t(7 + s), seeds).index_reversed();
+    using F = VertexNumbers::Field;
+    VertexNumbers v;
+    for (uint32_t dim = 2; dim < PixelSeeds::kDimensions + 8; dim += 7) {  // past the cached dimensions too
+        draw_vertex_numbers(index, seeds, dim, v);
+        for (size_t s = 0; s < n; ++s) {
+            Sampler one(x, y, uint32_t(7 + s), frame, seed);
+            one.skip(dim);
+            float c0, c1, l0, l1, b0, b1;
+            one.next_2d(c0, c1);
+            one.next_2d(l0, l1);
+            one.next_2d(b0, b1);
+            const float coin = one.next_hashed();
+            const vec3 w = sample_cosine_hemisphere(vec2(b0, b1));
+            const float expected[VertexNumbers::kFields] = {c0, c1, l0, l1, b0, b1, coin, w.x, w.y, w.z};
+            for (int f = 0; f < F::kFields; ++f)
+                ASSERT_EQ(bits(v.field[f][s]), bits(expected[f])) << "dim " << dim << " sample " << s << " field " << f;
         }
     }
 }

@@ -1,11 +1,9 @@
 // The warps: the polynomial sin/cos of the concentric map against libm, and the cosine
-// hemisphere's points on the unit hemisphere with the density it claims (and the same bits from
-// its SIMD version).
+// hemisphere's points on the unit hemisphere with the density it claims.
 #include "core/sampling.h"
 
 #include <gtest/gtest.h>
 
-#include <bit>
 #include <cmath>
 #include <vector>
 
@@ -50,27 +48,6 @@ TEST(Sampling, CosineHemisphereIsCosineDistributed) {
             sum += w.z;
         }
     EXPECT_NEAR(sum / (n * n), 2.0 / 3.0, 1e-3);
-}
-
-TEST(Sampling, CosineHemisphereInLanesGivesTheSameBits) {
-    // The integrator takes a group's diffuse directions from the SIMD version and a single
-    // path's from the scalar one: they must agree exactly, centre of the disk included, with an
-    // odd count so a remainder lane runs too.
-    const size_t n = 4099;
-    std::vector<float> u0(n), u1(n), x(n), y(n), z(n);
-    for (size_t k = 0; k < n; ++k) {
-        u0[k] = float((k * 2654435761u) >> 8) * 0x1p-24f;
-        u1[k] = float((k * 2246822519u) >> 8) * 0x1p-24f;
-    }
-    u0[7] = u1[7] = 0.5f;  // the centre
-    sample_cosine_hemisphere_many(n, u0.data(), u1.data(), x.data(), y.data(), z.data());
-    for (size_t k = 0; k < n; ++k) {
-        const vec3 w = sample_cosine_hemisphere(vec2(u0[k], u1[k]));
-        ASSERT_EQ(std::bit_cast<uint32_t>(x[k]), std::bit_cast<uint32_t>(w.x)) << k;
-        ASSERT_EQ(std::bit_cast<uint32_t>(y[k]), std::bit_cast<uint32_t>(w.y)) << k;
-        ASSERT_EQ(std::bit_cast<uint32_t>(z[k]), std::bit_cast<uint32_t>(w.z)) << k;
-    }
-    EXPECT_EQ(vec3(x[7], y[7], z[7]), vec3(0.0f, 0.0f, 1.0f));
 }
 
 TEST(Sampling, AliasTableReturnsEachBinWithItsProbability) {
