@@ -69,6 +69,8 @@ vec3 eval_emission(const Scene& scene, const Material& m, const SurfaceHit& s) {
     return e;
 }
 
+// The textures read here are the ones eval_material (surface.h) checks before taking its inline,
+// untextured path: a texture added here must be added to that check.
 ShadingPoint eval_textured_material(const Scene& scene, const SurfaceHit& s) {
     const Material& m = scene.materials[s.material];
     ShadingPoint sp;
