@@ -31,13 +31,22 @@ void on_embree_error(void* user, RTCError code, const char* str) {
         sink->message = "Embree error " + std::to_string(int(code)) + ": " + (str ? str : "(no message)");
 }
 
-// SAH without spatial splits. Replaying the integrator's recorded rays (bench/) gave, per ray,
-// the same speed as HIGH (SAH with spatial splits) on the blog scene, AlphaBlendModeTest and the
-// 1 M-triangle MetalRoughSpheres, and 12% less time on the Cornell box, whose large wall
-// triangles spatial splits cut into many references; LOW (Morton) was fastest on the Cornell
-// box but 25% slower on the million triangles. The scene is built once per animation, so build
-// time does not decide this.
-constexpr RTCBuildQuality kBuildQuality = RTC_BUILD_QUALITY_MEDIUM;
+// Build quality, chosen on the recorded rays of bench/ (replayed, and whole frames):
+// - One mesh: MEDIUM, SAH without spatial splits. HIGH (spatial splits) was no faster per ray on
+//   the blog scene, AlphaBlendModeTest and the 1 M-triangle MetalRoughSpheres and 12 % slower on
+//   the Cornell box, whose large wall triangles spatial splits cut into many references; the
+//   two-level build below is 2-4 % slower on the generated 10 k-1 M triangle meshes.
+// - Several meshes or instances: LOW, which for a static scene is Embree's two-level build: a
+//   SAH BVH per mesh (each geometry keeps the default MEDIUM), then one over the meshes' BVHs,
+//   whose tops it opens where they overlap. Objects stay whole instead of being mixed into
+//   shared leaves: whole frames 11 % faster on the Cornell box (eight meshes; its SAH cost 3.98
+//   against 4.59), 3 % on the blog scene, 5-7 % on the instanced meshes.
+// The scene is built once per animation, so build time does not decide this. The closest hit
+// is the same whatever the tree (short of exact ties in t), so the image is too.
+RTCBuildQuality scene_build_quality(size_t top_level_geometries) {
+    return top_level_geometries > 1 ? RTC_BUILD_QUALITY_LOW : RTC_BUILD_QUALITY_MEDIUM;
+}
+constexpr RTCBuildQuality kMeshBuildQuality = RTC_BUILD_QUALITY_MEDIUM;
 
 class EmbreeAccelerator final : public Accelerator {
 public:
@@ -50,7 +59,7 @@ public:
                                                 std::to_string(int(rtcGetDeviceError(nullptr))) + ")");
         rtcSetDeviceErrorFunction(m_device, on_embree_error, &m_errors);
         m_scene = rtcNewScene(m_device);
-        rtcSetSceneBuildQuality(m_scene, kBuildQuality);
+        rtcSetSceneBuildQuality(m_scene, scene_build_quality(scene.instances.size()));
 
         std::vector<RTCScene> child(scene.meshes.size(), nullptr);
         size_t instanced = 0;
@@ -65,7 +74,7 @@ public:
             }
             if (!child[inst.mesh]) {
                 child[inst.mesh] = rtcNewScene(m_device);
-                rtcSetSceneBuildQuality(child[inst.mesh], kBuildQuality);
+                rtcSetSceneBuildQuality(child[inst.mesh], kMeshBuildQuality);
                 RTCGeometry g = make_triangles(mesh);
                 rtcAttachGeometryByID(child[inst.mesh], g, 0);
                 rtcReleaseGeometry(g);
