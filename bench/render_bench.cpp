@@ -17,6 +17,8 @@
 //                             packets of 16; the recorded bounce and shadow rays one per call and
 //                             in the renderer's batches of up to 64 (rtcIntersect1M / rtcOccluded1M),
 //                             1 thread
+//   Scaling/<scene>           the frame rendered with 1 and with 2 threads in alternating pairs:
+//                             2-thread samples/s over 1-thread, measured side by side
 // and at the end: Animation/blog/W/H/SPP  an 8-frame orbit rendered and written as EXR the way
 //                             `orbitrace render --path` does, against the same frames rendered alone.
 // Rates are plain counters (count / seconds, computed here), so they do not depend on Google
@@ -378,6 +380,46 @@ void RenderFrame(benchmark::State& state, const std::string& name) {
     k["count_diff_shadow"] = double(counted.ok() ? worst.shadow : counted.shadow);
 }
 
+// 2 threads against 1, side by side: each iteration renders the frame with 1 and with 2 threads
+// in pairs (the order alternating from pair to pair) until the 1-thread renders add up to 0.3 s,
+// so the VM's speed drifting over minutes, which separate Frame/threads:1 and threads:2
+// benchmarks would see as a change in scaling, falls on both halves of a pair alike.
+// Time = the 2-thread renders.
+void Scaling(benchmark::State& state, const std::string& name) {
+    BenchScene& b = bench_scene(name);
+    const Renderer& r = renderer_of(b);
+    const RenderSettings one = b.settings(1), two = b.settings(2);
+    double one_s = 0, two_s = 0, two_cpu_s = 0;
+    uint64_t pairs = 0;
+    for (auto _ : state) {
+        double iteration_one = 0, iteration_two = 0;
+        do {
+            auto render = [&](const RenderSettings& st, double& total) {
+                const double c0 = process_cpu_seconds();
+                const auto t0 = Clock::now();
+                benchmark::DoNotOptimize(r.render(b.camera, st));
+                const double s = seconds_since(t0);
+                total += s;
+                if (st.threads == 2) two_cpu_s += process_cpu_seconds() - c0;
+            };
+            if (pairs++ % 2 == 0) {
+                render(one, iteration_one);
+                render(two, iteration_two);
+            } else {
+                render(two, iteration_two);
+                render(one, iteration_one);
+            }
+        } while (iteration_one < 0.3);
+        state.SetIterationTime(iteration_two);
+        one_s += iteration_one;
+        two_s += iteration_two;
+    }
+    auto& k = state.counters;
+    k["scaling"] = one_s / two_s;  // the same frames both ways: samples/s of 2 threads over 1
+    k["pairs"] = double(pairs);
+    k["cores_used"] = two_cpu_s / two_s;
+}
+
 void Packets(benchmark::State& state, const std::string& name) {
     BenchScene& b = bench_scene(name);
     const Accelerator& accel = renderer_of(b).accelerator();
@@ -587,6 +629,8 @@ int main(int argc, char** argv) {
             ->Arg(1)->Arg(2)->ArgName("threads")->Unit(benchmark::kMillisecond)->UseManualTime();
         benchmark::RegisterBenchmark(("Packets/" + name).c_str(), [name](benchmark::State& st) { Packets(st, name); })
             ->Unit(benchmark::kMillisecond)->UseRealTime();
+        benchmark::RegisterBenchmark(("Scaling/" + name).c_str(), [name](benchmark::State& st) { Scaling(st, name); })
+            ->Iterations(2)->Unit(benchmark::kMillisecond)->UseManualTime();
     }
     // A small frame, where the per-frame EXR write weighs most, and the blog frame at 64 spp.
     benchmark::RegisterBenchmark("Animation/blog", [](benchmark::State& st) { Animation(st); })

@@ -212,8 +212,17 @@ def main():
             p(f"- Cost growth, {'one mesh' if kind == 'mesh' else '16 instances'}, {t} thread{'s' if t > 1 else ''}: "
               f"ratio {a['ratio']:.2f} at 10k → {b['ratio']:.2f} at 1M triangles ({change:+.0%}; goal: no drop of more "
               f"than 10 %) {verdict(change >= -GOAL_GROWTH)}; {raw}")
+    # 2 threads / 1 thread: from Scaling/<scene>, which renders both in alternating pairs (side by
+    # side); only when it did not run, from the separate Frame benchmarks' samples/s.
     scaling = []
+    side_by_side = False
     for s in SCENES:
+        sc = get(f"Scaling/{s}/")
+        if sc:
+            side_by_side = True
+            rng = spread(sc, "scaling") + f" [{sc['cores_used']:.2f} cores]"
+            scaling.append((s, sc["scaling"], rng, sc["cores_used"]))
+            continue
         a, b = frame.get((s, 1)), frame.get((s, 2))
         if a and b:
             pairs = [y["samples_per_s"] / x["samples_per_s"] for x, y in zip(a["_reps"], b["_reps"])]
@@ -223,7 +232,9 @@ def main():
             scaling.append((s, b["samples_per_s"] / a["samples_per_s"], rng, b.get("cores_used", 2.0)))
     if scaling:
         low = [s for s, x, _, _ in scaling if x < GOAL_SCALING]
-        p(f"- 2 threads / 1 thread (samples/s) ≥ {GOAL_SCALING}: {verdict(not low)}"
+        how = ("1- and 2-thread renders of the same frame in alternating pairs, `Scaling/<scene>`"
+               if side_by_side else "samples/s of the separate Frame benchmarks")
+        p(f"- 2 threads / 1 thread (samples/s) ≥ {GOAL_SCALING}, {how}: {verdict(not low)}"
           + (f" on {len(low)} of {len(scaling)} scenes" if low else "") + ": "
           + ", ".join(f"{s} {x:.2f}{r}" for s, x, r, _ in scaling)
           + " (in square brackets: CPU seconds per second of the 2-thread renders, i.e. how many cores "
