@@ -101,6 +101,34 @@ TEST(Embree, MatchesBruteForceOnBakedMeshes) {
     compare_on_random_rays(s, 500, 7);
 }
 
+// A scene of one mesh gets Embree's single-level SAH build, one of several meshes its two-level
+// build (embree_accelerator.cpp): both against the oracle.
+TEST(Embree, MatchesBruteForceOnOneMeshAndOnSeveral) {
+    const Scene several = load_gltf(std::string(ORBITRACE_SOURCE_DIR) + "/scenes/cornell_box.gltf");
+    ASSERT_GT(several.instances.size(), 1u);
+    compare_on_random_rays(several, 500, 13);
+    compare_batches_with_single_rays(several, 17);
+    // The same triangles merged into one mesh.
+    Scene one;
+    one.materials = several.materials;
+    Mesh merged;
+    for (uint32_t i = 0; i < several.instances.size(); ++i) {
+        const Instance& inst = several.instances[i];
+        const Mesh& m = several.meshes[inst.mesh];
+        const uint32_t base = uint32_t(merged.positions.size());
+        for (const vec3& p : m.positions) merged.positions.push_back(vec3(inst.world_from_object * vec4(p, 1.0f)));
+        for (uint32_t k : m.indices) merged.indices.push_back(base + k);
+    }
+    merged.normals.assign(merged.positions.size(), vec3(0, 1, 0));
+    merged.triangle_material.assign(merged.indices.size() / 3, 0);
+    merged.triangle_primitive.assign(merged.indices.size() / 3, 0);
+    one.meshes.push_back(merged);
+    one.instances.push_back(Instance{0});
+    one.bounds = several.bounds;
+    compare_on_random_rays(one, 500, 13);
+    compare_batches_with_single_rays(one, 17);
+}
+
 TEST(Embree, MatchesBruteForceOnInstances) {
     // One mesh, three placements (one mirrored).
     Scene s;
