@@ -203,12 +203,17 @@ bool Renderer::shade(PathState& path, int bounce, bool found, const Hit& hit, co
     const vec3 wo_local = frame.to_local(wo);
     const vec3 origin = offset_ray_origin(s.p, ng);
 
-    const BounceSamples u = drawn ? *drawn : BounceSamples::draw(path.sampler, roulette_after(bounce, st));
+    // The group's numbers and light sample when it drew them, else drawn here (read in place:
+    // copying them costs more than the reads).
+    BounceSamples own_numbers;
+    if (!drawn) own_numbers = BounceSamples::draw(path.sampler, roulette_after(bounce, st));
+    const BounceSamples& u = drawn ? *drawn : own_numbers;
 
     // Next-event estimation.
-    LightPick pick;
-    if (light) pick = *light;
-    else if (!m_lights->empty()) pick.found = m_lights->sample(s.p, u.light_choice, vec2(u.light[0], u.light[1]), pick.sample);
+    LightPick own_pick;
+    if (!light && !m_lights->empty())
+        own_pick.found = m_lights->sample(s.p, u.light_choice, vec2(u.light[0], u.light[1]), own_pick.sample);
+    const LightPick& pick = light ? *light : own_pick;
     const LightSample& ls = pick.sample;
     if (pick.found && glm::dot(ls.wi, ng) > 0.0f) {
         const vec3 wi_local = frame.to_local(ls.wi);
@@ -336,10 +341,10 @@ void Renderer::trace_group(std::span<CameraSample> cams, const RenderSettings& s
                 lights[k].found = stopped[k] && m_lights->sample(surfaces[k].p, drawn[k].light_choice,
                                                        vec2(drawn[k].light[0], drawn[k].light[1]), lights[k].sample);
         size_t n_next = 0, n_shadow = 0;
+        ShadowQuery q;  // shade sets every field it reads: not constructed again for each path
         for (size_t k = 0; k < n_alive; ++k) {
             const uint16_t j = alive[k];
             PathState& path = paths[j];
-            ShadowQuery q;
             const bool more = shade(path, bounce, stopped[k], hits[k], surfaces[k], *cams[j].basis, st, &first[j], q,
                                     batch_draw ? &drawn[k] : nullptr, batch_light ? &lights[k] : nullptr);
             if (q.wanted) {

@@ -9,7 +9,7 @@ vec4 sample_texture(const Scene& scene, const TextureRef& ref, const SurfaceHit&
 }
 
 // Everything but front_face, which needs the ray.
-void fill_surface_point(const Scene& scene, uint32_t instance, uint32_t prim, float b1, float b2, SurfaceHit& s) {
+[[gnu::always_inline]] inline void fill_surface_point(const Scene& scene, uint32_t instance, uint32_t prim, float b1, float b2, SurfaceHit& s) {
     const Instance& inst = scene.instances[instance];
     const Mesh& mesh = scene.meshes[inst.mesh];
     const uint32_t i0 = mesh.indices[3 * prim], i1 = mesh.indices[3 * prim + 1], i2 = mesh.indices[3 * prim + 2];
