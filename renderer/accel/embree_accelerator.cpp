@@ -32,19 +32,28 @@ void on_embree_error(void* user, RTCError code, const char* str) {
 }
 
 // Build quality, chosen on the recorded rays of bench/ (replayed, and whole frames):
-// - One mesh: MEDIUM, SAH without spatial splits. HIGH (spatial splits) was no faster per ray on
-//   the blog scene, AlphaBlendModeTest and the 1 M-triangle MetalRoughSpheres and 12 % slower on
-//   the Cornell box, whose large wall triangles spatial splits cut into many references; the
-//   two-level build below is 2-4 % slower on the generated 10 k-1 M triangle meshes.
-// - Several meshes or instances: LOW, which for a static scene is Embree's two-level build: a
-//   SAH BVH per mesh (each geometry keeps the default MEDIUM), then one over the meshes' BVHs,
-//   whose tops it opens where they overlap. Objects stay whole instead of being mixed into
-//   shared leaves: whole frames 11 % faster on the Cornell box (eight meshes; its SAH cost 3.98
-//   against 4.59), 3 % on the blog scene, 5-7 % on the instanced meshes.
+// - A scene of separate objects, none of which holds half the triangles: LOW, which for a
+//   static scene is Embree's two-level build: a SAH BVH per mesh (each geometry keeps the
+//   default MEDIUM), then one over the meshes' BVHs, whose tops it opens where they overlap.
+//   Objects stay whole instead of being mixed into shared leaves: whole frames 11 % faster on
+//   the Cornell box (eight meshes; Embree's SAH cost 3.98 against 4.59), 3 % on the blog scene,
+//   5-7 % on 16 instances of a sphere.
+// - Otherwise MEDIUM, one SAH BVH over every triangle (without spatial splits). The two-level
+//   build was 2-4 % slower on the generated 10 k-1 M triangle spheres over two quads, where one
+//   mesh is nearly everything. HIGH (spatial splits) was no faster per ray on the blog scene,
+//   AlphaBlendModeTest and the 1 M-triangle MetalRoughSpheres and 12 % slower on the Cornell
+//   box, whose large wall triangles spatial splits cut into many references.
 // The scene is built once per animation, so build time does not decide this. The closest hit
 // is the same whatever the tree (short of exact ties in t), so the image is too.
-RTCBuildQuality scene_build_quality(size_t top_level_geometries) {
-    return top_level_geometries > 1 ? RTC_BUILD_QUALITY_LOW : RTC_BUILD_QUALITY_MEDIUM;
+RTCBuildQuality scene_build_quality(const Scene& scene) {
+    size_t total = 0, largest = 0;
+    for (const Instance& inst : scene.instances) {
+        const size_t n = scene.meshes[inst.mesh].triangle_count();
+        total += n;
+        largest = std::max(largest, n);
+    }
+    const bool separate_objects = scene.instances.size() > 1 && 2 * largest < total;
+    return separate_objects ? RTC_BUILD_QUALITY_LOW : RTC_BUILD_QUALITY_MEDIUM;
 }
 constexpr RTCBuildQuality kMeshBuildQuality = RTC_BUILD_QUALITY_MEDIUM;
 
@@ -59,7 +68,7 @@ public:
                                                 std::to_string(int(rtcGetDeviceError(nullptr))) + ")");
         rtcSetDeviceErrorFunction(m_device, on_embree_error, &m_errors);
         m_scene = rtcNewScene(m_device);
-        rtcSetSceneBuildQuality(m_scene, scene_build_quality(scene.instances.size()));
+        rtcSetSceneBuildQuality(m_scene, scene_build_quality(scene));
 
         std::vector<RTCScene> child(scene.meshes.size(), nullptr);
         size_t instanced = 0;

@@ -101,8 +101,9 @@ TEST(Embree, MatchesBruteForceOnBakedMeshes) {
     compare_on_random_rays(s, 500, 7);
 }
 
-// A scene of one mesh gets Embree's single-level SAH build, one of several meshes its two-level
-// build (embree_accelerator.cpp): both against the oracle.
+// The Cornell box's eight meshes (none holds half the triangles) get Embree's two-level build,
+// the same triangles as one mesh the single-level SAH build (embree_accelerator.cpp): both
+// against the oracle.
 TEST(Embree, MatchesBruteForceOnOneMeshAndOnSeveral) {
     const Scene several = load_gltf(std::string(ORBITRACE_SOURCE_DIR) + "/scenes/cornell_box.gltf");
     ASSERT_GT(several.instances.size(), 1u);
