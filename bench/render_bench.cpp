@@ -17,8 +17,9 @@
 //                             packets of 16; the recorded bounce and shadow rays one per call and
 //                             in the renderer's batches of up to 64 (rtcIntersect1M / rtcOccluded1M),
 //                             1 thread
-//   Scaling/<scene>           the frame rendered with 1 and with 2 threads in alternating pairs:
-//                             2-thread samples/s over 1-thread, measured side by side
+//   Scaling/<scene>           the frame rendered with 1 and with 2 threads in alternating pairs,
+//                             the 1-thread renders pinned to each CPU in turn: 2-thread samples/s
+//                             over the CPUs' mean 1-thread samples/s, measured side by side
 // and at the end: Animation/blog/W/H/SPP  an 8-frame orbit rendered and written as EXR the way
 //                             `orbitrace render --path` does, against the same frames rendered alone.
 // Rates are plain counters (count / seconds, computed here), so they do not depend on Google
@@ -35,6 +36,8 @@
 #include <embree3/rtcore_config.h>
 #include <glm/gtc/matrix_transform.hpp>
 #include <malloc.h>
+#include <pthread.h>
+#include <sched.h>
 #include <xmmintrin.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -380,42 +383,99 @@ void RenderFrame(benchmark::State& state, const std::string& name) {
     k["count_diff_shadow"] = double(counted.ok() ? worst.shadow : counted.shadow);
 }
 
+// The CPUs this process may run on (sched_getaffinity), in order.
+std::vector<int> allowed_cpus() {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    std::vector<int> cpus;
+    if (sched_getaffinity(0, sizeof(set), &set) == 0)
+        for (int c = 0; c < CPU_SETSIZE; ++c)
+            if (CPU_ISSET(c, &set)) cpus.push_back(c);
+    return cpus;
+}
+
+// Runs f with the calling thread pinned to `cpu` (a 1-thread render runs on the calling thread:
+// its task_arena has the one slot), then restores the thread's mask.
+template <class F>
+void on_cpu(int cpu, F&& f) {
+    cpu_set_t saved, one;
+    const bool pinned = pthread_getaffinity_np(pthread_self(), sizeof(saved), &saved) == 0;
+    CPU_ZERO(&one);
+    CPU_SET(cpu, &one);
+    if (pinned) pthread_setaffinity_np(pthread_self(), sizeof(one), &one);
+    f();
+    if (pinned) pthread_setaffinity_np(pthread_self(), sizeof(saved), &saved);
+}
+
 // 2 threads against 1, side by side: each iteration renders the frame with 1 and with 2 threads
 // in pairs (the order alternating from pair to pair) until the 1-thread renders add up to 0.3 s,
 // so the VM's speed drifting over minutes, which separate Frame/threads:1 and threads:2
-// benchmarks would see as a change in scaling, falls on both halves of a pair alike.
+// benchmarks would see as a change in scaling, falls on both halves of a pair alike. The
+// 1-thread renders take the CPUs in turn, each pinned to one: on this VM the two cores' speeds
+// differ by several per cent and the gap moves (another tenant on one of them), so a 1-thread
+// render left to the scheduler measures whichever core it landed on. The 2-thread speed is set
+// against the mean of the cores' 1-thread speeds, which is what perfect scaling would reach.
 // Time = the 2-thread renders.
 void Scaling(benchmark::State& state, const std::string& name) {
     BenchScene& b = bench_scene(name);
     const Renderer& r = renderer_of(b);
     const RenderSettings one = b.settings(1), two = b.settings(2);
-    double one_s = 0, two_s = 0, two_cpu_s = 0;
-    uint64_t pairs = 0;
+    std::vector<int> cpus = allowed_cpus();
+    if (cpus.empty()) cpus.push_back(-1);  // unknown: leave the renders unpinned
+    std::vector<double> one_s_on(cpus.size(), 0.0);
+    std::vector<uint64_t> one_frames_on(cpus.size(), 0);
+    double two_s = 0, two_cpu_s = 0;
+    uint64_t pairs = 0, two_frames = 0;
+    auto timed = [&](const RenderSettings& st) {
+        const auto t0 = Clock::now();
+        benchmark::DoNotOptimize(r.render(b.camera, st));
+        return seconds_since(t0);
+    };
     for (auto _ : state) {
         double iteration_one = 0, iteration_two = 0;
         do {
-            auto render = [&](const RenderSettings& st, double& total) {
-                const double c0 = process_cpu_seconds();
-                const auto t0 = Clock::now();
-                benchmark::DoNotOptimize(r.render(b.camera, st));
-                const double s = seconds_since(t0);
-                total += s;
-                if (st.threads == 2) two_cpu_s += process_cpu_seconds() - c0;
+            const size_t c = size_t(pairs % cpus.size());
+            auto render_one = [&] {
+                double s = 0;
+                if (cpus[c] < 0) s = timed(one);
+                else on_cpu(cpus[c], [&] { s = timed(one); });
+                one_s_on[c] += s;
+                ++one_frames_on[c];
+                iteration_one += s;
             };
-            if (pairs++ % 2 == 0) {
-                render(one, iteration_one);
-                render(two, iteration_two);
+            auto render_two = [&] {
+                const double c0 = process_cpu_seconds();
+                const double s = timed(two);
+                two_cpu_s += process_cpu_seconds() - c0;
+                two_s += s;
+                ++two_frames;
+                iteration_two += s;
+            };
+            if ((pairs / cpus.size()) % 2 == 0) {
+                render_one();
+                render_two();
             } else {
-                render(two, iteration_two);
-                render(one, iteration_one);
+                render_two();
+                render_one();
             }
+            ++pairs;
         } while (iteration_one < 0.3);
         state.SetIterationTime(iteration_two);
-        one_s += iteration_one;
-        two_s += iteration_two;
     }
+    double mean_one_speed = 0, slowest = 0, fastest = 0;  // frames per second on each CPU
+    size_t measured = 0;
+    for (size_t c = 0; c < cpus.size(); ++c) {
+        if (!one_frames_on[c]) continue;
+        const double speed = double(one_frames_on[c]) / one_s_on[c];
+        mean_one_speed += speed;
+        slowest = measured ? std::min(slowest, speed) : speed;
+        fastest = measured ? std::max(fastest, speed) : speed;
+        ++measured;
+    }
+    mean_one_speed /= double(measured);
     auto& k = state.counters;
-    k["scaling"] = one_s / two_s;  // the same frames both ways: samples/s of 2 threads over 1
+    k["scaling"] = (double(two_frames) / two_s) / mean_one_speed;  // samples/s of 2 threads over 1
+    k["one_thread_core_spread"] = fastest / slowest;  // 1-thread speed, fastest core over slowest
     k["pairs"] = double(pairs);
     k["cores_used"] = two_cpu_s / two_s;
 }

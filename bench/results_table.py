@@ -220,7 +220,10 @@ def main():
         sc = get(f"Scaling/{s}/")
         if sc:
             side_by_side = True
-            rng = spread(sc, "scaling") + f" [{sc['cores_used']:.2f} cores]"
+            rng = spread(sc, "scaling") + f" [{sc['cores_used']:.2f} cores"
+            if "one_thread_core_spread" in sc:
+                rng += f", 1-thread speed {sc['one_thread_core_spread']:.2f}× from core to core"
+            rng += "]"
             scaling.append((s, sc["scaling"], rng, sc["cores_used"]))
             continue
         a, b = frame.get((s, 1)), frame.get((s, 2))
@@ -232,13 +235,15 @@ def main():
             scaling.append((s, b["samples_per_s"] / a["samples_per_s"], rng, b.get("cores_used", 2.0)))
     if scaling:
         low = [s for s, x, _, _ in scaling if x < GOAL_SCALING]
-        how = ("1- and 2-thread renders of the same frame in alternating pairs, `Scaling/<scene>`"
+        how = ("1- and 2-thread renders of the same frame in alternating pairs, the 1-thread ones pinned to "
+               "each core in turn and averaged over the cores, `Scaling/<scene>`"
                if side_by_side else "samples/s of the separate Frame benchmarks")
         p(f"- 2 threads / 1 thread (samples/s) ≥ {GOAL_SCALING}, {how}: {verdict(not low)}"
           + (f" on {len(low)} of {len(scaling)} scenes" if low else "") + ": "
           + ", ".join(f"{s} {x:.2f}{r}" for s, x, r, _ in scaling)
           + " (in square brackets: CPU seconds per second of the 2-thread renders, i.e. how many cores "
-          "they actually got; below 2 means other work shared the machine)")
+          "they actually got, below 2 meaning other work shared the machine; and how much faster the fastest "
+          "core rendered the frame with 1 thread than the slowest)")
         full = [(s, x) for s, x, _, c in scaling if c >= 1.9]
         if len(full) < len(scaling):
             full_low = [f"{s} {x:.2f}" for s, x in full if x < GOAL_SCALING]
