@@ -3,13 +3,13 @@
 # runs in one invocation (ratios are the figures that count; absolute seconds are context): the
 # time ratio at equal spp, RMSE against the reference at equal spp, and RMSE at equal time.
 #   bash bench/compare_cycles.sh [runs=3]
-# Needs Debian's blender (apt-get install -y blender) and ../shared/peers/cycles/.
+# Needs Debian's blender (bash tools/install_deps.sh --bench). The Cycles scripts are in bench/cycles/,
+# the reference render in bench/data/ (its README says how it was made).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=${1:-3}
-shared=${ORBITRACE_SHARED_DIR:-../shared}
-cycles_py=$shared/peers/cycles/render_cycles.py
-ref=$shared/reference/reference_cornell_128_4096spp.exr
+cycles_py=bench/cycles/render_cycles.py
+ref=bench/data/reference_cornell_128_4096spp.exr
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 [ -x build/orbitrace ] || { echo "build orbitrace first (bash tools/run_tests.sh or cmake --build build)"; exit 2; }
@@ -25,7 +25,7 @@ cycles_time() {  # width height spp file -> seconds (render only)
         --out "$4" --spp "$3" --width "$1" --height "$2" --max-bounces 8 --threads 2 \
         --material-mode lambert 2>&1 | sed -n 's/^TIMING .*"render_s": \([0-9.]*\).*/\1/p'
 }
-rmse() { /usr/bin/python3 "$shared/peers/cycles/compare_exr.py" "$1" "$ref" | awk '$1 == "rmse" {print $2}'; }
+rmse() { /usr/bin/python3 bench/cycles/compare_exr.py "$1" "$ref" | awk '$1 == "rmse" {print $2}'; }
 
 echo "Cornell box 256x256, 64 spp, max bounces 8, 2 threads; $runs interleaved runs"
 o_all=() c_all=()

@@ -2,8 +2,8 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 # One test binary per module directory: tests/<module>/*_test.cpp -> test_<module>.
-# Tests find shipped files through ORBITRACE_SOURCE_DIR and ../shared through ORBITRACE_SHARED_DIR.
-set(ORBITRACE_SHARED_DIR ${PROJECT_SOURCE_DIR}/../shared CACHE PATH "The shared/ folder beside the checkout")
+# Tests find shipped files through ORBITRACE_SOURCE_DIR and the third-party models of tests/data/models
+# through ORBITRACE_TEST_MODELS_DIR. They read nothing outside the repository (tests/repo_test.sh checks).
 set(ORBITRACE_TEST_TIMEOUT 600)
 
 function(orbitrace_test_module module)
@@ -18,7 +18,7 @@ function(orbitrace_test_module module)
     target_include_directories(test_${module} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
     target_compile_definitions(test_${module} PRIVATE
         ORBITRACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-        ORBITRACE_SHARED_DIR="${ORBITRACE_SHARED_DIR}"
+        ORBITRACE_TEST_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data/models"
         ORBITRACE_BINARY="$<TARGET_FILE:orbitrace>")
     if(module STREQUAL "cli" OR module STREQUAL "golden")
         add_dependencies(test_${module} orbitrace)  # CLI and golden tests run the executable
@@ -41,3 +41,5 @@ orbitrace_test_module(cli        DEPS orbitrace_film)
 orbitrace_test_module(golden     DEPS orbitrace_film LABEL golden)
 add_test(NAME farm.slurm_array COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/farm/slurm_test.sh $<TARGET_FILE:orbitrace> ${PROJECT_SOURCE_DIR})
 set_tests_properties(farm.slurm_array PROPERTIES LABELS farm TIMEOUT 600 SKIP_RETURN_CODE 77)
+add_test(NAME repo.self_contained COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/repo_test.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(repo.self_contained PROPERTIES LABELS unit TIMEOUT 60)

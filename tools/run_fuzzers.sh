@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets with clang (ASan + UBSan) and runs each for a bounded time
-# (default 60 s) on seed corpora made from the shipped files and ../shared/gltf-samples.
+# (default 60 s) on seed corpora made from the shipped scenes and paths, the fuzz regressions and
+# the third-party models of tests/data/models.
 # Exits non-zero on any finding; the crashing input is left in build-fuzz/findings/.
 # The mutation seed is fixed (ORBITRACE_FUZZ_SEED, default 1) so a CI run explores the same inputs
 # as a local one of the same length; set it to 0 for a fresh random seed when hunting bugs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-60}
-shared=${ORBITRACE_SHARED_DIR:-../shared}
 cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
     -DORBITRACE_FUZZ=ON >/dev/null
 cmake --build build-fuzz -j"$(nproc)" --target fuzz_camera_path fuzz_gltf
@@ -16,9 +16,7 @@ mkdir -p build-fuzz/corpus/camera_path build-fuzz/corpus/gltf build-fuzz/finding
 cp camera_paths/*.json build-fuzz/corpus/camera_path/
 cp scenes/test/plane_*.gltf scenes/cornell_box.gltf scenes/furnace_box.gltf build-fuzz/corpus/gltf/
 cp tests/fuzz_regressions/* build-fuzz/corpus/gltf/ 2>/dev/null || true
-if [ -d "$shared/gltf-samples" ]; then
-    find "$shared/gltf-samples" -name '*.gltf' -size -200k -exec cp {} build-fuzz/corpus/gltf/ \;
-fi
+find tests/data/models -name '*.gltf' -size -200k -exec cp {} build-fuzz/corpus/gltf/ \;
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 for target in camera_path gltf; do
     echo "fuzz_$target: ${seconds} s"

@@ -292,7 +292,7 @@ namespace {
 
 TEST(RenderCommand, GltfAnimationPathFollowsANodeAtTheRequestedFps) {
     const fs::path dir = fresh_dir("gltf_path");
-    const std::string scene = quoted(std::string(ORBITRACE_SHARED_DIR) + "/gltf-samples/InterpolationTest/glTF/InterpolationTest.gltf");
+    const std::string scene = quoted(std::string(ORBITRACE_TEST_MODELS_DIR) + "/InterpolationTest/InterpolationTest.gltf");
     // Cube.005's rotation keys run from t = 0 to t = 1.70833 s: floor(1.70833 * 24) + 1 = 42 frames.
     const ProcessResult r = run_orbitrace("render " + scene + " --path gltf:Cube.005 --frames 0-41:41 --spp 1 --width 8 --height 6 -q --out " +
                                           quoted((dir / "f_####.exr").string()));

@@ -126,11 +126,9 @@ TEST(ReadImageMemory, FormatWithoutIoProxyGoesThroughARemovedTempFile) {
 }
 
 TEST(ReadImage, RealGltfTextures) {
-    const std::filesystem::path samples = std::filesystem::path(ORBITRACE_SHARED_DIR) / "gltf-samples";
-    const auto png = samples / "AnimatedCube/glTF/AnimatedCube_BaseColor.png";
-    const auto jpg = samples / "AlphaBlendModeTest/glTF/MatBed_occlusionRoughnessMetallic.jpg";
-    if (!std::filesystem::exists(png) || !std::filesystem::exists(jpg))
-        GTEST_SKIP() << "glTF samples not found under " << samples;
+    const std::filesystem::path samples = std::filesystem::path(ORBITRACE_TEST_MODELS_DIR);
+    const auto png = samples / "AnimatedCube/AnimatedCube_BaseColor.png";
+    const auto jpg = samples / "AlphaBlendModeTest/MatBed_occlusionRoughnessMetallic.jpg";
     for (const auto& file : {png, jpg}) {
         SCOPED_TRACE(file.string());
         auto in = OIIO::ImageInput::open(file.string());

@@ -65,7 +65,7 @@ TEST(Furnace, GgxSphereLosesOnlyWhatTheModelPredicts) {
 }
 
 TEST(Furnace, BoxSumsBouncesExactlyForEveryMaxDepth) {
-    const Scene scene = load_quiet(shared_path("reference/furnace_box.gltf"));
+    const Scene scene = load_quiet(source_path("scenes/furnace_box.gltf"));
     const Environment env = Environment::constant(vec3(0.0f));
     const Renderer r(scene, env);
     for (int depth = 0; depth <= 8; ++depth) {
@@ -80,7 +80,7 @@ TEST(Furnace, BoxSumsBouncesExactlyForEveryMaxDepth) {
 }
 
 TEST(Furnace, BoxWithRussianRouletteIsUnbiasedOnAverage) {
-    const Scene scene = load_quiet(shared_path("reference/furnace_box.gltf"));
+    const Scene scene = load_quiet(source_path("scenes/furnace_box.gltf"));
     const Environment env = Environment::constant(vec3(0.0f));
     const Renderer r(scene, env);
     const RenderOutput out = r.render(scene_camera(scene, 16, 16), settings(16, 16, 256, 8));

@@ -35,7 +35,7 @@ TEST(BatchedTracer, EqualsOneRayAtATimeOnTheCornellBox) {
 }
 
 TEST(BatchedTracer, EqualsOneRayAtATimeWithAlphaSurfaces) {
-    const Scene scene = load_quiet(shared_path("gltf-samples/AlphaBlendModeTest/glTF/AlphaBlendModeTest.gltf"));
+    const Scene scene = load_quiet(model_path("AlphaBlendModeTest/AlphaBlendModeTest.gltf"));
     FrameCamera cam;
     const dvec3 c(scene.bounds.centre());
     const dvec3 eye = c + double(scene.bounds.radius()) * dvec3(0.0, 0.2, 1.6);

@@ -3,6 +3,7 @@
 #include "imageio/image.h"
 #include "render_util.h"
 
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
 
@@ -11,7 +12,7 @@ namespace orbitrace::test {
 namespace fs = std::filesystem;
 
 TEST(CornellBox, MatchesTheCyclesReference) {
-    const Image ref = read_image(shared_path("reference/reference_cornell_128_4096spp.exr"));
+    const Image ref = read_image(source_path("bench/data/reference_cornell_128_4096spp.exr"));
     ASSERT_EQ(ref.width, 128);
     const Scene scene = load_quiet(source_path("scenes/cornell_box.gltf"));
     const Environment env = Environment::constant(vec3(0.0f));
@@ -71,15 +72,19 @@ TEST(Determinism, BitIdenticalForAnyThreadCount) {
 }
 
 TEST(Samples, EveryThirdPartyModelLoadsAndRendersSomethingFinite) {
-    const fs::path root = shared_path("gltf-samples");
-    ASSERT_TRUE(fs::is_directory(root)) << root;
     int models = 0;
-    for (const auto& entry : fs::recursive_directory_iterator(root)) {
-        const std::string ext = entry.path().extension().string();
+    std::vector<fs::path> files;
+    for (const fs::path root : {fs::path(ORBITRACE_TEST_MODELS_DIR), fs::path(source_path("tests/golden/models"))}) {
+        ASSERT_TRUE(fs::is_directory(root)) << root;
+        for (const auto& entry : fs::recursive_directory_iterator(root)) files.push_back(entry.path());
+    }
+    std::sort(files.begin(), files.end());
+    for (const fs::path& file : files) {
+        const std::string ext = file.extension().string();
         if (ext != ".gltf" && ext != ".glb") continue;
-        SCOPED_TRACE(entry.path().string());
+        SCOPED_TRACE(file.string());
         ++models;
-        const Scene scene = load_quiet(entry.path().string());
+        const Scene scene = load_quiet(file.string());
         ASSERT_FALSE(scene.bounds.empty());
         // A framing camera from the front-right-above, with a grey sky so unlit models show.
         const Environment env = Environment::constant(vec3(0.5f));

@@ -11,7 +11,7 @@
 namespace orbitrace::test {
 
 inline std::string source_path(const std::string& rel) { return std::string(ORBITRACE_SOURCE_DIR) + "/" + rel; }
-inline std::string shared_path(const std::string& rel) { return std::string(ORBITRACE_SHARED_DIR) + "/" + rel; }
+inline std::string model_path(const std::string& rel) { return std::string(ORBITRACE_TEST_MODELS_DIR) + "/" + rel; }
 
 inline Scene load_quiet(const std::string& file) {
     LoadOptions opt;

@@ -11,14 +11,14 @@ namespace {
 Scene load(const std::string& rel) {
     LoadOptions opt;
     opt.warn = [](const std::string&) {};
-    return load_gltf(std::string(ORBITRACE_SHARED_DIR) + "/gltf-samples/" + rel, opt);
+    return load_gltf(std::string(ORBITRACE_TEST_MODELS_DIR) + "/" + rel, opt);
 }
 
 dvec3 translation_of(const dmat4& m) { return dvec3(m[3]); }
 
 TEST(NodeAnimation, LinearRotationIsSlerp) {
     // Cube.005 keys: t=0 identity, t=0.41667 -45 deg about Z. Halfway: -22.5 deg about Z.
-    const Scene s = load("InterpolationTest/glTF/InterpolationTest.gltf");
+    const Scene s = load("InterpolationTest/InterpolationTest.gltf");
     const int32_t n = s.find_node("Cube.005");
     ASSERT_GE(n, 0);
     const dmat4 m = s.node_world_at(n, 0.4166666567325592 / 2);
@@ -32,7 +32,7 @@ TEST(NodeAnimation, LinearRotationIsSlerp) {
 
 TEST(NodeAnimation, StepHoldsEachKey) {
     // Cube.006 translation keys y: 6.665 (t=0), 10 (t=0.4583), 6 (t=0.8333).
-    const Scene s = load("InterpolationTest/glTF/InterpolationTest.gltf");
+    const Scene s = load("InterpolationTest/InterpolationTest.gltf");
     const int32_t n = s.find_node("Cube.006");
     EXPECT_NEAR(translation_of(s.node_world_at(n, 0.45)).y, 6.665226459503174, 1e-6);
     EXPECT_NEAR(translation_of(s.node_world_at(n, 0.46)).y, 10.0, 1e-6);
@@ -43,7 +43,7 @@ TEST(NodeAnimation, StepHoldsEachKey) {
 TEST(NodeAnimation, CubicSplineUsesHermiteBasis) {
     // Cube.008: y keys 6.640117 (t=0), 10 (t=0.41667), all tangents zero. At u = 1/4 the Hermite
     // basis gives h00 = 0.84375, h01 = 0.15625 (linear would give 0.75 / 0.25).
-    const Scene s = load("InterpolationTest/glTF/InterpolationTest.gltf");
+    const Scene s = load("InterpolationTest/InterpolationTest.gltf");
     const int32_t n = s.find_node("Cube.008");
     const double t = 0.4166666567325592 / 4;
     EXPECT_NEAR(translation_of(s.node_world_at(n, t)).y, 0.84375 * 6.640117168426514 + 0.15625 * 10.0, 1e-5);
@@ -53,7 +53,7 @@ TEST(NodeAnimation, CubicSplineUsesHermiteBasis) {
 TEST(NodeAnimation, ParentChannelsApplyToChildren) {
     // BoxAnimated: node 0 translates (0,0,0) -> (0,2.52,0) over t in [0,1.25]; its grandchild
     // node 2 rotates 180 deg about X over [1.25, 2.5] and holds its first key before.
-    const Scene s = load("BoxAnimated/glTF/BoxAnimated.gltf");
+    const Scene s = load("BoxAnimated/BoxAnimated.gltf");
     const dmat4 early = s.node_world_at(2, 0.625);
     EXPECT_NEAR(glm::distance(translation_of(early), dvec3(0.0, 1.26, 0.0)), 0.0, 1e-6);
     EXPECT_NEAR(glm::distance(dvec3(early[1]), dvec3(0.0, 1.0, 0.0)), 0.0, 1e-6);

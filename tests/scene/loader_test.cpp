@@ -18,7 +18,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string shared(const std::string& rel) { return std::string(ORBITRACE_SHARED_DIR) + "/" + rel; }
+std::string model(const std::string& rel) { return std::string(ORBITRACE_TEST_MODELS_DIR) + "/" + rel; }
 std::string source(const std::string& rel) { return std::string(ORBITRACE_SOURCE_DIR) + "/" + rel; }
 
 Scene load_collecting(const std::string& file, std::vector<std::string>* warnings) {
@@ -55,7 +55,7 @@ std::string write_triangle_gltf(const std::string& name, const std::string& extr
 
 TEST(Loader, SharedMeshesBecomeInstancesNotCopies) {
     std::vector<std::string> w;
-    const Scene s = load_collecting(shared("gltf-samples/MetalRoughSpheresNoTextures/glTF/MetalRoughSpheresNoTextures.gltf"), &w);
+    const Scene s = load_collecting(model("MetalRoughSpheresNoTextures/MetalRoughSpheresNoTextures.gltf"), &w);
     EXPECT_GT(s.rendered_triangle_count(), 1'000'000u);
     EXPECT_LT(s.stored_triangle_count(), 20'000u);
     int instanced = 0;
@@ -107,7 +107,7 @@ TEST(Loader, MissingNormalsAreGeneratedFlat) {
 
 TEST(Loader, NormalMapWithoutTangentsGetsTangents) {
     std::vector<std::string> w;
-    const Scene s = load_collecting(shared("gltf-samples/NormalTangentTest/glTF/NormalTangentTest.gltf"), &w);
+    const Scene s = load_collecting(model("NormalTangentTest/NormalTangentTest.gltf"), &w);
     bool any = false;
     for (const Mesh& m : s.meshes) {
         if (m.tangents.empty()) continue;
@@ -122,7 +122,7 @@ TEST(Loader, NormalMapWithoutTangentsGetsTangents) {
 
 TEST(Loader, PunctualLightsAreRead) {
     std::vector<std::string> w;
-    const Scene s = load_collecting(shared("gltf-samples/DracoSphereLights/glTF/sphere_lights.gltf"), &w);
+    const Scene s = load_collecting(model("DracoSphereLights/sphere_lights.gltf"), &w);
     int point = 0, spot = 0, directional = 0;
     for (const PunctualLight& l : s.lights) {
         point += l.type == PunctualLight::Type::point;
