@@ -86,25 +86,32 @@ private:
 int run_render(const RenderArgs& args) {
     const RenderJob job = prepare_render(args);  // validates everything before any work
 
+    // What is already there: a frame of this very render (same fingerprint) is kept under
+    // --resume; anything else is re-rendered with a warning (--resume), refused before any work
+    // (--resume=strict, or neither flag), or replaced (--overwrite).
+    const bool resume = !args.resume.empty(), strict = args.resume == "strict";
     std::vector<int> todo;
     int skipped = 0;
     for (int f : job.frames) {
         remove_stale_temp_files(job, f);
-        const OutputState state = inspect_output(job, f);
-        if (state == OutputState::complete && args.resume) {
+        std::string why;
+        const OutputState state = inspect_output(job, f, &why);
+        const std::string file = job.output_for(f).string();
+        if (state == OutputState::complete && resume) {
             ++skipped;
             continue;
         }
-        if (state == OutputState::complete && !args.overwrite)
-            throw input_error(job.output_for(f).string(), "frame already exists",
-                              "--resume to skip finished frames or --overwrite to render them again");
-        if (state == OutputState::invalid) {
-            if (!args.resume && !args.overwrite)
-                throw input_error(job.output_for(f).string(), "a file that is not a complete frame of this render is in the way",
+        if (state != OutputState::missing && !args.overwrite) {
+            if (!resume && state == OutputState::complete)
+                throw input_error(file, "frame already exists",
+                                  "--resume to skip finished frames or --overwrite to render them again");
+            if (!resume)
+                throw input_error(file, "a file that is not a frame of this render is in the way: " + why,
                                   "--resume (re-renders it) or --overwrite");
-            if (args.resume)
-                std::fprintf(stderr, "orbitrace: warning: %s is not a complete frame of this render (corrupt or from other settings); re-rendering it\n",
-                             job.output_for(f).string().c_str());
+            if (strict)
+                throw input_error(file, "--resume=strict: not a frame of this render: " + why,
+                                  "the scene, camera and settings the frames there were rendered with, or --resume to re-render them");
+            std::fprintf(stderr, "orbitrace: warning: %s: %s; re-rendering it\n", file.c_str(), why.c_str());
         }
         todo.push_back(f);
     }

@@ -2,6 +2,7 @@
 
 #include "camera/frame_range.h"
 #include "core/error.h"
+#include "core/hash.h"
 #include "imageio/image.h"
 #include "imageio/sequence.h"
 #include "scene/gltf_loader.h"
@@ -10,6 +11,7 @@
 #include <unistd.h>
 
 #include <charconv>
+#include <fstream>
 #include <csignal>
 #include <cstdlib>
 #include <cmath>
@@ -20,6 +22,42 @@ namespace orbitrace::cli {
 namespace fs = std::filesystem;
 
 namespace {
+
+std::string format_g(double x, int digits = 17) {
+    char buf[40];
+    std::snprintf(buf, sizeof buf, "%.*g", digits, x);
+    return buf;
+}
+
+// The content hash of a file the render reads (a camera path, an environment map).
+std::string file_hash(const std::string& file) {
+    std::ifstream in(file, std::ios::binary);
+    if (!in) throw input_error(file, "cannot read", "a readable file", std::strerror(errno));
+    ContentHash h;
+    std::vector<uint8_t> buf(1 << 16);
+    while (in) {
+        in.read(reinterpret_cast<char*>(buf.data()), std::streamsize(buf.size()));
+        h.add(std::span(buf.data(), size_t(in.gcount())));
+    }
+    return h.hex();
+}
+
+// "a=1;b=2" -> {{"a", "1"}, {"b", "2"}}, in the string's order.
+std::vector<std::pair<std::string, std::string>> split_settings(const std::string& s) {
+    std::vector<std::pair<std::string, std::string>> out;
+    std::stringstream ss(s);
+    for (std::string item; std::getline(ss, item, ';');) {
+        const size_t eq = item.find('=');
+        out.emplace_back(item.substr(0, eq), eq == std::string::npos ? std::string() : item.substr(eq + 1));
+    }
+    return out;
+}
+
+const std::string* find_setting(const std::vector<std::pair<std::string, std::string>>& settings, const std::string& key) {
+    for (const auto& [k, v] : settings)
+        if (k == key) return &v;
+    return nullptr;
+}
 
 // Parses exactly `n` comma-separated finite numbers; InputError naming the flag otherwise.
 std::vector<double> parse_numbers(const std::string& flag, const std::string& text, size_t n, const char* shape) {
@@ -151,7 +189,9 @@ void add_render_options(CLI::App& app, RenderArgs& a) {
     app.add_option("--compression", a.compression, "EXR compression: zip (default), piz, dwaa or none");
     app.add_option("--aov", a.aov, "First-hit AOV layers: any of albedo,normal,depth,position");
     app.add_option("--shutter", a.shutter, "Motion blur: shutter length as a fraction of a frame (default 0)");
-    app.add_flag("--resume", a.resume, "Skip frames whose output is already complete");
+    app.add_flag("--resume{on}", a.resume,
+                 "Skip frames already rendered with this very scene, path and settings (fingerprint in the "
+                 "header); re-render other frames there with a warning. --resume=strict refuses instead (exit 2)");
     app.add_flag("--overwrite", a.overwrite, "Render frames again even if their output exists");
     app.add_flag("--quiet,-q", a.quiet, "Print nothing but warnings and errors");
     app.add_option("--pixel", a.debug_pixel, "Debug: trace one sample of pixel x,y (with --sample) and print it");
@@ -169,7 +209,9 @@ RenderJob prepare_render(const RenderArgs& a) {
     if (a.threads < 0) throw input_error("--threads", "must not be negative", "0 (all cores) or a positive count", std::to_string(a.threads));
     if (!(a.shutter >= 0.0 && a.shutter <= 1.0))
         throw input_error("--shutter", "out of range", "a fraction of a frame in [0, 1]", std::to_string(a.shutter));
-    if (a.resume && a.overwrite) throw input_error("--resume/--overwrite", "contradict each other", "at most one of them");
+    if (!a.resume.empty() && a.resume != "on" && a.resume != "strict")
+        throw input_error("--resume", "unknown mode", "--resume or --resume=strict", "'" + a.resume + "'");
+    if (!a.resume.empty() && a.overwrite) throw input_error("--resume/--overwrite", "contradict each other", "at most one of them");
     if (!a.camera_quat.empty() && a.camera_pos.empty())
         throw input_error("--camera-quat", "given without --camera-pos", "--camera-pos x,y,z as well");
     if (!a.path.empty() && !a.camera_pos.empty())
@@ -308,7 +350,81 @@ RenderJob prepare_render(const RenderArgs& a) {
     job.settings.seed = a.seed;
     job.settings.threads = a.threads;
     job.settings.aovs = !job.aovs.empty();
+
+    Fingerprint& fp = job.fingerprint;
+    fp.scene = ContentHash::to_hex(scene.content_hash);
+    if (!a.camera_pos.empty())
+        fp.camera = "pose " + format_g(job.fixed_pose.position.x) + "," + format_g(job.fixed_pose.position.y) + "," +
+                    format_g(job.fixed_pose.position.z) + " " + format_g(job.fixed_pose.orientation.w) + "," +
+                    format_g(job.fixed_pose.orientation.x) + "," + format_g(job.fixed_pose.orientation.y) + "," +
+                    format_g(job.fixed_pose.orientation.z);
+    else if (gltf_path) fp.camera = a.path + " fps=" + format_g(a.fps);  // the animation is in the scene's content
+    else if (job.path) fp.camera = "path " + file_hash(a.path);
+    else if (!scene.cameras.empty()) fp.camera = "gltf camera 0";
+    else fp.camera = "framing";
+    if (job.environment.is_constant()) {
+        const vec3 c = job.environment.eval(vec3(0.0f, 1.0f, 0.0f));
+        fp.environment = "rgb " + format_g(c.x, 9) + "," + format_g(c.y, 9) + "," + format_g(c.z, 9);
+    } else {
+        fp.environment = "map " + file_hash(a.env);
+    }
+    std::string aov_list;
+    for (const std::string& name : job.aovs) aov_list += (aov_list.empty() ? "" : ",") + name;
+    fp.settings = "width=" + std::to_string(w) + ";height=" + std::to_string(h) + ";spp=" + std::to_string(a.spp) +
+                  ";maxDepth=" + std::to_string(a.max_depth) + ";seed=" + std::to_string(a.seed) +
+                  ";shutter=" + format_g(a.shutter) + ";yfovDeg=" + format_g(degrees(job.projection.yfov_rad)) +
+                  ";fps=" + format_g(job.fps) + ";aovs=" + aov_list + ";pixelType=" + (a.use_float ? "float" : "half") +
+                  (job.compression == ExrCompression::dwaa ? ";lossy=dwaa" : "");
     return job;
+}
+
+std::string Fingerprint::digest() const {
+    return ContentHash().add(scene).add(camera).add(environment).add(settings).add(version).hex();
+}
+
+std::vector<std::pair<std::string, std::string>> Fingerprint::attributes() const {
+    return {{"fingerprint", digest()}, {"sceneHash", scene}, {"camera", camera},
+            {"environment", environment}, {"settings", settings}};  // orbitrace:version is written for every frame
+}
+
+std::optional<Fingerprint> Fingerprint::from_header(const ExrImage& image) {
+    auto text = [&](const char* key) -> std::optional<std::string> {
+        const ExrAttributeValue* v = image.find_attribute(std::string("orbitrace:") + key);
+        if (!v || !std::holds_alternative<std::string>(*v)) return std::nullopt;
+        return std::get<std::string>(*v);
+    };
+    Fingerprint fp;
+    const auto digest = text("fingerprint"), scene = text("sceneHash"), camera = text("camera"),
+               env = text("environment"), settings = text("settings"), version = text("version");
+    if (!digest || !scene || !camera || !env || !settings || !version) return std::nullopt;
+    fp.scene = *scene;
+    fp.camera = *camera;
+    fp.environment = *env;
+    fp.settings = *settings;
+    fp.version = *version;
+    if (fp.digest() != *digest) return std::nullopt;  // edited by hand: not to be trusted
+    return fp;
+}
+
+std::string Fingerprint::differences_from(const Fingerprint& before) const {
+    std::vector<std::string> d;
+    if (scene != before.scene) d.push_back("the scene's content");
+    if (camera != before.camera)
+        d.push_back(camera.rfind("path ", 0) == 0 && before.camera.rfind("path ", 0) == 0
+                        ? "the camera path's content" : "the camera ('" + before.camera + "' -> '" + camera + "')");
+    if (environment != before.environment) d.push_back("the environment ('" + before.environment + "' -> '" + environment + "')");
+    const auto now = split_settings(settings), then = split_settings(before.settings);
+    for (const auto& [key, value] : now) {
+        const std::string* old = find_setting(then, key);
+        if (!old || *old != value)
+            d.push_back(key + " " + (!old ? "unset" : old->empty() ? "none" : *old) + " -> " + (value.empty() ? "none" : value));
+    }
+    for (const auto& [key, value] : then)
+        if (!find_setting(now, key)) d.push_back(key + " " + value + " -> unset");
+    if (version != before.version) d.push_back("orbitrace version " + before.version + " -> " + version);
+    std::string out;
+    for (const std::string& s : d) out += (out.empty() ? "" : ", ") + s;
+    return out;
 }
 
 fs::path RenderJob::output_for(int frame) const {
@@ -336,6 +452,7 @@ FrameInfo RenderJob::frame_info(int frame, const FrameCamera& camera) const {
     info.pose = camera.path ? camera.path->pose_at(frame) : camera.pose;
     info.projection = projection;
     info.scene_file = scene_file;
+    info.string_attributes = fingerprint.attributes();
     return info;
 }
 
@@ -354,22 +471,31 @@ void remove_stale_temp_files(const RenderJob& job, int frame) {
     }
 }
 
-OutputState inspect_output(const RenderJob& job, int frame) {
+OutputState inspect_output(const RenderJob& job, int frame, std::string* why) {
     const fs::path file = job.output_for(frame);
     std::error_code ec;
     if (!fs::exists(file, ec)) return OutputState::missing;
+    auto verdict = [why](OutputState state, const std::string& reason) {
+        if (why) *why = reason;
+        return state;
+    };
     try {
         const ExrImage img = read_exr(file);
-        if (img.width != job.settings.width || img.height != job.settings.height) return OutputState::invalid;
         const auto* f = img.find_attribute("orbitrace:frame");
-        const auto* spp = img.find_attribute("orbitrace:spp");
-        if (!f || !spp || !std::holds_alternative<int>(*f) || !std::holds_alternative<int>(*spp)) return OutputState::invalid;
-        if (std::get<int>(*f) != frame || std::get<int>(*spp) != job.settings.spp) return OutputState::invalid;
+        if (!f || !std::holds_alternative<int>(*f) || std::get<int>(*f) != frame)
+            return verdict(OutputState::invalid, "it is not frame " + std::to_string(frame) + " of an orbitrace render");
         for (const std::string& a : job.aovs)
-            if (!img.find_layer(a)) return OutputState::invalid;
+            if (!img.find_layer(a)) return verdict(OutputState::invalid, "it has no " + a + " layer");
+        const std::optional<Fingerprint> before = Fingerprint::from_header(img);
+        if (!before)
+            return verdict(OutputState::stale, "it has no valid fingerprint (written by an older orbitrace or another program)");
+        if (before->digest() != job.fingerprint.digest())
+            return verdict(OutputState::stale, "it was rendered with other inputs: " + job.fingerprint.differences_from(*before));
+        if (img.width != job.settings.width || img.height != job.settings.height)
+            return verdict(OutputState::invalid, "its size differs from its fingerprint's");
         return OutputState::complete;
-    } catch (const std::exception&) {
-        return OutputState::invalid;
+    } catch (const std::exception& e) {
+        return verdict(OutputState::invalid, std::string("it cannot be read (") + e.what() + ")");
     }
 }
 

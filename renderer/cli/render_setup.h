@@ -42,7 +42,7 @@ struct RenderArgs {
     std::string compression = "zip";
     std::string aov;          // "albedo,normal,depth,position"
     double shutter = 0.0;
-    bool resume = false;
+    std::string resume;       // "" (off), "on" (--resume) or "strict" (--resume=strict)
     bool overwrite = false;
     bool quiet = false;
     std::string debug_pixel;  // "x,y" with --sample: trace one sample and print it
@@ -51,7 +51,28 @@ struct RenderArgs {
 
 void add_render_options(CLI::App& app, RenderArgs& args);
 
-enum class OutputState { missing, complete, invalid };
+// What made a frame's pixels. Stored in every frame's header (orbitrace:fingerprint and its
+// parts) so that --resume keeps only frames of this very render: the scene's content (the file
+// and every buffer and image it uses), the camera source (a path file's content), the
+// environment (a map's content) and every setting that changes pixels, and the orbitrace
+// version. Thread count and lossless compression are not in it: they change no pixel.
+struct Fingerprint {
+    std::string scene;        // Scene::content_hash, hex
+    std::string camera;       // e.g. "path 1a2b...", "gltf Camera fps=24", "pose 0,0,3 1,0,0,0", "framing"
+    std::string environment;  // "rgb 0.5,0.5,0.5" or "map <content hash>"
+    std::string settings;     // "width=64;height=48;spp=8;..."
+    std::string version = ORBITRACE_VERSION;
+
+    std::string digest() const;  // one hash of all the parts, hex
+    // The header attributes that store it, and the parts read back from a header (empty when
+    // the file has none: written by an older orbitrace or another program).
+    std::vector<std::pair<std::string, std::string>> attributes() const;
+    static std::optional<Fingerprint> from_header(const ExrImage& image);
+    // What differs from `before`, for a message: "scene content, seed 0 -> 1".
+    std::string differences_from(const Fingerprint& before) const;
+};
+
+enum class OutputState { missing, complete, stale, invalid };
 
 struct RenderJob {
     std::shared_ptr<const Scene> scene;
@@ -69,6 +90,7 @@ struct RenderJob {
     ExrCompression compression = ExrCompression::zip;
     std::string scene_file;
     std::string camera_description;  // e.g. "glTF camera 'Camera'", for the log
+    Fingerprint fingerprint;
 
     std::filesystem::path output_for(int frame) const;
     FrameCamera camera_for(int frame) const;
@@ -78,9 +100,10 @@ struct RenderJob {
 // Validates every flag and loads the scene; throws InputError with the flag or file named.
 RenderJob prepare_render(const RenderArgs& args);
 
-// Whether the output of `frame` already holds a complete frame of this job (right size,
-// readable, same frame number and spp).
-OutputState inspect_output(const RenderJob& job, int frame);
+// Whether the output of `frame` already holds a complete frame of this job: readable, the right
+// size, frame number and layers (else invalid), and the same fingerprint (else stale). `why`
+// gets what is wrong with it.
+OutputState inspect_output(const RenderJob& job, int frame, std::string* why = nullptr);
 
 // Removes temporary files that a killed run left beside the frame's output (their writer is gone).
 void remove_stale_temp_files(const RenderJob& job, int frame);

@@ -76,6 +76,7 @@ ExrImage make_frame_exr(const RenderOutput& out, const FrameInfo& info, const st
     at.emplace_back("orbitrace:yfovDeg", degrees(info.projection.yfov_rad));
     at.emplace_back("orbitrace:scene", info.scene_file);
     at.emplace_back("orbitrace:version", std::string(ORBITRACE_VERSION));
+    for (const auto& [key, value] : info.string_attributes) at.emplace_back("orbitrace:" + key, value);
     return img;
 }
 

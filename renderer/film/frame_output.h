@@ -22,6 +22,8 @@ struct FrameInfo {
     CameraPose pose;  // at the start of the shutter interval
     PinholeProjection projection;
     std::string scene_file;
+    // Further string attributes, written as "orbitrace:<key>" (the render's fingerprint).
+    std::vector<std::pair<std::string, std::string>> string_attributes;
 };
 
 // OpenEXR camera space is left-handed: +X right, +Y up, +Z the viewing direction, so

@@ -4,6 +4,7 @@
 #include "scene/gltf_loader.h"
 
 #include "core/error.h"
+#include "core/hash.h"
 #include "imageio/image.h"
 
 #include <tiny_gltf.h>
@@ -272,6 +273,7 @@ WrapMode wrap_mode(int gl) {
 struct ImageCache {
     std::map<int, Image> decoded;  // glTF image index -> decoded pixels (filled by the image loader)
     std::map<int, std::string> failures;
+    std::map<int, uint64_t> content;  // glTF image index -> hash of its encoded bytes
 };
 
 // tinygltf hands us the encoded bytes of each image (external file, data URI or bufferView);
@@ -280,6 +282,7 @@ bool decode_image(tinygltf::Image* image, int image_index, std::string*, std::st
                   const unsigned char* bytes, int size, void* user) {
     auto* cache = static_cast<ImageCache*>(user);
     const std::string name = image->uri.empty() ? "image " + std::to_string(image_index) : image->uri;
+    cache->content[image_index] = ContentHash().add(std::span(bytes, size_t(size))).value();
     try {
         cache->decoded[image_index] = read_image_memory({bytes, size_t(size)}, name);
     } catch (const std::exception& e) {
@@ -815,6 +818,13 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
 
     Scene scene;
     scene.file = fname;
+    // What the pixels depend on: the glTF / GLB bytes, every buffer (external .bin files and data
+    // URIs resolved) and the encoded bytes of every image, in index order.
+    ContentHash content;
+    content.add(bytes);
+    for (const tinygltf::Buffer& b : model.buffers) content.add(std::span(b.data.data(), b.data.size()));
+    for (const auto& [index, h] : images.content) content.add(uint64_t(index)).add(h);
+    scene.content_hash = content.value();
 
     // Materials (plus a default one, glTF's default material, for primitives without).
     MaterialBuilder mb(ctx, images, scene);

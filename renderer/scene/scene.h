@@ -159,6 +159,7 @@ struct Scene {
     std::vector<SceneCamera> cameras;  // in node order of the default scene
     std::vector<SceneNode> nodes;      // glTF nodes (same indices); only those in the default scene have parents set
     Bounds bounds;                     // world-space bounds of all instances
+    uint64_t content_hash = 0;         // of the file and all it references (ContentHash; load_gltf sets it)
 
     uint32_t material_of(uint32_t instance, uint32_t prim) const {
         const Instance& inst = instances[instance];

@@ -221,8 +221,75 @@ TEST(RenderCommand, CorruptFrameIsRerenderedOnResumeWithAWarning) {
     std::ofstream(dir / "f_0001.exr", std::ios::trunc) << "not an exr";
     const ProcessResult r = run_orbitrace(cmd + " --resume");
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    EXPECT_THAT(r.err, ::testing::HasSubstr("f_0001.exr is not a complete frame of this render"));
+    EXPECT_THAT(r.err, ::testing::HasSubstr("f_0001.exr: it cannot be read"));
+    EXPECT_THAT(r.err, ::testing::HasSubstr("re-rendering it"));
     EXPECT_NO_THROW(read_exr(dir / "f_0001.exr"));
+}
+
+// --resume keeps a frame only if its header's fingerprint is this render's: frames of another
+// scene, seed, resolution or camera path are re-rendered with a warning naming what changed, or
+// refused before any work under --resume=strict.
+TEST(RenderCommand, ResumeOverFramesOfAnotherRenderReRendersThem) {
+    const fs::path dir = fresh_dir("stale");
+    const std::string out = " --out " + quoted((dir / "f_####.exr").string());
+    const std::string base = " --path " + kOrbitY + " --frames 0-2 --spp 1 --width 8 --height 6";
+    ASSERT_EQ(run_orbitrace("render " + kBlog + base + out + " -q").exit_code, 0);
+    const ExrImage blog1 = read_exr(dir / "f_0001.exr");
+
+    // The same render: everything kept.
+    ProcessResult same = run_orbitrace("render " + kBlog + base + out + " --resume");
+    ASSERT_EQ(same.exit_code, 0) << same.err;
+    EXPECT_THAT(same.err, ::testing::HasSubstr("3 of 3 frames already complete"));
+
+    // Another scene and another seed: strict refuses and leaves every frame as it was.
+    const std::string cornell = quoted(kSourceDir + "/scenes/cornell_box.gltf");
+    const ProcessResult strict = run_orbitrace("render " + cornell + base + " --seed 7" + out + " --resume=strict");
+    EXPECT_EQ(strict.exit_code, 2) << strict.err;
+    EXPECT_THAT(strict.err, ::testing::HasSubstr("--resume=strict: not a frame of this render"));
+    EXPECT_THAT(strict.err, ::testing::HasSubstr("the scene's content, seed 0 -> 7"));
+    EXPECT_EQ(read_exr(dir / "f_0001.exr").layers[0].pixels, blog1.layers[0].pixels);
+
+    // Plain --resume re-renders them, naming what changed, and they then equal a fresh render.
+    const ProcessResult other = run_orbitrace("render " + cornell + base + " --seed 7" + out + " --resume");
+    ASSERT_EQ(other.exit_code, 0) << other.err;
+    EXPECT_THAT(other.err, ::testing::HasSubstr("f_0001.exr: it was rendered with other inputs: the scene's content, seed 0 -> 7; re-rendering it"));
+    EXPECT_THAT(other.err, ::testing::Not(::testing::HasSubstr("already complete")));
+    const fs::path fresh = fresh_dir("stale_fresh");
+    ASSERT_EQ(run_orbitrace("render " + cornell + base + " --seed 7 -q --out " + quoted((fresh / "f_####.exr").string())).exit_code, 0);
+    EXPECT_EQ(read_exr(dir / "f_0001.exr").layers[0].pixels, read_exr(fresh / "f_0001.exr").layers[0].pixels);
+
+    // Another resolution, another spp and another camera path are named too.
+    const ProcessResult res = run_orbitrace("render " + cornell + " --path " + quoted(kSourceDir + "/camera_paths/blog_orbit_x.json") +
+                                            " --frames 0-2 --spp 2 --width 10 --height 6 --seed 7" + out + " --resume=strict");
+    EXPECT_EQ(res.exit_code, 2);
+    EXPECT_THAT(res.err, ::testing::HasSubstr("the camera path's content, width 8 -> 10, spp 1 -> 2"));
+}
+
+TEST(RenderCommand, FingerprintIsInTheHeaderAndChangesWithTheSceneContent) {
+    const fs::path dir = fresh_dir("fingerprint");
+    // A copy of the Cornell box whose emission differs by one digit: same name, other content.
+    const std::string original = kSourceDir + "/scenes/cornell_box.gltf";
+    std::ifstream in(original);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    std::string text = ss.str();
+    const size_t at = text.find("\"emissiveStrength\"");
+    ASSERT_NE(at, std::string::npos);
+    const std::string cmd = "render " + quoted((dir / "box.gltf").string()) + " --spp 1 --width 8 --height 8 -q --out " +
+                            quoted((dir / "a.exr").string());
+    std::ofstream(dir / "box.gltf") << text;
+    ASSERT_EQ(run_orbitrace(cmd).exit_code, 0);
+    const ExrImage img = read_exr(dir / "a.exr");
+    for (const char* key : {"orbitrace:fingerprint", "orbitrace:sceneHash", "orbitrace:camera", "orbitrace:environment", "orbitrace:settings"})
+        EXPECT_NE(img.find_attribute(key), nullptr) << key;
+    EXPECT_EQ(std::get<std::string>(*img.find_attribute("orbitrace:settings")),
+              "width=8;height=8;spp=1;maxDepth=8;seed=0;shutter=0;yfovDeg=39.30764811610662;fps=24;aovs=;pixelType=half");
+    EXPECT_EQ(run_orbitrace(cmd + " --resume=strict").exit_code, 0);
+    text.insert(text.find_first_of("0123456789", at), "1");
+    std::ofstream(dir / "box.gltf", std::ios::trunc) << text;
+    const ProcessResult r = run_orbitrace(cmd + " --resume=strict");
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_THAT(r.err, ::testing::HasSubstr("other inputs: the scene's content;"));
 }
 
 struct BadFlag {

@@ -74,7 +74,7 @@ TEST(Determinism, BitIdenticalForAnyThreadCount) {
 TEST(Samples, EveryThirdPartyModelLoadsAndRendersSomethingFinite) {
     int models = 0;
     std::vector<fs::path> files;
-    for (const fs::path root : {fs::path(ORBITRACE_TEST_MODELS_DIR), fs::path(source_path("tests/golden/models"))}) {
+    for (const fs::path& root : {fs::path(ORBITRACE_TEST_MODELS_DIR), fs::path(source_path("tests/golden/models"))}) {
         ASSERT_TRUE(fs::is_directory(root)) << root;
         for (const auto& entry : fs::recursive_directory_iterator(root)) files.push_back(entry.path());
     }
