@@ -43,3 +43,5 @@ add_test(NAME farm.slurm_array COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/farm/slu
 set_tests_properties(farm.slurm_array PROPERTIES LABELS farm TIMEOUT 600 SKIP_RETURN_CODE 77)
 add_test(NAME repo.self_contained COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/repo_test.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(repo.self_contained PROPERTIES LABELS unit TIMEOUT 60)
+add_test(NAME farm.summary_frames COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/farm/summary_test.sh $<TARGET_FILE:orbitrace> ${PROJECT_SOURCE_DIR})
+set_tests_properties(farm.summary_frames PROPERTIES LABELS unit TIMEOUT 120)

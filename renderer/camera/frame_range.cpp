@@ -2,9 +2,11 @@
 
 #include "core/error.h"
 
+#include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <limits>
+#include <sstream>
 
 namespace orbitrace {
 namespace {
@@ -28,10 +30,10 @@ FrameRange make_range(int first, int last, int step) {
 
 FrameRange all_frames(int frame_count) { return make_range(0, frame_count - 1, 1); }
 
-FrameRange parse_frame_range(const std::string& text, int frame_count) {
-    const std::string syntax =
-        "A-B, A-B:STEP or K with 0 <= A <= B <= " + std::to_string(frame_count - 1) +
-        " and STEP >= 1";
+FrameRange parse_frame_range(const std::string& text, int frame_count, int lowest) {
+    const long long highest = (long long)lowest + frame_count - 1;
+    const std::string syntax = "A-B, A-B:STEP or K with " + std::to_string(lowest) + " <= A <= B <= " +
+                               std::to_string(highest) + " and STEP >= 1";
     const std::string found = "\"" + text + "\"";
     const size_t dash = text.find('-');
     const size_t colon = text.find(':');
@@ -49,8 +51,44 @@ FrameRange parse_frame_range(const std::string& text, int frame_count) {
     if (!ok) throw input_error("--frames", "malformed frame range", syntax, found);
     if (step < 1) throw input_error("--frames", "step must be at least 1", syntax, found);
     if (first > last) throw input_error("--frames", "range runs backwards", syntax, found);
-    if (last >= frame_count) throw input_error("--frames", "frame out of range", syntax, found);
+    if (first < lowest || last > highest) throw input_error("--frames", "frame out of range", syntax, found);
     return make_range(first, last, step);
+}
+
+std::vector<int> parse_frame_list(const std::string& text, int frame_count, int lowest, const std::string& flag) {
+    std::vector<int> frames;
+    size_t begin = 0;
+    while (true) {
+        const size_t comma = text.find(',', begin);
+        const std::string item = text.substr(begin, comma == std::string::npos ? std::string::npos : comma - begin);
+        try {
+            const FrameRange r = parse_frame_range(item, frame_count, lowest);
+            frames.insert(frames.end(), r.frames.begin(), r.frames.end());
+        } catch (const InputError& e) {
+            // Name the whole list and the flag the user typed, not just the item.
+            std::string what = e.what();
+            what = what.substr(what.find(':') + 2);
+            if (text.find(',') != std::string::npos) what += " (in the list \"" + text + "\")";
+            throw InputError(flag + ": " + what);
+        }
+        if (comma == std::string::npos) break;
+        begin = comma + 1;
+    }
+    std::sort(frames.begin(), frames.end());
+    frames.erase(std::unique(frames.begin(), frames.end()), frames.end());
+    return frames;
+}
+
+std::vector<int> select_shard(const std::vector<int>& frames, const std::string& shard, int lowest) {
+    int k = -1, n = -1;
+    char slash = 0, extra = 0;
+    std::istringstream in(shard);
+    if (!(in >> k >> slash >> n) || slash != '/' || (in >> extra) || n < 1 || k < 0 || k >= n)
+        throw input_error("--shard", "malformed shard", "K/N with 0 <= K < N", "'" + shard + "'");
+    std::vector<int> mine;
+    for (int f : frames)
+        if ((long long)(f - (long long)lowest) % n == k) mine.push_back(f);
+    return mine;
 }
 
 }  // namespace orbitrace

@@ -1,5 +1,8 @@
-// Frame selections given on the command line: "A-B" (inclusive), "A-B:STEP" or a single "K",
-// 0-based and within a path's frame count. Shared by `orbitrace path` and `orbitrace render`.
+// Frame selections given on the command line, shared by `orbitrace path`, `orbitrace frames` and
+// `orbitrace render`: a single "K", a range "A-B" (inclusive) or "A-B:STEP", and lists of those
+// separated by commas ("1-3,5,7-20:4", the way render managers such as OpenJD and Deadline hand
+// out chunks). Numbers are frame numbers as the user sees them: a path's frames 0 .. count-1,
+// plus --frame-offset when one is given.
 #pragma once
 
 #include <string>
@@ -17,8 +20,16 @@ struct FrameRange {
 // Every frame of a path with `frame_count` frames.
 FrameRange all_frames(int frame_count);
 
-// Throws InputError ("--frames: ...") on bad syntax, A > B, STEP < 1 or frames outside
-// [0, frame_count).
-FrameRange parse_frame_range(const std::string& text, int frame_count);
+// One item: "K", "A-B" or "A-B:STEP" within [lowest, lowest + frame_count). Throws InputError
+// ("--frames: ...") on bad syntax, A > B, STEP < 1 or frames outside that range.
+FrameRange parse_frame_range(const std::string& text, int frame_count, int lowest = 0);
+
+// A comma-separated list of items; the union, ascending, each frame once.
+std::vector<int> parse_frame_list(const std::string& text, int frame_count, int lowest = 0,
+                                  const std::string& flag = "--frames");
+
+// "K/N": keeps the frames f with (f - lowest) mod N == K, so N shards split any selection and
+// together give the same frames as one run. Throws InputError ("--shard: ...").
+std::vector<int> select_shard(const std::vector<int>& frames, const std::string& shard, int lowest = 0);
 
 }  // namespace orbitrace

@@ -25,6 +25,7 @@ struct Command {
 using CommandList = std::vector<Command>;
 
 void add_path_command(CLI::App& app, CommandList& commands);
+void add_frames_command(CLI::App& app, CommandList& commands);
 void add_render_command(CLI::App& app, CommandList& commands);
 void add_diff_command(CLI::App& app, CommandList& commands);
 void add_preview_command(CLI::App& app, CommandList& commands);

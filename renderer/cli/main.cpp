@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
     app.require_subcommand(1);
     CommandList commands;
     add_path_command(app, commands);
+    add_frames_command(app, commands);
     add_render_command(app, commands);
     add_diff_command(app, commands);
     add_preview_command(app, commands);

@@ -20,12 +20,11 @@ struct PathArgs {
 
 int run_path(const PathArgs& args) {
     const CameraPath path = load_camera_path(args.file);
-    const FrameRange range = args.frames.empty()
-                                 ? all_frames(path.frame_count())
-                                 : parse_frame_range(args.frames, path.frame_count());
+    const std::vector<int> frames = args.frames.empty() ? all_frames(path.frame_count()).frames
+                                                        : parse_frame_list(args.frames, path.frame_count());
     // %.17g round-trips doubles exactly, so the CSV is a faithful dump of the path.
     std::printf("frame,time,px,py,pz,qw,qx,qy,qz\n");
-    for (int frame : range.frames) {
+    for (int frame : frames) {
         const CameraPose pose = path.pose_at(frame);
         const dvec3& p = pose.position;
         const dquat& q = pose.orientation;
@@ -46,7 +45,7 @@ void add_path_command(CLI::App& app, CommandList& commands) {
     // No ExistingFile check: the loader reports a missing file as an InputError naming it.
     sub->add_option("file", args->file, "Camera path JSON file")->required();
     sub->add_option("--frames", args->frames,
-                    "Frames to print, 0-based and inclusive: A-B, A-B:STEP or K");
+                    "Frames to print, 0-based and inclusive: K, A-B, A-B:STEP or a comma-separated list of those");
     commands.push_back({sub, [args]() { return run_path(*args); }});
 }
 

@@ -126,6 +126,8 @@ uint64_t physical_memory_bytes() {
     return pages > 0 && page > 0 ? uint64_t(pages) * uint64_t(page) : 0;
 }
 
+}  // namespace
+
 // --path gltf[:NODE]: the scene's own animation, played on the first camera's node or on the
 // named node (a camera node or any other, to ride along with it), sampled at frame / fps from
 // the first key time on. Parents' animations apply too.
@@ -165,15 +167,16 @@ CameraPath gltf_camera_path(std::shared_ptr<const Scene> scene, const std::strin
         yfov);
 }
 
-}  // namespace
-
 void add_render_options(CLI::App& app, RenderArgs& a) {
     app.add_option("scene", a.scene, "glTF 2.0 scene (.gltf or .glb)")->required();
     app.add_option("--out,-o", a.out, "Output EXR; for sequences a pattern with #### or %04d")->required();
     app.add_option("--path", a.path, "Camera path: a camera_paths/*.json file, or gltf[:NODE] for the scene's own animation");
     app.add_option("--fps", a.fps, "Frames per second for --path gltf (default 24; JSON paths carry their own)");
     app.add_option("--frame", a.frame, "Render this one frame of the path");
-    app.add_option("--frames", a.frames, "Frames of the path to render: A-B[:STEP] (inclusive) or K");
+    app.add_option("--frame-offset", a.frame_offset,
+                   "Number output frames from N: path frame f is written as frame f + N (file name and header); "
+                   "--frames and --frame name output numbers. Pixels are those of the path frame");
+    app.add_option("--frames", a.frames, "Frames of the path to render: K, A-B or A-B:STEP (inclusive), or a comma-separated list of those (1-3,5,7-20:4)");
     app.add_option("--shard", a.shard, "K/N: render only frames f with f mod N == K (for farms)");
     app.add_option("--camera-pos", a.camera_pos, "Camera position x,y,z (world, metres)");
     app.add_option("--camera-quat", a.camera_quat, "Camera-to-world orientation w,x,y,z (glTF convention)");
@@ -313,28 +316,28 @@ RenderJob prepare_render(const RenderArgs& a) {
     if (double(w) * double(h) * double(a.spp) > 1e15)
         throw input_error("--spp", "width x height x spp is beyond what can be counted", "fewer samples", std::to_string(a.spp));
 
-    // Frames: all of the path unless selected; a pose without a path renders one frame.
-    if (job.path) {
-        if (a.frame >= 0 && !a.frames.empty()) throw input_error("--frame/--frames", "given together", "one of them");
-        if (a.frame >= 0) job.frames = parse_frame_range(std::to_string(a.frame), job.path->frame_count()).frames;
-        else if (!a.frames.empty()) job.frames = parse_frame_range(a.frames, job.path->frame_count()).frames;
-        else job.frames = all_frames(job.path->frame_count()).frames;
+    // Frames: all of the path unless selected; a pose without a path renders one frame. The
+    // user names output frame numbers (path frame + --frame-offset); the job keeps path frames.
+    if (a.frame_offset < 0 || a.frame_offset > 100000000)
+        throw input_error("--frame-offset", "out of range", "0 <= N <= 100000000", std::to_string(a.frame_offset));
+    job.frame_offset = a.frame_offset;
+    const int count = job.path ? job.path->frame_count() : 1;
+    if (!job.path && !a.frames.empty()) throw input_error("--frames", "needs --path", "a camera path to take frames from");
+    if (!job.path && !a.frame.empty() && a.frame != std::to_string(job.frame_offset))
+        throw input_error("--frame", "needs --path", "a camera path to take the frame from");
+    if (!a.frame.empty() && !a.frames.empty()) throw input_error("--frame/--frames", "given together", "one of them");
+    std::vector<int> selected;
+    if (!a.frame.empty()) {
+        if (a.frame.find(',') != std::string::npos || a.frame.find('-') != std::string::npos)
+            throw input_error("--frame", "one frame number expected", "K (use --frames for ranges and lists)", "'" + a.frame + "'");
+        selected = parse_frame_list(a.frame, count, job.frame_offset, "--frame");
+    } else if (!a.frames.empty()) {
+        selected = parse_frame_list(a.frames, count, job.frame_offset);
     } else {
-        if (!a.frames.empty()) throw input_error("--frames", "needs --path", "a camera path to take frames from");
-        if (a.frame > 0) throw input_error("--frame", "needs --path", "a camera path to take the frame from");
-        job.frames = {0};
+        for (int f = 0; f < count; ++f) selected.push_back(f + job.frame_offset);
     }
-    if (!a.shard.empty()) {
-        int k = -1, n = -1;
-        char slash = 0, extra = 0;
-        std::istringstream in(a.shard);
-        if (!(in >> k >> slash >> n) || slash != '/' || (in >> extra) || n < 1 || k < 0 || k >= n)
-            throw input_error("--shard", "malformed shard", "K/N with 0 <= K < N", "'" + a.shard + "'");
-        std::vector<int> mine;
-        for (int f : job.frames)
-            if (f % n == k) mine.push_back(f);
-        job.frames = std::move(mine);
-    }
+    if (!a.shard.empty()) selected = select_shard(selected, a.shard, job.frame_offset);
+    for (int f : selected) job.frames.push_back(f - job.frame_offset);
     if (job.frames.size() > 1 && !has_frame_field(a.out))
         throw input_error("--out " + a.out, "several frames need a frame number in the file name",
                           "a pattern such as out/frame_####.exr or out/frame_%04d.exr");
@@ -428,7 +431,7 @@ std::string Fingerprint::differences_from(const Fingerprint& before) const {
 }
 
 fs::path RenderJob::output_for(int frame) const {
-    return has_frame_field(out_pattern) ? fs::path(frame_filename(out_pattern, frame)) : fs::path(out_pattern);
+    return has_frame_field(out_pattern) ? fs::path(frame_filename(out_pattern, output_number(frame))) : fs::path(out_pattern);
 }
 
 FrameCamera RenderJob::camera_for(int frame) const {
@@ -443,7 +446,7 @@ FrameCamera RenderJob::camera_for(int frame) const {
 
 FrameInfo RenderJob::frame_info(int frame, const FrameCamera& camera) const {
     FrameInfo info;
-    info.frame = frame;
+    info.frame = output_number(frame);
     info.fps = fps;
     info.spp = settings.spp;
     info.seed = settings.seed;
@@ -482,8 +485,9 @@ OutputState inspect_output(const RenderJob& job, int frame, std::string* why) {
     try {
         const ExrImage img = read_exr(file);
         const auto* f = img.find_attribute("orbitrace:frame");
-        if (!f || !std::holds_alternative<int>(*f) || std::get<int>(*f) != frame)
-            return verdict(OutputState::invalid, "it is not frame " + std::to_string(frame) + " of an orbitrace render");
+        const int number = job.output_number(frame);
+        if (!f || !std::holds_alternative<int>(*f) || std::get<int>(*f) != number)
+            return verdict(OutputState::invalid, "it is not frame " + std::to_string(number) + " of an orbitrace render");
         for (const std::string& a : job.aovs)
             if (!img.find_layer(a)) return verdict(OutputState::invalid, "it has no " + a + " layer");
         const std::optional<Fingerprint> before = Fingerprint::from_header(img);

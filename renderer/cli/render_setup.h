@@ -25,8 +25,9 @@ struct RenderArgs {
     std::string out;
     std::string path;         // camera-path JSON, or "gltf[:NAME]"
     double fps = 24.0;        // for --path gltf
-    int frame = -1;           // a single frame of the path
-    std::string frames;       // "A-B[:STEP]"
+    std::string frame;        // a single frame of the path ("K")
+    std::string frames;       // "A-B[:STEP]" items, comma-separated
+    int frame_offset = 0;     // output frame number = path frame + offset
     std::string shard;        // "K/N"
     std::string camera_pos;   // "x,y,z"
     std::string camera_quat;  // "w,x,y,z"
@@ -50,6 +51,9 @@ struct RenderArgs {
 };
 
 void add_render_options(CLI::App& app, RenderArgs& args);
+
+// --path gltf[:NODE]: the scene's own animation as a camera path, frame f at time t0 + f / fps.
+CameraPath gltf_camera_path(std::shared_ptr<const Scene> scene, const std::string& spec, double fps);
 
 // What made a frame's pixels. Stored in every frame's header (orbitrace:fingerprint and its
 // parts) so that --resume keeps only frames of this very render: the scene's content (the file
@@ -83,7 +87,8 @@ struct RenderJob {
     PinholeProjection projection;
     double shutter = 0.0;
     double fps = 24.0;
-    std::vector<int> frames;  // selected and in this shard, ascending
+    std::vector<int> frames;  // path frames, selected and in this shard, ascending
+    int frame_offset = 0;     // a path frame f is output frame f + frame_offset (file name, header)
     std::string out_pattern;
     std::vector<std::string> aovs;
     ExrPixelType pixel_type = ExrPixelType::half;
@@ -92,7 +97,8 @@ struct RenderJob {
     std::string camera_description;  // e.g. "glTF camera 'Camera'", for the log
     Fingerprint fingerprint;
 
-    std::filesystem::path output_for(int frame) const;
+    int output_number(int frame) const { return frame + frame_offset; }
+    std::filesystem::path output_for(int frame) const;  // of path frame `frame`
     FrameCamera camera_for(int frame) const;
     FrameInfo frame_info(int frame, const FrameCamera& camera) const;
 };

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 namespace orbitrace {
 namespace {
 
@@ -41,6 +43,28 @@ TEST(FrameRange, Errors) {
     for (const char* bad : {"", "-3", "3-", " 3", "3 ", "+3", "3-5:", "1-2-3", "3:2", "3-5:-1",
                             "1.5", "99999999999999999999"})
         EXPECT_EQ(error_of(bad, 120).rfind("--frames: malformed frame range", 0), 0u) << bad;
+}
+
+TEST(FrameList, UnionOfItemsAscendingEachOnce) {
+    EXPECT_EQ(parse_frame_list("1-3,5,7-20:4", 120), (std::vector<int>{1, 2, 3, 5, 7, 11, 15, 19}));
+    EXPECT_EQ(parse_frame_list("9,1-3,2", 120), (std::vector<int>{1, 2, 3, 9}));
+    EXPECT_EQ(parse_frame_list("1001-1003", 120, 1001), (std::vector<int>{1001, 1002, 1003}));
+    EXPECT_THROW(parse_frame_list("1000", 120, 1001), InputError);
+    EXPECT_THROW(parse_frame_list("1121", 120, 1001), InputError);
+    for (const char* bad : {"", ",", "1,", ",1", "1,,2", "1;2"}) EXPECT_THROW(parse_frame_list(bad, 120), InputError) << bad;
+}
+
+TEST(FrameList, ShardsPartitionAnySelection) {
+    const std::vector<int> frames = parse_frame_list("1001-1010,1020", 30, 1001);
+    std::vector<int> all;
+    for (int k = 0; k < 3; ++k) {
+        const std::vector<int> mine = select_shard(frames, std::to_string(k) + "/3", 1001);
+        for (int f : mine) EXPECT_EQ((f - 1001) % 3, k);
+        all.insert(all.end(), mine.begin(), mine.end());
+    }
+    std::sort(all.begin(), all.end());
+    EXPECT_EQ(all, frames);
+    for (const char* bad : {"3/3", "-1/3", "1/0", "1", "1/2/3", "a/b"}) EXPECT_THROW(select_shard(frames, bad), InputError) << bad;
 }
 
 }  // namespace

@@ -36,7 +36,7 @@ array=$(sbatch --parsable --array="0-$((shards - 1))" --output="$outdir/logs/orb
 array=${array%%;*}
 summary=$(FARM_ARRAY_JOB_ID=$array sbatch --parsable --dependency="${FARM_DEPENDENCY:-afterok}:$array" \
     --kill-on-invalid-dep=no --output="$outdir/logs/orbitrace-summary-%j.log" \
-    "${extra[@]}" "$here/summary.sh" "$campath" "$pattern" "$@")
+    "${extra[@]}" "$here/summary.sh" "$campath" "$pattern" --scene "$scene" "$@")
 summary=${summary%%;*}
 echo "submit: array job $array ($shards tasks), summary job $summary after ${FARM_DEPENDENCY:-afterok}:$array" >&2
 echo "submit: watch with: squeue -j $array,$summary; summary in $outdir/summary.txt" >&2

@@ -4,7 +4,7 @@
 # missing or unreadable frames). tools/farm/submit.sh submits it as a job that starts after every
 # array task succeeded; it also runs by hand on any machine that sees the output folder:
 #
-#   tools/farm/summary.sh PATH.json 'OUT/frame_####.exr' [the render flags: --frames A-B[:S] ...]
+#   tools/farm/summary.sh PATH.json 'OUT/frame_####.exr' [--scene SCENE] [the render flags: --frames ...]
 #
 # Writes OUT/contact_sheet.png and OUT/summary.txt (also printed). Exit 0 when every expected
 # frame is there and readable, 1 otherwise, 2 for bad arguments. Needs ORBITRACE (default
@@ -22,54 +22,38 @@ shift 2
 orbitrace=${ORBITRACE:-build/orbitrace}
 outdir=$(dirname -- "$pattern")
 
-# The frame range: --frames/--frame among the render flags, else every frame of a JSON path.
-range=""
+# The frames to expect, and their files, come from orbitrace itself (`orbitrace frames`, the
+# selection `orbitrace render` makes from the same flags), never from parsing the path here.
+# A glTF animation path needs the scene: submit.sh passes --scene SCENE.
+frame_flags=() scene_flag=()
 while [ $# -gt 0 ]; do
     case $1 in
-        --frames|--frame) range=${2:-}; shift ;;
-        --frames=*|--frame=*) range=${1#*=} ;;
+        --frames|--frame|--frame-offset|--fps) frame_flags+=("$1" "${2:-}"); shift ;;
+        --frames=*|--frame=*|--frame-offset=*|--fps=*) frame_flags+=("$1") ;;
+        --scene) scene_flag=(--scene "${2:-}"); shift ;;
+        --scene=*) scene_flag=("$1") ;;
     esac
     shift
 done
-if [ -z "$range" ] && [ -f "$campath" ]; then
-    n=$(sed -n 's/^[[:space:]]*"frames"[[:space:]]*:[[:space:]]*\([0-9][0-9]*\).*/\1/p' "$campath" | head -n1)
-    [ -n "$n" ] && range="0-$((n - 1))"
+if [[ $campath == gltf || $campath == gltf:* ]]; then
+    [ ${#scene_flag[@]} -gt 0 ] || { echo "summary: a glTF animation path ($campath) needs --scene SCENE to know its frames" >&2; exit 2; }
+else
+    scene_flag=()  # a path file holds its frames itself
 fi
-frames=()
-if [[ $range =~ ^([0-9]+)-([0-9]+)(:([0-9]+))?$ ]]; then
-    step=${BASH_REMATCH[4]:-1}
-    for ((f = BASH_REMATCH[1]; f <= BASH_REMATCH[2]; f += step)); do frames+=("$f"); done
-elif [[ $range =~ ^[0-9]+$ ]]; then
-    frames=("$range")
-fi
-
-# Frame number -> file name, for #### (any run of #) and %0Nd patterns.
-frame_file() {
-    local name
-    name=$(basename -- "$pattern")
-    if [[ $name =~ ^(.*)%0?([0-9]*)d(.*)$ ]]; then
-        printf "%s/%s%0${BASH_REMATCH[2]:-1}d%s" "$outdir" "${BASH_REMATCH[1]}" "$1" "${BASH_REMATCH[3]}"
-    elif [[ $name =~ ^([^#]*)(#+)(.*)$ ]]; then
-        printf "%s/%s%0${#BASH_REMATCH[2]}d%s" "$outdir" "${BASH_REMATCH[1]}" "$1" "${BASH_REMATCH[3]}"
-    else
-        echo "summary: $pattern has no frame field (#### or %04d)" >&2
-        exit 2
-    fi
+list=$("$orbitrace" frames "$campath" "${scene_flag[@]}" "${frame_flags[@]}" --out "$pattern") || {
+    echo "summary: cannot list the frames of $campath (orbitrace frames failed)" >&2
+    exit 2
 }
-if [ ${#frames[@]} -eq 0 ]; then  # unknown range (glTF animation path): whatever is there
-    name=$(basename -- "$pattern")
-    glob=$(sed -e 's/#\{1,\}/*/' -e 's/%0\{0,1\}[0-9]*d/*/' <<<"$name")
-    for f in "$outdir"/$glob; do
-        [ -e "$f" ] || continue
-        num=$(iinfo -v "$f" 2>/dev/null | sed -n 's/^ *orbitrace:frame: *\([0-9]*\).*/\1/p')
-        [ -n "$num" ] && frames+=("$num")
-    done
-    range="as found"
-fi
+frames=() files=()
+while IFS=$'\t' read -r num file; do
+    frames+=("$num")
+    files+=("$file")
+done <<<"$list"
+range="${frame_flags[*]:-all frames}"
 
 table="" done=0 missing=() unreadable=()
-for f in "${frames[@]}"; do
-    file=$(frame_file "$f")
+for i in "${!frames[@]}"; do
+    f=${frames[$i]} file=${files[$i]}
     if [ ! -e "$file" ]; then missing+=("$f"); continue; fi
     secs=$(iinfo -v "$file" 2>/dev/null | sed -n 's/^ *orbitrace:renderSeconds: *//p')
     if [ -z "$secs" ]; then unreadable+=("$f"); continue; fi
