@@ -459,20 +459,7 @@ FrameInfo RenderJob::frame_info(int frame, const FrameCamera& camera) const {
     return info;
 }
 
-void remove_stale_temp_files(const RenderJob& job, int frame) {
-    const fs::path file = job.output_for(frame);
-    const fs::path folder = file.parent_path().empty() ? fs::path(".") : file.parent_path();
-    const std::string prefix = "." + file.filename().string() + ".tmp-";
-    std::error_code ec;
-    for (const auto& e : fs::directory_iterator(folder, ec)) {
-        const std::string name = e.path().filename().string();
-        if (name.rfind(prefix, 0) != 0) continue;
-        // The writer's pid follows the prefix; leave files of a live writer alone.
-        const long pid = std::strtol(name.c_str() + prefix.size(), nullptr, 10);
-        if (pid > 0 && (::kill(pid_t(pid), 0) == 0 || errno == EPERM)) continue;
-        fs::remove(e.path(), ec);
-    }
-}
+void remove_stale_temp_files(const RenderJob& job, int frame) { remove_abandoned_temp_files(job.output_for(frame)); }
 
 OutputState inspect_output(const RenderJob& job, int frame, std::string* why) {
     const fs::path file = job.output_for(frame);

@@ -17,9 +17,14 @@
 #include <half.h>
 
 #include <fcntl.h>
+#include <signal.h>
+#include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
+#include <ctime>
 #include <atomic>
 #include <cerrno>
 #include <cstring>
@@ -172,6 +177,21 @@ private:
 };
 
 // The temp file's descriptor and name; closes and unlinks it unless committed by rename.
+// Temporary files are named ".<frame file>.tmp-<host>-<pid>-<n>" and hold an exclusive flock(2)
+// while they are written; see remove_abandoned_temp_files for how a dead writer's file is told
+// from a live one's.
+std::string temp_host_name() {
+    static const std::string host = [] {
+        char buf[256] = {};
+        if (::gethostname(buf, sizeof buf - 1) != 0 || !buf[0]) return std::string("host");
+        std::string h;
+        for (const char* c = buf; *c && h.size() < 64; ++c)
+            h += std::isalnum(static_cast<unsigned char>(*c)) || *c == '.' || *c == '_' ? *c : '_';
+        return h;
+    }();
+    return host;
+}
+
 class TempOutput {
 public:
     TempOutput(const std::filesystem::path& file) : m_final(file) {
@@ -186,7 +206,7 @@ public:
         // Hidden, and unique per process and call, so concurrent writers never share one.
         std::string temp_name = ".";  // appended piecewise: GCC 12 warns falsely on "." + s
         temp_name += file.filename().string();
-        temp_name += ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
+        temp_name += ".tmp-" + temp_host_name() + "-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
         m_temp = folder / temp_name;
         m_fd = ::open(m_temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
         if (m_fd < 0) {
@@ -196,6 +216,10 @@ public:
             throw input_error(folder.string(), "cannot write to the output folder",
                               "a writable folder", std::strerror(err));
         }
+        // Held until the file is renamed or removed: a live writer's file is never taken for an
+        // abandoned one, across PID namespaces and (where the file system forwards locks, as
+        // NFS does) hosts. A file system without locks still has the age rule.
+        ::flock(m_fd, LOCK_EX | LOCK_NB);
     }
     ~TempOutput() {
         if (m_fd >= 0) ::close(m_fd);
@@ -205,15 +229,17 @@ public:
     TempOutput& operator=(const TempOutput&) = delete;
 
     int fd() const { return m_fd; }
+    // The data is already synced (FdOStream::finish). Renamed while the lock is still held, so
+    // no one can take the temporary name for an abandoned file between close and rename.
     void commit() {
-        const int fd = m_fd;
-        m_fd = -1;
-        if (::close(fd) != 0)
-            throw std::runtime_error("writing " + m_final.string() + ": " + describe_errno(errno));
         if (::rename(m_temp.c_str(), m_final.c_str()) != 0)
             throw std::runtime_error("writing " + m_final.string() + ": cannot rename " +
                                      m_temp.filename().string() + ": " + std::strerror(errno));
         m_committed = true;
+        const int fd = m_fd;
+        m_fd = -1;
+        if (::close(fd) != 0)
+            throw std::runtime_error("writing " + m_final.string() + ": " + describe_errno(errno));
         // Make the rename itself durable; a failure here loses nothing already visible.
         const std::filesystem::path folder =
             m_final.parent_path().empty() ? std::filesystem::path(".") : m_final.parent_path();
@@ -239,6 +265,43 @@ int channel_rank(const std::string& c) {
 }
 
 }  // namespace
+
+std::vector<std::filesystem::path> remove_abandoned_temp_files(const std::filesystem::path& file,
+                                                               double min_age_seconds) {
+    namespace fs = std::filesystem;
+    const fs::path folder = file.parent_path().empty() ? fs::path(".") : file.parent_path();
+    std::string prefix = ".";  // appended piecewise: GCC 12 warns falsely (-Wrestrict) on "." + s
+    prefix += file.filename().string();
+    prefix += ".tmp-";
+    std::vector<fs::path> removed;
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(folder, ec)) {
+        const std::string name = e.path().filename().string();
+        if (name.rfind(prefix, 0) != 0) continue;
+        // "<host>-<pid>-<n>" (hosts may contain '-': the last two fields are the numbers), or
+        // "<pid>-<n>" as orbitrace 0.1 wrote them.
+        const std::string tail = name.substr(prefix.size());
+        const size_t last = tail.rfind('-');
+        const size_t before = last == std::string::npos || last == 0 ? std::string::npos : tail.rfind('-', last - 1);
+        const std::string host = before == std::string::npos ? temp_host_name() : tail.substr(0, before);
+        const std::string pid_text = before == std::string::npos ? tail.substr(0, last) : tail.substr(before + 1, last - before - 1);
+        const long pid = std::strtol(pid_text.c_str(), nullptr, 10);
+        const int fd = ::open(e.path().c_str(), O_RDONLY | O_NONBLOCK | O_NOFOLLOW | O_CLOEXEC);
+        if (fd < 0) continue;
+        struct stat st {};
+        bool abandoned = ::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && ::flock(fd, LOCK_EX | LOCK_NB) == 0;
+        if (abandoned) {
+            // Nobody holds its lock. A writer of this host whose process is gone is certainly
+            // dead; any other writer's file must also be old (locks may not cross hosts).
+            const bool local_and_dead = host == temp_host_name() && pid > 0 && ::kill(pid_t(pid), 0) != 0 && errno == ESRCH;
+            const double age = double(::time(nullptr)) - double(st.st_mtime);
+            abandoned = local_and_dead || age >= min_age_seconds;
+        }
+        if (abandoned && ::unlink(e.path().c_str()) == 0) removed.push_back(e.path());
+        ::close(fd);
+    }
+    return removed;
+}
 
 const ExrLayer* ExrImage::find_layer(const std::string& name) const {
     for (const ExrLayer& l : layers)

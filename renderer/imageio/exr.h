@@ -45,6 +45,14 @@ struct ExrImage {
 void write_exr(const std::filesystem::path& file, const ExrImage& image, ExrPixelType type,
                ExrCompression compression);
 
+// Removes the temporary files that dead writers of `file` left beside it (write_exr's, named
+// ".<name>.tmp-<host>-<pid>-<n>", each holding an exclusive flock while it is written). A file is
+// abandoned when nobody holds its lock and either its writer was a process of this host that no
+// longer exists, or it was last modified at least `min_age_seconds` ago. A live writer's file,
+// locked, is never removed, whatever host or PID namespace it runs in. Returns what it removed.
+std::vector<std::filesystem::path> remove_abandoned_temp_files(const std::filesystem::path& file,
+                                                               double min_age_seconds = 600.0);
+
 // Reads part 0 (its data window) of any scanline or tiled EXR: channels are grouped into layers
 // at the last '.', and each layer's channels ordered R, G, B, A, then the rest alphabetically.
 // Attributes other than the required header ones are returned if their type is one of

@@ -112,6 +112,28 @@ TEST(RenderCommand, ResumeAfterSigkillCompletesIdentically) {
     for (const std::string& f : files_in(run)) EXPECT_EQ(f.find(".tmp"), std::string::npos) << "stale temp file " << f;
 }
 
+// An over-eager scheduler starts the same task twice: both processes render the same frames into
+// the same folder at once. Neither may corrupt the other's frames or delete its temporary files:
+// both succeed, every frame equals a single run's, and no temporary file is left.
+TEST(RenderCommand, TwoProcessesRenderingIntoOneFolderDoNotHarmEachOther) {
+    const fs::path ref = fresh_dir("twice_ref"), run = fresh_dir("twice");
+    const std::string common = "render " + kBlog + " --path " + kOrbitY + " --frames 0-11 --spp 4 --width 32 --height 24 -q --threads 1 --out ";
+    ASSERT_EQ(run_orbitrace(common + quoted((ref / "f_####.exr").string())).exit_code, 0);
+    ProcessResult a, b;
+    std::thread first([&] { a = run_orbitrace(common + quoted((run / "f_####.exr").string()) + " --resume"); });
+    std::thread second([&] { b = run_orbitrace(common + quoted((run / "f_####.exr").string()) + " --resume"); });
+    first.join();
+    second.join();
+    EXPECT_EQ(a.exit_code, 0) << a.err;
+    EXPECT_EQ(b.exit_code, 0) << b.err;
+    const std::vector<std::string> names = files_in(run);
+    EXPECT_EQ(names.size(), 12u);
+    for (const std::string& name : names) {
+        EXPECT_EQ(name.find(".tmp"), std::string::npos) << "temp file left: " << name;
+        expect_same_frame(ref / name, run / name);
+    }
+}
+
 TEST(RenderCommand, ResumeRemovesTempFilesOfDeadWriters) {
     const fs::path dir = fresh_dir("stale");
     std::ofstream(dir / ".f_0000.exr.tmp-999999999-0") << "half a frame";
@@ -230,7 +252,7 @@ TEST(RenderCommand, CorruptFrameIsRerenderedOnResumeWithAWarning) {
 // scene, seed, resolution or camera path are re-rendered with a warning naming what changed, or
 // refused before any work under --resume=strict.
 TEST(RenderCommand, ResumeOverFramesOfAnotherRenderReRendersThem) {
-    const fs::path dir = fresh_dir("stale");
+    const fs::path dir = fresh_dir("stale_render");
     const std::string out = " --out " + quoted((dir / "f_####.exr").string());
     const std::string base = " --path " + kOrbitY + " --frames 0-2 --spp 1 --width 8 --height 6";
     ASSERT_EQ(run_orbitrace("render " + kBlog + base + out + " -q").exit_code, 0);

@@ -11,12 +11,17 @@
 #include <gtest/gtest.h>
 
 #include <glm/gtc/matrix_transform.hpp>
+#include <fcntl.h>
 #include <spawn.h>
+#include <sys/file.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <chrono>
 #include <csignal>
+#include <fstream>
 #include <cstdlib>
 #include <random>
 
@@ -347,6 +352,44 @@ TEST(ExrAtomic, WriteFailureLeavesTheExistingFileUntouched) {
         const auto bytes = test::file_bytes(dir / "f.exr");
         EXPECT_EQ(std::string(bytes.begin(), bytes.end()), "previous frame");
     }
+}
+
+// A live writer's temporary file holds a flock: no other process (another PID namespace,
+// another host on a file system that forwards locks) may take it for an abandoned one. An
+// unlocked file is removed when its writer was a dead process of this host, or when it is old.
+TEST(TempFiles, OnlyAbandonedOnesAreRemoved) {
+    ScratchDir dir;
+    const auto frame = dir.path() / "f_0003.exr";
+    char host[256] = {};
+    ASSERT_EQ(::gethostname(host, sizeof host - 1), 0);
+    auto make = [&](const std::string& tail, double age_s) {
+        const auto p = dir.path() / (".f_0003.exr.tmp-" + tail);
+        std::ofstream(p) << "half a frame";
+        const auto t = std::filesystem::file_time_type::clock::now() - std::chrono::seconds(long(age_s));
+        std::filesystem::last_write_time(p, t);
+        return p;
+    };
+    const auto locked_old = make("otherhost-12-0", 3600);
+    const int fd = ::open(locked_old.c_str(), O_RDONLY);
+    ASSERT_GE(fd, 0);
+    ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);  // a live writer elsewhere
+    const auto other_recent = make("other-host.example-77-1", 5);   // unlocked, but may be live
+    const auto other_old = make("other-host.example-77-2", 3600);    // unlocked and old
+    const auto dead_local = make(std::string(host) + "-999999999-0", 5);  // this host, no such pid
+    const auto legacy_dead = make("999999998-4", 5);                 // orbitrace 0.1's name
+    const auto live_local = make(std::string(host) + "-" + std::to_string(::getpid()) + "-0", 5);
+    const auto unrelated = make("x", 3600);
+    std::filesystem::rename(unrelated, dir.path() / ".g_0003.exr.tmp-x");  // another frame's
+
+    std::vector<std::filesystem::path> removed = remove_abandoned_temp_files(frame);
+    std::sort(removed.begin(), removed.end());
+    std::vector<std::filesystem::path> expected{other_old, dead_local, legacy_dead};
+    std::sort(expected.begin(), expected.end());
+    EXPECT_EQ(removed, expected);
+    for (const auto& kept : {locked_old, other_recent, live_local, dir.path() / ".g_0003.exr.tmp-x"})
+        EXPECT_TRUE(std::filesystem::exists(kept)) << kept;
+    ::close(fd);  // the writer is gone: its old file goes next time
+    EXPECT_EQ(remove_abandoned_temp_files(frame), std::vector<std::filesystem::path>{locked_old});
 }
 
 }  // namespace
