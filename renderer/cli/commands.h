@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 
 #include <functional>
+#include <string>
 #include <vector>
 
 namespace orbitrace::cli {
@@ -23,6 +24,10 @@ struct Command {
     std::function<int()> run;
 };
 using CommandList = std::vector<Command>;
+
+// The command line this process was started with, each argument shell-quoted where needed
+// (main sets it; frames record it as orbitrace:commandLine).
+std::string& command_line();
 
 void add_path_command(CLI::App& app, CommandList& commands);
 void add_frames_command(CLI::App& app, CommandList& commands);

@@ -5,9 +5,31 @@
 #include <csignal>
 #include <cstdio>
 #include <exception>
+#include <string>
+
+namespace orbitrace::cli {
+
+std::string& command_line() {
+    static std::string line;
+    return line;
+}
+
+namespace {
+
+std::string shell_quoted(const std::string& arg) {
+    if (!arg.empty() && arg.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-+=/.,:@%") == std::string::npos)
+        return arg;
+    std::string out = "'";
+    for (char c : arg) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    return out + "'";
+}
+
+}  // namespace
+}  // namespace orbitrace::cli
 
 int main(int argc, char** argv) {
     using namespace orbitrace::cli;
+    for (int i = 0; i < argc; ++i) command_line() += (i ? " " : "") + shell_quoted(argv[i]);
     // A file-size limit (ulimit -f) must make a frame write fail with EFBIG, which the atomic
     // writer reports and cleans up, rather than kill the process mid-write.
     std::signal(SIGXFSZ, SIG_IGN);

@@ -1,5 +1,7 @@
 #include "cli/render_setup.h"
 
+#include "cli/commands.h"
+
 #include "camera/frame_range.h"
 #include "core/error.h"
 #include "core/hash.h"
@@ -371,8 +373,10 @@ RenderJob prepare_render(const RenderArgs& a) {
     } else {
         fp.environment = "map " + file_hash(a.env);
     }
+    std::vector<std::string> aovs_sorted = job.aovs;  // the same layers whatever order they were asked in
+    std::sort(aovs_sorted.begin(), aovs_sorted.end());
     std::string aov_list;
-    for (const std::string& name : job.aovs) aov_list += (aov_list.empty() ? "" : ",") + name;
+    for (const std::string& name : aovs_sorted) aov_list += (aov_list.empty() ? "" : ",") + name;
     fp.settings = "width=" + std::to_string(w) + ";height=" + std::to_string(h) + ";spp=" + std::to_string(a.spp) +
                   ";maxDepth=" + std::to_string(a.max_depth) + ";seed=" + std::to_string(a.seed) +
                   ";shutter=" + format_g(a.shutter) + ";yfovDeg=" + format_g(degrees(job.projection.yfov_rad)) +
@@ -456,6 +460,8 @@ FrameInfo RenderJob::frame_info(int frame, const FrameCamera& camera) const {
     info.projection = projection;
     info.scene_file = scene_file;
     info.string_attributes = fingerprint.attributes();
+    info.string_attributes.emplace_back("commandLine", command_line());
+    info.capture_date = utc_capture_date();
     return info;
 }
 

@@ -3,7 +3,9 @@
 #include "camera/camera.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <ctime>
 
 namespace orbitrace {
 
@@ -44,6 +46,24 @@ ExrLayer vec3_layer(const std::string& name, const std::vector<vec3>& v, const c
 
 }  // namespace
 
+ExrRational exr_rational(double fps) {
+    // Exact where the rate is a whole number or an NTSC-style n/1001; else to 1/1000.
+    for (const unsigned den : {1u, 1001u, 1000u}) {
+        const double num = fps * den;
+        if (std::abs(num - std::round(num)) < 1e-6 * den && num < 2e9) return {int(std::lround(num)), den};
+    }
+    return {int(std::lround(fps * 1000.0)), 1000u};
+}
+
+std::string utc_capture_date() {
+    const std::time_t now = std::time(nullptr);
+    std::tm utc{};
+    gmtime_r(&now, &utc);
+    char buf[32];
+    std::strftime(buf, sizeof buf, "%Y:%m:%d %H:%M:%S", &utc);  // OpenEXR's capDate format
+    return buf;
+}
+
 ExrImage make_frame_exr(const RenderOutput& out, const FrameInfo& info, const std::vector<std::string>& aovs) {
     ExrImage img;
     img.width = out.width;
@@ -57,6 +77,9 @@ ExrImage make_frame_exr(const RenderOutput& out, const FrameInfo& info, const st
         else if (a == "normal") img.layers.push_back(vec3_layer("normal", out.normal, "X", "Y", "Z"));
         else if (a == "position") img.layers.push_back(vec3_layer("position", out.position, "X", "Y", "Z"));
         else if (a == "depth") img.layers.push_back({"depth", {"Z"}, out.depth});
+        // Geometry stays 32-bit when the beauty is half, as Cycles writes it: half has 11 bits of
+        // precision, too few for positions and depths of a large scene.
+        if (a == "normal" || a == "position" || a == "depth") img.layers.back().always_float = true;
     }
     auto& at = img.attributes;
     at.emplace_back("worldToCamera", exr_world_to_camera(info.pose));
@@ -70,13 +93,20 @@ ExrImage make_frame_exr(const RenderOutput& out, const FrameInfo& info, const st
     at.emplace_back("orbitrace:renderSeconds", info.render_seconds);
     at.emplace_back("orbitrace:cameraPosition", vec3(info.pose.position));
     const dquat& q = info.pose.orientation;
-    char quat[128];
-    std::snprintf(quat, sizeof quat, "%.17g,%.17g,%.17g,%.17g", q.w, q.x, q.y, q.z);
-    at.emplace_back("orbitrace:cameraQuatWXYZ", std::string(quat));
+    at.emplace_back("orbitrace:cameraQuatWXYZ", std::vector<float>{float(q.w), float(q.x), float(q.y), float(q.z)});
     at.emplace_back("orbitrace:yfovDeg", degrees(info.projection.yfov_rad));
     at.emplace_back("orbitrace:scene", info.scene_file);
     at.emplace_back("orbitrace:version", std::string(ORBITRACE_VERSION));
     for (const auto& [key, value] : info.string_attributes) at.emplace_back("orbitrace:" + key, value);
+    // OpenEXR's standard attributes that compositors and viewers read: the working colour space
+    // (linear Rec.709 / sRGB primaries, D65 white), the frame rate, when it was made and by what.
+    at.emplace_back("chromaticities", ExrChromaticities{});
+    at.emplace_back("framesPerSecond", exr_rational(info.fps));
+    at.emplace_back("software", std::string("orbitrace " ORBITRACE_VERSION));
+    if (!info.capture_date.empty()) {
+        at.emplace_back("capDate", info.capture_date);
+        at.emplace_back("utcOffset", 0.0f);  // capDate is UTC
+    }
     return img;
 }
 

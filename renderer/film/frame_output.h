@@ -22,6 +22,7 @@ struct FrameInfo {
     CameraPose pose;  // at the start of the shutter interval
     PinholeProjection projection;
     std::string scene_file;
+    std::string capture_date;  // capDate ("YYYY:MM:DD HH:MM:SS", UTC); empty: not written
     // Further string attributes, written as "orbitrace:<key>" (the render's fingerprint).
     std::vector<std::pair<std::string, std::string>> string_attributes;
 };
@@ -32,6 +33,11 @@ struct FrameInfo {
 mat4 exr_world_to_camera(const CameraPose& pose);
 // NDC: (0,0) top-left and (1,1) bottom-right of the display window, after the homogeneous divide.
 mat4 exr_world_to_ndc(const CameraPose& pose, const PinholeProjection& projection);
+
+// A frame rate as OpenEXR's framesPerSecond: 24 -> 24/1, 23.976023976... -> 24000/1001.
+ExrRational exr_rational(double fps);
+// Now, in OpenEXR's capDate format, UTC.
+std::string utc_capture_date();
 
 // AOV names accepted by --aov.
 const std::vector<std::string>& known_aovs();

@@ -3,8 +3,10 @@
 #include "core/error.h"
 
 #include <ImfChannelList.h>
+#include <ImfChromaticitiesAttribute.h>
 #include <ImfDoubleAttribute.h>
 #include <ImfFloatAttribute.h>
+#include <ImfFloatVectorAttribute.h>
 #include <ImfFrameBuffer.h>
 #include <ImfHeader.h>
 #include <ImfIO.h>
@@ -12,6 +14,7 @@
 #include <ImfIntAttribute.h>
 #include <ImfMatrixAttribute.h>
 #include <ImfOutputFile.h>
+#include <ImfRationalAttribute.h>
 #include <ImfStringAttribute.h>
 #include <ImfVecAttribute.h>
 #include <half.h>
@@ -116,6 +119,13 @@ void insert_attribute(Imf::Header& header, const std::string& name, const ExrAtt
             else if constexpr (std::is_same_v<T, glm::mat4>) header.insert(name, Imf::M44fAttribute(to_imath(x)));
             else if constexpr (std::is_same_v<T, glm::vec3>)
                 header.insert(name, Imf::V3fAttribute(Imath::V3f(x.x, x.y, x.z)));
+            else if constexpr (std::is_same_v<T, std::vector<float>>) header.insert(name, Imf::FloatVectorAttribute(x));
+            else if constexpr (std::is_same_v<T, ExrRational>)
+                header.insert(name, Imf::RationalAttribute(Imf::Rational(x.numerator, x.denominator)));
+            else if constexpr (std::is_same_v<T, ExrChromaticities>)
+                header.insert(name, Imf::ChromaticitiesAttribute(Imf::Chromaticities(
+                                        Imath::V2f(x.red.x, x.red.y), Imath::V2f(x.green.x, x.green.y),
+                                        Imath::V2f(x.blue.x, x.blue.y), Imath::V2f(x.white.x, x.white.y))));
         },
         v);
 }
@@ -320,22 +330,20 @@ void write_exr(const std::filesystem::path& file, const ExrImage& image, ExrPixe
     validate(image);
     Imf::Header header(image.width, image.height);
     header.compression() = to_imf(compression);
-    const Imf::PixelType file_type = type == ExrPixelType::half ? Imf::HALF : Imf::FLOAT;
     // OutputFile wants slices of the file's pixel type (only InputFile converts), so half
-    // frames are converted up front; values beyond 65504 become infinity.
-    std::vector<std::vector<Imath::half>> halves;
-    if (type == ExrPixelType::half) {
-        halves.reserve(image.layers.size());
-        for (const ExrLayer& layer : image.layers)
-            halves.emplace_back(layer.pixels.begin(), layer.pixels.end());
-    }
+    // layers are converted up front; values beyond 65504 become infinity.
+    std::vector<std::vector<Imath::half>> halves(image.layers.size());
+    auto is_half = [&](const ExrLayer& layer) { return type == ExrPixelType::half && !layer.always_float; };
+    for (size_t l = 0; l < image.layers.size(); ++l)
+        if (is_half(image.layers[l])) halves[l].assign(image.layers[l].pixels.begin(), image.layers[l].pixels.end());
     Imf::FrameBuffer frame;
     for (size_t l = 0; l < image.layers.size(); ++l) {
         const ExrLayer& layer = image.layers[l];
         const size_t n = layer.channels.size();
-        const size_t value_size = type == ExrPixelType::half ? sizeof(Imath::half) : sizeof(float);
+        const Imf::PixelType file_type = is_half(layer) ? Imf::HALF : Imf::FLOAT;
+        const size_t value_size = is_half(layer) ? sizeof(Imath::half) : sizeof(float);
         // OpenEXR only reads through the slice pointers while writing.
-        char* base = type == ExrPixelType::half
+        char* base = is_half(layer)
                          ? reinterpret_cast<char*>(halves[l].data())
                          : reinterpret_cast<char*>(const_cast<float*>(layer.pixels.data()));
         for (size_t c = 0; c < n; ++c) {
@@ -420,6 +428,14 @@ ExrImage read_exr(const std::filesystem::path& file) {
                 image.attributes.emplace_back(name, glm::vec3(v->value().x, v->value().y, v->value().z));
             else if (auto* vd = dynamic_cast<const Imf::V3dAttribute*>(&a))
                 image.attributes.emplace_back(name, glm::vec3(glm::dvec3(vd->value().x, vd->value().y, vd->value().z)));
+            else if (auto* fv = dynamic_cast<const Imf::FloatVectorAttribute*>(&a)) image.attributes.emplace_back(name, fv->value());
+            else if (auto* r = dynamic_cast<const Imf::RationalAttribute*>(&a))
+                image.attributes.emplace_back(name, ExrRational{r->value().n, r->value().d});
+            else if (auto* c = dynamic_cast<const Imf::ChromaticitiesAttribute*>(&a)) {
+                const Imf::Chromaticities& ch = c->value();
+                image.attributes.emplace_back(name, ExrChromaticities{{ch.red.x, ch.red.y}, {ch.green.x, ch.green.y},
+                                                                      {ch.blue.x, ch.blue.y}, {ch.white.x, ch.white.y}});
+            }
         }
         return image;
     } catch (const InputError&) {

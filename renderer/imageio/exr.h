@@ -20,12 +20,27 @@ struct ExrLayer {
     std::string name;                   // "" = main layer; "albedo" -> channels "albedo.R", ...
     std::vector<std::string> channels;  // e.g. {"R", "G", "B", "A"}, {"Z"}; no dots
     std::vector<float> pixels;          // width * height * channels.size(), interleaved
+    bool always_float = false;          // written as float even when the image is half (depth, position)
+};
+
+// OpenEXR's standard `chromaticities` (CIE xy of the primaries and the white point) and
+// `framesPerSecond` (a rational) attributes.
+struct ExrChromaticities {
+    glm::vec2 red{0.64f, 0.33f}, green{0.30f, 0.60f}, blue{0.15f, 0.06f}, white{0.3127f, 0.3290f};  // Rec.709, D65
+    bool operator==(const ExrChromaticities&) const = default;
+};
+struct ExrRational {
+    int numerator = 0;
+    unsigned denominator = 1;
+    bool operator==(const ExrRational&) const = default;
 };
 
 // glm::mat4 is stored as an OpenEXR M44f. Imath multiplies row vectors (p' = p * M) while glm
 // multiplies column vectors (p' = M * p), so the file holds the transpose of the glm matrix's
-// maths: a reader using Imath gets p_camera = p_world * worldToCamera. glm::vec3 is a V3f.
-using ExrAttributeValue = std::variant<int, float, double, std::string, glm::mat4, glm::vec3>;
+// maths: a reader using Imath gets p_camera = p_world * worldToCamera. glm::vec3 is a V3f, a
+// vector of floats a `floatvector`.
+using ExrAttributeValue = std::variant<int, float, double, std::string, glm::mat4, glm::vec3, std::vector<float>,
+                                       ExrChromaticities, ExrRational>;
 
 struct ExrImage {
     int width = 0;

@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -24,13 +25,13 @@ inline const std::string kSourceDir = ORBITRACE_SOURCE_DIR;
 
 inline std::string quoted(const std::string& s) { return "'" + s + "'"; }
 
-// Runs `orbitrace <args>` (args already shell-quoted where needed), in `working_dir` if given.
-inline ProcessResult run_orbitrace(const std::string& args, const std::filesystem::path& working_dir = {}) {
-    static int counter = 0;
+// Runs a shell command line, in `working_dir` if given.
+inline ProcessResult run_command(const std::string& command, const std::filesystem::path& working_dir = {}) {
+    static std::atomic<int> counter{0};
     const std::filesystem::path err_file = std::filesystem::temp_directory_path() /
         ("orbitrace_cli_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".err");
     const std::string cd = working_dir.empty() ? "" : "cd " + quoted(working_dir.string()) + " && ";
-    const std::string cmd = cd + quoted(ORBITRACE_BINARY) + " " + args + " 2>" + quoted(err_file.string()) + " </dev/null";
+    const std::string cmd = cd + command + " 2>" + quoted(err_file.string()) + " </dev/null";
     ProcessResult r;
     FILE* pipe = ::popen(cmd.c_str(), "r");
     if (!pipe) return r;
@@ -45,6 +46,11 @@ inline ProcessResult run_orbitrace(const std::string& args, const std::filesyste
     r.err = ss.str();
     std::filesystem::remove(err_file);
     return r;
+}
+
+// Runs `orbitrace <args>` (args already shell-quoted where needed), in `working_dir` if given.
+inline ProcessResult run_orbitrace(const std::string& args, const std::filesystem::path& working_dir = {}) {
+    return run_command(quoted(ORBITRACE_BINARY) + " " + args, working_dir);
 }
 
 inline ProcessResult run_orbitrace(const std::filesystem::path& working_dir, const std::string& args) {

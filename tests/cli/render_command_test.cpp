@@ -1,7 +1,16 @@
 // `orbitrace render` end to end: sequences, shards, resume after SIGKILL, SIGINT, EXR metadata
 // and AOV layers, and input errors.
 #include "cli_util.h"
+#include "core/math.h"
 #include "imageio/exr.h"
+
+#include <ImfChannelList.h>
+#include <ImfChromaticitiesAttribute.h>
+#include <ImfFloatVectorAttribute.h>
+#include <ImfHeader.h>
+#include <ImfInputFile.h>
+#include <ImfRationalAttribute.h>
+#include <ImfStringAttribute.h>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -26,7 +35,8 @@ std::vector<std::string> files_in(const fs::path& dir) {
     return out;
 }
 
-// Same pixels and same header, except the wall-clock render time.
+// Same pixels and same header, except what records when and how it was made: the wall-clock
+// render time, the capture date and the command line.
 void expect_same_frame(const fs::path& a, const fs::path& b) {
     const ExrImage x = read_exr(a), y = read_exr(b);
     ASSERT_EQ(x.width, y.width);
@@ -36,7 +46,7 @@ void expect_same_frame(const fs::path& a, const fs::path& b) {
         EXPECT_EQ(x.layers[i].pixels, y.layers[i].pixels) << a << " vs " << b << " layer " << x.layers[i].name;
     }
     for (const auto& [name, value] : x.attributes) {
-        if (name == "orbitrace:renderSeconds") continue;
+        if (name == "orbitrace:renderSeconds" || name == "capDate" || name == "orbitrace:commandLine") continue;
         const ExrAttributeValue* other = y.find_attribute(name);
         ASSERT_NE(other, nullptr) << name;
         EXPECT_TRUE(*other == value) << name;
@@ -314,6 +324,45 @@ TEST(RenderCommand, FingerprintIsInTheHeaderAndChangesWithTheSceneContent) {
     EXPECT_THAT(r.err, ::testing::HasSubstr("other inputs: the scene's content;"));
 }
 
+// What compositors and viewers read, checked with OpenEXR's own API: standard attributes, the
+// camera quaternion as numbers, geometry AOVs in 32-bit float beside a half beauty.
+TEST(RenderCommand, HeaderHasStandardAttributesAndGeometryStaysFloat) {
+    const fs::path f = fresh_dir("header") / "f_0003.exr";
+    const ProcessResult r = run_orbitrace("render " + kBlog + " --path " + kOrbitY + " --frame 3 --spp 1 --width 16 --height 12 -q " +
+                                          "--aov albedo,normal,depth,position --out " + quoted(f.string()));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    Imf::InputFile in(f.c_str());
+    const Imf::Header& h = in.header();
+    for (const auto* name : {"R", "G", "B", "A", "albedo.R"})
+        EXPECT_EQ(h.channels().findChannel(name)->type, Imf::HALF) << name;
+    for (const auto* name : {"depth.Z", "normal.X", "normal.Z", "position.X", "position.Y"})
+        EXPECT_EQ(h.channels().findChannel(name)->type, Imf::FLOAT) << name;
+    const auto* chroma = h.findTypedAttribute<Imf::ChromaticitiesAttribute>("chromaticities");
+    ASSERT_NE(chroma, nullptr);
+    EXPECT_EQ(chroma->value().red, Imath::V2f(0.64f, 0.33f));
+    EXPECT_EQ(chroma->value().white, Imath::V2f(0.3127f, 0.3290f));
+    const auto* fps = h.findTypedAttribute<Imf::RationalAttribute>("framesPerSecond");
+    ASSERT_NE(fps, nullptr);
+    EXPECT_EQ(fps->value().n, 24);
+    EXPECT_EQ(fps->value().d, 1u);
+    const auto* date = h.findTypedAttribute<Imf::StringAttribute>("capDate");
+    ASSERT_NE(date, nullptr);
+    EXPECT_THAT(date->value(), ::testing::MatchesRegex("20[0-9][0-9]:[01][0-9]:[0-3][0-9] [0-2][0-9]:[0-5][0-9]:[0-5][0-9]"));
+    EXPECT_THAT(h.findTypedAttribute<Imf::StringAttribute>("software")->value(), ::testing::StartsWith("orbitrace "));
+    EXPECT_THAT(h.findTypedAttribute<Imf::StringAttribute>("orbitrace:commandLine")->value(),
+                ::testing::HasSubstr("render " + kSourceDir + "/scenes/blog_scene.gltf --path"));
+    const auto* quat = h.findTypedAttribute<Imf::FloatVectorAttribute>("orbitrace:cameraQuatWXYZ");
+    ASSERT_NE(quat, nullptr);
+    ASSERT_EQ(quat->value().size(), 4u);
+    // blog_orbit_y frame 3: 9 degrees about +Y.
+    EXPECT_NEAR(quat->value()[0], std::cos(radians(4.5)), 1e-6);
+    EXPECT_NEAR(quat->value()[2], std::sin(radians(4.5)), 1e-6);
+    // iinfo (OpenImageIO) reads it too.
+    const ProcessResult iinfo = run_command("iinfo -v " + quoted(f.string()));
+    EXPECT_EQ(iinfo.exit_code, 0);
+    EXPECT_THAT(iinfo.out, ::testing::HasSubstr("framesPerSecond: 24/1"));
+}
+
 struct BadFlag {
     std::string args;
     std::string message;
@@ -394,7 +443,7 @@ TEST(RenderCommand, GltfAnimationPathFollowsANodeAtTheRequestedFps) {
     const ProcessResult past = run_orbitrace("render " + scene + " --path gltf:Cube.005 --frame 42 --spp 1 --width 8 --height 6 -q --out " +
                                              quoted((dir / "x.exr").string()));
     EXPECT_EQ(past.exit_code, 2);
-    EXPECT_THAT(past.err, ::testing::HasSubstr("--frames"));
+    EXPECT_THAT(past.err, ::testing::HasSubstr("--frame: frame out of range; expected A-B, A-B:STEP or K with 0 <= A <= B <= 41"));
 }
 
 }  // namespace
