@@ -84,7 +84,7 @@ orbitrace_module(film       DEPS orbitrace_integrator orbitrace_imageio)
 
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/renderer/cli/*.cpp)
 add_executable(orbitrace ${cli_srcs})
-target_link_libraries(orbitrace PRIVATE orbitrace_film orbitrace_scene orbitrace_camera CLI11::CLI11 orbitrace_warnings)
+target_link_libraries(orbitrace PRIVATE orbitrace_film orbitrace_scene orbitrace_camera CLI11::CLI11 nlohmann_json::nlohmann_json orbitrace_warnings)
 set_target_properties(orbitrace PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 
 if(ORBITRACE_FUZZ)

@@ -11,6 +11,8 @@
 #include "integrator/render.h"
 #include "scene/gltf_loader.h"
 
+#include <nlohmann/json.hpp>
+
 #include <unistd.h>
 
 #include <atomic>
@@ -33,38 +35,91 @@ extern "C" void on_signal(int sig) {
     g_interrupted = true;
 }
 
-// Progress on a terminal: one line rewritten in place, throttled to ~10 updates a second.
-class Progress {
+// What a render reports while it runs. Text goes to stderr: on a terminal a bar rewritten in
+// place (~10 updates a second), otherwise one line per 10 % of each frame that log parsers
+// (Deadline, OpenCue) can read; and a line per finished frame unless --quiet. With --progress json
+// stdout gets one JSON object a line (schema in the README): start, frame_start, progress (at most
+// 4 a second), frame_done, warning, done. Called from render threads and the writer thread.
+class Reporter {
 public:
-    Progress(bool enabled, int frames) : m_enabled(enabled), m_frames(frames), m_start(clock::now()) {}
+    enum class Style { bar, lines, none };
+    Reporter(Style style, bool json, bool quiet) : m_style(quiet ? Style::none : style), m_json(json) {}
 
-    void tile(int frame_index, int done, int total, uint64_t rays_this_frame) {
-        if (!m_enabled) return;
+    void warning(const std::string& message) {
+        std::lock_guard lock(m_mutex);
+        clear_bar();
+        print_warning(message);
+        emit({{"event", "warning"}, {"message", message}});
+    }
+    void start(const RenderJob& job, size_t to_render, int skipped) {
+        std::lock_guard lock(m_mutex);
+        m_frames = int(to_render);
+        m_skipped = skipped;
+        emit({{"event", "start"}, {"frames", to_render}, {"skipped", skipped}, {"frames_selected", job.frames.size()},
+              {"width", job.settings.width}, {"height", job.settings.height}, {"spp", job.settings.spp},
+              {"scene", job.scene_file}, {"output", job.out_pattern}});
+    }
+    void frame_start(int index, int number, const std::string& file) {
+        std::lock_guard lock(m_mutex);
+        m_index = index;
+        m_number = number;
+        m_frame_start = clock::now();
+        m_last_tick = {};
+        m_last_decile = 0;
+        emit({{"event", "frame_start"}, {"frame", number}, {"index", index}, {"file", file}});
+    }
+    void tile(int done, int total, uint64_t rays_this_frame) {
         std::lock_guard lock(m_mutex);
         const auto now = clock::now();
-        if (done != total && now - m_last < std::chrono::milliseconds(100)) return;
-        m_last = now;
-        const double frac = (frame_index + double(done) / total) / m_frames;
-        const double elapsed = std::chrono::duration<double>(now - m_start).count();
-        const double eta = frac > 0 ? elapsed * (1.0 - frac) / frac : 0.0;
-        const int width = 30, filled = int(frac * width);
-        std::fprintf(stderr, "\r[%.*s%*s] frame %d/%d %5.1f%%  %.2f Mrays/s  ETA %s ", filled,
-                     "##############################", width - filled, "", frame_index + 1, m_frames, 100.0 * frac,
-                     double(rays_this_frame) / std::max(1e-9, m_frame_elapsed()) * 1e-6, format_time(eta).c_str());
-        std::fflush(stderr);
+        const double frame_fraction = double(done) / total;
+        const double overall = (m_index + frame_fraction) / std::max(1, m_frames);
+        const double elapsed = seconds(m_start, now);
+        const double eta = overall > 0 ? elapsed * (1.0 - overall) / overall : 0.0;
+        const double rays_per_s = double(rays_this_frame) / std::max(1e-9, seconds(m_frame_start, now));
+        if (m_json && (done == total || now - m_last_json >= std::chrono::milliseconds(250))) {
+            m_last_json = now;
+            emit({{"event", "progress"}, {"frame", m_number}, {"fraction", frame_fraction}, {"overall", overall},
+                  {"rays_per_second", rays_per_s}, {"eta_seconds", eta}});
+        }
+        if (m_style == Style::bar && (done == total || now - m_last_tick >= std::chrono::milliseconds(100))) {
+            m_last_tick = now;
+            const int width = 30, filled = int(overall * width);
+            std::fprintf(stderr, "\r[%.*s%*s] frame %d/%d %5.1f%%  %.2f Mrays/s  ETA %s ", filled,
+                         "##############################", width - filled, "", m_index + 1, m_frames, 100.0 * overall,
+                         rays_per_s * 1e-6, format_time(eta).c_str());
+            std::fflush(stderr);
+            m_bar_shown = true;
+        }
+        const int decile = done * 10 / total;
+        if (m_style == Style::lines && decile > m_last_decile) {
+            m_last_decile = decile;
+            std::fprintf(stderr, "frame %d (%d/%d): %d%%  %.2f Mrays/s  ETA %s\n", m_number, m_index + 1, m_frames, decile * 10,
+                         rays_per_s * 1e-6, format_time(eta).c_str());
+        }
     }
-    void frame_started() { m_frame_start = clock::now(); }
-    void finish_line() {
-        if (m_enabled) std::fprintf(stderr, "\r\033[K");
-    }
-    // A line of its own from any thread (the frame writer's): clears the bar first; the next
-    // tile redraws it.
-    void print(const std::string& line) {
+    // From the writer thread once the frame's file is complete under its final name.
+    void frame_done(int number, const std::string& file, double render_seconds, int spp, const std::string& line) {
         std::lock_guard lock(m_mutex);
-        if (m_enabled) std::fprintf(stderr, "\r\033[K");
-        std::fprintf(stderr, "%s\n", line.c_str());
-        m_last = {};
+        ++m_rendered;
+        if (!line.empty()) {
+            clear_bar();
+            std::fprintf(stderr, "%s\n", line.c_str());
+        }
+        emit({{"event", "frame_done"}, {"frame", number}, {"file", file}, {"seconds", render_seconds}, {"spp", spp}});
     }
+    void end_frame_line() {
+        std::lock_guard lock(m_mutex);
+        clear_bar();
+    }
+    void done(int exit_code, const std::string& error = {}) {
+        std::lock_guard lock(m_mutex);
+        clear_bar();
+        nlohmann::ordered_json j = {{"event", "done"}, {"rendered", m_rendered}, {"skipped", m_skipped},
+                            {"seconds", seconds(m_start, clock::now())}, {"exit_code", exit_code}};
+        if (!error.empty()) j["error"] = error;
+        emit(j);
+    }
+    int rendered() const { return m_rendered; }
 
     static std::string format_time(double s) {
         char buf[32];
@@ -76,14 +131,28 @@ public:
 
 private:
     using clock = std::chrono::steady_clock;
-    double m_frame_elapsed() const { return std::chrono::duration<double>(clock::now() - m_frame_start).count(); }
-    bool m_enabled;
-    int m_frames;
-    clock::time_point m_start, m_last{}, m_frame_start{};
+    static double seconds(clock::time_point a, clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+    void emit(const nlohmann::ordered_json& j) {
+        if (!m_json) return;
+        const std::string line = j.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
+        std::fwrite(line.data(), 1, line.size(), stdout);
+        std::fflush(stdout);
+    }
+    void clear_bar() {
+        if (m_bar_shown) std::fprintf(stderr, "\r\033[K");
+        m_bar_shown = false;
+        m_last_tick = {};
+    }
+
+    Style m_style;
+    bool m_json;
+    int m_frames = 0, m_skipped = 0, m_rendered = 0, m_index = 0, m_number = 0, m_last_decile = 0;
+    bool m_bar_shown = false;
+    clock::time_point m_start = clock::now(), m_frame_start{}, m_last_tick{}, m_last_json{};
     std::mutex m_mutex;
 };
 
-int run_render(const RenderArgs& args) {
+int render_frames(const RenderArgs& args, Reporter& report) {
     const RenderJob job = prepare_render(args);  // validates everything before any work
 
     // What is already there: a frame of this very render (same fingerprint) is kept under
@@ -111,7 +180,7 @@ int run_render(const RenderArgs& args) {
             if (strict)
                 throw input_error(file, "--resume=strict: not a frame of this render: " + why,
                                   "the scene, camera and settings the frames there were rendered with, or --resume to re-render them");
-            std::fprintf(stderr, "orbitrace: warning: %s: %s; re-rendering it\n", file.c_str(), why.c_str());
+            report.warning(file + ": " + why + "; re-rendering it");
         }
         todo.push_back(f);
     }
@@ -133,8 +202,7 @@ int run_render(const RenderArgs& args) {
     sigaction(SIGINT, &sa, nullptr);
     sigaction(SIGTERM, &sa, nullptr);
 
-    const bool tty = !args.quiet && isatty(STDERR_FILENO);
-    Progress progress(tty, int(todo.size()));
+    report.start(job, todo.size(), skipped);
     // Frame k is written in the background while frame k+1 renders; last_written is the last
     // frame whose file is complete under its final name.
     std::atomic<int> last_written{-1};
@@ -142,13 +210,14 @@ int run_render(const RenderArgs& args) {
     uint64_t nonfinite_total = 0;
     for (size_t k = 0; k < todo.size(); ++k) {
         const int f = todo[k];
+        const int number = job.output_number(f);
         const FrameCamera cam = job.camera_for(f);
         RenderControl control;
         control.cancel = &g_interrupted;
         std::atomic<uint64_t> rays_so_far{0};
         control.rays_traced = &rays_so_far;
-        control.on_tile = [&](int done, int total) { progress.tile(int(k), done, total, rays_so_far.load()); };
-        progress.frame_started();
+        control.on_tile = [&](int done, int total) { report.tile(done, total, rays_so_far.load()); };
+        report.frame_start(int(k), number, job.output_for(f).string());
         auto out = std::make_shared<RenderOutput>();
         try {
             *out = renderer.render(cam, job.settings, control);
@@ -156,12 +225,12 @@ int run_render(const RenderArgs& args) {
             if (!g_interrupted) throw;
         }
         if (g_interrupted) {
-            progress.finish_line();
+            report.end_frame_line();
             writer.finish();  // the previous frame lands (or its error is reported) first
             const int last = last_written.load();
             std::fprintf(stderr, "orbitrace: interrupted by %s during frame %d; no partial file written; %s\n",
-                         g_signal == SIGTERM ? "SIGTERM" : "SIGINT", f,
-                         last >= 0 ? ("last finished frame: " + std::to_string(last) + " (" + job.output_for(last).string() + ")").c_str()
+                         g_signal == SIGTERM ? "SIGTERM" : "SIGINT", number,
+                         last >= 0 ? ("last finished frame: " + std::to_string(job.output_number(last)) + " (" + job.output_for(last).string() + ")").c_str()
                                    : "no frame finished in this run");
             return kExitInterrupted;
         }
@@ -172,28 +241,50 @@ int run_render(const RenderArgs& args) {
         if (!args.quiet) {
             const double rays = double(stats.closest_rays + stats.shadow_rays);
             char buf[256];
-            std::snprintf(buf, sizeof buf, "frame %d (%zu/%zu): %.2f s, %.2f Mrays/s (%.2f M closest, %.2f M shadow) -> ", f, k + 1,
+            std::snprintf(buf, sizeof buf, "frame %d (%zu/%zu): %.2f s, %.2f Mrays/s (%.2f M closest, %.2f M shadow) -> ", number, k + 1,
                           todo.size(), stats.seconds, rays / stats.seconds * 1e-6, stats.closest_rays * 1e-6, stats.shadow_rays * 1e-6);
             line = buf + job.output_for(f).string();
         }
-        progress.finish_line();
+        report.end_frame_line();
+        const std::string file = job.output_for(f).string();
+        const int spp = job.settings.spp;
         writer.submit(
             job.output_for(f), [out, info, &job] { return make_frame_exr(*out, info, job.aovs); }, job.pixel_type,
-            job.compression, [&last_written, &progress, f, line] {
+            job.compression, [&last_written, &report, f, number, file, spp, line, seconds = stats.seconds] {
                 last_written = f;
-                if (!line.empty()) progress.print(line);
+                report.frame_done(number, file, seconds, spp, line);
             });
         nonfinite_total += stats.nonfinite_samples;
         if (stats.nonfinite_samples)
-            std::fprintf(stderr, "orbitrace: warning: frame %d: %llu non-finite samples dropped; first at --pixel %d,%d --sample %d\n", f,
-                         (unsigned long long)stats.nonfinite_samples, stats.first_nonfinite_x, stats.first_nonfinite_y,
-                         stats.first_nonfinite_sample);
+            report.warning("frame " + std::to_string(number) + ": " + std::to_string(stats.nonfinite_samples) +
+                           " non-finite samples dropped; first at --pixel " + std::to_string(stats.first_nonfinite_x) + "," +
+                           std::to_string(stats.first_nonfinite_y) + " --sample " + std::to_string(stats.first_nonfinite_sample));
     }
     writer.finish();
     if (!args.quiet && todo.size() > 1)
         std::fprintf(stderr, "orbitrace: %zu frames rendered, %d skipped, %llu non-finite samples dropped\n", todo.size(),
                      skipped, (unsigned long long)nonfinite_total);
     return kExitOk;
+}
+
+int run_render(const RenderArgs& flags) {
+    const bool tty = isatty(STDERR_FILENO);
+    const Reporter::Style style = flags.progress == "none" || flags.progress == "json" ? Reporter::Style::none
+                                  : tty ? Reporter::Style::bar : Reporter::Style::lines;
+    Reporter report(style, flags.progress == "json", flags.quiet);
+    RenderArgs args = flags;
+    args.warn = [&report](const std::string& m) { report.warning(m); };
+    try {
+        const int code = render_frames(args, report);
+        report.done(code, code == kExitInterrupted ? "interrupted" : "");
+        return code;
+    } catch (const InputError& e) {
+        report.done(kExitInputError, e.what());
+        throw;
+    } catch (const std::exception& e) {
+        report.done(kExitRenderError, e.what());
+        throw;
+    }
 }
 
 }  // namespace

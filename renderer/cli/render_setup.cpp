@@ -133,7 +133,9 @@ uint64_t physical_memory_bytes() {
 // --path gltf[:NODE]: the scene's own animation, played on the first camera's node or on the
 // named node (a camera node or any other, to ride along with it), sampled at frame / fps from
 // the first key time on. Parents' animations apply too.
-CameraPath gltf_camera_path(std::shared_ptr<const Scene> scene, const std::string& spec, double fps) {
+void print_warning(const std::string& message) { std::fprintf(stderr, "orbitrace: warning: %s\n", message.c_str()); }
+
+CameraPath gltf_camera_path(std::shared_ptr<const Scene> scene, const std::string& spec, double fps, const WarningSink& warn) {
     int32_t node = -1;
     std::optional<double> yfov;
     if (spec.size() > 5) {
@@ -160,8 +162,7 @@ CameraPath gltf_camera_path(std::shared_ptr<const Scene> scene, const std::strin
     if (scene->nodes[node].camera >= 0) yfov = scene->cameras[scene->nodes[node].camera].yfov_rad;
     const auto [t0, t1] = scene->node_animation_span(node);
     if (t1 <= t0)
-        std::fprintf(stderr, "orbitrace: warning: --path %s: node '%s' is not animated; every frame is the same\n",
-                     spec.c_str(), scene->nodes[node].name.c_str());
+        warn("--path " + spec + ": node '" + scene->nodes[node].name + "' is not animated; every frame is the same");
     const int frames = std::max(1, int(std::floor((t1 - t0) * fps + 1e-9)) + 1);
     const double start = t0;
     return CameraPath::from_function(
@@ -199,6 +200,9 @@ void add_render_options(CLI::App& app, RenderArgs& a) {
                  "header); re-render other frames there with a warning. --resume=strict refuses instead (exit 2)");
     app.add_flag("--overwrite", a.overwrite, "Render frames again even if their output exists");
     app.add_flag("--quiet,-q", a.quiet, "Print nothing but warnings and errors");
+    app.add_option("--progress", a.progress,
+                   "auto (default: a bar on a terminal, else a line per 10% of each frame), json (one JSON "
+                   "object a line on stdout: start, frame_start, progress, frame_done, warning, done), none");
     app.add_option("--pixel", a.debug_pixel, "Debug: trace one sample of pixel x,y (with --sample) and print it");
     app.add_option("--sample", a.debug_sample, "Debug: the sample index for --pixel");
 }
@@ -214,6 +218,8 @@ RenderJob prepare_render(const RenderArgs& a) {
     if (a.threads < 0) throw input_error("--threads", "must not be negative", "0 (all cores) or a positive count", std::to_string(a.threads));
     if (!(a.shutter >= 0.0 && a.shutter <= 1.0))
         throw input_error("--shutter", "out of range", "a fraction of a frame in [0, 1]", std::to_string(a.shutter));
+    if (a.progress != "auto" && a.progress != "json" && a.progress != "none")
+        throw input_error("--progress", "unknown mode", "auto, json or none", "'" + a.progress + "'");
     if (!a.resume.empty() && a.resume != "on" && a.resume != "strict")
         throw input_error("--resume", "unknown mode", "--resume or --resume=strict", "'" + a.resume + "'");
     if (!a.resume.empty() && a.overwrite) throw input_error("--resume/--overwrite", "contradict each other", "at most one of them");
@@ -257,9 +263,11 @@ RenderJob prepare_render(const RenderArgs& a) {
     if (!(a.fps > 0.0 && a.fps <= 1000.0)) throw input_error("--fps", "out of range", "0 < fps <= 1000", std::to_string(a.fps));
 
     job.scene_file = a.scene;
-    job.scene = std::make_shared<const Scene>(load_gltf(a.scene));
+    LoadOptions load_options;
+    load_options.warn = a.warn;
+    job.scene = std::make_shared<const Scene>(load_gltf(a.scene, load_options));
     const Scene& scene = *job.scene;
-    if (gltf_path) job.path = gltf_camera_path(job.scene, a.path, a.fps);
+    if (gltf_path) job.path = gltf_camera_path(job.scene, a.path, a.fps, a.warn);
 
     // Camera source, in priority order: flags, path, the scene's first camera, a framing camera.
     std::optional<double> yfov;
@@ -347,7 +355,7 @@ RenderJob prepare_render(const RenderArgs& a) {
     job.environment = make_environment(a.env);
     job.shutter = a.shutter;
     if (a.shutter > 0.0 && !job.path)
-        std::fprintf(stderr, "orbitrace: warning: --shutter without --path: the camera does not move, no motion blur\n");
+        a.warn("--shutter without --path: the camera does not move, no motion blur");
     job.settings.width = w;
     job.settings.height = h;
     job.settings.spp = a.spp;

@@ -13,12 +13,17 @@
 #include <CLI/CLI.hpp>
 
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 namespace orbitrace::cli {
+
+// Where warnings go: stderr ("orbitrace: warning: ..."), and with --progress json also stdout.
+using WarningSink = std::function<void(const std::string&)>;
+void print_warning(const std::string& message);
 
 struct RenderArgs {
     std::string scene;
@@ -46,6 +51,8 @@ struct RenderArgs {
     std::string resume;       // "" (off), "on" (--resume) or "strict" (--resume=strict)
     bool overwrite = false;
     bool quiet = false;
+    std::string progress = "auto";  // "auto" (bar on a terminal, lines otherwise), "json", "none"
+    WarningSink warn = print_warning;  // not a flag: the loader's and the job's warnings
     std::string debug_pixel;  // "x,y" with --sample: trace one sample and print it
     int debug_sample = 0;
 };
@@ -53,7 +60,8 @@ struct RenderArgs {
 void add_render_options(CLI::App& app, RenderArgs& args);
 
 // --path gltf[:NODE]: the scene's own animation as a camera path, frame f at time t0 + f / fps.
-CameraPath gltf_camera_path(std::shared_ptr<const Scene> scene, const std::string& spec, double fps);
+CameraPath gltf_camera_path(std::shared_ptr<const Scene> scene, const std::string& spec, double fps,
+                            const WarningSink& warn = print_warning);
 
 // What made a frame's pixels. Stored in every frame's header (orbitrace:fingerprint and its
 // parts) so that --resume keeps only frames of this very render: the scene's content (the file

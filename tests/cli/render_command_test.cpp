@@ -5,6 +5,7 @@
 #include "imageio/exr.h"
 
 #include <ImfChannelList.h>
+#include <nlohmann/json.hpp>
 #include <ImfChromaticitiesAttribute.h>
 #include <ImfFloatVectorAttribute.h>
 #include <ImfHeader.h>
@@ -361,6 +362,76 @@ TEST(RenderCommand, HeaderHasStandardAttributesAndGeometryStaysFloat) {
     const ProcessResult iinfo = run_command("iinfo -v " + quoted(f.string()));
     EXPECT_EQ(iinfo.exit_code, 0);
     EXPECT_THAT(iinfo.out, ::testing::HasSubstr("framesPerSecond: 24/1"));
+}
+
+// --progress json: one JSON object a line on stdout, in order start, then per frame frame_start,
+// progress (fraction rising to 1), frame_done; warnings as they happen; done last.
+TEST(RenderCommand, ProgressJsonIsOneObjectALine) {
+    const fs::path dir = fresh_dir("progress_json");
+    const ProcessResult r = run_orbitrace("render " + kBlog + " --path " + kOrbitY + " --frames 0-2 --spp 8 --width 48 --height 36 " +
+                                          "--progress json --out " + quoted((dir / "f_####.exr").string()));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    std::vector<nlohmann::json> events;
+    std::istringstream in(r.out);
+    for (std::string line; std::getline(in, line);) {
+        ASSERT_NO_THROW(events.push_back(nlohmann::json::parse(line))) << line;
+        ASSERT_TRUE(events.back().contains("event")) << line;
+    }
+    ASSERT_GE(events.size(), 8u);
+    EXPECT_EQ(events.front()["event"], "start");
+    EXPECT_EQ(events.front()["frames"], 3);
+    EXPECT_EQ(events.front()["spp"], 8);
+    EXPECT_EQ(events.back()["event"], "done");
+    EXPECT_EQ(events.back()["exit_code"], 0);
+    EXPECT_EQ(events.back()["rendered"], 3);
+    std::vector<int> done, started;
+    double last_fraction = -1.0;
+    for (const auto& e : events) {
+        if (e["event"] == "frame_start") started.push_back(e["frame"].get<int>()), last_fraction = -1.0;
+        if (e["event"] == "frame_done") {
+            done.push_back(e["frame"].get<int>());
+            EXPECT_TRUE(fs::exists(e["file"].get<std::string>()));
+            EXPECT_EQ(e["spp"], 8);
+            EXPECT_GT(e["seconds"].get<double>(), 0.0);
+        }
+        if (e["event"] == "progress") {
+            const double f = e["fraction"].get<double>();
+            EXPECT_GT(f, last_fraction);
+            EXPECT_LE(f, 1.0);
+            last_fraction = f;
+            EXPECT_GE(e["eta_seconds"].get<double>(), 0.0);
+        }
+    }
+    EXPECT_EQ(started, (std::vector<int>{0, 1, 2}));
+    EXPECT_EQ(done, (std::vector<int>{0, 1, 2}));
+    EXPECT_EQ(r.err.find('{'), std::string::npos) << "JSON on stderr";
+
+    // A warning and a refused render: a warning event, and done with the exit code and the error.
+    const ProcessResult bad = run_orbitrace("render " + kBlog + " --shutter 0.5 --spp 1 --width 8 --height 6 --progress json --out " +
+                                            quoted((dir / "f_0000.exr").string()));
+    EXPECT_EQ(bad.exit_code, 2);
+    std::vector<nlohmann::json> ev;
+    std::istringstream bin(bad.out);
+    for (std::string line; std::getline(bin, line);) ev.push_back(nlohmann::json::parse(line));
+    ASSERT_GE(ev.size(), 2u);
+    EXPECT_EQ(ev.front()["event"], "warning");
+    EXPECT_THAT(ev.front()["message"].get<std::string>(), ::testing::HasSubstr("--shutter without --path"));
+    EXPECT_EQ(ev.back()["event"], "done");
+    EXPECT_EQ(ev.back()["exit_code"], 2);
+    EXPECT_THAT(ev.back()["error"].get<std::string>(), ::testing::HasSubstr("is in the way"));
+}
+
+// Without a terminal, text mode prints a percent line per 10 % of each frame for log parsers.
+TEST(RenderCommand, NonTerminalProgressPrintsPercentLines) {
+    const fs::path dir = fresh_dir("progress_lines");
+    const ProcessResult r = run_orbitrace("render " + kBlog + " --path " + kOrbitY + " --frame 4 --spp 4 --width 64 --height 48 --out " +
+                                          quoted((dir / "f_####.exr").string()));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    for (int p = 10; p <= 100; p += 10)
+        EXPECT_THAT(r.err, ::testing::HasSubstr("frame 4 (1/1): " + std::to_string(p) + "%")) << r.err;
+    const ProcessResult quiet = run_orbitrace("render " + kBlog + " --path " + kOrbitY + " --frame 5 --spp 4 --width 64 --height 48 -q --out " +
+                                              quoted((dir / "f_####.exr").string()));
+    EXPECT_EQ(quiet.err, "");
 }
 
 struct BadFlag {
