@@ -246,12 +246,17 @@ RenderJob prepare_render(const RenderArgs& a) {
     std::string ext = out.extension().string();
     std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
     if (ext != ".exr") throw input_error("--out " + a.out, "not an OpenEXR file name", "a name ending in .exr", "'" + out.extension().string() + "'");
+    // A missing output folder is created (as Blender does), once every check has passed; here
+    // only that it can be: its nearest existing ancestor is a folder we may write to.
     const fs::path folder = out.parent_path();
     std::error_code ec;
-    if (!folder.empty() && !fs::is_directory(folder, ec))
-        throw input_error("--out " + a.out, "output folder does not exist", "an existing folder", "'" + folder.string() + "'");
-    if (!writable_folder(folder))
-        throw input_error("--out " + a.out, "output folder cannot be written", "a folder you may write to", "'" + (folder.empty() ? std::string(".") : folder.string()) + "'");
+    fs::path existing = folder;
+    while (!existing.empty() && !fs::exists(existing, ec)) existing = existing.parent_path();
+    if (!existing.empty() && !fs::is_directory(existing, ec))
+        throw input_error("--out " + a.out, "cannot create the output folder", "a folder path", "'" + existing.string() + "' is a file");
+    if (!writable_folder(existing))
+        throw input_error("--out " + a.out, existing == folder ? "output folder cannot be written" : "cannot create the output folder",
+                          "a folder you may write to", "'" + (existing.empty() ? std::string(".") : existing.string()) + "' is not writable");
     job.out_pattern = a.out;
 
     // Camera path before the scene: a bad path file fails fast.
@@ -381,6 +386,11 @@ RenderJob prepare_render(const RenderArgs& a) {
     } else {
         fp.environment = "map " + file_hash(a.env);
     }
+    if (!folder.empty() && !fs::is_directory(folder, ec)) {
+        fs::create_directories(folder, ec);
+        if (ec) throw input_error("--out " + a.out, "cannot create the output folder", "a folder path you may write to", ec.message());
+    }
+
     std::vector<std::string> aovs_sorted = job.aovs;  // the same layers whatever order they were asked in
     std::sort(aovs_sorted.begin(), aovs_sorted.end());
     std::string aov_list;

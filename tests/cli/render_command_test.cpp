@@ -434,6 +434,18 @@ TEST(RenderCommand, NonTerminalProgressPrintsPercentLines) {
     EXPECT_EQ(quiet.err, "");
 }
 
+// Output folders are created, as Blender does, but only once every check has passed.
+TEST(RenderCommand, MissingOutputFoldersAreCreated) {
+    const fs::path dir = fresh_dir("mkdir");
+    const ProcessResult r = run_orbitrace("render " + kBlog + " --path " + kOrbitY + " --frames 0-1 --spp 1 --width 8 --height 6 -q --out " +
+                                          quoted((dir / "a" / "b" / "f_####.exr").string()));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_TRUE(fs::exists(dir / "a" / "b" / "f_0001.exr"));
+    const ProcessResult bad = run_orbitrace("render " + kBlog + " --spp 0 --out " + quoted((dir / "c" / "x.exr").string()));
+    EXPECT_EQ(bad.exit_code, 2);
+    EXPECT_FALSE(fs::exists(dir / "c")) << "a refused render created its folder";
+}
+
 struct BadFlag {
     std::string args;
     std::string message;
@@ -485,9 +497,11 @@ TEST(RenderCommand, DiskFullMidSequenceKeepsFinishedFramesAndLeavesNoPartialFile
 }
 
 TEST(RenderCommand, UnwritableOutputFolderIsRefusedBeforeRendering) {
-    const ProcessResult r = run_orbitrace("render " + kBlog + " --out /nonexistent_dir/x.exr");
+    const fs::path dir = fresh_dir("unwritable");
+    std::ofstream(dir / "file.txt") << "a file where a folder should be";
+    const ProcessResult r = run_orbitrace("render " + kBlog + " --out " + quoted((dir / "file.txt" / "sub" / "x.exr").string()));
     EXPECT_EQ(r.exit_code, 2);
-    EXPECT_THAT(r.err, ::testing::HasSubstr("output folder does not exist"));
+    EXPECT_THAT(r.err, ::testing::HasSubstr("cannot create the output folder; expected a folder path, found '" + (dir / "file.txt").string() + "' is a file"));
     const ProcessResult proc = run_orbitrace("render " + kBlog + " --out /proc/x.exr");
     EXPECT_EQ(proc.exit_code, 2);
     EXPECT_THAT(proc.err, ::testing::HasSubstr("output folder cannot be written"));
