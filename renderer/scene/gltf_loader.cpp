@@ -5,6 +5,7 @@
 
 #include "core/error.h"
 #include "imageio/image.h"
+#include "scene/tangents.h"
 
 #include <tiny_gltf.h>
 
@@ -482,33 +483,6 @@ private:
 
 // ---- Meshes -----------------------------------------------------------------------------------
 
-// Per-vertex tangents from UV derivatives (Lengyel's method), accumulated per vertex and
-// Gram-Schmidt orthogonalised; w holds the bitangent handedness as glTF defines it.
-// Close to, but not bit-identical with, MikkTSpace.
-void generate_tangents(Mesh& mesh, const std::vector<vec2>& uv) {
-    std::vector<vec3> tan(mesh.positions.size(), vec3(0.0f)), bit(mesh.positions.size(), vec3(0.0f));
-    for (size_t t = 0; t < mesh.triangle_count(); ++t) {
-        const uint32_t i0 = mesh.indices[3 * t], i1 = mesh.indices[3 * t + 1], i2 = mesh.indices[3 * t + 2];
-        const vec3 e1 = mesh.positions[i1] - mesh.positions[i0], e2 = mesh.positions[i2] - mesh.positions[i0];
-        const vec2 d1 = uv[i1] - uv[i0], d2 = uv[i2] - uv[i0];
-        const float det = d1.x * d2.y - d2.x * d1.y;
-        if (std::abs(det) < 1e-20f) continue;
-        const float r = 1.0f / det;
-        const vec3 sdir = (e1 * d2.y - e2 * d1.y) * r;
-        const vec3 tdir = (e2 * d1.x - e1 * d2.x) * r;
-        for (uint32_t i : {i0, i1, i2}) { tan[i] += sdir; bit[i] += tdir; }
-    }
-    mesh.tangents.resize(mesh.positions.size());
-    for (size_t i = 0; i < mesh.positions.size(); ++i) {
-        const vec3 n = mesh.normals[i];
-        vec3 t = tan[i] - n * glm::dot(n, tan[i]);
-        if (glm::length2(t) < 1e-20f) t = Frame::from_normal(n).t;
-        t = glm::normalize(t);
-        const float w = glm::dot(glm::cross(n, t), bit[i]) < 0.0f ? -1.0f : 1.0f;
-        mesh.tangents[i] = vec4(t, w);
-    }
-}
-
 Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const std::vector<Material>& materials,
                 uint32_t default_material, std::vector<bool>& needs_tangents_by_material) {
     Mesh mesh;
@@ -634,7 +608,7 @@ Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const
     }
     if (need_tangents) {
         if (mesh.uv0.empty()) ctx.warn_once("a normal map on a mesh without TEXCOORD_0 is ignored (" + mesh.name + ")");
-        else generate_tangents(mesh, mesh.uv0);
+        else generate_mikktspace_tangents(mesh, mesh.uv0);
     }
     return mesh;
 }

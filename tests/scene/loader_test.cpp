@@ -107,7 +107,7 @@ TEST(Loader, MissingNormalsAreGeneratedFlat) {
 
 TEST(Loader, NormalMapWithoutTangentsGetsTangents) {
     std::vector<std::string> w;
-    const Scene s = load_collecting(shared("gltf-samples/NormalTangentTest/glTF/NormalTangentTest.gltf"), &w);
+    const Scene s = load_collecting(source("tests/data/models/NormalTangentTest/NormalTangentTest.gltf"), &w);
     bool any = false;
     for (const Mesh& m : s.meshes) {
         if (m.tangents.empty()) continue;
