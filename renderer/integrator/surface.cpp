@@ -26,7 +26,8 @@ vec4 sample_texture(const Scene& scene, const TextureRef& ref, const SurfaceHit&
         p1 = vec3(inst.world_from_object * vec4(p1, 1.0f));
         p2 = vec3(inst.world_from_object * vec4(p2, 1.0f));
         n = inst.normal_to_world * n;
-        s.tangent = vec4(mat3(inst.world_from_object) * vec3(s.tangent), s.tangent.w);
+        // Mirrored: the bitangent flips with the texture (as bake_transform does for baked meshes).
+        s.tangent = vec4(mat3(inst.world_from_object) * vec3(s.tangent), inst.mirrored ? -s.tangent.w : s.tangent.w);
     }
     s.p = b0 * p0 + b1 * p1 + b2 * p2;
     vec3 ng = glm::cross(p1 - p0, p2 - p0);

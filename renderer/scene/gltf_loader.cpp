@@ -618,9 +618,12 @@ void bake_transform(Mesh& mesh, const mat4& m) {
     const mat3 nrm = glm::transpose(glm::inverse(linear));
     for (vec3& p : mesh.positions) p = vec3(m * vec4(p, 1.0f));
     for (vec3& n : mesh.normals) n = glm::normalize(nrm * n);
-    for (vec4& t : mesh.tangents) t = vec4(glm::normalize(linear * vec3(t)), t.w);
+    // A mirroring transform reverses the handedness of the tangent frame: the bitangent (which
+    // the transform carries along with the texture) is then -cross(N', T'), so w flips.
+    const bool mirrors = glm::determinant(linear) < 0.0f;
+    for (vec4& t : mesh.tangents) t = vec4(glm::normalize(linear * vec3(t)), mirrors ? -t.w : t.w);
     // A mirroring transform reverses the winding; swap two corners so front faces stay front.
-    if (glm::determinant(linear) < 0.0f)
+    if (mirrors)
         for (size_t t = 0; t < mesh.indices.size(); t += 3) std::swap(mesh.indices[t + 1], mesh.indices[t + 2]);
 }
 

@@ -4,9 +4,12 @@
 // the file has no TANGENT attribute, so the loader must generate tangents (MikkTSpace). The
 // normal AOV of each normal-mapped tile is compared pixel by pixel with its geometry tile.
 #include "render_util.h"
+#include "scratch.h"
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <fstream>
 
 namespace orbitrace::test {
 namespace {
@@ -75,6 +78,89 @@ TEST(NormalMap, GeneratedTangentsMatchTheRealGeometryOfNormalTangentTest) {
         }
     EXPECT_LT(worst, 2.0);  // 0.3 degrees with MikkTSpace; 42 with the handedness the wrong way
     EXPECT_GT(worst_agreement, 0.95);
+}
+
+// A normal-mapped quad (x in [0.2, 1.2], facing +Z, the usual UV layout) and a second placement
+// of it mirrored by scale -1 in x. The normal map is one colour: a normal tilted to +T and +B.
+// `instanced`: both nodes use one mesh (an Instance with mirrored = true); otherwise each node
+// has its own accessors and the loader bakes both into world space. `tangents`: the file
+// supplies TANGENT (1, 0, 0, 1), else they are generated.
+std::string write_mirrored_quads(const std::string& name, bool instanced, bool tangents) {
+    const std::filesystem::path dir = scratch_dir("mirror_" + name);
+    std::vector<float> f = {0.2f, -0.5f, 0, 1.2f, -0.5f, 0, 1.2f, 0.5f, 0, 0.2f, 0.5f, 0,  // POSITION
+                            0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1,                          // NORMAL
+                            0, 1, 1, 1, 1, 0, 0, 0,                                      // TEXCOORD_0 (v down)
+                            1, 0, 0, 1, 1, 0, 0, 1, 1, 0, 0, 1, 1, 0, 0, 1};             // TANGENT
+    const uint16_t idx[6] = {0, 1, 2, 0, 2, 3};
+    std::string bin(f.size() * 4 + sizeof idx, '\0');
+    std::memcpy(bin.data(), f.data(), f.size() * 4);
+    std::memcpy(bin.data() + f.size() * 4, idx, sizeof idx);
+    std::ofstream(dir / "quad.bin", std::ios::binary) << bin;
+    auto mesh = [&](int first) {
+        std::string a = R"({"primitives": [{"attributes": {"POSITION": )" + std::to_string(first) +
+                        R"(, "NORMAL": )" + std::to_string(first + 1) + R"(, "TEXCOORD_0": )" + std::to_string(first + 2);
+        if (tangents) a += R"(, "TANGENT": )" + std::to_string(first + 3);
+        return a + R"(}, "indices": )" + std::to_string(first + 4) + R"(, "material": 0}]})";
+    };
+    const std::string accessors = R"({"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0.2, -0.5, 0], "max": [1.2, 0.5, 0]},
+        {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC3"},
+        {"bufferView": 2, "componentType": 5126, "count": 4, "type": "VEC2"},
+        {"bufferView": 3, "componentType": 5126, "count": 4, "type": "VEC4"},
+        {"bufferView": 4, "componentType": 5123, "count": 6, "type": "SCALAR"})";
+    const std::string json = R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0, 1]}],
+      "nodes": [{"mesh": 0}, {"mesh": )" + std::string(instanced ? "0" : "1") + R"(, "scale": [-1, 1, 1]}],
+      "meshes": [)" + mesh(0) + ", " + mesh(5) + R"(],
+      "materials": [{"normalTexture": {"index": 0}, "pbrMetallicRoughness": {"metallicFactor": 0}}],
+      "textures": [{"source": 0}],
+      "images": [{"uri": "data:image/png;base64,iVBORw0KGgoAAAANSUhEUgAAAAIAAAACCAIAAAD91JpzAAAAEElEQVR4nGPYvOwdEDFAKAA+5gkdIZyTIAAAAABJRU5ErkJggg=="}],
+      "buffers": [{"byteLength": )" + std::to_string(bin.size()) + R"(, "uri": "quad.bin"}],
+      "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 48}, {"buffer": 0, "byteOffset": 48, "byteLength": 48},
+                      {"buffer": 0, "byteOffset": 96, "byteLength": 32}, {"buffer": 0, "byteOffset": 128, "byteLength": 64},
+                      {"buffer": 0, "byteOffset": 192, "byteLength": 12}],
+      "accessors": [)" + accessors + ", " + accessors + "]}";
+    std::ofstream(dir / "quads.gltf") << json;
+    return (dir / "quads.gltf").string();
+}
+
+// The mirror image of a normal map is the mirror image of its normals: at the mirrored pixel,
+// (-x, y, z). A bitangent that did not flip with the mirroring would give (-x, -y, z).
+void expect_mirror_symmetric_normals(const std::string& file, bool instanced) {
+    const Scene scene = load_quiet(file);
+    ASSERT_EQ(scene.instances.size(), 2u);
+    EXPECT_EQ(scene.instances[1].mirrored, instanced);  // baked meshes are in world space
+    const Environment env = Environment::constant(vec3(1.0f));  // the renderer keeps a reference
+    const Renderer r(scene, env);
+    FrameCamera cam;
+    const dvec3 eye(0.0, 0.0, 5.0);
+    cam.pose = {eye, look_at(eye, dvec3(0.0), dvec3(0, 1, 0))};
+    cam.projection = {2.0 * std::atan(0.65 / 5.0), 64, 32};
+    RenderSettings st = settings(64, 32, 4, 0);
+    st.aovs = true;
+    const RenderOutput out = r.render(cam, st);
+    const vec3 mapped = glm::normalize(vec3(179, 166, 238) / 255.0f * 2.0f - 1.0f);  // the texel, in (T, B, N)
+    int compared = 0;
+    double worst = 0.0;
+    for (int y = 0; y < 32; ++y)
+        for (int x = 0; x < 32; ++x) {
+            const size_t left = size_t(y) * 64 + x, right = size_t(y) * 64 + (63 - x);
+            if (out.rgba[left].a < 1.0f || out.rgba[right].a < 1.0f) continue;
+            const vec3 nl = glm::normalize(out.normal[left]), nr = glm::normalize(out.normal[right]);
+            worst = std::max(worst, double(glm::distance(nr, mapped)));  // unmirrored: T = +x, B = +y
+            worst = std::max(worst, double(glm::distance(nl, vec3(-mapped.x, mapped.y, mapped.z))));
+            ++compared;
+        }
+    EXPECT_GT(compared, 200);
+    EXPECT_LT(worst, 2e-3) << "largest distance from the expected shading normal";
+}
+
+TEST(NormalMap, MirroredInstanceFlipsTheBitangent) {
+    expect_mirror_symmetric_normals(write_mirrored_quads("inst_gen", true, false), true);
+    expect_mirror_symmetric_normals(write_mirrored_quads("inst_given", true, true), true);
+}
+
+TEST(NormalMap, MirroredBakedMeshFlipsTheBitangent) {
+    expect_mirror_symmetric_normals(write_mirrored_quads("baked_gen", false, false), false);
+    expect_mirror_symmetric_normals(write_mirrored_quads("baked_given", false, true), false);
 }
 
 }  // namespace
