@@ -37,6 +37,8 @@ vec4 sample_texture(const Scene& scene, const TextureRef& ref, const SurfaceHit&
     if (glm::dot(s.ns, s.ng) < 0.0f) s.ns = -s.ns;  // keep vertex normals on the winding's side
     if (!mesh.uv0.empty()) s.uv[0] = b0 * mesh.uv0[i0] + b1 * mesh.uv0[i1] + b2 * mesh.uv0[i2];
     if (!mesh.uv1.empty()) s.uv[1] = b0 * mesh.uv1[i0] + b1 * mesh.uv1[i1] + b2 * mesh.uv1[i2];
+    // No store for meshes without colours: only their vertex_color materials read it.
+    if (!mesh.colors.empty()) s.color = b0 * mesh.colors[i0] + b1 * mesh.colors[i1] + b2 * mesh.colors[i2];
     s.material = scene.material_of(instance, prim);
     s.front_face = true;
 }
@@ -63,6 +65,7 @@ SurfaceHit make_surface_hit(const Scene& scene, const Hit& hit, const Ray& ray) 
 float eval_opacity(const Scene& scene, const Material& m, const SurfaceHit& s) {
     float a = m.base_color.a;
     if (m.base_color_texture.valid()) a *= sample_texture(scene, m.base_color_texture, s).a;
+    if (m.vertex_color) a *= s.color.a;
     return a;
 }
 
@@ -72,13 +75,14 @@ vec3 eval_emission(const Scene& scene, const Material& m, const SurfaceHit& s) {
     return e;
 }
 
-// The textures read here are the ones eval_material (surface.h) checks before taking its inline,
-// untextured path: a texture added here must be added to that check.
+// The textures (and the vertex colour) read here are the ones eval_material (surface.h) checks
+// before taking its inline, untextured path: a texture added here must be added to that check.
 ShadingPoint eval_textured_material(const Scene& scene, const SurfaceHit& s) {
     const Material& m = scene.materials[s.material];
     ShadingPoint sp;
     vec4 base = m.base_color;
     if (m.base_color_texture.valid()) base *= sample_texture(scene, m.base_color_texture, s);
+    if (m.vertex_color) base *= s.color;
     sp.base_color = glm::clamp(vec3(base), vec3(0.0f), vec3(1.0f));
     sp.opacity = base.a;
     sp.metallic = m.metallic;

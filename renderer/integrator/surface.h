@@ -13,6 +13,7 @@ struct SurfaceHit {
     vec3 ns{0.0f, 0.0f, 1.0f};  // unit interpolated vertex normal, same side as ng
     vec4 tangent{0.0f};         // world tangent (w = bitangent sign), zero when the mesh has none
     vec2 uv[2]{};
+    vec4 color{1.0f};  // COLOR_0; set only on meshes that have it, read only by vertex_color materials
     uint32_t material = 0;
     bool front_face = true;  // the ray arrived from the side ng points to
 };
@@ -34,17 +35,17 @@ void make_surface_hit(const Scene& scene, const Hit& hit, const Ray& ray, Surfac
 // Position and normal of a point given by barycentrics on a triangle (for light sampling).
 SurfaceHit make_surface_point(const Scene& scene, uint32_t instance, uint32_t prim, float b1, float b2);
 
-// Alpha (base colour alpha x texture alpha) without evaluating the rest of the material.
+// Alpha (base colour alpha x texture alpha x vertex alpha) without evaluating the rest of the material.
 float eval_opacity(const Scene& scene, const Material& m, const SurfaceHit& s);
 vec3 eval_emission(const Scene& scene, const Material& m, const SurfaceHit& s);
-// The material at s with its textures applied (any material).
+// The material at s with its textures and vertex colour applied (any material).
 ShadingPoint eval_textured_material(const Scene& scene, const SurfaceHit& s);
-// The same; inline for a material without textures, whose shading point is its factors, so the
+// The same; inline for a material without textures or vertex colours, whose shading point is its factors, so the
 // integrator's shading works on registers, not on a ShadingPoint returned through memory.
 inline ShadingPoint eval_material(const Scene& scene, const SurfaceHit& s) {
     const Material& m = scene.materials[s.material];
     if (m.base_color_texture.valid() || m.metallic_roughness_texture.valid() || m.emissive_texture.valid() ||
-        m.normal_texture.valid())
+        m.normal_texture.valid() || m.vertex_color)
         return eval_textured_material(scene, s);
     ShadingPoint sp;
     sp.base_color = glm::clamp(vec3(m.base_color), vec3(0.0f), vec3(1.0f));

@@ -483,12 +483,39 @@ private:
 
 // ---- Meshes -----------------------------------------------------------------------------------
 
-Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const std::vector<Material>& materials,
+// COLOR_0: VEC3 or VEC4 of floats or normalized unsigned bytes / shorts (glTF 2.0 3.7.2.1), as
+// linear RGBA (alpha 1 for VEC3).
+std::vector<vec4> read_colors(Context& ctx, int accessor, const std::string& where) {
+    const auto& accessors = ctx.model.accessors;
+    if (accessor >= 0 && size_t(accessor) < accessors.size()) {
+        const tinygltf::Accessor& acc = accessors[accessor];
+        const int nc = component_count(acc.type);
+        if (nc != 3 && nc != 4)
+            ctx.fail(idx("accessors", accessor) + "/type", "wrong accessor type for " + where, "VEC3 or VEC4",
+                     std::to_string(nc) + " components");
+        const bool ok = acc.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT ||
+                        (acc.normalized && (acc.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ||
+                                            acc.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT));
+        if (!ok)
+            ctx.fail(idx("accessors", accessor) + "/componentType", "wrong component type for " + where,
+                     "5126 (float), or 5121 / 5123 with normalized: true",
+                     std::to_string(acc.componentType) + (acc.normalized ? " normalized" : ""));
+        std::vector<vec4> out;
+        if (nc == 3)
+            for (const vec3& c : read_vectors<3>(ctx, accessor, where)) out.emplace_back(c, 1.0f);
+        else
+            out = read_vectors<4>(ctx, accessor, where);
+        return out;
+    }
+    return read_vectors<4>(ctx, accessor, where);  // names the bad index
+}
+
+Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const std::vector<uint32_t>& vertex_color_material,
                 uint32_t default_material, std::vector<bool>& needs_tangents_by_material) {
     Mesh mesh;
     mesh.name = gm.name.empty() ? "mesh " + std::to_string(mesh_index) : gm.name;
-    bool any_uv0 = false, any_uv1 = false, any_tangent = false, need_tangents = false;
-    struct Prim { std::vector<vec3> p, n; std::vector<vec4> t; std::vector<vec2> uv0, uv1; std::vector<uint32_t> idx; uint32_t material; uint16_t primitive = 0; };
+    bool any_uv0 = false, any_uv1 = false, any_tangent = false, need_tangents = false, any_color = false;
+    struct Prim { std::vector<vec3> p, n; std::vector<vec4> t, c; std::vector<vec2> uv0, uv1; std::vector<uint32_t> idx; uint32_t material; uint16_t primitive = 0; };
     std::vector<Prim> prims;
     size_t degenerate = 0;
     for (size_t pi = 0; pi < gm.primitives.size(); ++pi) {
@@ -520,6 +547,7 @@ Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const
         if (int a = attr("TANGENT"); a >= 0) { p.t = read_vectors<4>(ctx, a, where + "/attributes/TANGENT"); check_count(p.t.size(), "TANGENT"); }
         if (int a = attr("TEXCOORD_0"); a >= 0) { p.uv0 = read_vectors<2>(ctx, a, where + "/attributes/TEXCOORD_0"); check_count(p.uv0.size(), "TEXCOORD_0"); }
         if (int a = attr("TEXCOORD_1"); a >= 0) { p.uv1 = read_vectors<2>(ctx, a, where + "/attributes/TEXCOORD_1"); check_count(p.uv1.size(), "TEXCOORD_1"); }
+        if (int a = attr("COLOR_0"); a >= 0) { p.c = read_colors(ctx, a, where + "/attributes/COLOR_0"); check_count(p.c.size(), "COLOR_0"); }
 
         std::vector<uint32_t> raw;
         if (gp.indices >= 0) {
@@ -562,10 +590,12 @@ Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const
             else ++degenerate;
         }
         p.idx = std::move(kept);
-        if (gp.material >= 0 && size_t(gp.material) >= materials.size())
+        const size_t n_materials = ctx.model.materials.size();
+        if (gp.material >= 0 && size_t(gp.material) >= n_materials)
             ctx.fail(where + "/material", "material index out of range",
-                     "0.." + std::to_string(int(materials.size()) - 1), std::to_string(gp.material));
+                     "0.." + std::to_string(int(n_materials) - 1), std::to_string(gp.material));
         p.material = gp.material >= 0 ? uint32_t(gp.material) : default_material;
+        if (!p.c.empty()) p.material = vertex_color_material[p.material];
         // glTF: without normals, flat shading. Un-index so every triangle gets its face normal.
         if (p.n.empty()) {
             Prim flat;
@@ -582,6 +612,7 @@ Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const
                     if (!p.t.empty()) flat.t.push_back(p.t[v]);
                     if (!p.uv0.empty()) flat.uv0.push_back(p.uv0[v]);
                     if (!p.uv1.empty()) flat.uv1.push_back(p.uv1[v]);
+                    if (!p.c.empty()) flat.c.push_back(p.c[v]);
                 }
             }
             p = std::move(flat);
@@ -589,6 +620,7 @@ Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const
         for (vec3& n : p.n) n = glm::length2(n) > 0.0f ? glm::normalize(n) : vec3(0.0f, 1.0f, 0.0f);
         any_uv0 |= !p.uv0.empty();
         any_uv1 |= !p.uv1.empty();
+        any_color |= !p.c.empty();
         any_tangent |= !p.t.empty();
         need_tangents |= needs_tangents_by_material[p.material] && p.t.empty();
         prims.push_back(std::move(p));
@@ -601,6 +633,7 @@ Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const
         mesh.normals.insert(mesh.normals.end(), p.n.begin(), p.n.end());
         if (any_uv0) { p.uv0.resize(nv, vec2(0.0f)); mesh.uv0.insert(mesh.uv0.end(), p.uv0.begin(), p.uv0.end()); }
         if (any_uv1) { p.uv1.resize(nv, vec2(0.0f)); mesh.uv1.insert(mesh.uv1.end(), p.uv1.begin(), p.uv1.end()); }
+        if (any_color) { p.c.resize(nv, vec4(1.0f)); mesh.colors.insert(mesh.colors.end(), p.c.begin(), p.c.end()); }
         if (any_tangent && !need_tangents) { p.t.resize(nv, vec4(1, 0, 0, 1)); mesh.tangents.insert(mesh.tangents.end(), p.t.begin(), p.t.end()); }
         for (uint32_t i : p.idx) mesh.indices.push_back(base + i);
         mesh.triangle_material.insert(mesh.triangle_material.end(), p.idx.size() / 3, p.material);
@@ -800,6 +833,20 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
     Material dflt;
     dflt.name = "default";
     scene.materials.push_back(dflt);
+    // Primitives with COLOR_0 use a copy of their material that reads it (Material::vertex_color),
+    // so materials without vertex colours keep the shading path that never does.
+    std::vector<uint32_t> vertex_color_material(scene.materials.size());
+    for (size_t i = 0; i < vertex_color_material.size(); ++i) vertex_color_material[i] = uint32_t(i);
+    for (const tinygltf::Mesh& gm : model.meshes)
+        for (const tinygltf::Primitive& gp : gm.primitives) {
+            if (!gp.attributes.count("COLOR_0")) continue;
+            const uint32_t mi = gp.material >= 0 && size_t(gp.material) < model.materials.size() ? uint32_t(gp.material) : default_material;
+            if (vertex_color_material[mi] != mi) continue;
+            Material colored = scene.materials[mi];
+            colored.vertex_color = true;
+            vertex_color_material[mi] = uint32_t(scene.materials.size());
+            scene.materials.push_back(std::move(colored));
+        }
     std::vector<bool> needs_tangents(scene.materials.size());
     for (size_t i = 0; i < scene.materials.size(); ++i) needs_tangents[i] = scene.materials[i].normal_texture.valid();
 
@@ -901,8 +948,10 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
     std::map<std::vector<int>, int> shared_mesh_index;
     auto primitive_materials = [&](int mesh_index) {
         std::vector<uint32_t> out;
-        for (const tinygltf::Primitive& p : model.meshes[mesh_index].primitives)
-            out.push_back(p.material >= 0 && size_t(p.material) < scene.materials.size() - 1 ? uint32_t(p.material) : default_material);
+        for (const tinygltf::Primitive& p : model.meshes[mesh_index].primitives) {
+            const uint32_t mi = p.material >= 0 && size_t(p.material) < model.materials.size() ? uint32_t(p.material) : default_material;
+            out.push_back(p.attributes.count("COLOR_0") ? vertex_color_material[mi] : mi);
+        }
         return out;
     };
     for (const Placement& pl : placements) {
@@ -911,7 +960,7 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
         const mat4 world(pl.world);
         const std::vector<int>& key = keys[pl.mesh];
         if (geometry_uses[key] == 1) {
-            Mesh mesh = build_mesh(ctx, model.meshes[pl.mesh], pl.mesh, scene.materials, default_material, needs_tangents);
+            Mesh mesh = build_mesh(ctx, model.meshes[pl.mesh], pl.mesh, vertex_color_material, default_material, needs_tangents);
             bake_transform(mesh, world);
             inst.mesh = uint32_t(scene.meshes.size());
             scene.meshes.push_back(std::move(mesh));
@@ -919,7 +968,7 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
             auto it = shared_mesh_index.find(key);
             if (it == shared_mesh_index.end()) {
                 it = shared_mesh_index.emplace(key, int(scene.meshes.size())).first;
-                scene.meshes.push_back(build_mesh(ctx, model.meshes[pl.mesh], pl.mesh, scene.materials, default_material, needs_tangents));
+                scene.meshes.push_back(build_mesh(ctx, model.meshes[pl.mesh], pl.mesh, vertex_color_material, default_material, needs_tangents));
             }
             inst.mesh = uint32_t(it->second);
             inst.world_from_object = world;

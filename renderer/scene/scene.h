@@ -72,6 +72,9 @@ struct Material {
     AlphaMode alpha_mode = AlphaMode::opaque;
     float alpha_cutoff = 0.5f;
     bool double_sided = false;
+    // COLOR_0 multiplies base colour and alpha. Set only on the loader's copies of a material for
+    // primitives that have COLOR_0, so shading reads SurfaceHit::color only where there is one.
+    bool vertex_color = false;
 
     bool is_emissive() const { return max_component(emissive) > 0.0f; }
     bool has_alpha() const { return alpha_mode != AlphaMode::opaque; }
@@ -84,6 +87,7 @@ struct Mesh {
     std::vector<vec3> normals;      // per vertex, unit; generated when the file has none
     std::vector<vec4> tangents;     // per vertex (xyz, w = bitangent sign); may be empty
     std::vector<vec2> uv0, uv1;     // may be empty
+    std::vector<vec4> colors;       // COLOR_0, linear RGBA; empty unless a primitive has it (white for the others)
     std::vector<uint32_t> indices;  // 3 per triangle
     std::vector<uint32_t> triangle_material;  // per triangle, index into Scene::materials
     std::vector<uint16_t> triangle_primitive;  // per triangle, the glTF primitive it came from

@@ -220,6 +220,7 @@ void generate_mikktspace_tangents(Mesh& mesh, const std::vector<vec2>& uv) {
     duplicate(mesh.normals);
     duplicate(mesh.uv0);
     duplicate(mesh.uv1);
+    duplicate(mesh.colors);
 }
 
 }  // namespace orbitrace
