@@ -187,7 +187,7 @@ bool Renderer::shade(PathState& path, int bounce, bool found, const Hit& hit, co
         if (prev_pdf > 0.0f) w = power_heuristic(prev_pdf, m_lights->pdf_emissive(hit, path.prev_p, s));
         radiance += beta * sp.emission * w;
     }
-    const GltfBsdf bsdf(sp.base_color, sp.metallic, sp.roughness, mat.ior, mat.specular, mat.specular_color);
+    const GltfBsdf bsdf(sp.base_color, sp.metallic, sp.roughness, mat.ior, sp.specular, sp.specular_color);
     if (first && bounce == 0) {
         first->hit = true;  // the coverage (alpha) is always needed, the rest with AOVs only
         if (st.aovs) {

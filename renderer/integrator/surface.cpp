@@ -92,6 +92,12 @@ ShadingPoint eval_textured_material(const Scene& scene, const SurfaceHit& s) {
         sp.roughness *= mr.g;
         sp.metallic *= mr.b;
     }
+    // KHR_materials_specular: the strength in specularTexture's alpha, the F0 colour in
+    // specularColorTexture's RGB (sRGB, linearised at load).
+    sp.specular = m.specular;
+    sp.specular_color = m.specular_color;
+    if (m.specular_texture.valid()) sp.specular *= sample_texture(scene, m.specular_texture, s).a;
+    if (m.specular_color_texture.valid()) sp.specular_color *= vec3(sample_texture(scene, m.specular_color_texture, s));
     sp.emission = eval_emission(scene, m, s);
     sp.normal = s.ns;
     if (m.normal_texture.valid() && s.tangent != vec4(0.0f)) {

@@ -23,6 +23,8 @@ struct ShadingPoint {
     float opacity = 1.0f;
     float metallic = 0.0f;
     float roughness = 1.0f;
+    float specular = 1.0f;          // KHR_materials_specular, textures applied
+    vec3 specular_color{1.0f};
     vec3 emission{0.0f};  // radiance emitted from the front side (both sides if double-sided)
     vec3 normal{0.0f, 0.0f, 1.0f};  // shading normal after normal mapping, front side
 };
@@ -45,13 +47,15 @@ ShadingPoint eval_textured_material(const Scene& scene, const SurfaceHit& s);
 inline ShadingPoint eval_material(const Scene& scene, const SurfaceHit& s) {
     const Material& m = scene.materials[s.material];
     if (m.base_color_texture.valid() || m.metallic_roughness_texture.valid() || m.emissive_texture.valid() ||
-        m.normal_texture.valid() || m.vertex_color)
+        m.normal_texture.valid() || m.specular_texture.valid() || m.specular_color_texture.valid() || m.vertex_color)
         return eval_textured_material(scene, s);
     ShadingPoint sp;
     sp.base_color = glm::clamp(vec3(m.base_color), vec3(0.0f), vec3(1.0f));
     sp.opacity = m.base_color.a;
     sp.metallic = m.metallic;
     sp.roughness = m.roughness;
+    sp.specular = m.specular;
+    sp.specular_color = m.specular_color;
     sp.emission = m.emissive;
     sp.normal = s.ns;
     return sp;
