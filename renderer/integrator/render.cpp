@@ -3,6 +3,7 @@
 #include "core/ray.h"
 #include "core/sampler.h"
 #include "integrator/bsdf.h"
+#include "integrator/shading_normal.h"
 #include "integrator/surface.h"
 
 #include <tbb/blocked_range.h>
@@ -198,6 +199,10 @@ bool Renderer::shade(PathState& path, int bounce, bool found, const Hit& hit, co
         }
     }
     if (bounce == st.max_depth + 1) return false;
+    // A mapped normal may reflect the view below the real surface, where the path would end (the
+    // black rims of glossy normal-mapped surfaces): bend it just enough (shading_normal.h).
+    // Only mapped normals, so surfaces without normal maps render exactly as before.
+    if (mat.normal_texture.valid()) ns = ensure_valid_reflection(ng, wo, ns);
 
     const Frame frame = Frame::from_normal(ns);
     const vec3 wo_local = frame.to_local(wo);
