@@ -100,17 +100,35 @@ std::vector<vec4> mikktspace_corner_tangents(std::span<const vec3> positions, st
     constexpr uint32_t kNone = std::numeric_limits<uint32_t>::max();
     auto next = [](size_t c) { return c - c % 3 + (c % 3 + 1) % 3; };
     auto prev = [](size_t c) { return c - c % 3 + (c % 3 + 2) % 3; };
-    std::unordered_map<uint64_t, uint32_t> edge_owner;
-    edge_owner.reserve(indices.size());
+    // Edges sorted by their welded end points; within one edge, a corner's neighbour is the first
+    // corner running the other way (O(n log n) however many triangles share an edge).
+    struct Edge {
+        uint32_t lo, hi, corner;
+    };
+    std::vector<Edge> edges;
+    edges.reserve(3 * nt);
     for (size_t c = 0; c < 3 * nt; ++c) {
         if (tri[c / 3].degenerate) continue;
-        edge_owner.emplace((uint64_t(w(c)) << 32) | w(next(c)), uint32_t(c));
+        const uint32_t a = w(c), b = w(next(c));
+        edges.push_back({std::min(a, b), std::max(a, b), uint32_t(c)});
     }
+    std::sort(edges.begin(), edges.end(), [](const Edge& x, const Edge& y) {
+        return x.lo != y.lo ? x.lo < y.lo : x.hi != y.hi ? x.hi < y.hi : x.corner < y.corner;
+    });
     std::vector<uint32_t> neighbour(3 * nt, kNone);  // triangle across edge (c, c+1)
-    for (size_t c = 0; c < 3 * nt; ++c) {
-        if (tri[c / 3].degenerate) continue;
-        auto it = edge_owner.find((uint64_t(w(next(c))) << 32) | w(c));
-        if (it != edge_owner.end() && it->second / 3 != c / 3) neighbour[c] = it->second / 3;
+    for (size_t i = 0; i < edges.size();) {
+        size_t j = i;
+        uint32_t first_up = kNone, first_down = kNone;  // first corners running lo -> hi and hi -> lo
+        for (; j < edges.size() && edges[j].lo == edges[i].lo && edges[j].hi == edges[i].hi; ++j) {
+            uint32_t& first = w(edges[j].corner) == edges[j].lo ? first_up : first_down;
+            if (first == kNone) first = edges[j].corner;
+        }
+        for (size_t k = i; k < j; ++k) {
+            const uint32_t c = edges[k].corner;
+            const uint32_t other = w(c) == edges[k].lo ? first_down : first_up;
+            if (other != kNone && other / 3 != c / 3) neighbour[c] = other / 3;
+        }
+        i = j;
     }
 
     // Groups: around each vertex, the fan of triangles connected through edges at that vertex

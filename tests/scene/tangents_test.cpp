@@ -76,5 +76,34 @@ TEST(MikkTSpace, VertexOnAMirrorSeamIsSplit) {
     for (size_t v = 6; v < 8; ++v) EXPECT_TRUE(m.positions[v] == vec3(1, 0, 0) || m.positions[v] == vec3(1, 1, 0));
 }
 
+TEST(MikkTSpace, ATriangleFanAndAnEdgeSharedByThousandsStayLinear) {
+    // A TRIANGLE_FAN of 100k triangles (one vertex of valence 100k) and 50k triangles on one
+    // edge: adjacency by sorted edges, not by scanning a vertex's corners (which was quadratic).
+    Mesh m;
+    const int n = 100000;
+    m.positions.push_back(vec3(0.0f));
+    m.uv0.push_back(vec2(0.5f));
+    for (int i = 0; i <= n; ++i) {
+        const float a = 6.2831853f * float(i) / float(n);
+        m.positions.push_back(vec3(std::cos(a), std::sin(a), 0.0f));
+        m.uv0.push_back(vec2(0.5f + 0.5f * std::cos(a), 0.5f - 0.5f * std::sin(a)));
+    }
+    for (int i = 0; i < n; ++i) m.indices.insert(m.indices.end(), {0u, uint32_t(i + 1), uint32_t(i + 2)});
+    const uint32_t base = uint32_t(m.positions.size());
+    m.positions.push_back(vec3(0, 0, 1));
+    m.positions.push_back(vec3(1, 0, 1));
+    m.uv0.push_back(vec2(0, 1));
+    m.uv0.push_back(vec2(1, 1));
+    for (int i = 0; i < n / 2; ++i) {
+        m.positions.push_back(vec3(0.5f, 1.0f + float(i), 1.0f));
+        m.uv0.push_back(vec2(0.5f, 0.0f));
+        m.indices.insert(m.indices.end(), {base, base + 1, uint32_t(m.positions.size() - 1)});
+    }
+    m.normals.assign(m.positions.size(), vec3(0, 0, 1));
+    generate_mikktspace_tangents(m, m.uv0);
+    ASSERT_EQ(m.tangents.size(), m.positions.size());
+    for (const vec4& t : m.tangents) ASSERT_NEAR(glm::length(vec3(t)), 1.0f, 1e-4f);
+}
+
 }  // namespace
 }  // namespace orbitrace
