@@ -150,6 +150,54 @@ std::string error_of(const std::string& file) {
     return "(no error)";
 }
 
+// The one-triangle file with COLOR_0 as a third accessor over the positions' bytes.
+std::string write_colored_triangle(const std::string& name, const std::string& color_accessor, bool with_material) {
+    const std::string json = R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+      "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "COLOR_0": 2}, "indices": 1)" +
+                             std::string(with_material ? R"(, "material": 0)" : "") + R"(}]}],
+      "materials": [{"name": "m"}],
+      "buffers": [{"byteLength": 44, "uri": ")" + kTriangle + R"("}],
+      "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 36}, {"buffer": 0, "byteOffset": 36, "byteLength": 6}],
+      "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]},
+                    {"bufferView": 1, "componentType": 5123, "count": 3, "type": "SCALAR"}, )" + color_accessor + "]}";
+    const fs::path p = temp_dir() / name;
+    std::ofstream(p) << json;
+    return p.string();
+}
+
+TEST(Loader, VertexColorsGetTheirOwnMaterialCopy) {
+    std::vector<std::string> w;
+    for (bool with_material : {true, false}) {
+        const Scene s = load_collecting(
+            write_colored_triangle("color_ok.gltf", R"({"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3"})", with_material), &w);
+        ASSERT_EQ(s.meshes.size(), 1u);
+        ASSERT_EQ(s.meshes[0].colors.size(), 3u);
+        EXPECT_EQ(s.meshes[0].colors[1], vec4(1, 0, 0, 1));  // VEC3: alpha 1
+        const Material& m = s.materials[s.meshes[0].triangle_material[0]];
+        EXPECT_TRUE(m.vertex_color);
+        EXPECT_EQ(m.name, with_material ? "m" : "default");
+        for (const Material& other : s.materials)
+            if (&other != &m) {
+                EXPECT_FALSE(other.vertex_color);
+            }
+    }
+    EXPECT_TRUE(w.empty()) << w.front();
+    // Normalized unsigned bytes, VEC4, over the second position: 1.0f is the bytes 00 00 80 3f.
+    const Scene s = load_collecting(write_colored_triangle("color_u8.gltf",
+        R"({"bufferView": 0, "byteOffset": 12, "componentType": 5121, "normalized": true, "count": 3, "type": "VEC4"})", true), &w);
+    EXPECT_EQ(s.meshes[0].colors[0], vec4(0.0f, 0.0f, 128.0f / 255.0f, 63.0f / 255.0f));
+}
+
+TEST(LoaderErrors, VertexColorsOfAnUnsupportedTypeAreNamed) {
+    EXPECT_EQ(error_of(write_colored_triangle("color_u8_raw.gltf",
+                  R"({"bufferView": 0, "componentType": 5121, "count": 3, "type": "VEC4"})", true)),
+              temp_dir().string() + "/color_u8_raw.gltf:/accessors/2/componentType: wrong component type for "
+              "/meshes/0/primitives/0/attributes/COLOR_0; expected 5126 (float), or 5121 / 5123 with normalized: true, found 5121");
+    EXPECT_THAT(error_of(write_colored_triangle("color_vec2.gltf",
+                    R"({"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC2"})", true)),
+                ::testing::HasSubstr("/accessors/2/type: wrong accessor type for /meshes/0/primitives/0/attributes/COLOR_0; expected VEC3 or VEC4"));
+}
+
 TEST(LoaderErrors, TruncatedGlb) {
     const fs::path p = temp_dir() / "truncated.glb";
     std::ofstream(p, std::ios::binary) << "glTF\x02";
