@@ -511,10 +511,11 @@ std::vector<vec4> read_colors(Context& ctx, int accessor, const std::string& whe
 }
 
 Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const std::vector<uint32_t>& vertex_color_material,
-                uint32_t default_material, std::vector<bool>& needs_tangents_by_material) {
+                uint32_t default_material, const std::vector<int8_t>& normal_uv_set_by_material) {
     Mesh mesh;
     mesh.name = gm.name.empty() ? "mesh " + std::to_string(mesh_index) : gm.name;
     bool any_uv0 = false, any_uv1 = false, any_tangent = false, need_tangents = false, any_color = false;
+    int tangent_uv_set = 0;
     struct Prim { std::vector<vec3> p, n; std::vector<vec4> t, c; std::vector<vec2> uv0, uv1; std::vector<uint32_t> idx; uint32_t material; uint16_t primitive = 0; };
     std::vector<Prim> prims;
     size_t degenerate = 0;
@@ -622,7 +623,11 @@ Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const
         any_uv1 |= !p.uv1.empty();
         any_color |= !p.c.empty();
         any_tangent |= !p.t.empty();
-        need_tangents |= needs_tangents_by_material[p.material] && p.t.empty();
+        // glTF: tangents are generated from the texture coordinates the normal texture uses.
+        if (normal_uv_set_by_material[p.material] >= 0 && p.t.empty() && !need_tangents) {
+            need_tangents = true;
+            tangent_uv_set = normal_uv_set_by_material[p.material];
+        }
         prims.push_back(std::move(p));
     }
     if (degenerate) ctx.warn_once(std::to_string(degenerate) + " degenerate (zero-area) triangles dropped from " + mesh.name);
@@ -640,8 +645,11 @@ Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const
         mesh.triangle_primitive.insert(mesh.triangle_primitive.end(), p.idx.size() / 3, p.primitive);
     }
     if (need_tangents) {
-        if (mesh.uv0.empty()) ctx.warn_once("a normal map on a mesh without TEXCOORD_0 is ignored (" + mesh.name + ")");
-        else generate_mikktspace_tangents(mesh, mesh.uv0);
+        const std::vector<vec2>& uv = tangent_uv_set == 1 ? mesh.uv1 : mesh.uv0;
+        if (uv.empty())
+            ctx.warn_once("a normal map on a mesh without TEXCOORD_" + std::to_string(tangent_uv_set) + " is ignored (" + mesh.name + ")");
+        else
+            generate_mikktspace_tangents(mesh, uv);
     }
     return mesh;
 }
@@ -847,8 +855,9 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
             vertex_color_material[mi] = uint32_t(scene.materials.size());
             scene.materials.push_back(std::move(colored));
         }
-    std::vector<bool> needs_tangents(scene.materials.size());
-    for (size_t i = 0; i < scene.materials.size(); ++i) needs_tangents[i] = scene.materials[i].normal_texture.valid();
+    std::vector<int8_t> normal_uv_set(scene.materials.size(), -1);  // TEXCOORD_n of the normal texture, -1 = none
+    for (size_t i = 0; i < scene.materials.size(); ++i)
+        if (scene.materials[i].normal_texture.valid()) normal_uv_set[i] = int8_t(scene.materials[i].normal_texture.texcoord);
 
     // Nodes of the default scene, depth first, with cycle detection.
     std::vector<int> roots;
@@ -960,7 +969,7 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
         const mat4 world(pl.world);
         const std::vector<int>& key = keys[pl.mesh];
         if (geometry_uses[key] == 1) {
-            Mesh mesh = build_mesh(ctx, model.meshes[pl.mesh], pl.mesh, vertex_color_material, default_material, needs_tangents);
+            Mesh mesh = build_mesh(ctx, model.meshes[pl.mesh], pl.mesh, vertex_color_material, default_material, normal_uv_set);
             bake_transform(mesh, world);
             inst.mesh = uint32_t(scene.meshes.size());
             scene.meshes.push_back(std::move(mesh));
@@ -968,7 +977,7 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
             auto it = shared_mesh_index.find(key);
             if (it == shared_mesh_index.end()) {
                 it = shared_mesh_index.emplace(key, int(scene.meshes.size())).first;
-                scene.meshes.push_back(build_mesh(ctx, model.meshes[pl.mesh], pl.mesh, vertex_color_material, default_material, needs_tangents));
+                scene.meshes.push_back(build_mesh(ctx, model.meshes[pl.mesh], pl.mesh, vertex_color_material, default_material, normal_uv_set));
             }
             inst.mesh = uint32_t(it->second);
             inst.world_from_object = world;

@@ -8,6 +8,7 @@
 
 #include "scratch.h"
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 
@@ -118,6 +119,42 @@ TEST(Loader, NormalMapWithoutTangentsGetsTangents) {
         }
     }
     EXPECT_TRUE(any);
+}
+
+TEST(Loader, TangentsAreGeneratedFromTheNormalTexturesUvSet) {
+    // A quad facing +Z whose TEXCOORD_0 runs U up the quad and TEXCOORD_1 runs U to the right;
+    // the normal texture reads TEXCOORD_1, so the tangent must be +X (from TEXCOORD_0 it is +Y).
+    const float f[] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0,  // POSITION
+                       0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1,  // NORMAL
+                       0, 0, 0, 1, 1, 1, 1, 0,              // TEXCOORD_0
+                       0, 1, 1, 1, 1, 0, 0, 0};             // TEXCOORD_1
+    const uint16_t idx[6] = {0, 1, 2, 0, 2, 3};
+    std::string bin(sizeof f + sizeof idx, '\0');
+    std::memcpy(bin.data(), f, sizeof f);
+    std::memcpy(bin.data() + sizeof f, idx, sizeof idx);
+    std::ofstream(temp_dir() / "uvset.bin", std::ios::binary) << bin;
+    const fs::path p = temp_dir() / "uvset.gltf";
+    std::ofstream(p) << R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+      "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2, "TEXCOORD_1": 3}, "indices": 4, "material": 0}]}],
+      "materials": [{"normalTexture": {"index": 0, "texCoord": 1}}],
+      "textures": [{"source": 0}],
+      "images": [{"uri": "data:image/png;base64,iVBORw0KGgoAAAANSUhEUgAAAAIAAAACCAIAAAD91JpzAAAAEElEQVR4nGPYvOwdEDFAKAA+5gkdIZyTIAAAAABJRU5ErkJggg=="}],
+      "buffers": [{"byteLength": 172, "uri": "uvset.bin"}],
+      "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 48}, {"buffer": 0, "byteOffset": 48, "byteLength": 48},
+                      {"buffer": 0, "byteOffset": 96, "byteLength": 64}, {"buffer": 0, "byteOffset": 160, "byteLength": 12}],
+      "accessors": [{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]},
+                    {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC3"},
+                    {"bufferView": 2, "componentType": 5126, "count": 4, "type": "VEC2"},
+                    {"bufferView": 2, "byteOffset": 32, "componentType": 5126, "count": 4, "type": "VEC2"},
+                    {"bufferView": 3, "componentType": 5123, "count": 6, "type": "SCALAR"}]})";
+    std::vector<std::string> w;
+    const Scene s = load_collecting(p.string(), &w);
+    ASSERT_EQ(s.meshes.size(), 1u);
+    ASSERT_EQ(s.meshes[0].tangents.size(), 4u);
+    for (const vec4& t : s.meshes[0].tangents) {
+        EXPECT_NEAR(glm::distance(vec3(t), vec3(1, 0, 0)), 0.0f, 1e-5f);
+        EXPECT_EQ(t.w, 1.0f);
+    }
 }
 
 TEST(Loader, PunctualLightsAreRead) {
