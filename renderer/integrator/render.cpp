@@ -65,6 +65,17 @@ Renderer::CameraBasis make_basis(const CameraPose& pose, const PinholeProjection
     return {vec3(pose.position), vec3(corner), vec3(du), vec3(dv), -r[2], pose.position};
 }
 
+// The lobe's part below the geometric surface, folded above it: for a direction wi above the
+// surface, the BSDF (times cosine) and pdf at its mirror image below (normal-mapped materials).
+vec3 mirror_below(const vec3& w, const vec3& ng) { return w - 2.0f * glm::dot(w, ng) * ng; }
+vec3 folded_eval(const GltfBsdf& bsdf, const Frame& frame, const vec3& wo_local, const vec3& wi, const vec3& ng) {
+    const vec3 m = frame.to_local(mirror_below(wi, ng));
+    return bsdf.eval(wo_local, m) * std::abs(m.z);
+}
+float folded_pdf(const GltfBsdf& bsdf, const Frame& frame, const vec3& wo_local, const vec3& wi, const vec3& ng) {
+    return bsdf.pdf(wo_local, frame.to_local(mirror_below(wi, ng)));
+}
+
 }  // namespace
 
 Renderer::Renderer(const Scene& scene, const Environment& environment)
@@ -202,7 +213,9 @@ bool Renderer::shade(PathState& path, int bounce, bool found, const Hit& hit, co
     // A mapped normal may reflect the view below the real surface, where the path would end (the
     // black rims of glossy normal-mapped surfaces): bend it just enough (shading_normal.h).
     // Only mapped normals, so surfaces without normal maps render exactly as before.
-    if (mat.normal_texture.valid()) ns = ensure_valid_reflection(ng, wo, ns);
+    // The rest of the lobe below the surface is folded back above it (folded_* below).
+    const bool fold = mat.normal_texture.valid();
+    if (fold) ns = ensure_valid_reflection(ng, wo, ns);
 
     const Frame frame = Frame::from_normal(ns);
     const vec3 wo_local = frame.to_local(wo);
@@ -222,9 +235,13 @@ bool Renderer::shade(PathState& path, int bounce, bool found, const Hit& hit, co
     const LightSample& ls = pick.sample;
     if (pick.found && glm::dot(ls.wi, ng) > 0.0f) {
         const vec3 wi_local = frame.to_local(ls.wi);
-        const vec3 f = bsdf.eval(wo_local, wi_local) * std::abs(wi_local.z);
+        vec3 f = bsdf.eval(wo_local, wi_local) * std::abs(wi_local.z);
+        if (fold) f += folded_eval(bsdf, frame, wo_local, ls.wi, ng);
         if (max_component(f * ls.radiance) > 0.0f) {
-            const float w = ls.delta ? 1.0f : power_heuristic(ls.pdf, bsdf.pdf(wo_local, wi_local));
+            const float bsdf_pdf = ls.delta   ? 0.0f
+                                   : fold     ? bsdf.pdf(wo_local, wi_local) + folded_pdf(bsdf, frame, wo_local, ls.wi, ng)
+                                              : bsdf.pdf(wo_local, wi_local);
+            const float w = ls.delta ? 1.0f : power_heuristic(ls.pdf, bsdf_pdf);
             shadow.wanted = true;
             shadow.ray = Ray{origin, ls.wi, std::isinf(ls.distance) ? ls.distance : ls.distance * (1.0f - 1e-4f)};
             shadow.p = s.p;
@@ -235,7 +252,16 @@ bool Renderer::shade(PathState& path, int bounce, bool found, const Hit& hit, co
     // Continue the path by sampling the BSDF.
     BsdfSample bs;
     if (!bsdf.sample(wo_local, u.lobe, vec2(u.bsdf[0], u.bsdf[1]), u.cosine, bs)) return false;
-    const vec3 wi = frame.to_world(bs.wi);
+    vec3 wi = frame.to_world(bs.wi);
+    if (fold) {
+        // Folded lobe: a direction below the surface is mirrored above it, so a direction above
+        // is reached two ways, and its weight is (f cos)(wi) + (f cos)(mirror) over their pdfs' sum.
+        if (glm::dot(wi, ng) <= 0.0f) wi = mirror_below(wi, ng);
+        const vec3 wi_local = frame.to_local(wi);
+        bs.pdf = bsdf.pdf(wo_local, wi_local) + folded_pdf(bsdf, frame, wo_local, wi, ng);
+        if (!(bs.pdf > 0.0f)) return false;
+        bs.weight = (bsdf.eval(wo_local, wi_local) * std::abs(wi_local.z) + folded_eval(bsdf, frame, wo_local, wi, ng)) / bs.pdf;
+    }
     if (glm::dot(wi, ng) <= 0.0f) return false;  // below the true surface: no light leaks through
     beta *= bs.weight;
     prev_pdf = bs.pdf;

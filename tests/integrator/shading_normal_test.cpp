@@ -49,10 +49,10 @@ TEST(ShadingNormal, CorrectedNormalsReflectAboveTheSurfaceAndValidOnesAreKept) {
     EXPECT_GT(kept, 1000);
 }
 
-// A 4 x 4 m metal plane (y = 0, base colour white, roughness 0.1) whose normal map (2 x 2 texels,
-// NEAREST, repeated 4 times) tilts the normal 60 degrees to +T, -T, +B and -B.
-std::string write_bumpy_plane() {
-    const std::filesystem::path dir = scratch_dir("bumpy_plane");
+// A 4 x 4 m plane (y = 0, base colour white) whose normal map (2 x 2 texels, NEAREST, repeated
+// 4 times) tilts the normal 60 degrees to +T, -T, +B and -B; `pbr` is its pbrMetallicRoughness.
+std::string write_bumpy_plane(const std::string& name, const std::string& pbr) {
+    const std::filesystem::path dir = scratch_dir("bumpy_plane_" + name);
     const float f[] = {-2, 0, 2, 2, 0, 2, 2, 0, -2, -2, 0, -2,  // POSITION
                        0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1, 0,      // NORMAL
                        0, 4, 4, 4, 4, 0, 0, 0};                 // TEXCOORD_0
@@ -63,7 +63,7 @@ std::string write_bumpy_plane() {
     std::ofstream(dir / "plane.bin", std::ios::binary) << bin;
     const std::string json = R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
       "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2}, "indices": 3, "material": 0}]}],
-      "materials": [{"pbrMetallicRoughness": {"metallicFactor": 1, "roughnessFactor": 0.1}, "normalTexture": {"index": 0}}],
+      "materials": [{"pbrMetallicRoughness": )" + pbr + R"(, "normalTexture": {"index": 0}}],
       "textures": [{"source": 0, "sampler": 0}], "samplers": [{"magFilter": 9728}],
       "images": [{"uri": "data:image/png;base64,iVBORw0KGgoAAAANSUhEUgAAAAIAAAACCAIAAAD91JpzAAAAFklEQVR4nGN417BfsGE/Q8O7/Q2C+wEyfgb7qvHYFQAAAABJRU5ErkJggg=="}],
       "buffers": [{"byteLength": )" + std::to_string(bin.size()) + R"(, "uri": "plane.bin"}],
@@ -77,8 +77,13 @@ std::string write_bumpy_plane() {
     return (dir / "plane.gltf").string();
 }
 
-TEST(ShadingNormal, NormalMappedGlossyPlaneInAWhiteFurnaceHasNoBlackPixels) {
-    const Scene scene = load_quiet(write_bumpy_plane());
+struct FurnaceResult {
+    int covered = 0, black = 0;
+    double mean = 0.0, darkest = 1.0, brightest = 0.0;
+};
+
+FurnaceResult white_furnace(const std::string& file) {
+    const Scene scene = load_quiet(file);
     const Environment env = Environment::constant(vec3(1.0f));
     const Renderer r(scene, env);
     FrameCamera cam;
@@ -86,29 +91,46 @@ TEST(ShadingNormal, NormalMappedGlossyPlaneInAWhiteFurnaceHasNoBlackPixels) {
     cam.pose = {eye, look_at(eye, dvec3(0.0, 0.0, 0.0), dvec3(0, 1, 0))};
     cam.projection = {radians(30.0), 48, 32};
     const RenderOutput out = r.render(cam, settings(48, 32, 64, 8));
-    int covered = 0, black = 0;
-    double sum = 0.0, brightest = 0.0, darkest = 1.0;
+    FurnaceResult f;
     for (const vec4& p : out.rgba) {
         if (p.a < 1.0f) continue;  // sky, and the plane's far edge
-        ++covered;
-        black += p.x < 0.1f;
-        sum += p.x;
-        brightest = std::max(brightest, double(max_component(vec3(p))));
-        darkest = std::min(darkest, double(p.x));
+        ++f.covered;
+        f.black += p.x < 0.1f;
+        f.mean += p.x;
+        f.brightest = std::max(f.brightest, double(max_component(vec3(p))));
+        f.darkest = std::min(f.darkest, double(p.x));
     }
-    const double mean = sum / covered;
-    std::printf("bumpy plane: %d px, %.2f %% black (< 0.1), mean %.4f, darkest %.4f, brightest %.4f\n", covered,
-                100.0 * black / covered, mean, darkest, brightest);
-    ASSERT_GT(covered, 600);
-    EXPECT_EQ(black, 0);
-    EXPECT_LE(mean, 1.0);       // a white metal under a white sky reflects at most what falls on it
-    EXPECT_LT(brightest, 1.1);  // (per-pixel noise of 64 samples)
-    // What is still lost: where the map tilts the normal 60 degrees away from the view, the
-    // bent normal reflects the view just 0.01 above the surface and the part of the GGX lobe
-    // below it ends; those texels keep about three quarters of their light (0.72 measured; 0
-    // without the correction, when 28.5 % of the plane was black and the mean 0.633).
-    EXPECT_GT(darkest, 0.6);
-    EXPECT_GT(mean, 0.88);
+    f.mean /= std::max(f.covered, 1);
+    std::printf("%d px, %.2f %% black (< 0.1), mean %.4f, darkest %.4f, brightest %.4f\n", f.covered,
+                100.0 * f.black / std::max(f.covered, 1), f.mean, f.darkest, f.brightest);
+    return f;
+}
+
+TEST(ShadingNormal, NormalMappedGlossyPlaneInAWhiteFurnaceHasNoBlackPixels) {
+    // White metal, roughness 0.1. Before the correction 28.5 % of the plane was black (mean
+    // 0.633); with the normal bent alone the texels tilted away from the view kept 0.72 (the
+    // part of the lobe below the surface was lost); with the lobe folded too, nothing is lost
+    // but GGX's own single-scattering loss.
+    const FurnaceResult f = white_furnace(write_bumpy_plane("metal", R"({"metallicFactor": 1, "roughnessFactor": 0.1})"));
+    ASSERT_GT(f.covered, 600);
+    EXPECT_EQ(f.black, 0);
+    EXPECT_LE(f.mean, 1.0);       // a white metal under a white sky reflects at most what falls on it
+    EXPECT_LT(f.brightest, 1.05);  // (per-pixel noise of 64 samples)
+    EXPECT_GT(f.darkest, 0.95);
+    EXPECT_GT(f.mean, 0.99);
+}
+
+TEST(ShadingNormal, NormalMappedRougherMetalInAWhiteFurnaceCreatesNoEnergy) {
+    // Roughness 0.4: GGX's single scattering keeps 0.87-0.97 of the light depending on the
+    // angle, so the plane must stay below 1 and above that. (Metals only: glTF's dielectric,
+    // Lambert and GGX mixed by the half-vector Fresnel, reflects more than it receives at
+    // grazing views, up to 1.7 at roughness 0.1, whether or not it is normal-mapped.)
+    const FurnaceResult f = white_furnace(write_bumpy_plane("rough", R"({"metallicFactor": 1, "roughnessFactor": 0.4})"));
+    ASSERT_GT(f.covered, 600);
+    EXPECT_EQ(f.black, 0);
+    EXPECT_LE(f.mean, 1.0);
+    EXPECT_GT(f.mean, 0.85);
+    EXPECT_LT(f.brightest, 1.05);
 }
 
 }  // namespace
