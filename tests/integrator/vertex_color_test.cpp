@@ -84,7 +84,10 @@ private:
     std::vector<std::string> m_views, m_accessors;
 };
 
-std::string write_quads(const std::string& name, const std::vector<Quad>& quads, const std::string& materials) {
+// `instance_first`: mesh 0 is placed a second time, far off to the side, so both its placements
+// are instances (not baked) and their materials come from the per-instance table.
+std::string write_quads(const std::string& name, const std::vector<Quad>& quads, const std::string& materials,
+                        bool instance_first = false) {
     GltfWriter g;
     std::map<int, std::vector<std::string>> prims;
     for (const Quad& q : quads) {
@@ -124,6 +127,10 @@ std::string write_quads(const std::string& name, const std::vector<Quad>& quads,
         nodes += (mesh ? ", " : "") + std::string(R"({"mesh": )") + std::to_string(mesh) + "}";
         roots += (mesh ? ", " : "") + std::to_string(mesh);
     }
+    if (instance_first) {
+        nodes += R"(, {"mesh": 0, "translation": [100, 0, 0]})";
+        roots += ", " + std::to_string(prims.size());
+    }
     return g.write(scratch_dir("vertex_colors_" + name), meshes + "], " + nodes + "], " + roots + "]}], " + materials);
 }
 
@@ -140,7 +147,7 @@ vec3 affine_color(const Quad& q, vec3 p) {
     return vec3(0.2f + 0.6f * u, 0.2f + 0.6f * v, 0.8f - 0.6f * u);
 }
 
-TEST(VertexColors, EveryAccessorTypeMultipliesTheBaseColourAndPrimitivesWithoutAreWhite) {
+void expect_every_accessor_type(bool instanced) {
     // Row 1: unsigned byte VEC4 and, in the same mesh, a primitive without COLOR_0;
     // row 2: unsigned short VEC3 and float VEC4. Material 0: metallic, base colour (0.5, 1, 0.75).
     std::vector<Quad> quads(4);
@@ -152,10 +159,12 @@ TEST(VertexColors, EveryAccessorTypeMultipliesTheBaseColourAndPrimitivesWithoutA
     quads[2].mesh = 1;
     quads[3].mesh = 2;
     const std::string file = write_quads(
-        "types", quads, R"("materials": [{"pbrMetallicRoughness": {"baseColorFactor": [0.5, 1, 0.75, 1], "metallicFactor": 1}}])");
+        instanced ? "types_instanced" : "types", quads,
+        R"("materials": [{"pbrMetallicRoughness": {"baseColorFactor": [0.5, 1, 0.75, 1], "metallicFactor": 1}}])", instanced);
     const Scene scene = load_quiet(file);
     ASSERT_EQ(scene.meshes.size(), 3u);
-    EXPECT_EQ(scene.meshes[0].colors.size(), 8u);  // the primitive without COLOR_0 got white
+    EXPECT_EQ(scene.instances[0].identity, !instanced);
+    EXPECT_EQ(scene.meshes[scene.instances[0].mesh].colors.size(), 8u);  // the primitive without COLOR_0 got white
     const Environment env = Environment::constant(vec3(1.0f));
     const RenderOutput out = render_aovs(scene, env, dvec3(0, 0, 6), dvec3(0), 2.0 * std::atan(1.2 / 6.0), 48, 48, 4);
     const vec3 factor(0.5f, 1.0f, 0.75f);
@@ -171,11 +180,18 @@ TEST(VertexColors, EveryAccessorTypeMultipliesTheBaseColourAndPrimitivesWithoutA
     }
     const char* what[4] = {"unsigned byte VEC4", "no COLOR_0", "unsigned short VEC3", "float VEC4"};
     for (int k = 0; k < 4; ++k) {
-        std::printf("%s: largest |albedo - expected| %.3g over %d pixels\n", what[k], worst[k], pixels[k]);
+        std::printf("%s%s: largest |albedo - expected| %.3g over %d pixels\n", what[k], instanced ? " (instanced)" : "",
+                    worst[k], pixels[k]);
         EXPECT_GT(pixels[k], 200) << what[k];
         EXPECT_LT(worst[k], 2e-5) << what[k];
     }
 }
+
+TEST(VertexColors, EveryAccessorTypeMultipliesTheBaseColourAndPrimitivesWithoutAreWhite) {
+    expect_every_accessor_type(false);
+}
+
+TEST(VertexColors, InstancedMeshesReadTheirColoursToo) { expect_every_accessor_type(true); }
 
 TEST(VertexColors, VertexAlphaIsCutByMaskAndBlended) {
     // Left: MASK (cutoff 0.5) with alpha running 0 -> 1 from left to right: the left half is cut.
