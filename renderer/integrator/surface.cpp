@@ -26,7 +26,8 @@ vec4 sample_texture(const Scene& scene, const TextureRef& ref, const SurfaceHit&
         p1 = vec3(inst.world_from_object * vec4(p1, 1.0f));
         p2 = vec3(inst.world_from_object * vec4(p2, 1.0f));
         n = inst.normal_to_world * n;
-        s.tangent = vec4(mat3(inst.world_from_object) * vec3(s.tangent), s.tangent.w);
+        // Mirrored: the bitangent flips with the texture (as bake_transform does for baked meshes).
+        s.tangent = vec4(mat3(inst.world_from_object) * vec3(s.tangent), inst.mirrored ? -s.tangent.w : s.tangent.w);
     }
     s.p = b0 * p0 + b1 * p1 + b2 * p2;
     vec3 ng = glm::cross(p1 - p0, p2 - p0);
@@ -36,6 +37,8 @@ vec4 sample_texture(const Scene& scene, const TextureRef& ref, const SurfaceHit&
     if (glm::dot(s.ns, s.ng) < 0.0f) s.ns = -s.ns;  // keep vertex normals on the winding's side
     if (!mesh.uv0.empty()) s.uv[0] = b0 * mesh.uv0[i0] + b1 * mesh.uv0[i1] + b2 * mesh.uv0[i2];
     if (!mesh.uv1.empty()) s.uv[1] = b0 * mesh.uv1[i0] + b1 * mesh.uv1[i1] + b2 * mesh.uv1[i2];
+    // No store for meshes without colours: only their vertex_color materials read it.
+    if (!mesh.colors.empty()) s.color = b0 * mesh.colors[i0] + b1 * mesh.colors[i1] + b2 * mesh.colors[i2];
     s.material = scene.material_of(instance, prim);
     s.front_face = true;
 }
@@ -62,6 +65,7 @@ SurfaceHit make_surface_hit(const Scene& scene, const Hit& hit, const Ray& ray) 
 float eval_opacity(const Scene& scene, const Material& m, const SurfaceHit& s) {
     float a = m.base_color.a;
     if (m.base_color_texture.valid()) a *= sample_texture(scene, m.base_color_texture, s).a;
+    if (m.vertex_color) a *= s.color.a;
     return a;
 }
 
@@ -71,13 +75,14 @@ vec3 eval_emission(const Scene& scene, const Material& m, const SurfaceHit& s) {
     return e;
 }
 
-// The textures read here are the ones eval_material (surface.h) checks before taking its inline,
-// untextured path: a texture added here must be added to that check.
+// The textures (and the vertex colour) read here are the ones eval_material (surface.h) checks
+// before taking its inline, untextured path: a texture added here must be added to that check.
 ShadingPoint eval_textured_material(const Scene& scene, const SurfaceHit& s) {
     const Material& m = scene.materials[s.material];
     ShadingPoint sp;
     vec4 base = m.base_color;
     if (m.base_color_texture.valid()) base *= sample_texture(scene, m.base_color_texture, s);
+    if (m.vertex_color) base *= s.color;
     sp.base_color = glm::clamp(vec3(base), vec3(0.0f), vec3(1.0f));
     sp.opacity = base.a;
     sp.metallic = m.metallic;
@@ -87,6 +92,12 @@ ShadingPoint eval_textured_material(const Scene& scene, const SurfaceHit& s) {
         sp.roughness *= mr.g;
         sp.metallic *= mr.b;
     }
+    // KHR_materials_specular: the strength in specularTexture's alpha, the F0 colour in
+    // specularColorTexture's RGB (sRGB, linearised at load).
+    sp.specular = m.specular;
+    sp.specular_color = m.specular_color;
+    if (m.specular_texture.valid()) sp.specular *= sample_texture(scene, m.specular_texture, s).a;
+    if (m.specular_color_texture.valid()) sp.specular_color *= vec3(sample_texture(scene, m.specular_color_texture, s));
     sp.emission = eval_emission(scene, m, s);
     sp.normal = s.ns;
     if (m.normal_texture.valid() && s.tangent != vec4(0.0f)) {

@@ -8,6 +8,7 @@
 
 #include "scratch.h"
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 
@@ -120,6 +121,42 @@ TEST(Loader, NormalMapWithoutTangentsGetsTangents) {
     EXPECT_TRUE(any);
 }
 
+TEST(Loader, TangentsAreGeneratedFromTheNormalTexturesUvSet) {
+    // A quad facing +Z whose TEXCOORD_0 runs U up the quad and TEXCOORD_1 runs U to the right;
+    // the normal texture reads TEXCOORD_1, so the tangent must be +X (from TEXCOORD_0 it is +Y).
+    const float f[] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0,  // POSITION
+                       0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1,  // NORMAL
+                       0, 0, 0, 1, 1, 1, 1, 0,              // TEXCOORD_0
+                       0, 1, 1, 1, 1, 0, 0, 0};             // TEXCOORD_1
+    const uint16_t idx[6] = {0, 1, 2, 0, 2, 3};
+    std::string bin(sizeof f + sizeof idx, '\0');
+    std::memcpy(bin.data(), f, sizeof f);
+    std::memcpy(bin.data() + sizeof f, idx, sizeof idx);
+    std::ofstream(temp_dir() / "uvset.bin", std::ios::binary) << bin;
+    const fs::path p = temp_dir() / "uvset.gltf";
+    std::ofstream(p) << R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+      "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2, "TEXCOORD_1": 3}, "indices": 4, "material": 0}]}],
+      "materials": [{"normalTexture": {"index": 0, "texCoord": 1}}],
+      "textures": [{"source": 0}],
+      "images": [{"uri": "data:image/png;base64,iVBORw0KGgoAAAANSUhEUgAAAAIAAAACCAIAAAD91JpzAAAAEElEQVR4nGPYvOwdEDFAKAA+5gkdIZyTIAAAAABJRU5ErkJggg=="}],
+      "buffers": [{"byteLength": 172, "uri": "uvset.bin"}],
+      "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 48}, {"buffer": 0, "byteOffset": 48, "byteLength": 48},
+                      {"buffer": 0, "byteOffset": 96, "byteLength": 64}, {"buffer": 0, "byteOffset": 160, "byteLength": 12}],
+      "accessors": [{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]},
+                    {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC3"},
+                    {"bufferView": 2, "componentType": 5126, "count": 4, "type": "VEC2"},
+                    {"bufferView": 2, "byteOffset": 32, "componentType": 5126, "count": 4, "type": "VEC2"},
+                    {"bufferView": 3, "componentType": 5123, "count": 6, "type": "SCALAR"}]})";
+    std::vector<std::string> w;
+    const Scene s = load_collecting(p.string(), &w);
+    ASSERT_EQ(s.meshes.size(), 1u);
+    ASSERT_EQ(s.meshes[0].tangents.size(), 4u);
+    for (const vec4& t : s.meshes[0].tangents) {
+        EXPECT_NEAR(glm::distance(vec3(t), vec3(1, 0, 0)), 0.0f, 1e-5f);
+        EXPECT_EQ(t.w, 1.0f);
+    }
+}
+
 TEST(Loader, PunctualLightsAreRead) {
     std::vector<std::string> w;
     const Scene s = load_collecting(model("DracoSphereLights/sphere_lights.gltf"), &w);
@@ -148,6 +185,54 @@ std::string error_of(const std::string& file) {
         return e.what();
     }
     return "(no error)";
+}
+
+// The one-triangle file with COLOR_0 as a third accessor over the positions' bytes.
+std::string write_colored_triangle(const std::string& name, const std::string& color_accessor, bool with_material) {
+    const std::string json = R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+      "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "COLOR_0": 2}, "indices": 1)" +
+                             std::string(with_material ? R"(, "material": 0)" : "") + R"(}]}],
+      "materials": [{"name": "m"}],
+      "buffers": [{"byteLength": 44, "uri": ")" + kTriangle + R"("}],
+      "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 36}, {"buffer": 0, "byteOffset": 36, "byteLength": 6}],
+      "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]},
+                    {"bufferView": 1, "componentType": 5123, "count": 3, "type": "SCALAR"}, )" + color_accessor + "]}";
+    const fs::path p = temp_dir() / name;
+    std::ofstream(p) << json;
+    return p.string();
+}
+
+TEST(Loader, VertexColorsGetTheirOwnMaterialCopy) {
+    std::vector<std::string> w;
+    for (bool with_material : {true, false}) {
+        const Scene s = load_collecting(
+            write_colored_triangle("color_ok.gltf", R"({"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3"})", with_material), &w);
+        ASSERT_EQ(s.meshes.size(), 1u);
+        ASSERT_EQ(s.meshes[0].colors.size(), 3u);
+        EXPECT_EQ(s.meshes[0].colors[1], vec4(1, 0, 0, 1));  // VEC3: alpha 1
+        const Material& m = s.materials[s.meshes[0].triangle_material[0]];
+        EXPECT_TRUE(m.vertex_color);
+        EXPECT_EQ(m.name, with_material ? "m" : "default");
+        for (const Material& other : s.materials)
+            if (&other != &m) {
+                EXPECT_FALSE(other.vertex_color);
+            }
+    }
+    EXPECT_TRUE(w.empty()) << w.front();
+    // Normalized unsigned bytes, VEC4, over the second position: 1.0f is the bytes 00 00 80 3f.
+    const Scene s = load_collecting(write_colored_triangle("color_u8.gltf",
+        R"({"bufferView": 0, "byteOffset": 12, "componentType": 5121, "normalized": true, "count": 3, "type": "VEC4"})", true), &w);
+    EXPECT_EQ(s.meshes[0].colors[0], vec4(0.0f, 0.0f, 128.0f / 255.0f, 63.0f / 255.0f));
+}
+
+TEST(LoaderErrors, VertexColorsOfAnUnsupportedTypeAreNamed) {
+    EXPECT_EQ(error_of(write_colored_triangle("color_u8_raw.gltf",
+                  R"({"bufferView": 0, "componentType": 5121, "count": 3, "type": "VEC4"})", true)),
+              temp_dir().string() + "/color_u8_raw.gltf:/accessors/2/componentType: wrong component type for "
+              "/meshes/0/primitives/0/attributes/COLOR_0; expected 5126 (float), or 5121 / 5123 with normalized: true, found 5121");
+    EXPECT_THAT(error_of(write_colored_triangle("color_vec2.gltf",
+                    R"({"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC2"})", true)),
+                ::testing::HasSubstr("/accessors/2/type: wrong accessor type for /meshes/0/primitives/0/attributes/COLOR_0; expected VEC3 or VEC4"));
 }
 
 TEST(LoaderErrors, TruncatedGlb) {
