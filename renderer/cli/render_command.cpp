@@ -196,6 +196,10 @@ int render_frames(const RenderArgs& args, Reporter& report) {
                      args.scene.c_str(), scene.rendered_triangle_count(), scene.stored_triangle_count(),
                      renderer.lights().emissive_triangle_count(), scene.lights.size(), build_s);
 
+    if (scene.lights.empty() && renderer.lights().emissive_triangle_count() == 0 && job.environment.is_black())
+        report.warning(args.scene + ": the scene has no light (no punctual light, no emissive surface) and the environment "
+                       "is black: the frames will be black. Light it with --env studio, --env R,G,B or --env FILE.hdr");
+
     struct sigaction sa {};
     sa.sa_handler = on_signal;
     sigemptyset(&sa.sa_mask);

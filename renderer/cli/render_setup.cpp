@@ -85,6 +85,7 @@ std::vector<double> parse_numbers(const std::string& flag, const std::string& te
 
 Environment make_environment(const std::string& spec) {
     if (spec.empty()) return Environment::constant(vec3(0.0f));
+    if (spec == "studio") return Environment::studio();
     const bool numeric = spec.find_first_not_of("0123456789.,-+eE ") == std::string::npos;
     if (numeric) {
         const size_t commas = size_t(std::count(spec.begin(), spec.end(), ','));
@@ -96,10 +97,17 @@ Environment make_environment(const std::string& spec) {
     }
     std::error_code ec;
     if (!fs::exists(spec, ec))
-        throw input_error("--env " + spec, "file not found", "R,G,B or an equirectangular .exr/.hdr image");
+        throw input_error("--env " + spec, "file not found", "R,G,B, studio or an equirectangular .exr/.hdr image");
     const Image img = read_image(spec);
     if (img.channels < 1) throw input_error("--env " + spec, "image has no channels");
     return Environment::equirect(img.width, img.height, img.channels, img.pixels);
+}
+
+// The distance at which a sphere of radius r fits the frame with a 10 % margin: a sphere at
+// distance d fills a cone of half-angle asin(r / d), which must fit the narrower half field of view.
+double fit_distance(double r, double yfov_rad, double aspect) {
+    const double half = 0.5 * std::min(yfov_rad, 2.0 * std::atan(std::tan(0.5 * yfov_rad) * aspect));
+    return 1.1 * r / std::sin(half);
 }
 
 // A camera that frames the scene's bounds from the front-right-above (glTF models face +Z).
@@ -107,9 +115,7 @@ CameraPose framing_pose(const Scene& scene, double yfov_rad, double aspect) {
     const Bounds b = scene.bounds.empty() ? Bounds{vec3(-1.0f), vec3(1.0f)} : scene.bounds;
     const dvec3 centre(b.centre());
     const double r = std::max(double(b.radius()), 1e-3);
-    const double half = 0.5 * std::min(yfov_rad, 2.0 * std::atan(std::tan(0.5 * yfov_rad) * aspect));
-    const double dist = 1.1 * r / std::sin(half);
-    const dvec3 eye = centre + dist * glm::normalize(dvec3(0.5, 0.35, 1.0));
+    const dvec3 eye = centre + fit_distance(r, yfov_rad, aspect) * glm::normalize(dvec3(0.5, 0.35, 1.0));
     return {eye, look_at(eye, centre, dvec3(0.0, 1.0, 0.0))};
 }
 
@@ -133,6 +139,45 @@ uint64_t physical_memory_bytes() {
 // --path gltf[:NODE]: the scene's own animation, played on the first camera's node or on the
 // named node (a camera node or any other, to ride along with it), sampled at frame / fps from
 // the first key time on. Parents' animations apply too.
+CameraPath orbit_camera_path(const Scene& scene, const std::string& spec, double elevation_deg, double yfov_rad,
+                             double aspect, double fps) {
+    const std::string expected = "AXIS[:DEG_PER_FRAME] with AXIS x, y, z, xy or AX,AY,AZ and 0 < DEG <= 360";
+    const size_t colon = spec.find(':');
+    const std::string axis_text = spec.substr(0, colon);
+    double deg = 3.0;
+    if (colon != std::string::npos) {
+        const std::string d = spec.substr(colon + 1);
+        const auto [ptr, ec] = std::from_chars(d.data(), d.data() + d.size(), deg);
+        if (ec != std::errc() || ptr != d.data() + d.size() || !(deg > 0.0 && deg <= 360.0))
+            throw input_error("--orbit", "bad degrees per frame", expected, "'" + spec + "'");
+    }
+    std::vector<dvec3> axes;  // applied in this order each frame
+    if (axis_text == "x") axes = {dvec3(1, 0, 0)};
+    else if (axis_text == "y") axes = {dvec3(0, 1, 0)};
+    else if (axis_text == "z") axes = {dvec3(0, 0, 1)};
+    else if (axis_text == "xy") axes = {dvec3(0, 1, 0), dvec3(1, 0, 0)};  // the blog's: y, then x
+    else if (axis_text.find(',') != std::string::npos) {
+        const auto v = parse_numbers("--orbit", axis_text, 3, "AX,AY,AZ");
+        const dvec3 axis(v[0], v[1], v[2]);
+        if (!(glm::length(axis) > 1e-12)) throw input_error("--orbit", "zero-length axis", expected, "'" + spec + "'");
+        axes = {glm::normalize(axis)};
+    } else {
+        throw input_error("--orbit", "unknown axis", expected, "'" + spec + "'");
+    }
+    if (!(elevation_deg > -90.0 && elevation_deg < 90.0))
+        throw input_error("--orbit-elevation", "out of range", "-90 < degrees < 90", std::to_string(elevation_deg));
+    if (scene.bounds.empty()) throw input_error("--orbit", "the scene has no geometry to orbit", "a scene with triangles");
+    const dvec3 centre(scene.bounds.centre());
+    const double r = std::max(double(scene.bounds.radius()), 1e-6 * std::max(1.0, glm::length(centre)));
+    const double e = radians(elevation_deg);
+    const dvec3 eye = centre + fit_distance(r, yfov_rad, aspect) * dvec3(0.0, std::sin(e), std::cos(e));
+    const CameraPose start{eye, look_at(eye, centre, dvec3(0.0, 1.0, 0.0))};
+    std::vector<Move> moves;
+    for (const dvec3& axis : axes) moves.push_back(OrbitMove{centre, axis, radians(deg)});
+    const int frames = std::max(1, int(std::lround(360.0 / deg)));
+    return CameraPath::from_moves(frames, fps, start, std::move(moves), yfov_rad);
+}
+
 void print_warning(const std::string& message) { std::fprintf(stderr, "orbitrace: warning: %s\n", message.c_str()); }
 
 CameraPath gltf_camera_path(std::shared_ptr<const Scene> scene, const std::string& spec, double fps, const WarningSink& warn) {
@@ -183,12 +228,22 @@ void add_render_options(CLI::App& app, RenderArgs& a) {
     app.add_option("--shard", a.shard, "K/N: render only frames f with f mod N == K (for farms)");
     app.add_option("--camera-pos", a.camera_pos, "Camera position x,y,z (world, metres)");
     app.add_option("--camera-quat", a.camera_quat, "Camera-to-world orientation w,x,y,z (glTF convention)");
+    app.add_option("--camera", a.camera, "auto: frame the scene's bounds, ignoring the file's own camera");
+    app.add_option("--orbit", a.orbit,
+                   "A turntable of the scene's bounds: AXIS[:DEG_PER_FRAME], AXIS x, y, z, xy or AX,AY,AZ "
+                   "(default 3 deg/frame: 120 frames, a seamless loop); the file's camera is ignored");
+    app.add_option("--orbit-elevation", a.orbit_elevation_deg, "Degrees the --orbit camera starts above the pivot (default 20)");
     app.add_option("--yfov-deg", a.yfov_deg, "Vertical field of view in degrees (overrides path and glTF camera)");
     app.add_option("--spp", a.spp, "Samples per pixel (default 16)");
     app.add_option("--width", a.width, "Image width in pixels (default 640, or from the height and the camera aspect)");
     app.add_option("--height", a.height, "Image height in pixels (default from the width and the camera aspect)");
     app.add_option("--max-depth", a.max_depth, "Indirect bounces after the first hit, as Cycles's max bounces (default 8; 0 = direct light only)");
-    app.add_option("--env", a.env, "Environment: R,G,B radiance or an equirectangular .exr/.hdr (default black)");
+    app.add_option("--env", a.env,
+                   "Environment: R,G,B radiance, studio (a neutral built-in studio) or an equirectangular .exr/.hdr (default black)");
+    app.add_option("--env-rotate", a.env_rotate_deg, "Turn the environment by DEG about world +Y (default 0)");
+    app.add_option("--env-strength", a.env_strength, "Multiply the environment's radiance by S (default 1)");
+    app.add_flag("--film-transparent", a.film_transparent,
+                 "The environment lights the scene but is not seen: background pixels are RGBA 0, and RGB is premultiplied by A");
     app.add_option("--seed", a.seed, "Sampler seed (default 0)");
     app.add_option("--threads", a.threads, "Worker threads (default 0 = all cores)");
     app.add_flag("--float", a.use_float, "Write 32-bit float channels (default half)");
@@ -223,10 +278,20 @@ RenderJob prepare_render(const RenderArgs& a) {
     if (!a.resume.empty() && a.resume != "on" && a.resume != "strict")
         throw input_error("--resume", "unknown mode", "--resume or --resume=strict", "'" + a.resume + "'");
     if (!a.resume.empty() && a.overwrite) throw input_error("--resume/--overwrite", "contradict each other", "at most one of them");
+    if (!a.camera.empty() && a.camera != "auto")
+        throw input_error("--camera", "unknown camera", "auto", "'" + a.camera + "'");
+    if (a.orbit_elevation_deg != 20.0 && a.orbit.empty())
+        throw input_error("--orbit-elevation", "given without --orbit", "--orbit AXIS as well");
     if (!a.camera_quat.empty() && a.camera_pos.empty())
         throw input_error("--camera-quat", "given without --camera-pos", "--camera-pos x,y,z as well");
     if (!a.path.empty() && !a.camera_pos.empty())
         throw input_error("--camera-pos", "given together with --path", "either a path or a fixed camera pose");
+    {
+        const int sources = !a.camera_pos.empty() + !a.path.empty() + !a.orbit.empty() + !a.camera.empty();
+        if (sources > 1)
+            throw input_error("--camera-pos/--path/--orbit/--camera", "more than one camera source given",
+                              "at most one of --camera-pos, --path, --orbit and --camera auto");
+    }
     if (a.yfov_deg != 0.0 && !(a.yfov_deg > 0.0 && a.yfov_deg < 180.0))
         throw input_error("--yfov-deg", "out of range", "0 < degrees < 180", std::to_string(a.yfov_deg));
     job.compression = parse_exr_compression(a.compression);
@@ -296,7 +361,9 @@ RenderJob prepare_render(const RenderArgs& a) {
     } else if (job.path) {
         if (!yfov) yfov = job.path->yfov_rad();
         job.camera_description = "camera path " + a.path;
-    } else if (!scene.cameras.empty()) {
+    } else if (!a.orbit.empty()) {
+        job.camera_description = "--orbit " + a.orbit + " around the scene's bounds";
+    } else if (!scene.cameras.empty() && a.camera != "auto") {
         job.fixed_pose = scene.cameras.front().pose;
         if (!yfov) yfov = scene.cameras.front().yfov_rad;
         aspect = scene.cameras.front().aspect;
@@ -312,7 +379,10 @@ RenderJob prepare_render(const RenderArgs& a) {
     if (h == 0) h = std::max(1, int(std::lround(w / asp)));
     job.projection.width = w;
     job.projection.height = h;
-    if (a.camera_pos.empty() && !job.path && scene.cameras.empty()) {
+    if (!a.orbit.empty()) {
+        job.path = orbit_camera_path(scene, a.orbit, a.orbit_elevation_deg, job.projection.yfov_rad, job.projection.aspect(), a.fps);
+        job.fps = a.fps;
+    } else if (a.camera_pos.empty() && !job.path && (scene.cameras.empty() || a.camera == "auto")) {
         job.fixed_pose = framing_pose(scene, job.projection.yfov_rad, job.projection.aspect());
         job.camera_description = "a camera framing the scene bounds";
     }
@@ -357,7 +427,12 @@ RenderJob prepare_render(const RenderArgs& a) {
         throw input_error("--out " + a.out, "several frames need a frame number in the file name",
                           "a pattern such as out/frame_####.exr or out/frame_%04d.exr");
 
-    job.environment = make_environment(a.env);
+    if (!std::isfinite(a.env_rotate_deg) || std::abs(a.env_rotate_deg) > 1e6)
+        throw input_error("--env-rotate", "out of range", "finite degrees", std::to_string(a.env_rotate_deg));
+    if (!(a.env_strength >= 0.0 && a.env_strength <= 1e9))
+        throw input_error("--env-strength", "out of range", "0 <= S <= 1e9", std::to_string(a.env_strength));
+    job.environment = make_environment(a.env).rotated(float(radians(a.env_rotate_deg))).scaled(float(a.env_strength));
+    job.settings.film_transparent = a.film_transparent;
     job.shutter = a.shutter;
     if (a.shutter > 0.0 && !job.path)
         a.warn("--shutter without --path: the camera does not move, no motion blur");
@@ -377,15 +452,18 @@ RenderJob prepare_render(const RenderArgs& a) {
                     format_g(job.fixed_pose.orientation.x) + "," + format_g(job.fixed_pose.orientation.y) + "," +
                     format_g(job.fixed_pose.orientation.z);
     else if (gltf_path) fp.camera = a.path + " fps=" + format_g(a.fps);  // the animation is in the scene's content
+    else if (!a.orbit.empty()) fp.camera = "orbit " + a.orbit + " elevation=" + format_g(a.orbit_elevation_deg);  // bounds: the scene's
     else if (job.path) fp.camera = "path " + file_hash(a.path);
-    else if (!scene.cameras.empty()) fp.camera = "gltf camera 0";
+    else if (!scene.cameras.empty() && a.camera != "auto") fp.camera = "gltf camera 0";
     else fp.camera = "framing";
     if (job.environment.is_constant()) {
         const vec3 c = job.environment.eval(vec3(0.0f, 1.0f, 0.0f));
         fp.environment = "rgb " + format_g(c.x, 9) + "," + format_g(c.y, 9) + "," + format_g(c.z, 9);
     } else {
-        fp.environment = "map " + file_hash(a.env);
+        fp.environment = (a.env == "studio" ? std::string("studio") : "map " + file_hash(a.env)) + " rotate=" +
+                         format_g(a.env_rotate_deg) + " strength=" + format_g(a.env_strength);
     }
+    if (a.film_transparent) fp.environment += " transparent";
     if (!folder.empty() && !fs::is_directory(folder, ec)) {
         fs::create_directories(folder, ec);
         if (ec) throw input_error("--out " + a.out, "cannot create the output folder", "a folder path you may write to", ec.message());

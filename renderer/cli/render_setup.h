@@ -36,12 +36,18 @@ struct RenderArgs {
     std::string shard;        // "K/N"
     std::string camera_pos;   // "x,y,z"
     std::string camera_quat;  // "w,x,y,z"
+    std::string camera;       // "auto": frame the scene's bounds, ignoring the file's camera
+    std::string orbit;        // "AXIS[:DEG_PER_FRAME]": a turntable around the scene's bounds
+    double orbit_elevation_deg = 20.0;
     double yfov_deg = 0.0;    // 0 = from the path / glTF camera / 40 deg
     int spp = 16;
     int width = 0;
     int height = 0;
     int max_depth = 8;
-    std::string env;          // "R,G,B" or an image file
+    std::string env;          // "R,G,B", "studio" or an image file
+    double env_rotate_deg = 0.0;  // about world +Y
+    double env_strength = 1.0;
+    bool film_transparent = false;
     uint32_t seed = 0;
     int threads = 0;
     bool use_float = false;
@@ -58,6 +64,14 @@ struct RenderArgs {
 };
 
 void add_render_options(CLI::App& app, RenderArgs& args);
+
+// --orbit AXIS[:DEG_PER_FRAME]: a turntable of any model. AXIS is x, y, z, xy (per frame DEG about
+// +Y, then DEG about +X, as blog_orbit_xy.json) or AX,AY,AZ; DEG defaults to 3, and the path has
+// round(360 / DEG) frames (a seamless loop when DEG divides 360). The pivot is the centre of the
+// scene's world bounds; the camera starts on the +Z side, `elevation_deg` above the pivot, at the
+// distance where the bounding sphere fits the frame (10 % margin) for the field of view and aspect.
+CameraPath orbit_camera_path(const Scene& scene, const std::string& spec, double elevation_deg, double yfov_rad,
+                             double aspect, double fps);
 
 // --path gltf[:NODE]: the scene's own animation as a camera path, frame f at time t0 + f / fps.
 CameraPath gltf_camera_path(std::shared_ptr<const Scene> scene, const std::string& spec, double fps,

@@ -6,6 +6,23 @@ namespace orbitrace {
 
 // ---- Environment ------------------------------------------------------------------------------
 
+namespace {
+
+vec2 direction_to_uv(const vec3& d) {
+    const float u = 0.5f + std::atan2(d.x, -d.z) / (2.0f * kPi);
+    const float v = std::acos(std::clamp(d.y, -1.0f, 1.0f)) / kPi;
+    return {u, v};
+}
+
+vec3 uv_to_direction(vec2 uv, float* sin_theta) {
+    const float phi = (uv.x - 0.5f) * 2.0f * kPi, theta = uv.y * kPi;
+    const float st = std::sin(theta);
+    *sin_theta = st;
+    return {st * std::sin(phi), std::cos(theta), -st * std::cos(phi)};
+}
+
+}  // namespace
+
 Environment Environment::constant(vec3 radiance) {
     Environment e;
     e.m_constant = glm::max(radiance, vec3(0.0f));
@@ -47,25 +64,49 @@ Environment Environment::equirect(int width, int height, int channels, const std
     return e;
 }
 
-namespace {
 
-vec2 direction_to_uv(const vec3& d) {
-    const float u = 0.5f + std::atan2(d.x, -d.z) / (2.0f * kPi);
-    const float v = std::acos(std::clamp(d.y, -1.0f, 1.0f)) / kPi;
-    return {u, v};
+Environment Environment::studio(int width, int height) {
+    std::vector<float> pixels(size_t(width) * height * 3);
+    for (int y = 0; y < height; ++y)
+        for (int x = 0; x < width; ++x) {
+            float sin_theta = 0.0f;
+            const vec3 d = uv_to_direction({(x + 0.5f) / float(width), (y + 0.5f) / float(height)}, &sin_theta);
+            const vec3 c = studio_radiance(d);
+            for (int k = 0; k < 3; ++k) pixels[(size_t(y) * width + x) * 3 + k] = c[k];
+        }
+    return equirect(width, height, 3, pixels);
 }
 
-vec3 uv_to_direction(vec2 uv, float* sin_theta) {
-    const float phi = (uv.x - 0.5f) * 2.0f * kPi, theta = uv.y * kPi;
-    const float st = std::sin(theta);
-    *sin_theta = st;
-    return {st * std::sin(phi), std::cos(theta), -st * std::cos(phi)};
+vec3 Environment::studio_radiance(const vec3& d) {
+    static const vec3 key = glm::normalize(vec3(-0.35f, 1.0f, 0.45f));
+    const float y = d.y;
+    const float key_l = 6.0f * std::exp((glm::dot(d, key) - 1.0f) / 0.08f);
+    const float sky = y >= 0.0f ? 0.5f * (0.35f + 0.65f * y) : 0.0f;
+    const float fade = std::clamp(-y / float(std::sin(radians(2.0))), 0.0f, 1.0f);  // 0 at the horizon, 1 two degrees below
+    const float ground = y < 0.0f ? 0.18f * fade + 0.175f * (1.0f - fade) : 0.0f;
+    return vec3(key_l + sky + ground);
 }
 
-}  // namespace
+Environment Environment::rotated(float radians_y) const {
+    Environment e = *this;
+    const float c = std::cos(radians_y), s = std::sin(radians_y);
+    e.m_cos = m_cos * c - m_sin * s;  // angles add
+    e.m_sin = m_sin * c + m_cos * s;
+    return e;
+}
 
-vec3 Environment::eval(const vec3& dir) const {
+Environment Environment::scaled(float strength) const {
+    Environment e = *this;
+    e.m_constant *= strength;
+    for (vec3& t : e.m_texels) t *= strength;
+    e.m_average *= strength;
+    e.m_black = m_black || strength <= 0.0f;
+    return e;
+}
+
+vec3 Environment::eval(const vec3& world_dir) const {
     if (m_texels.empty()) return m_constant;
+    const vec3 dir = to_map(world_dir);
     const vec2 uv = direction_to_uv(dir);
     const int x = std::clamp(int(uv.x * m_width), 0, m_width - 1);
     const int y = std::clamp(int(uv.y * m_height), 0, m_height - 1);
@@ -83,7 +124,7 @@ vec3 Environment::sample(vec2 u, vec3& dir, float& pdf_out) const {
     const size_t x = m_columns[y].sample(u.x, &ux);
     const vec2 uv((float(x) + ux) / float(m_width), (float(y) + uy) / float(m_height));
     float sin_theta = 0.0f;
-    dir = uv_to_direction(uv, &sin_theta);
+    dir = from_map(uv_to_direction(uv, &sin_theta));
     if (sin_theta <= 0.0f) { pdf_out = 0.0f; return vec3(0.0f); }
     // Density in (u,v) is p_row * p_col * W * H; d(omega) = 2 pi^2 sin(theta) du dv.
     const float pdf_uv = m_rows.probability(y) * m_columns[y].probability(x) * float(m_width) * float(m_height);
@@ -91,8 +132,9 @@ vec3 Environment::sample(vec2 u, vec3& dir, float& pdf_out) const {
     return m_texels[y * m_width + x];
 }
 
-float Environment::pdf(const vec3& dir) const {
+float Environment::pdf(const vec3& world_dir) const {
     if (m_texels.empty()) return 1.0f / (4.0f * kPi);
+    const vec3 dir = to_map(world_dir);
     const vec2 uv = direction_to_uv(dir);
     const int x = std::clamp(int(uv.x * m_width), 0, m_width - 1);
     const int y = std::clamp(int(uv.y * m_height), 0, m_height - 1);

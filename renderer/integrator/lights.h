@@ -21,6 +21,21 @@ public:
     static Environment constant(vec3 radiance);
     // pixels: RGB(A) floats, row-major, top row first.
     static Environment equirect(int width, int height, int channels, const std::vector<float>& pixels);
+    // orbitrace's neutral studio (--env studio), an equirect map of this formula, for a direction
+    // d (world, +Y up) with elevation cosine y = d.y:
+    //   key     6 exp((d . k - 1) / 0.08), k = normalize(-0.35, 1, 0.45): a soft overhead box
+    //           light above, in front and to the left (glTF models face +Z);
+    //   sky     0.5 (0.35 + 0.65 y) for y >= 0: brightest overhead, dim at the horizon;
+    //   ground  0.18 for y < 0, fading in over 2 degrees below the horizon: a grey floor's bounce.
+    // White (equal R, G, B). An upward white Lambert surface receives about 1.2 pi, so its pixel
+    // reads about its albedo.
+    static Environment studio(int width = 1024, int height = 512);
+    static vec3 studio_radiance(const vec3& d);
+
+    // The same environment turned by `radians` about world +Y (a direction d reads the map at
+    // R_y(-radians) d), and with its radiance times `strength` (>= 0).
+    Environment rotated(float radians) const;
+    Environment scaled(float strength) const;
 
     bool is_black() const { return m_black; }
     bool is_constant() const { return m_texels.empty(); }
@@ -31,7 +46,12 @@ public:
     float average_luminance() const { return m_average; }
 
 private:
+    // R_y(-angle) d and R_y(angle) d; R_y(a) (x, y, z) = (cos a x + sin a z, y, -sin a x + cos a z).
+    vec3 to_map(const vec3& d) const { return {m_cos * d.x - m_sin * d.z, d.y, m_sin * d.x + m_cos * d.z}; }
+    vec3 from_map(const vec3& d) const { return {m_cos * d.x + m_sin * d.z, d.y, -m_sin * d.x + m_cos * d.z}; }
+
     vec3 m_constant{0.0f};
+    float m_cos = 1.0f, m_sin = 0.0f;  // rotation about +Y
     int m_width = 0, m_height = 0;
     std::vector<vec3> m_texels;
     Distribution1D m_rows;

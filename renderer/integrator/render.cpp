@@ -178,7 +178,7 @@ bool Renderer::shade(PathState& path, int bounce, bool found, const Hit& hit, co
     vec3& beta = path.beta;
     float& prev_pdf = path.prev_pdf;
     if (!found) {
-        if (!m_env.is_black()) {
+        if (!m_env.is_black() && !(bounce == 0 && st.film_transparent)) {
             const vec3 le = m_env.eval(ray.direction);
             const float w = prev_pdf > 0.0f ? power_heuristic(prev_pdf, m_lights->pdf_environment(ray.direction)) : 1.0f;
             radiance += beta * le * w;

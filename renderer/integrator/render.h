@@ -29,6 +29,7 @@ struct RenderSettings {
     uint32_t seed = 0;       // decorrelates renders of the same frame
     int threads = 0;         // 0 = all cores
     bool aovs = false;       // fill albedo / normal / depth / position
+    bool film_transparent = false;  // camera rays that miss see nothing (the environment still lights)
     int tile_size = 8;       // px; small tiles keep the cores busy to the end of a small frame
                              // (16 px was 2-3 % slower on 64x64 frames with 2 threads)
 };

@@ -65,4 +65,80 @@ TEST(NonFinite, SamplesAreCountedAndDropped) {
     for (const vec4& p : out.rgba) EXPECT_TRUE(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && std::isfinite(p.a));
 }
 
+// The lat-long convention against a marked map: the texel at the image centre is world -Z, the
+// top row +Y, u grows towards +X (a direction d reads u = 0.5 + atan2(d.x, -d.z) / 2 pi). With
+// --env-rotate 90 the map turns counter-clockwise seen from above: its centre lands on world -X.
+TEST(Environment, LatLongConventionAndRotationOnAMarkedMap) {
+    const int w = 64, h = 32;
+    std::vector<float> px(size_t(w) * h * 3, 0.01f);
+    auto mark = [&](int x, int y, int channel) { px[(size_t(y) * w + x) * 3 + channel] = 100.0f; };
+    mark(w / 2, h / 2, 0);      // red at the centre: -Z
+    mark(3 * w / 4, h / 2, 1);  // green a quarter turn right: +X
+    mark(w / 2, 0, 2);          // blue in the top row: +Y
+    const Environment env = Environment::equirect(w, h, 3, px);
+    const float e = 0.02f;  // inside the marked texel, off its edges
+    EXPECT_EQ(env.eval(glm::normalize(vec3(e, -e, -1.0f))).r, 100.0f);
+    EXPECT_EQ(env.eval(glm::normalize(vec3(1.0f, -e, e))).g, 100.0f);
+    EXPECT_EQ(env.eval(glm::normalize(vec3(0.001f, 1.0f, -0.05f))).b, 100.0f);
+
+    const Environment turned = env.rotated(float(radians(90.0)));
+    EXPECT_EQ(turned.eval(glm::normalize(vec3(-1.0f, -e, -e))).r, 100.0f);  // the centre moved to -X
+    EXPECT_EQ(turned.eval(glm::normalize(vec3(e, -e, -1.0f))).g, 100.0f);  // +X moved to -Z
+    EXPECT_LT(turned.eval(glm::normalize(vec3(e, -e, -1.0f))).r, 1.0f);
+    // Sampling follows the rotation: the red sun's samples come from -X, and sample() and pdf()
+    // agree on the density.
+    int from_minus_x = 0, red = 0;
+    for (int i = 0; i < 4096; ++i) {
+        Sampler sm(0, 0, uint32_t(i), 0, 0);
+        vec3 d;
+        float pdf = 0.0f;
+        vec2 u;
+        sm.next_2d(u.x, u.y);
+        const vec3 L = turned.sample(u, d, pdf);
+        if (pdf <= 0.0f) continue;
+        EXPECT_NEAR(turned.pdf(d), pdf, 1e-3f * pdf);
+        if (L.r == 100.0f) {
+            ++red;
+            from_minus_x += d.x < -0.99f;
+        }
+    }
+    EXPECT_GT(red, 100);
+    EXPECT_EQ(from_minus_x, red);
+    // Strength scales radiance only.
+    EXPECT_FLOAT_EQ(env.scaled(2.5f).eval(glm::normalize(vec3(e, -e, -1.0f))).r, 250.0f);
+    EXPECT_TRUE(env.scaled(0.0f).is_black());
+}
+
+// --env studio: the formula documented in lights.h, and a white upward surface's irradiance.
+TEST(Environment, StudioIsTheDocumentedFormula) {
+    const Environment studio = Environment::studio();
+    EXPECT_FALSE(studio.is_black());
+    const vec3 up(0.0f, 1.0f, 0.0f), key = glm::normalize(vec3(-0.35f, 1.0f, 0.45f));
+    EXPECT_GT(Environment::studio_radiance(key).r, 6.0f);                  // the key's peak
+    EXPECT_NEAR(Environment::studio_radiance(vec3(1.0f, 0.0f, 0.0f) * 0.9999f + vec3(0, 0.01f, 0)).r, 0.5f * 0.35f, 0.01f);
+    EXPECT_NEAR(Environment::studio_radiance(vec3(0.0f, -1.0f, 0.0f)).r, 0.18f, 1e-6f);  // ground bounce
+    const vec3 c = Environment::studio_radiance(glm::normalize(vec3(0.3f, 0.2f, 0.5f)));
+    EXPECT_EQ(c.r, c.g);  // neutral
+    EXPECT_EQ(c.g, c.b);
+    // The map is the formula, texel by texel (nearest lookup of the texel centre).
+    for (const vec3& d : {up, key, glm::normalize(vec3(0.7f, 0.1f, -0.2f)), glm::normalize(vec3(-0.2f, -0.5f, 0.4f))})
+        EXPECT_NEAR(studio.eval(d).r, Environment::studio_radiance(d).r, 0.08f * Environment::studio_radiance(d).r + 0.01f);
+    // Irradiance on an upward white surface, E = integral of L cos over the upper hemisphere, by
+    // importance sampling the map: about 1.2 pi (so such a surface reads about its albedo).
+    double e = 0.0;
+    const int n = 1 << 15;
+    for (int i = 0; i < n; ++i) {
+        Sampler sm(0, 0, uint32_t(i), 0, 0);
+        vec3 d;
+        float pdf = 0.0f;
+        vec2 u;
+        sm.next_2d(u.x, u.y);
+        const vec3 L = studio.sample(u, d, pdf);
+        if (pdf > 0.0f && d.y > 0.0f) e += L.r * d.y / pdf;
+    }
+    e /= n;
+    EXPECT_GT(e, 1.0 * kPiD);
+    EXPECT_LT(e, 1.4 * kPiD);
+}
+
 }  // namespace orbitrace::test
