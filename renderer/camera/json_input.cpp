@@ -112,7 +112,39 @@ double read_number(const Node& n, const std::string& expected) {
     return x;
 }
 
+void check_json_depth(std::string_view text, const std::string& file, size_t byte_base) {
+    size_t depth = 0, line = 1, line_start = 0;
+    bool in_string = false, escaped = false;
+    for (size_t i = 0; i < text.size(); ++i) {
+        const char c = text[i];
+        if (c == '\n') {
+            ++line;
+            line_start = i + 1;
+        }
+        if (in_string) {
+            if (escaped)
+                escaped = false;
+            else if (c == '\\')
+                escaped = true;
+            else if (c == '"')
+                in_string = false;
+        } else if (c == '"') {
+            in_string = true;
+        } else if (c == ']' || c == '}') {
+            depth -= depth > 0;  // unbalanced brackets are the parser's to report
+        } else if ((c == '[' || c == '{') && ++depth > kMaxJsonDepth) {
+            const std::string limit = std::to_string(kMaxJsonDepth);
+            throw input_error(
+                file + ":" + std::to_string(line) + ":" + std::to_string(i - line_start + 1),
+                "JSON nested deeper than " + limit + " levels",
+                "at most " + limit + " nested arrays and objects",
+                "more at byte " + std::to_string(byte_base + i));
+        }
+    }
+}
+
 json parse_json(const std::string& text, const std::string& file) {
+    check_json_depth(text, file);
     try {
         return json::parse(text, DuplicateKeyCheck(file));
     } catch (const json::parse_error& e) {

@@ -7,8 +7,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cstddef>
 #include <initializer_list>
 #include <string>
+#include <string_view>
 
 namespace orbitrace::json_input {
 
@@ -38,7 +40,17 @@ struct Node {
     }
 };
 
+// JSON parsers and the code that walks their trees (nlohmann's dump, tinygltf's extras) recurse
+// once per level, so a file of 100,000 '[' overflows the stack. Files we read nest a dozen levels.
+inline constexpr size_t kMaxJsonDepth = 512;
+
+// A scan of the raw text (strings skipped) before any parser sees it: InputError
+// "file:line:column: JSON nested deeper than 512 levels; ..., found more at byte N" at the first
+// bracket past the limit. `byte_base` is where the text starts in its file (a GLB's JSON chunk).
+void check_json_depth(std::string_view text, const std::string& file, size_t byte_base = 0);
+
 // Parses with duplicate-key detection; InputError "file:line:column: malformed JSON: ...".
+// Checks the nesting depth first.
 json parse_json(const std::string& text, const std::string& file);
 
 void require_object(const Node& n, const std::string& expected);

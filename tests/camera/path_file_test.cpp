@@ -70,6 +70,20 @@ TEST(PathFile, MalformedJsonGivesLineAndColumn) {
     EXPECT_EQ(error_of("[1,2]"), "blog.json: wrong type; expected a JSON object, found [1,2]");
 }
 
+// make_nested_json.py's reproducer (issue 21): 80,000 nested arrays overflowed the stack. The
+// depth is checked on the raw text, before nlohmann parses it, and strings do not count.
+TEST(PathFile, DeepNestingIsRefusedBeforeParsing) {
+    const size_t depth = 80000;
+    EXPECT_EQ(error_of(R"({"frames": )" + std::string(depth, '[') + std::string(depth, ']') + R"(, "fps": 24})"),
+              "blog.json:1:523: JSON nested deeper than 512 levels; expected at most 512 nested arrays "
+              "and objects, found more at byte 522");
+    std::string ok = R"({"description": ")" + std::string(1000, '[') + R"(\"{", "frames": )";
+    for (int i = 0; i < 510; ++i) ok += "[";
+    ok += "1";
+    for (int i = 0; i < 510; ++i) ok += "]";
+    EXPECT_EQ(error_of(ok + ", \"fps\": 24}"), "blog.json:/frames: wrong type; expected a positive integer, found [[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[...");
+}
+
 TEST(PathFile, NonFiniteNumbers) {
     EXPECT_EQ(error_of(with_camera(R"("position": [0,0,3], "look_at": [0,0,1e999])")),
               "blog.json:1:75: number out of range; expected a finite number, found 1e999");
