@@ -33,6 +33,17 @@ Image read_opened(OIIO::ImageInput& in, const std::string& where) {
                           std::to_string(spec.width) + "x" + std::to_string(spec.height) + "x" +
                               std::to_string(spec.depth) + " with " +
                               std::to_string(spec.nchannels) + " channels");
+    const int64_t texels = int64_t(spec.width) * spec.height;
+    if (spec.width > kMaxImageSide || spec.height > kMaxImageSide || texels > kMaxImageTexels ||
+        texels * spec.nchannels > kMaxImageValues) {
+        const std::string found = std::to_string(spec.width) + " x " + std::to_string(spec.height) +
+                                  " pixels of " + std::to_string(spec.nchannels) + " channels";
+        throw ImageTooLarge(input_error(where, "image too large to decode",
+                                        "at most " + std::to_string(kMaxImageSide) +
+                                            " pixels a side, 16384 x 8192 pixels and 2^29 values",
+                                        found)
+                                .what());
+    }
     Image image{spec.width, spec.height, spec.nchannels, {}};
     image.pixels.resize(size_t(spec.width) * spec.height * spec.nchannels);
     // Subimage 0, MIP level 0; integer formats are normalised by OIIO (8-bit v -> v / 255).
