@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <cstring>
 #include <map>
+#include <optional>
 #include <set>
 
 namespace orbitrace {
@@ -120,33 +121,69 @@ double read_component(const unsigned char* p, int component_type, bool normalize
     }
 }
 
-// Locates `count` elements of `elem_size` bytes in a bufferView, checking every byte range.
-const unsigned char* view_data(const Context& ctx, int view_index, size_t byte_offset, size_t count,
-                               size_t elem_size, size_t* stride_out, const std::string& where) {
+// The bytes of a bufferView, checked to lie within its buffer. Every sum and product in these
+// checks is of numbers from the file, so each is written so that it cannot wrap around:
+// `a + b > size` becomes `a > size || b > size - a`.
+std::span<const uint8_t> view_bytes(const Context& ctx, int view_index, const std::string& where) {
     const auto& m = ctx.model;
     if (view_index < 0 || size_t(view_index) >= m.bufferViews.size())
         ctx.fail(where, "bufferView index out of range", "0.." + std::to_string(int(m.bufferViews.size()) - 1),
                  std::to_string(view_index));
     const tinygltf::BufferView& view = m.bufferViews[view_index];
+    const std::string vpath = idx("bufferViews", view_index);
     if (view.buffer < 0 || size_t(view.buffer) >= m.buffers.size())
-        ctx.fail(idx("bufferViews", view_index) + "/buffer", "buffer index out of range",
+        ctx.fail(vpath + "/buffer", "buffer index out of range",
                  "0.." + std::to_string(int(m.buffers.size()) - 1), std::to_string(view.buffer));
-    const tinygltf::Buffer& buffer = m.buffers[view.buffer];
-    if (view.byteOffset + view.byteLength > buffer.data.size())
-        ctx.fail(idx("bufferViews", view_index), "bufferView extends past its buffer",
-                 "byteOffset + byteLength <= " + std::to_string(buffer.data.size()),
-                 std::to_string(view.byteOffset + view.byteLength));
+    const std::vector<unsigned char>& data = m.buffers[view.buffer].data;
+    if (view.byteOffset > data.size() || view.byteLength > data.size() - view.byteOffset)
+        ctx.fail(vpath, "bufferView extends past its buffer",
+                 "byteOffset + byteLength <= " + std::to_string(data.size()),
+                 "byteOffset " + std::to_string(view.byteOffset) + ", byteLength " + std::to_string(view.byteLength));
+    return {data.data() + view.byteOffset, view.byteLength};
+}
+
+// Locates `count` elements of `elem_size` bytes in a bufferView, checking every byte range; the
+// last element's end, `offset + stride * (count - 1) + elem_size`, is checked by a division.
+const unsigned char* view_data(const Context& ctx, int view_index, size_t byte_offset, size_t count,
+                               size_t elem_size, size_t* stride_out, const std::string& where) {
+    const std::span<const uint8_t> bytes = view_bytes(ctx, view_index, where);
+    const tinygltf::BufferView& view = ctx.model.bufferViews[view_index];
+    const std::string vpath = idx("bufferViews", view_index);
     const size_t stride = view.byteStride ? view.byteStride : elem_size;
     if (stride < elem_size)
-        ctx.fail(idx("bufferViews", view_index) + "/byteStride", "byteStride smaller than the element",
+        ctx.fail(vpath + "/byteStride", "byteStride smaller than the element",
                  ">= " + std::to_string(elem_size), std::to_string(stride));
-    const size_t needed = count == 0 ? 0 : byte_offset + stride * (count - 1) + elem_size;
-    if (needed > view.byteLength)
-        ctx.fail(where, "accessor reads past the end of its bufferView",
-                 std::to_string(needed) + " bytes within bufferView " + std::to_string(view_index),
-                 "bufferView byteLength " + std::to_string(view.byteLength));
+    if (count > 0) {
+        const size_t avail = byte_offset > view.byteLength ? 0 : view.byteLength - byte_offset;
+        if (byte_offset > view.byteLength || elem_size > avail || count - 1 > (avail - elem_size) / stride)
+            ctx.fail(where, "accessor reads past the end of its bufferView",
+                     std::to_string(count) + " elements of " + std::to_string(elem_size) + " bytes, " +
+                         std::to_string(stride) + " apart, from byteOffset " + std::to_string(byte_offset) +
+                         " within bufferView " + std::to_string(view_index),
+                     "bufferView byteLength " + std::to_string(view.byteLength));
+    } else if (byte_offset > view.byteLength) {
+        ctx.fail(where + "/byteOffset", "byteOffset past the end of its bufferView",
+                 "<= " + std::to_string(view.byteLength), std::to_string(byte_offset));
+    }
     *stride_out = stride;
-    return buffer.data.data() + view.byteOffset + byte_offset;
+    return bytes.data() + byte_offset;
+}
+
+// An accessor without a bufferView is all zeros (plus its sparse values): a few bytes of JSON can
+// ask for any count, so its decoded size is capped. Accessors on a bufferView are capped by the
+// bytes behind them.
+constexpr size_t kMaxZeroAccessorBytes = size_t(256) << 20;
+
+const char* acc_type_name(int type) {
+    switch (type) {
+        case TINYGLTF_TYPE_SCALAR: return "SCALAR";
+        case TINYGLTF_TYPE_VEC2: return "VEC2";
+        case TINYGLTF_TYPE_VEC3: return "VEC3";
+        case TINYGLTF_TYPE_VEC4: return "VEC4";
+        case TINYGLTF_TYPE_MAT2: return "MAT2";
+        case TINYGLTF_TYPE_MAT3: return "MAT3";
+        default: return "MAT4";
+    }
 }
 
 // Reads an accessor as doubles, `components` per element (sparse accessors applied).
@@ -169,8 +206,10 @@ std::vector<double> read_accessor(const Context& ctx, int accessor_index, int ex
     const unsigned char* base = nullptr;
     if (acc.bufferView >= 0)
         base = view_data(ctx, acc.bufferView, acc.byteOffset, acc.count, size_t(nc) * cs, &stride, apath);
-    else if (acc.count > (size_t(1) << 26))
-        ctx.fail(apath + "/count", "accessor without a bufferView is too large", "at most 2^26 elements",
+    else if (acc.count > kMaxZeroAccessorBytes / sizeof(double) / size_t(nc))
+        ctx.fail(apath + "/count", "accessor without a bufferView is too large",
+                 "at most " + std::to_string(kMaxZeroAccessorBytes / sizeof(double) / size_t(nc)) + " elements of type " +
+                     acc_type_name(acc.type) + " (256 MiB decoded)",
                  std::to_string(acc.count));
     std::vector<double> out(acc.count * size_t(nc), 0.0);
     if (base) {
@@ -272,20 +311,41 @@ WrapMode wrap_mode(int gl) {
 struct ImageCache {
     std::map<int, Image> decoded;  // glTF image index -> decoded pixels (filled by the image loader)
     std::map<int, std::string> failures;
+    std::vector<int> in_buffer_views;                 // decoded after loading, once their ranges are checked
+    std::optional<std::pair<int, std::string>> refused;  // the first image over the size limits
 };
 
-// tinygltf hands us the encoded bytes of each image (external file, data URI or bufferView);
-// OpenImageIO decodes them. A failure is recorded, not fatal: the texture falls back to white.
+void decode_into(ImageCache& cache, int image_index, std::span<const uint8_t> bytes, const std::string& name) {
+    try {
+        cache.decoded[image_index] = read_image_memory(bytes, name);
+    } catch (const ImageTooLarge& e) {
+        if (!cache.refused) cache.refused.emplace(image_index, e.what());
+    } catch (const std::exception& e) {
+        cache.failures[image_index] = e.what();
+    }
+}
+
+// tinygltf hands us the encoded bytes of each image (external file or data URI); OpenImageIO
+// decodes them. A failure is recorded, not fatal: the texture falls back to white. An image over
+// the size limits is refused (after loading). tinygltf does not check that an image's bufferView
+// lies within its buffer, so those bytes are not read here but after loading, by decode_buffer_view_images.
 bool decode_image(tinygltf::Image* image, int image_index, std::string*, std::string*, int, int,
                   const unsigned char* bytes, int size, void* user) {
     auto* cache = static_cast<ImageCache*>(user);
-    const std::string name = image->uri.empty() ? "image " + std::to_string(image_index) : image->uri;
-    try {
-        cache->decoded[image_index] = read_image_memory({bytes, size_t(size)}, name);
-    } catch (const std::exception& e) {
-        cache->failures[image_index] = e.what();
+    if (image->bufferView >= 0) {
+        cache->in_buffer_views.push_back(image_index);
+        return true;
     }
+    const std::string name = image->uri.empty() ? "image " + std::to_string(image_index) : image->uri;
+    decode_into(*cache, image_index, {bytes, size_t(std::max(size, 0))}, name);
     return true;
+}
+
+void decode_buffer_view_images(const Context& ctx, ImageCache& cache) {
+    for (int i : cache.in_buffer_views) {
+        const int view = ctx.model.images[i].bufferView;
+        decode_into(cache, i, view_bytes(ctx, view, idx("images", i) + "/bufferView"), "image " + std::to_string(i));
+    }
 }
 
 class MaterialBuilder {
@@ -793,6 +853,9 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
         while (!msg.empty() && (msg.back() == '\n' || msg.back() == ' ')) msg.pop_back();
         throw input_error(fname, msg);
     }
+    decode_buffer_view_images(ctx, images);
+    if (images.refused)
+        throw input_error(fname + ":" + idx("images", images.refused->first), images.refused->second);
     // tinygltf reports images it could not find as warnings; they are repeated by our own texture
     // warnings with context, so only the rest is passed on.
     size_t start = 0;

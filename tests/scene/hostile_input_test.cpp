@@ -1,0 +1,134 @@
+// Hostile glTF files (issue 21): each reproducer in tests/fuzz_regressions/ must give the exact
+// InputError below, naming the file, the JSON pointer and what was expected, and nothing worse:
+// no memory corruption (run under ASan), no file read outside the scene's folder, no hang on a
+// FIFO, no stack overflow, no allocation a few bytes of JSON can make huge.
+#include "core/error.h"
+#include "imageio/image.h"
+#include "scene/gltf_loader.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "scratch.h"
+
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace orbitrace {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+const fs::path kRegressions = fs::path(ORBITRACE_SOURCE_DIR) / "tests" / "fuzz_regressions";
+
+std::string regression(const std::string& name) { return (kRegressions / name).string(); }
+
+std::string error_of(const fs::path& file, const LoadOptions& options = {}) {
+    LoadOptions opt = options;
+    opt.warn = [](const std::string&) {};
+    try {
+        load_gltf(file, opt);
+    } catch (const InputError& e) {
+        return e.what();
+    }
+    return "(no error)";
+}
+
+// The error for reproducer `name`, after the "<file>:" prefix every message starts with.
+std::string error_after_file(const std::string& name) {
+    const std::string e = error_of(regression(name));
+    const std::string prefix = regression(name) + ":";
+    return e.rfind(prefix, 0) == 0 ? e.substr(prefix.size()) : "(not prefixed by the file) " + e;
+}
+
+std::string read_text(const fs::path& p) {
+    std::ifstream in(p);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+}
+
+// A copy of reproducer `name` in a fresh folder, for the cases that need things beside it.
+fs::path copy_to_scratch(const std::string& name, const fs::path& dir) {
+    fs::copy_file(kRegressions / name, dir / name);
+    return dir / name;
+}
+
+// One triangle's 44 bytes: positions (0,0,0) (1,0,0) (0,1,0), indices 0 1 2 and 2 bytes of padding.
+void write_triangle_bin(const fs::path& p) {
+    const float pos[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+    const uint16_t idx[4] = {0, 1, 2, 0};
+    std::ofstream out(p, std::ios::binary);
+    out.write(reinterpret_cast<const char*>(pos), sizeof pos);
+    out.write(reinterpret_cast<const char*>(idx), sizeof idx);
+}
+
+// A one-triangle scene whose buffer is the external file `uri`.
+void write_scene_with_buffer(const fs::path& p, const std::string& uri) {
+    std::ofstream(p) << R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+      "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+      "buffers": [{"byteLength": 44, "uri": ")" << uri << R"("}],
+      "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 36}, {"buffer": 0, "byteOffset": 36, "byteLength": 6}],
+      "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]},
+                    {"bufferView": 1, "componentType": 5123, "count": 3, "type": "SCALAR"}]})";
+}
+
+// ---- Sizes that wrapped around and allocations the file does not pay for ----------------------
+
+TEST(HostileSizes, AccessorCountAndOffsetsCannotWrapAround) {
+    // count (2^64 + 2) / 3: stride * (count - 1) + 12 wrapped to 8 and count * 3 doubles to 2.
+    EXPECT_EQ(error_after_file("accessor_count_wrap_vec3.gltf"),
+              "/accessors/0: accessor reads past the end of its bufferView; expected 6148914691236517206 elements "
+              "of 12 bytes, 12 apart, from byteOffset 0 within bufferView 0, found bufferView byteLength 36");
+    // byteOffset 2^64 - 2^20 pointed before the buffer.
+    EXPECT_EQ(error_after_file("accessor_byteoffset_wrap.gltf"),
+              "/accessors/0: accessor reads past the end of its bufferView; expected 87382 elements of 12 bytes, "
+              "12 apart, from byteOffset 18446744073708503040 within bufferView 0, found bufferView byteLength 36");
+    EXPECT_EQ(error_after_file("bufferview_byteoffset_wrap.gltf"),
+              "/bufferViews/0: bufferView extends past its buffer; expected byteOffset + byteLength <= 44, "
+              "found byteOffset 18446744073709551608, byteLength 44");
+}
+
+TEST(HostileSizes, ImageBufferViewsAreCheckedBeforeDecoding) {
+    // tinygltf hands an image's bufferView to the decoder without checking it against the buffer.
+    EXPECT_EQ(error_after_file("image_bufferview_past_buffer.gltf"),
+              "/bufferViews/3: bufferView extends past its buffer; expected byteOffset + byteLength <= 68, "
+              "found byteOffset 1000000, byteLength 16");
+    EXPECT_EQ(error_after_file("fuzz-crash-86fa73ca-image-view-overread.gltf"),
+              "/bufferViews/3: bufferView extends past its buffer; expected byteOffset + byteLength <= 141, "
+              "found byteOffset 68, byteLength 4000000");
+    EXPECT_EQ(error_after_file("fuzz-leak-4e48e2e5-oiio-geterror.gltf"),
+              "/accessors/2: bufferView index out of range; expected 0..2, found 4");
+}
+
+TEST(HostileSizes, AccessorsWithoutABufferViewAreCapped) {
+    // 700 bytes asked for 2^26 VEC3 zeros, four times: 3.2 GB of doubles.
+    EXPECT_EQ(error_after_file("accessor_no_bufferview_2pow26_x4.gltf"),
+              "/accessors/0/count: accessor without a bufferView is too large; expected at most 11184810 "
+              "elements of type VEC3 (256 MiB decoded), found 67108864");
+}
+
+TEST(HostileSizes, ImageHeadersOverTheLimitsAreRefusedBeforeDecoding) {
+    // A PNG of 69 bytes declaring 30000 x 30000 RGBA (make_png_bomb.py writes whole ones).
+    EXPECT_EQ(error_after_file("texture_png_bomb.gltf"),
+              "/images/0: png_header_30000x30000.png: image too large to decode; expected at most 16384 pixels "
+              "a side, 16384 x 8192 pixels and 2^29 values, found 30000 x 30000 pixels of 4 channels");
+    // An environment map's header, read by the same function.
+    try {
+        read_image(regression("env_hdr_header_100000x100000.hdr"));
+        ADD_FAILURE() << "no error";
+    } catch (const ImageTooLarge& e) {
+        EXPECT_EQ(std::string(e.what()),
+                  regression("env_hdr_header_100000x100000.hdr") +
+                      ": image too large to decode; expected at most 16384 pixels a side, 16384 x 8192 pixels and "
+                      "2^29 values, found 100000 x 100000 pixels of 3 channels");
+    }
+}
+
+}  // namespace
+}  // namespace orbitrace
