@@ -3,6 +3,7 @@
 // index and byte range checked, so a malformed file gives an InputError rather than a crash.
 #include "scene/gltf_loader.h"
 
+#include "camera/json_input.h"
 #include "core/error.h"
 #include "imageio/image.h"
 
@@ -712,12 +713,12 @@ void bake_transform(Mesh& mesh, const mat4& m) {
 
 // ---- Lights -----------------------------------------------------------------------------------
 
-void add_light(Context& ctx, Scene& scene, const tinygltf::Node& node, const dmat4& world) {
+void add_light(Context& ctx, Scene& scene, const tinygltf::Node& node, size_t node_index, const dmat4& world) {
     auto ext = node.extensions.find("KHR_lights_punctual");
     if (ext == node.extensions.end() || !ext->second.Has("light")) return;
     const int li = number_as_int(ext->second.Get("light"));
     if (li < 0 || size_t(li) >= ctx.model.lights.size())
-        ctx.fail("/nodes/" + node.name + "/extensions/KHR_lights_punctual/light", "light index out of range",
+        ctx.fail(idx("nodes", node_index) + "/extensions/KHR_lights_punctual/light", "light index out of range",
                  "0.." + std::to_string(int(ctx.model.lights.size()) - 1), std::to_string(li));
     const tinygltf::Light& gl = ctx.model.lights[li];
     PunctualLight l;
@@ -842,6 +843,17 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
     const bool is_glb = bytes.size() >= 4 && std::memcmp(bytes.data(), "glTF", 4) == 0;
     const std::string base = base_dir.empty() ? std::string(".") : base_dir.string();
     if (bytes.size() > 0xFFFFFFFFu) throw input_error(fname, "file too large", "at most 4 GiB");
+    // The JSON (a GLB's first chunk) is checked for depth before tinygltf parses it: its parser,
+    // its extras and our messages all recurse once per level.
+    std::string_view json_text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+    size_t json_at = 0;
+    if (is_glb) {
+        uint32_t chunk_length = 0;
+        if (bytes.size() >= 20) std::memcpy(&chunk_length, bytes.data() + 12, 4);
+        json_at = 20;
+        json_text = bytes.size() >= 20 ? json_text.substr(20, std::min<size_t>(chunk_length, bytes.size() - 20)) : std::string_view();
+    }
+    json_input::check_json_depth(json_text, fname, json_at);
     if (is_glb) ok = loader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(), unsigned(bytes.size()), base);
     else ok = loader.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(bytes.data()), unsigned(bytes.size()), base);
 
@@ -889,19 +901,44 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
     std::vector<bool> needs_tangents(scene.materials.size());
     for (size_t i = 0; i < scene.materials.size(); ++i) needs_tangents[i] = scene.materials[i].normal_texture.valid();
 
-    // Nodes of the default scene, depth first, with cycle detection.
+    // Nodes of the default scene, depth first.
     std::vector<int> roots;
+    int scene_index = -1;
     if (!model.scenes.empty()) {
-        const int si = model.defaultScene >= 0 ? model.defaultScene : 0;
-        if (size_t(si) >= model.scenes.size())
-            ctx.fail("/scene", "default scene index out of range", "0.." + std::to_string(int(model.scenes.size()) - 1), std::to_string(si));
-        roots = model.scenes[si].nodes;
+        scene_index = model.defaultScene >= 0 ? model.defaultScene : 0;
+        if (size_t(scene_index) >= model.scenes.size())
+            ctx.fail("/scene", "default scene index out of range", "0.." + std::to_string(int(model.scenes.size()) - 1), std::to_string(scene_index));
+        roots = model.scenes[scene_index].nodes;
     } else {
         std::vector<bool> is_child(model.nodes.size());
         for (const auto& n : model.nodes)
             for (int c : n.children) if (c >= 0 && size_t(c) < is_child.size()) is_child[c] = true;
         for (size_t i = 0; i < model.nodes.size(); ++i) if (!is_child[i]) roots.push_back(int(i));
     }
+    // glTF nodes form a forest: no node is the child of two nodes. A file that breaks this can
+    // double its work per level (20 levels of two children lists each: a million placements),
+    // so it is refused before anything is placed. A claim is where a node is listed: the parent
+    // node (-1 for the scene's roots) and the position in its list.
+    struct Claim { int parent = -2; size_t slot = 0; };
+    std::vector<Claim> claimed(model.nodes.size());
+    auto claim_place = [&](const Claim& c) {
+        return c.parent >= 0 ? idx("nodes", c.parent) + "/children/" + std::to_string(c.slot)
+                             : idx("scenes", scene_index < 0 ? 0 : scene_index) + "/nodes/" + std::to_string(c.slot);
+    };
+    auto claim = [&](int node, const Claim& by) {
+        if (claimed[node].parent != -2)
+            ctx.fail(idx("nodes", node), claim_place(claimed[node]) + " and " + claim_place(by) + " both claim node " + std::to_string(node),
+                     "each node in at most one children list (glTF nodes form a forest)");
+        claimed[node] = by;
+    };
+    for (size_t p = 0; p < model.nodes.size(); ++p)
+        for (size_t c = 0; c < model.nodes[p].children.size(); ++c) {
+            const int child = model.nodes[p].children[c];
+            if (child < 0 || size_t(child) >= model.nodes.size())
+                ctx.fail(idx("nodes", p) + "/children/" + std::to_string(c), "node index out of range",
+                         "0.." + std::to_string(int(model.nodes.size()) - 1), std::to_string(child));
+            claim(child, {int(p), c});
+        }
     // Every node's rest transform; parents are set for nodes of the default scene below.
     scene.nodes.resize(model.nodes.size());
     for (size_t i = 0; i < model.nodes.size(); ++i) {
@@ -918,16 +955,19 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
     struct Placement { int node; int mesh; dmat4 world; };
     std::vector<Placement> placements;
     std::vector<int> mesh_uses(model.meshes.size(), 0);
-    std::vector<bool> on_stack(model.nodes.size(), false);
-    std::function<void(int, const dmat4&, const std::string&)> visit = [&](int ni, const dmat4& parent, const std::string& where) {
-        if (ni < 0 || size_t(ni) >= model.nodes.size())
-            ctx.fail(where, "node index out of range", "0.." + std::to_string(int(model.nodes.size()) - 1), std::to_string(ni));
-        if (on_stack[ni]) ctx.fail(idx("nodes", ni), "the node hierarchy has a cycle");
-        on_stack[ni] = true;
+    // An explicit stack, not recursion: a chain of 15,000 nodes must not overflow the call
+    // stack. Pre-order, children in file order, as a recursive visit would place them. A node
+    // is popped once to be visited and once more (`leave`) after its subtree.
+    struct Visit { int node; Claim from; bool leave; };
+    std::vector<Visit> stack;
+    std::vector<dmat4> worlds(model.nodes.size());
+    std::vector<bool> on_path(model.nodes.size(), false), visited(model.nodes.size(), false);
+    std::vector<Claim> reached(model.nodes.size());
+    auto visit = [&](int ni, const Claim& from) {
         const tinygltf::Node& node = model.nodes[ni];
-        const dmat4 world = parent * scene.nodes[ni].matrix;
-        for (int c : node.children)
-            if (c >= 0 && size_t(c) < scene.nodes.size()) scene.nodes[c].parent = ni;
+        const dmat4 world = (from.parent >= 0 ? worlds[from.parent] : dmat4(1.0)) * scene.nodes[ni].matrix;
+        worlds[ni] = world;
+        for (int c : node.children) scene.nodes[c].parent = ni;
         if (node.mesh >= 0) {
             if (size_t(node.mesh) >= model.meshes.size())
                 ctx.fail(idx("nodes", ni) + "/mesh", "mesh index out of range", "0.." + std::to_string(int(model.meshes.size()) - 1), std::to_string(node.mesh));
@@ -955,12 +995,34 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
                               std::to_string(node.camera) + " ignored");
             }
         }
-        add_light(ctx, scene, node, world);
-        for (size_t c = 0; c < node.children.size(); ++c)
-            visit(node.children[c], world, idx("nodes", ni) + "/children/" + std::to_string(c));
-        on_stack[ni] = false;
+        add_light(ctx, scene, node, ni, world);
     };
-    for (size_t r = 0; r < roots.size(); ++r) visit(roots[r], dmat4(1.0), "/scenes/0/nodes/" + std::to_string(r));
+    for (size_t r = 0; r < roots.size(); ++r) {
+        stack.push_back({roots[r], {-1, r}, false});
+        while (!stack.empty()) {
+            const Visit v = stack.back();
+            stack.pop_back();
+            if (v.leave) {
+                on_path[v.node] = false;
+                continue;
+            }
+            const int ni = v.node;
+            if (ni < 0 || size_t(ni) >= model.nodes.size())
+                ctx.fail(claim_place(v.from), "node index out of range", "0.." + std::to_string(int(model.nodes.size()) - 1), std::to_string(ni));
+            if (on_path[ni]) ctx.fail(idx("nodes", ni), "the node hierarchy has a cycle");
+            // Children were claimed once each above; a node reached twice is a root of the scene
+            // that is also listed as a root again or as some node's child.
+            if (visited[ni])
+                ctx.fail(idx("nodes", ni), claim_place(reached[ni]) + " and " + claim_place(v.from) + " both claim node " + std::to_string(ni),
+                         "each node once in the scene's roots and children lists (glTF nodes form a forest)");
+            reached[ni] = v.from;
+            visited[ni] = on_path[ni] = true;
+            visit(ni, v.from);
+            stack.push_back({ni, {}, true});
+            const std::vector<int>& children = model.nodes[ni].children;
+            for (size_t c = children.size(); c-- > 0;) stack.push_back({children[c], {ni, c}, false});
+        }
+    }
 
     // Geometry is identified by its accessors, not its mesh index: files such as
     // MetalRoughSpheresNoTextures give every node its own mesh (for its own material) over the

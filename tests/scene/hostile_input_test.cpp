@@ -130,5 +130,68 @@ TEST(HostileSizes, ImageHeadersOverTheLimitsAreRefusedBeforeDecoding) {
     }
 }
 
+// ---- Depth -----------------------------------------------------------------------------------
+
+TEST(HostileDepth, DeepJsonIsRefusedBeforeTinygltfParsesIt) {
+    // extras nested 30,000 deep: tinygltf copies extras recursively.
+    EXPECT_EQ(error_after_file("extras_nested_30000.gltf"),
+              "1:1144: JSON nested deeper than 512 levels; expected at most 512 nested arrays and objects, "
+              "found more at byte 1143");
+}
+
+TEST(HostileDepth, ALongNodeChainLoadsWithoutRecursion) {
+    // make_chain.py 15000: the recursive visit overflowed the stack.
+    const int n = 15000;
+    std::string nodes;
+    for (int i = 0; i < n; ++i) nodes += R"({"children": [)" + std::to_string(i + 1) + "]},";
+    nodes += R"({"mesh": 0})";
+    const fs::path dir = test::scratch_dir("hostile_chain");
+    write_triangle_bin(dir / "tri.bin");
+    write_scene_with_buffer(dir / "chain.gltf", "tri.bin");
+    std::string text = read_text(dir / "chain.gltf");
+    text.replace(text.find(R"({"mesh": 0})"), 11, nodes);
+    std::ofstream(dir / "chain.gltf") << text;
+    LoadOptions opt;
+    opt.warn = [](const std::string&) {};
+    const Scene s = load_gltf(dir / "chain.gltf", opt);
+    ASSERT_EQ(s.instances.size(), 1u);
+    EXPECT_EQ(s.nodes[n].parent, n - 1);
+    EXPECT_EQ(s.nodes[0].parent, -1);
+}
+
+// ---- The node graph is a forest --------------------------------------------------------------
+
+TEST(HostileNodes, ANodeWithTwoParentsIsRefusedWithBoth) {
+    // Each node lists its child twice: 2^20 placements after 20 levels.
+    EXPECT_EQ(error_after_file("node_dag_20_levels.gltf"),
+              "/nodes/1: /nodes/0/children/0 and /nodes/0/children/1 both claim node 1; expected each node in at "
+              "most one children list (glTF nodes form a forest)");
+    EXPECT_EQ(error_after_file("node_cycle.gltf"), "/nodes/0: the node hierarchy has a cycle");
+}
+
+TEST(HostileNodes, RootsListedTwiceAndPlacesInTheDefaultScene) {
+    const fs::path dir = test::scratch_dir("hostile_roots");
+    write_triangle_bin(dir / "tri.bin");
+    write_scene_with_buffer(dir / "base.gltf", "tri.bin");
+    const std::string base = read_text(dir / "base.gltf");
+    auto variant = [&](const std::string& name, const std::string& from, const std::string& to) {
+        std::string t = base;
+        t.replace(t.find(from), from.size(), to);
+        std::ofstream(dir / name) << t;
+        return dir / name;
+    };
+    const std::string scenes = R"("scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}])";
+    const fs::path twice = variant("twice.gltf", scenes, R"("scene": 1, "scenes": [{"nodes": []}, {"nodes": [1, 0]}], "nodes": [{"mesh": 0}, {"children": [0]}])");
+    EXPECT_EQ(error_of(twice), twice.string() + ":/nodes/0: /nodes/1/children/0 and /scenes/1/nodes/1 both claim node 0; "
+                                                "expected each node once in the scene's roots and children lists (glTF nodes form a forest)");
+    // A bad root is named in the default scene, not in scene 0.
+    const fs::path bad_root = variant("bad_root.gltf", scenes, R"("scene": 1, "scenes": [{"nodes": [0]}, {"nodes": [0, 7]}], "nodes": [{"mesh": 0}])");
+    EXPECT_EQ(error_of(bad_root), bad_root.string() + ":/scenes/1/nodes/1: node index out of range; expected 0..0, found 7");
+    // A light is named by its node's index, not its name.
+    const fs::path light = variant("light.gltf", scenes, R"("scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0, "name": "lamp", "extensions": {"KHR_lights_punctual": {"light": 3}}}])");
+    EXPECT_EQ(error_of(light), light.string() + ":/nodes/0/extensions/KHR_lights_punctual/light: light index out of range; "
+                                                "expected 0..-1, found 3");
+}
+
 }  // namespace
 }  // namespace orbitrace
