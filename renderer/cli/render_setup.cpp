@@ -154,6 +154,7 @@ void add_render_options(CLI::App& app, RenderArgs& a) {
     app.add_flag("--resume", a.resume, "Skip frames whose output is already complete");
     app.add_flag("--overwrite", a.overwrite, "Render frames again even if their output exists");
     app.add_flag("--quiet,-q", a.quiet, "Print nothing but warnings and errors");
+    app.add_flag("--allow-outside-uris", a.allow_outside_uris, "Let the scene's buffer and image URIs name files outside its folder (trusted files only)");
     app.add_option("--pixel", a.debug_pixel, "Debug: trace one sample of pixel x,y (with --sample) and print it");
     app.add_option("--sample", a.debug_sample, "Debug: the sample index for --pixel");
 }
@@ -210,7 +211,7 @@ RenderJob prepare_render(const RenderArgs& a) {
     if (!(a.fps > 0.0 && a.fps <= 1000.0)) throw input_error("--fps", "out of range", "0 < fps <= 1000", std::to_string(a.fps));
 
     job.scene_file = a.scene;
-    job.scene = std::make_shared<const Scene>(load_gltf(a.scene));
+    job.scene = std::make_shared<const Scene>(load_gltf(a.scene, {.allow_outside_uris = a.allow_outside_uris}));
     const Scene& scene = *job.scene;
     if (gltf_path) job.path = gltf_camera_path(job.scene, a.path, a.fps);
 

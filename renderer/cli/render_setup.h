@@ -45,6 +45,7 @@ struct RenderArgs {
     bool resume = false;
     bool overwrite = false;
     bool quiet = false;
+    bool allow_outside_uris = false;  // buffer / image URIs outside the scene's folder
     std::string debug_pixel;  // "x,y" with --sample: trace one sample and print it
     int debug_sample = 0;
 };

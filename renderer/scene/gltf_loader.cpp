@@ -9,12 +9,20 @@
 
 #include <tiny_gltf.h>
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <cfloat>
 #include <cstdio>
 #include <cstring>
 #include <map>
 #include <optional>
 #include <set>
+#include <string_view>
 
 namespace orbitrace {
 
@@ -805,6 +813,143 @@ void read_animations(Context& ctx, Scene& scene) {
         ctx.warn_once("animated objects are rendered at rest; only a camera (or a node followed with --path gltf:NODE) is animated");
 }
 
+// ---- Files a glTF names -----------------------------------------------------------------------
+
+// Reads a whole regular file. The type is checked with stat before opening, the open does not
+// block (a FIFO would wait for a writer forever) and fstat checks the opened file again, so a
+// FIFO, a device (/dev/zero never ends) or a folder named by a file is refused, not read.
+bool read_regular_file(const fs::path& path, std::vector<uint8_t>* out, std::string* why) {
+    struct stat st {};
+    if (::stat(path.c_str(), &st) != 0) {
+        *why = std::strerror(errno);
+        return false;
+    }
+    auto not_regular = [&](mode_t mode) {
+        *why = S_ISDIR(mode) ? "a folder" : S_ISFIFO(mode) ? "a FIFO" : S_ISSOCK(mode) ? "a socket"
+             : S_ISCHR(mode) || S_ISBLK(mode) ? "a device" : "not a regular file";
+        return false;
+    };
+    if (!S_ISREG(st.st_mode)) return not_regular(st.st_mode);
+    const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    if (fd < 0) {
+        *why = std::strerror(errno);
+        return false;
+    }
+    if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+        ::close(fd);
+        return not_regular(st.st_mode);
+    }
+    out->clear();
+    out->reserve(size_t(st.st_size));
+    uint8_t buf[1 << 16];
+    for (;;) {
+        const ssize_t n = ::read(fd, buf, sizeof buf);
+        if (n < 0 && errno == EINTR) continue;
+        if (n < 0) {
+            *why = std::strerror(errno);
+            ::close(fd);
+            return false;
+        }
+        if (n == 0) break;
+        out->insert(out->end(), buf, buf + n);
+    }
+    ::close(fd);
+    return true;
+}
+
+// tinygltf's file callbacks, so that a URI in a file from a stranger reads only what sits in the
+// scene's folder. tinygltf looks for a URI at base_dir + "/" + uri and then at "./" + uri (the
+// current folder, whichever that is): the second is never answered. Absolute URIs and URIs that
+// leave the folder, after `..` and symlinks are resolved, are refused unless allowed, and only
+// regular files are read. A refused URI is recorded and answered "not found"; load_gltf_memory
+// throws the refusal with its place after tinygltf returns. A URI outside the folder is refused
+// before anything is known about its target, so no message tells whether or how big it is.
+struct UriPolicy {
+    std::string prefix;  // base_dir as tinygltf joins it, ending in '/'
+    fs::path folder;     // base_dir, absolute, with symlinks resolved
+    bool allow_outside = false;
+    struct Refusal { std::string uri, what, expected, found; };
+    std::vector<Refusal> refusals;
+
+    std::optional<fs::path> resolve(const std::string& joined) {
+        if (joined.compare(0, prefix.size(), prefix) != 0) return std::nullopt;  // the current-folder fallback
+        const std::string uri = joined.substr(prefix.size());
+        const fs::path given(uri);
+        auto refuse = [&](const std::string& what, const std::string& expected, const std::string& found) {
+            refusals.push_back({uri, what, expected, found});
+            return std::nullopt;
+        };
+        const std::string inside = "a path inside the scene's folder " + folder.string() + " (--allow-outside-uris lifts this)";
+        if (given.is_absolute() && !allow_outside) return refuse("absolute URI", inside, "'" + uri + "'");
+        std::error_code ec;
+        fs::path target = fs::weakly_canonical(given.is_absolute() ? given : folder / given, ec);
+        if (ec) target = (given.is_absolute() ? given : folder / given).lexically_normal();
+        if (!allow_outside) {
+            const auto [f, t] = std::mismatch(folder.begin(), folder.end(), target.begin(), target.end());
+            if (f != folder.end() || t == target.end()) return refuse("URI leaves the scene's folder", inside, "'" + uri + "'");
+        }
+        struct stat st {};
+        if (::stat(target.c_str(), &st) != 0) return std::nullopt;  // missing: tinygltf says so
+        if (!S_ISREG(st.st_mode)) {
+            std::string kind;
+            std::vector<uint8_t> none;
+            read_regular_file(target, &none, &kind);
+            return refuse("URI names " + kind + ", not a file", "a regular file", "'" + uri + "'");
+        }
+        return target;
+    }
+
+    static bool file_exists(const std::string& path, void* self) {
+        return static_cast<UriPolicy*>(self)->resolve(path).has_value();
+    }
+    static std::string expand_path(const std::string& path, void*) { return path; }
+    static bool read_file(std::vector<unsigned char>* out, std::string* err, const std::string& path, void* self) {
+        const std::optional<fs::path> target = static_cast<UriPolicy*>(self)->resolve(path);
+        std::string why = "refused";
+        if (target && read_regular_file(*target, out, &why)) return true;
+        if (err) *err += why;
+        return false;
+    }
+    static bool write_file(std::string* err, const std::string&, const std::vector<unsigned char>&, void*) {
+        if (err) *err += "orbitrace does not write glTF files";
+        return false;
+    }
+};
+
+// A URI decoded as tinygltf decodes it before looking for the file: %XX escapes, '+' a space.
+std::string percent_decoded(const std::string& uri) {
+    std::string out;
+    for (size_t i = 0; i < uri.size(); ++i) {
+        if (uri[i] == '+') {
+            out += ' ';
+        } else if (uri[i] == '%' && i + 2 < uri.size() && std::isxdigit((unsigned char)uri[i + 1]) &&
+                   std::isxdigit((unsigned char)uri[i + 2])) {
+            out += char(std::stoi(uri.substr(i + 1, 2), nullptr, 16));
+            i += 2;
+        } else {
+            out += uri[i];
+        }
+    }
+    return out;
+}
+
+// Where a refused URI sits (e.g. "/buffers/0/uri"), looked up in the JSON on this error path only.
+std::string uri_place(std::string_view json_text, const std::string& uri) {
+    const nlohmann::json doc = nlohmann::json::parse(json_text, nullptr, /*allow_exceptions=*/false);
+    if (!doc.is_object()) return {};
+    for (const char* list : {"buffers", "images"}) {
+        const auto it = doc.find(list);
+        if (it == doc.end() || !it->is_array()) continue;
+        for (size_t i = 0; i < it->size(); ++i) {
+            const nlohmann::json& item = (*it)[i];
+            if (!item.is_object() || !item.contains("uri") || !item["uri"].is_string()) continue;
+            const std::string u = item["uri"].get<std::string>();
+            if (u == uri || percent_decoded(u) == uri) return idx(list, i) + "/uri";
+        }
+    }
+    return {};
+}
+
 }  // namespace
 
 Scene load_gltf(const fs::path& file, const LoadOptions& options) {
@@ -812,14 +957,9 @@ Scene load_gltf(const fs::path& file, const LoadOptions& options) {
     std::error_code ec;
     if (!fs::exists(file, ec)) throw input_error(fname, "scene file not found");
     if (fs::is_directory(file, ec)) throw input_error(fname, "is a folder", "a .gltf or .glb file");
-    FILE* f = std::fopen(fname.c_str(), "rb");
-    if (!f) throw input_error(fname, "cannot open scene file", "a readable file", std::strerror(errno));
     std::vector<uint8_t> bytes;
-    uint8_t buf[1 << 16];
-    for (size_t n; (n = std::fread(buf, 1, sizeof buf, f)) > 0;) bytes.insert(bytes.end(), buf, buf + n);
-    const bool read_error = std::ferror(f);
-    std::fclose(f);
-    if (read_error) throw input_error(fname, "cannot read scene file", "a readable file", std::strerror(errno));
+    std::string why;
+    if (!read_regular_file(file, &bytes, &why)) throw input_error(fname, "cannot read scene file", "a regular, readable file", why);
     std::string ext = file.extension().string();
     std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
     if (ext == ".glb" && bytes.size() < 12)
@@ -837,11 +977,20 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
     tinygltf::TinyGLTF loader;
     ImageCache images;
     loader.SetImageLoader(decode_image, &images);
+    const std::string base = base_dir.empty() ? std::string(".") : base_dir.string();
+    UriPolicy uris;
+    uris.prefix = base.back() == '/' ? base : base + "/";
+    std::error_code ec;
+    const fs::path folder = fs::absolute(base, ec);
+    uris.folder = fs::weakly_canonical(folder, ec);
+    if (ec) uris.folder = folder.lexically_normal();
+    uris.allow_outside = options.allow_outside_uris;
+    loader.SetFsCallbacks({&UriPolicy::file_exists, &UriPolicy::expand_path, &UriPolicy::read_file,
+                           &UriPolicy::write_file, &uris});
     std::string err, warn;
     bool ok = false;
     // The GLB magic decides, not the name.
     const bool is_glb = bytes.size() >= 4 && std::memcmp(bytes.data(), "glTF", 4) == 0;
-    const std::string base = base_dir.empty() ? std::string(".") : base_dir.string();
     if (bytes.size() > 0xFFFFFFFFu) throw input_error(fname, "file too large", "at most 4 GiB");
     // The JSON (a GLB's first chunk) is checked for depth before tinygltf parses it: its parser,
     // its extras and our messages all recurse once per level.
@@ -856,6 +1005,11 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
     json_input::check_json_depth(json_text, fname, json_at);
     if (is_glb) ok = loader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(), unsigned(bytes.size()), base);
     else ok = loader.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(bytes.data()), unsigned(bytes.size()), base);
+    if (!uris.refusals.empty()) {
+        const UriPolicy::Refusal& r = uris.refusals.front();
+        const std::string place = uri_place(json_text, r.uri);
+        throw input_error(place.empty() ? fname : fname + ":" + place, r.what, r.expected, r.found);
+    }
 
     Context ctx{model, fname, options.warn ? options.warn : [](const std::string& m) {
         std::fprintf(stderr, "orbitrace: warning: %s\n", m.c_str());

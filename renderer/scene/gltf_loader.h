@@ -16,13 +16,16 @@ struct LoadOptions {
     // Called once per distinct warning (unsupported extension, missing texture, ...).
     // Default: print "orbitrace: warning: <msg>" to stderr.
     std::function<void(const std::string&)> warn;
+    // Buffer and image URIs must name regular files inside the scene's folder; true also allows
+    // absolute URIs and ones that climb out of it with `..` or a symlink (trusted files only).
+    bool allow_outside_uris = false;
 };
 
 // Throws InputError naming the file and the problem for anything malformed.
 Scene load_gltf(const std::filesystem::path& file, const LoadOptions& options = {});
 
 // The same from bytes already in memory (a .gltf's JSON or a whole .glb); external buffers and
-// images are looked up in base_dir. `name` is used in messages.
+// images are looked up in base_dir (and nowhere else). `name` is used in messages.
 Scene load_gltf_memory(std::span<const uint8_t> bytes, const std::filesystem::path& base_dir,
                        const std::string& name, const LoadOptions& options = {});
 

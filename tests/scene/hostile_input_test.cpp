@@ -193,5 +193,79 @@ TEST(HostileNodes, RootsListedTwiceAndPlacesInTheDefaultScene) {
                                                 "expected 0..-1, found 3");
 }
 
+// ---- URIs --------------------------------------------------------------------------------------
+
+TEST(HostileUris, AbsoluteAndClimbingUrisAreRefusedWithoutReadingThem) {
+    const std::string inside = "expected a path inside the scene's folder " + fs::weakly_canonical(kRegressions).string() +
+                               " (--allow-outside-uris lifts this)";
+    EXPECT_EQ(error_after_file("buffer_absolute_etc_passwd.gltf"),
+              "/buffers/0/uri: absolute URI; " + inside + ", found '/etc/passwd'");
+    EXPECT_EQ(error_after_file("buffer_dotdot_etc_passwd.gltf"),
+              "/buffers/0/uri: URI leaves the scene's folder; " + inside + ", found '../../../../../../../../../etc/passwd'");
+    // It used to say "File size mismatch : ..., requestedBytes 1, but got 1321": any file's size.
+    EXPECT_EQ(error_after_file("buffer_dotdot_size_oracle.gltf"),
+              "/buffers/0/uri: URI leaves the scene's folder; " + inside + ", found '../../../../../../../../../etc/passwd'");
+}
+
+TEST(HostileUris, SymlinksOutOfTheFolderAreRefusedAndTheFlagAllowsThem) {
+    const fs::path dir = test::scratch_dir("hostile_symlink");
+    fs::create_directories(dir / "scene" / "sub");
+    write_triangle_bin(dir / "outside.bin");
+    write_triangle_bin(dir / "scene" / "sub" / "inside.bin");
+    fs::create_symlink("../outside.bin", dir / "scene" / "escape.bin");
+    fs::create_symlink("sub/inside.bin", dir / "scene" / "link.bin");
+    const fs::path folder = fs::weakly_canonical(dir / "scene");
+    write_scene_with_buffer(dir / "scene" / "escape.gltf", "escape.bin");
+    EXPECT_EQ(error_of(dir / "scene" / "escape.gltf"),
+              (dir / "scene" / "escape.gltf").string() + ":/buffers/0/uri: URI leaves the scene's folder; expected a path "
+              "inside the scene's folder " + folder.string() + " (--allow-outside-uris lifts this), found 'escape.bin'");
+    write_scene_with_buffer(dir / "scene" / "dotdot.gltf", "sub/../../outside.bin");
+    EXPECT_THAT(error_of(dir / "scene" / "dotdot.gltf"), HasSubstr(":/buffers/0/uri: URI leaves the scene's folder"));
+    // Inside the folder, through a symlink and with "..": fine.
+    write_scene_with_buffer(dir / "scene" / "inside.gltf", "sub/../link.bin");
+    EXPECT_EQ(error_of(dir / "scene" / "inside.gltf"), "(no error)");
+    // Percent-encoded, as tinygltf decodes it, the place is still found.
+    write_scene_with_buffer(dir / "scene" / "encoded.gltf", "%2E%2E/outside.bin");
+    EXPECT_THAT(error_of(dir / "scene" / "encoded.gltf"), HasSubstr("encoded.gltf:/buffers/0/uri: URI leaves the scene's folder"));
+    LoadOptions allow;
+    allow.allow_outside_uris = true;
+    EXPECT_EQ(error_of(dir / "scene" / "escape.gltf", allow), "(no error)");
+    EXPECT_EQ(error_of(dir / "scene" / "dotdot.gltf", allow), "(no error)");
+}
+
+TEST(HostileUris, AMissingBufferIsNotTakenFromTheCurrentFolder) {
+    const fs::path dir = test::scratch_dir("hostile_cwd");
+    fs::create_directories(dir / "scene");
+    fs::create_directories(dir / "cwd");
+    write_triangle_bin(dir / "cwd" / "cwdonly.bin");
+    const fs::path scene = copy_to_scratch("buffer_cwd_fallback.gltf", dir / "scene");
+    const fs::path before = fs::current_path();
+    fs::current_path(dir / "cwd");
+    const std::string e = error_of(scene);
+    fs::current_path(before);
+    EXPECT_EQ(e, scene.string() + ": File not found : cwdonly.bin");
+}
+
+TEST(HostileUris, FifosFoldersAndDevicesAreNotOpened) {
+    const fs::path dir = test::scratch_dir("hostile_fifo");
+    ASSERT_EQ(::mkfifo((dir / "fifo.bin").c_str(), 0600), 0);
+    ASSERT_EQ(::mkfifo((dir / "fifo.png").c_str(), 0600), 0);
+    fs::create_directories(dir / "adir.png");
+    const fs::path buffer_fifo = copy_to_scratch("buffer_uri_fifo.gltf", dir);
+    EXPECT_EQ(error_of(buffer_fifo), buffer_fifo.string() + ":/buffers/0/uri: URI names a FIFO, not a file; "
+                                                            "expected a regular file, found 'fifo.bin'");
+    const fs::path image_fifo = copy_to_scratch("image_uri_fifo.gltf", dir);
+    EXPECT_EQ(error_of(image_fifo), image_fifo.string() + ":/images/0/uri: URI names a FIFO, not a file; "
+                                                          "expected a regular file, found 'fifo.png'");
+    const fs::path image_folder = copy_to_scratch("image_uri_is_folder.gltf", dir);
+    EXPECT_EQ(error_of(image_folder), image_folder.string() + ":/images/0/uri: URI names a folder, not a file; "
+                                                              "expected a regular file, found 'adir.png'");
+    // A device as the scene file itself: /dev/zero would be read forever.
+    EXPECT_EQ(error_of("/dev/zero"), "/dev/zero: cannot read scene file; expected a regular, readable file, found a device");
+    const fs::path scene_fifo = dir / "scene.gltf";
+    ASSERT_EQ(::mkfifo(scene_fifo.c_str(), 0600), 0);
+    EXPECT_EQ(error_of(scene_fifo), scene_fifo.string() + ": cannot read scene file; expected a regular, readable file, found a FIFO");
+}
+
 }  // namespace
 }  // namespace orbitrace
