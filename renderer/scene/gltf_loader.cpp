@@ -19,6 +19,7 @@
 #include <cfloat>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <map>
 #include <optional>
 #include <set>
@@ -66,6 +67,19 @@ int number_as_int(const tinygltf::Value& v) {
     if (!v.IsNumber()) return -1;
     const double d = v.GetNumberAsDouble();
     return d >= -2147483648.0 && d <= 2147483647.0 && d == std::floor(d) ? int(d) : -1;
+}
+
+// Geometry, lights and cameras are float from here on: a double such as 1e39 becomes Inf, and
+// Embree asserts on Inf or on coordinates so large that their squares overflow. World-space
+// coordinates are therefore limited to 1e15 (a light year is 9.5e15 m).
+constexpr double kMaxCoordinate = 1e15;
+
+bool fits_float(double x) { return std::abs(x) <= double(FLT_MAX); }
+
+std::string number_text(double x) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.6g", x);
+    return buf;
 }
 
 std::string describe_value(const tinygltf::Value& v) {
@@ -277,6 +291,9 @@ dmat4 local_matrix(const Context& ctx, const tinygltf::Node& node, size_t node_i
             if (!std::isfinite(v[i]))
                 ctx.fail(where + "/" + key + "/" + std::to_string(i), "non-finite number in node transform",
                          "a finite number", std::to_string(v[i]));
+            else if (!fits_float(v[i]))
+                ctx.fail(where + "/" + key + "/" + std::to_string(i), "number in node transform beyond float range",
+                         "|x| <= 3.4e38", number_text(v[i]));
     };
     check(node.matrix, 16, "matrix");
     check(node.translation, 3, "translation");
@@ -393,6 +410,9 @@ public:
             const std::string ewhere = where + "/extensions/" + name;
             if (name == "KHR_materials_emissive_strength") {
                 m.emissive *= number(ext, "emissiveStrength", 1.0, ewhere);
+                if (!all_finite(m.emissive))
+                    m_ctx.fail(ewhere + "/emissiveStrength", "emissiveFactor x emissiveStrength beyond float range",
+                               "a product <= 3.4e38", number_text(ext.Get("emissiveStrength").GetNumberAsDouble()));
             } else if (name == "KHR_materials_ior") {
                 m.ior = number(ext, "ior", 1.5, ewhere);
             } else if (name == "KHR_materials_specular") {
@@ -414,6 +434,7 @@ private:
         vec4 out = fallback;
         for (size_t i = 0; i < n; ++i) {
             if (!std::isfinite(v[i])) m_ctx.fail(where + "/" + std::to_string(i), "non-finite number", "a finite number", std::to_string(v[i]));
+            if (!fits_float(v[i])) m_ctx.fail(where + "/" + std::to_string(i), "number beyond float range", "|x| <= 3.4e38", number_text(v[i]));
             out[int(i)] = float(v[i]);
         }
         return out;
@@ -432,6 +453,8 @@ private:
         const tinygltf::Value& v = obj.Get(key);
         if (!v.IsNumber() || !std::isfinite(v.GetNumberAsDouble()))
             m_ctx.fail(where + "/" + key, "wrong value", "a finite number");
+        if (!fits_float(v.GetNumberAsDouble()))
+            m_ctx.fail(where + "/" + key, "number beyond float range", "|x| <= 3.4e38", number_text(v.GetNumberAsDouble()));
         return float(v.GetNumberAsDouble());
     }
     TextureRef value_texture(const tinygltf::Value& obj, const char* key, bool srgb, const std::string& where) {
@@ -708,6 +731,39 @@ Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const
     return mesh;
 }
 
+// Placements are checked in double before they become float: the world matrix must be finite
+// as a float, and the mesh's bounding box, moved to world space, within kMaxCoordinate.
+void check_world_transform(const Context& ctx, const dmat4& world, int node) {
+    for (int c = 0; c < 4; ++c)
+        for (int r = 0; r < 4; ++r)
+            if (!fits_float(world[c][r]))
+                ctx.fail(idx("nodes", node), "world transform beyond float range (the product of its parents' transforms)",
+                         "matrix entries |x| <= 3.4e38", number_text(world[c][r]));
+}
+
+std::pair<dvec3, dvec3> object_bounds(const Mesh& mesh) {
+    dvec3 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
+    for (const vec3& p : mesh.positions) {
+        lo = glm::min(lo, dvec3(p));
+        hi = glm::max(hi, dvec3(p));
+    }
+    return {lo, hi};
+}
+
+void check_extent(const Context& ctx, const std::pair<dvec3, dvec3>& bounds, const dmat4& world, int node) {
+    const auto& [lo, hi] = bounds;
+    if (!(lo.x <= hi.x)) return;  // no vertices
+    // An affine map takes its extremes over a box at the box's corners.
+    for (int corner = 0; corner < 8; ++corner) {
+        const dvec3 p(corner & 1 ? hi.x : lo.x, corner & 2 ? hi.y : lo.y, corner & 4 ? hi.z : lo.z);
+        const dvec3 w(world * dvec4(p, 1.0));
+        for (int k = 0; k < 3; ++k)
+            if (!(std::abs(w[k]) <= kMaxCoordinate))
+                ctx.fail(idx("nodes", node), "mesh placed beyond the scene extent limit", "world coordinates |x| <= 1e15",
+                         number_text(w[k]));
+    }
+}
+
 void bake_transform(Mesh& mesh, const mat4& m) {
     const mat3 linear(m);
     const mat3 nrm = glm::transpose(glm::inverse(linear));
@@ -729,6 +785,17 @@ void add_light(Context& ctx, Scene& scene, const tinygltf::Node& node, size_t no
         ctx.fail(idx("nodes", node_index) + "/extensions/KHR_lights_punctual/light", "light index out of range",
                  "0.." + std::to_string(int(ctx.model.lights.size()) - 1), std::to_string(li));
     const tinygltf::Light& gl = ctx.model.lights[li];
+    const std::string lwhere = "/extensions/KHR_lights_punctual/lights/" + std::to_string(li);
+    for (size_t i = 0; i < gl.color.size(); ++i)
+        if (!fits_float(gl.color[i]))
+            ctx.fail(lwhere + "/color/" + std::to_string(i), "number beyond float range", "|x| <= 3.4e38", number_text(gl.color[i]));
+    if (!fits_float(gl.intensity) || !fits_float(gl.range))
+        ctx.fail(lwhere + (fits_float(gl.intensity) ? "/range" : "/intensity"), "number beyond float range", "|x| <= 3.4e38",
+                 number_text(fits_float(gl.intensity) ? gl.range : gl.intensity));
+    for (int k = 0; k < 3; ++k)
+        if (!(std::abs(world[3][k]) <= kMaxCoordinate))
+            ctx.fail(idx("nodes", node_index), "light position beyond the scene extent limit",
+                     "|coordinate| <= 1e15", number_text(world[3][k]));
     PunctualLight l;
     l.name = gl.name;
     vec3 colour(1.0f);
@@ -748,6 +815,10 @@ void add_light(Context& ctx, Scene& scene, const tinygltf::Node& node, size_t no
         ctx.warn_once("light type '" + gl.type + "' is not supported; light ignored");
         return;
     }
+    if (!all_finite(l.intensity))
+        ctx.fail(lwhere + "/intensity", "color x intensity beyond float range", "a product <= 3.4e38", number_text(gl.intensity));
+    if (l.type != PunctualLight::Type::point && !all_finite(l.direction))
+        ctx.fail(idx("nodes", node_index), "light has no direction", "a node transform that keeps -Z non-zero (no zero scale)");
     if (max_component(l.intensity) > 0.0f) scene.lights.push_back(l);
 }
 
@@ -1136,12 +1207,25 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
             if (gc.type == "perspective") {
                 SceneCamera cam;
                 cam.name = !gc.name.empty() ? gc.name : !node.name.empty() ? node.name : "camera " + std::to_string(node.camera);
-                cam.pose = pose_from_matrix(world);
+                try {
+                    cam.pose = pose_from_matrix(world);
+                } catch (const InputError& e) {
+                    ctx.fail(idx("nodes", ni), e.what());
+                }
+                for (int k = 0; k < 3; ++k)
+                    if (!(std::abs(cam.pose.position[k]) <= kMaxCoordinate))
+                        ctx.fail(idx("nodes", ni), "camera position beyond the scene extent limit", "|coordinate| <= 1e15",
+                                 number_text(cam.pose.position[k]));
                 cam.node = ni;
                 scene.nodes[ni].camera = int32_t(scene.cameras.size());
                 if (!(gc.perspective.yfov > 0.0 && gc.perspective.yfov < kPiD))
                     ctx.fail(idx("cameras", node.camera) + "/perspective/yfov", "field of view out of range", "0 < yfov < pi", std::to_string(gc.perspective.yfov));
                 cam.yfov_rad = gc.perspective.yfov;
+                // The image's missing side is derived from the aspect ratio: 1e-12 would ask for
+                // a frame 1.6e13 pixels high. No camera is more than 1000:1.
+                if (gc.perspective.aspectRatio != 0.0 && !(gc.perspective.aspectRatio >= 1e-3 && gc.perspective.aspectRatio <= 1e3))
+                    ctx.fail(idx("cameras", node.camera) + "/perspective/aspectRatio", "aspect ratio out of range",
+                             "0.001 <= aspectRatio <= 1000", number_text(gc.perspective.aspectRatio));
                 if (gc.perspective.aspectRatio > 0.0) cam.aspect = gc.perspective.aspectRatio;
                 scene.cameras.push_back(cam);
             } else {
@@ -1201,6 +1285,7 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
     for (size_t i = 0; i < model.meshes.size(); ++i) keys[i] = geometry_key(int(i));
     for (const Placement& pl : placements) ++geometry_uses[keys[pl.mesh]];
     std::map<std::vector<int>, int> shared_mesh_index;
+    std::vector<std::optional<std::pair<dvec3, dvec3>>> shared_bounds;  // by scene mesh index
     auto primitive_materials = [&](int mesh_index) {
         std::vector<uint32_t> out;
         for (const tinygltf::Primitive& p : model.meshes[mesh_index].primitives)
@@ -1210,10 +1295,12 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
     for (const Placement& pl : placements) {
         Instance inst;
         inst.node_name = model.nodes[pl.node].name;
+        check_world_transform(ctx, pl.world, pl.node);
         const mat4 world(pl.world);
         const std::vector<int>& key = keys[pl.mesh];
         if (geometry_uses[key] == 1) {
             Mesh mesh = build_mesh(ctx, model.meshes[pl.mesh], pl.mesh, scene.materials, default_material, needs_tangents);
+            check_extent(ctx, object_bounds(mesh), pl.world, pl.node);
             bake_transform(mesh, world);
             inst.mesh = uint32_t(scene.meshes.size());
             scene.meshes.push_back(std::move(mesh));
@@ -1224,6 +1311,9 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
                 scene.meshes.push_back(build_mesh(ctx, model.meshes[pl.mesh], pl.mesh, scene.materials, default_material, needs_tangents));
             }
             inst.mesh = uint32_t(it->second);
+            if (shared_bounds.size() <= inst.mesh) shared_bounds.resize(inst.mesh + 1);
+            if (!shared_bounds[inst.mesh]) shared_bounds[inst.mesh] = object_bounds(scene.meshes[inst.mesh]);
+            check_extent(ctx, *shared_bounds[inst.mesh], pl.world, pl.node);
             inst.world_from_object = world;
             inst.normal_to_world = glm::transpose(glm::inverse(mat3(world)));
             inst.identity = false;

@@ -267,5 +267,48 @@ TEST(HostileUris, FifosFoldersAndDevicesAreNotOpened) {
     EXPECT_EQ(error_of(scene_fifo), scene_fifo.string() + ": cannot read scene file; expected a regular, readable file, found a FIFO");
 }
 
+// ---- Numbers beyond float ------------------------------------------------------------------------
+
+TEST(HostileNumbers, ValuesBeyondFloatAndTheSceneExtentAreRefused) {
+    EXPECT_EQ(error_after_file("node_scale_1e39.gltf"),
+              "/nodes/0/scale/0: number in node transform beyond float range; expected |x| <= 3.4e38, found 1e+39");
+    EXPECT_EQ(error_after_file("node_translation_1e300.gltf"),
+              "/nodes/0/translation/0: number in node transform beyond float range; expected |x| <= 3.4e38, found 1e+300");
+    EXPECT_EQ(error_after_file("camera_node_far_away.gltf"),
+              "/nodes/1/translation/2: number in node transform beyond float range; expected |x| <= 3.4e38, found 1e+300");
+    EXPECT_EQ(error_after_file("emissive_strength_1e39.gltf"),
+              "/materials/0/extensions/KHR_materials_emissive_strength/emissiveStrength: number beyond float range; "
+              "expected |x| <= 3.4e38, found 1e+39");
+    EXPECT_EQ(error_after_file("camera_aspect_1e-12.gltf"),
+              "/cameras/0/perspective/aspectRatio: aspect ratio out of range; expected 0.001 <= aspectRatio <= 1000, "
+              "found 1e-12");
+    EXPECT_EQ(error_after_file("camera_zero_scale_unclear_error.gltf"),
+              "/nodes/1: camera matrix has no orientation; expected finite, non-zero scale and non-collinear Y and Z axes");
+}
+
+TEST(HostileNumbers, WorldCoordinatesAreLimitedAfterTheHierarchy) {
+    // Each scale fits a float; their product, 1e20 x 1e20, does not, and 1e10 x 1e10 is past 1e15.
+    const fs::path dir = test::scratch_dir("hostile_extent");
+    write_triangle_bin(dir / "tri.bin");
+    write_scene_with_buffer(dir / "base.gltf", "tri.bin");
+    const std::string base = read_text(dir / "base.gltf");
+    auto nested = [&](const std::string& name, const std::string& s, const std::string& translation) {
+        std::string t = base;
+        const std::string from = R"("nodes": [{"mesh": 0}])";
+        t.replace(t.find(from), from.size(),
+                  R"("nodes": [{"children": [1], "scale": [)" + s + "," + s + "," + s + R"(]}, {"mesh": 0, "scale": [)" + s +
+                      "," + s + "," + s + R"(], "translation": )" + translation + "}]");
+        std::ofstream(dir / name) << t;
+        return dir / name;
+    };
+    const fs::path overflow = nested("overflow.gltf", "1e20", "[0, 0, 0]");
+    EXPECT_EQ(error_of(overflow), overflow.string() + ":/nodes/1: world transform beyond float range (the product of its "
+                                                      "parents' transforms); expected matrix entries |x| <= 3.4e38, found 1e+40");
+    const fs::path far = nested("far.gltf", "1e10", "[0, 0, 0]");
+    EXPECT_EQ(error_of(far), far.string() + ":/nodes/1: mesh placed beyond the scene extent limit; expected world "
+                                            "coordinates |x| <= 1e15, found 1e+20");
+    EXPECT_EQ(error_of(nested("near.gltf", "1e7", "[0, 0, 0]")), "(no error)");
+}
+
 }  // namespace
 }  // namespace orbitrace
