@@ -862,9 +862,19 @@ void read_animations(Context& ctx, Scene& scene) {
             if (raw.size() != ch.times.size() * per_key * components)
                 ctx.fail(swhere + "/output", "output count does not match the key times",
                          std::to_string(ch.times.size() * per_key) + " values", std::to_string(raw.size() / components));
+            // Rotation keys must be unit quaternions (a zero one normalises to NaN). Keys stored
+            // as normalized integers (KHR_mesh_quantization) are only that exact to 1/127.
+            const bool quantized = size_t(smp.output) < m.accessors.size() &&
+                                   m.accessors[smp.output].componentType != TINYGLTF_COMPONENT_TYPE_FLOAT;
+            const double unit_tolerance = quantized ? 0.02 : 1e-3;
             for (size_t v = 0; v < raw.size() / components; ++v) {
                 dvec4 val(0.0);
                 for (int k = 0; k < components; ++k) val[k] = raw[v * components + k];
+                const bool is_key_value = per_key == 1 || v % 3 == 1;  // CUBICSPLINE: in-tangent, value, out-tangent
+                if (ch.target == AnimationChannel::Target::rotation && is_key_value &&
+                    !(std::abs(glm::length(val) - 1.0) <= unit_tolerance))
+                    ctx.fail(swhere + "/output", "rotation key " + std::to_string(v / per_key) + " is not a unit quaternion",
+                             "|q| = 1 (within " + number_text(unit_tolerance) + ")", "|q| = " + number_text(glm::length(val)));
                 // Rotations stay in file order (x, y, z, w) until they are turned into dquat.
                 ch.values.push_back(val);
             }

@@ -286,6 +286,13 @@ TEST(HostileNumbers, ValuesBeyondFloatAndTheSceneExtentAreRefused) {
               "/nodes/1: camera matrix has no orientation; expected finite, non-zero scale and non-collinear Y and Z axes");
 }
 
+TEST(HostileNumbers, RotationKeysMustBeUnitQuaternions) {
+    // A zero quaternion normalises to NaN: the camera riding the node rendered NaN, exit 0.
+    EXPECT_EQ(error_after_file("animation_rotation_zero_quat.gltf"),
+              "/animations/0/samplers/0/output: rotation key 0 is not a unit quaternion; expected |q| = 1 (within "
+              "0.001), found |q| = 0");
+}
+
 TEST(HostileNumbers, WorldCoordinatesAreLimitedAfterTheHierarchy) {
     // Each scale fits a float; their product, 1e20 x 1e20, does not, and 1e10 x 1e10 is past 1e15.
     const fs::path dir = test::scratch_dir("hostile_extent");
