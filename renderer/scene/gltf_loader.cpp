@@ -606,7 +606,7 @@ Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const
     Mesh mesh;
     mesh.name = gm.name.empty() ? "mesh " + std::to_string(mesh_index) : gm.name;
     bool any_uv0 = false, any_uv1 = false, any_tangent = false, need_tangents = false;
-    struct Prim { std::vector<vec3> p, n; std::vector<vec4> t; std::vector<vec2> uv0, uv1; std::vector<uint32_t> idx; uint32_t material; uint16_t primitive = 0; };
+    struct Prim { std::vector<vec3> p, n; std::vector<vec4> t; std::vector<vec2> uv0, uv1; std::vector<uint32_t> idx; uint32_t material; uint32_t primitive = 0; };
     std::vector<Prim> prims;
     size_t degenerate = 0;
     for (size_t pi = 0; pi < gm.primitives.size(); ++pi) {
@@ -626,7 +626,7 @@ Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const
             continue;
         }
         Prim p;
-        p.primitive = uint16_t(pi);
+        p.primitive = uint32_t(pi);
         p.p = read_vectors<3>(ctx, pos_it->second, where + "/attributes/POSITION");
         const size_t nv = p.p.size();
         auto attr = [&](const char* name) { auto it = gp.attributes.find(name); return it == gp.attributes.end() ? -1 : it->second; };

@@ -86,7 +86,7 @@ struct Mesh {
     std::vector<vec2> uv0, uv1;     // may be empty
     std::vector<uint32_t> indices;  // 3 per triangle
     std::vector<uint32_t> triangle_material;  // per triangle, index into Scene::materials
-    std::vector<uint16_t> triangle_primitive;  // per triangle, the glTF primitive it came from
+    std::vector<uint32_t> triangle_primitive;  // per triangle, the glTF primitive it came from
 
     size_t triangle_count() const { return indices.size() / 3; }
 };

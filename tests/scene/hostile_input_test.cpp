@@ -317,5 +317,36 @@ TEST(HostileNumbers, WorldCoordinatesAreLimitedAfterTheHierarchy) {
     EXPECT_EQ(error_of(nested("near.gltf", "1e7", "[0, 0, 0]")), "(no error)");
 }
 
+// ---- Instanced meshes with many primitives ----------------------------------------------------------
+
+TEST(HostilePrimitives, An65537thPrimitiveKeepsItsMaterialWhenInstanced) {
+    // make_prims_instanced.py: triangle_primitive was uint16_t, so primitive 65536 took the
+    // material of primitive 0 in every instance.
+    const int n = 65536;
+    const fs::path dir = test::scratch_dir("hostile_prims");
+    write_triangle_bin(dir / "tri.bin");
+    std::string prims;
+    for (int i = 0; i < n; ++i) prims += R"({"attributes": {"POSITION": 0}, "indices": 1, "material": 0},)";
+    prims += R"({"attributes": {"POSITION": 0}, "indices": 1, "material": 1})";
+    std::ofstream(dir / "prims.gltf") << R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0, 1]}],
+      "nodes": [{"mesh": 0}, {"mesh": 0, "translation": [0, 0, -100]}],
+      "materials": [{"name": "red"}, {"name": "green"}],
+      "meshes": [{"primitives": [)" << prims << R"(]}],
+      "buffers": [{"byteLength": 44, "uri": "tri.bin"}],
+      "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 36}, {"buffer": 0, "byteOffset": 36, "byteLength": 6}],
+      "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]},
+                    {"bufferView": 1, "componentType": 5123, "count": 3, "type": "SCALAR"}]})";
+    LoadOptions opt;
+    opt.warn = [](const std::string&) {};
+    const Scene s = load_gltf(dir / "prims.gltf", opt);
+    ASSERT_EQ(s.instances.size(), 2u);
+    for (uint32_t i = 0; i < 2; ++i) {
+        ASSERT_FALSE(s.instances[i].primitive_material.empty());
+        const size_t last = s.meshes[s.instances[i].mesh].triangle_count() - 1;
+        EXPECT_EQ(s.materials[s.material_of(i, uint32_t(last))].name, "green");
+        EXPECT_EQ(s.materials[s.material_of(i, 0)].name, "red");
+    }
+}
+
 }  // namespace
 }  // namespace orbitrace
