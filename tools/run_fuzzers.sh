@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets with clang (ASan + UBSan) and runs each for a bounded time
-# (default 60 s) on seed corpora made from the shipped files and ../shared/gltf-samples.
+# (default 60 s) on seed corpora made from the shipped files, tests/fuzz_regressions and
+# ../shared/gltf-samples, with the dictionaries of glTF and camera-path tokens in fuzz/.
 # Exits non-zero on any finding; the crashing input is left in build-fuzz/findings/.
 # The mutation seed is fixed (ORBITRACE_FUZZ_SEED, default 1) so a CI run explores the same inputs
 # as a local one of the same length; set it to 0 for a fresh random seed when hunting bugs.
@@ -15,7 +16,7 @@ rm -rf build-fuzz/corpus build-fuzz/findings
 mkdir -p build-fuzz/corpus/camera_path build-fuzz/corpus/gltf build-fuzz/findings
 cp camera_paths/*.json build-fuzz/corpus/camera_path/
 cp scenes/test/plane_*.gltf scenes/cornell_box.gltf scenes/furnace_box.gltf build-fuzz/corpus/gltf/
-cp tests/fuzz_regressions/* build-fuzz/corpus/gltf/ 2>/dev/null || true
+cp tests/fuzz_regressions/*.gltf build-fuzz/corpus/gltf/
 if [ -d "$shared/gltf-samples" ]; then
     find "$shared/gltf-samples" -name '*.gltf' -size -200k -exec cp {} build-fuzz/corpus/gltf/ \;
 fi
@@ -23,7 +24,7 @@ export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktra
 for target in camera_path gltf; do
     echo "fuzz_$target: ${seconds} s"
     build-fuzz/fuzz/fuzz_$target build-fuzz/corpus/$target -max_total_time="$seconds" -max_len=65536 \
-        -seed="${ORBITRACE_FUZZ_SEED:-1}" -timeout=10 -rss_limit_mb=4096 -artifact_prefix=build-fuzz/findings/$target- -print_final_stats=1 \
+        -dict=fuzz/$target.dict -seed="${ORBITRACE_FUZZ_SEED:-1}" -timeout=10 -rss_limit_mb=4096 -artifact_prefix=build-fuzz/findings/$target- -print_final_stats=1 \
         2>build-fuzz/fuzz_$target.log || { tail -40 build-fuzz/fuzz_$target.log; echo "fuzz_$target found a bug: build-fuzz/findings/"; exit 1; }
     grep -E "stat::number_of_executed_units|stat::peak_rss_mb" build-fuzz/fuzz_$target.log || true
 done
