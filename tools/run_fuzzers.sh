@@ -21,6 +21,7 @@ if [ -d "$shared/gltf-samples" ]; then
     find "$shared/gltf-samples" -name '*.gltf' -size -200k -exec cp {} build-fuzz/corpus/gltf/ \;
 fi
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+export LSAN_OPTIONS=suppressions=$PWD/fuzz/lsan.supp  # third-party leaks, by function name
 for target in camera_path gltf; do
     echo "fuzz_$target: ${seconds} s"
     build-fuzz/fuzz/fuzz_$target build-fuzz/corpus/$target -max_total_time="$seconds" -max_len=65536 \
