@@ -1,6 +1,7 @@
-// glTF 2.0 -> Scene. tinygltf parses the JSON / GLB container and resolves buffers; everything
-// glTF-specific (accessors, node hierarchy, materials, extensions) is interpreted here, with every
-// index and byte range checked, so a malformed file gives an InputError rather than a crash.
+// glTF 2.0 -> Scene. tinygltf parses the JSON / GLB container and resolves buffers (through our
+// file callbacks: the scene's folder only); everything glTF-specific (accessors, node hierarchy,
+// materials, extensions) is interpreted here, with every index and byte range checked, so a
+// malformed or hostile file gives an InputError rather than a crash. Limits: README "Input limits".
 #include "scene/gltf_loader.h"
 
 #include "camera/json_input.h"
