@@ -1269,7 +1269,7 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
             visit(ni, v.from);
             stack.push_back({ni, {}, true});
             const std::vector<int>& children = model.nodes[ni].children;
-            for (size_t c = children.size(); c-- > 0;) stack.push_back({children[c], {ni, c}, false});
+            for (size_t c = children.size(); c > 0; --c) stack.push_back({children[c - 1], {ni, c - 1}, false});
         }
     }
 
