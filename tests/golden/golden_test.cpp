@@ -135,6 +135,14 @@ TEST(GoldenManifest, UnknownKeysAreErrorsNamingTheJsonPointer) {
                 HasSubstr(kFile + ":/cases/0/noise/x: unknown key"));
 }
 
+TEST(GoldenManifest, DeepNestingIsRefusedBeforeParsing) {
+    // make_nested_json.py golden 100000 (issue 21): a SIGSEGV in `golden check|update`.
+    const size_t depth = 100000;
+    EXPECT_EQ(error_of("{\"cases\": [{\"name\": \"x\", \"scene\": " + std::string(depth, '[') + std::string(depth, ']') + "}]}"),
+              kFile + ":1:544: JSON nested deeper than 512 levels; expected at most 512 nested arrays and objects, "
+                      "found more at byte 543");
+}
+
 TEST(GoldenManifest, BadValuesNameTheirPointer) {
     EXPECT_EQ(error_of("{\"cases\": [{\"name\": \"c\"}]}"),
               kFile + ":/cases/0: missing key \"scene\"; expected a glTF file relative to the manifest");
