@@ -1096,6 +1096,15 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
     Context ctx{model, fname, options.warn ? options.warn : [](const std::string& m) {
         std::fprintf(stderr, "orbitrace: warning: %s\n", m.c_str());
     }, {}};
+    // tinygltf reports a missing buffer as "File not found : <uri>": name its place and folder.
+    const std::string not_found = "File not found : ";
+    if (const size_t at = err.find(not_found); !ok && at != std::string::npos) {
+        const size_t end = err.find('\n', at);
+        const std::string uri = err.substr(at + not_found.size(), end == std::string::npos ? end : end - at - not_found.size());
+        const std::string place = uri_place(json_text, uri);
+        throw input_error(place.empty() ? fname : fname + ":" + place, "buffer file not found",
+                          "'" + uri + "' in the scene's folder " + uris.folder.string());
+    }
     if (!ok || !err.empty()) {
         std::string msg = err.empty() ? "cannot parse glTF" : err;
         while (!msg.empty() && (msg.back() == '\n' || msg.back() == ' ')) msg.pop_back();

@@ -243,7 +243,8 @@ TEST(HostileUris, AMissingBufferIsNotTakenFromTheCurrentFolder) {
     fs::current_path(dir / "cwd");
     const std::string e = error_of(scene);
     fs::current_path(before);
-    EXPECT_EQ(e, scene.string() + ": File not found : cwdonly.bin");
+    EXPECT_EQ(e, scene.string() + ":/buffers/0/uri: buffer file not found; expected 'cwdonly.bin' in the scene's folder " +
+                     fs::weakly_canonical(dir / "scene").string());
 }
 
 TEST(HostileUris, FifosFoldersAndDevicesAreNotOpened) {

@@ -158,7 +158,8 @@ TEST(LoaderErrors, TruncatedGlb) {
 
 TEST(LoaderErrors, MissingBinNamesIt) {
     const std::string f = write_triangle_gltf("nobin.gltf", "", R"({"mesh": 0})", "3", "missing.bin");
-    EXPECT_EQ(error_of(f), f + ": File not found : missing.bin");
+    EXPECT_EQ(error_of(f), f + ":/buffers/0/uri: buffer file not found; expected 'missing.bin' in the scene's folder " +
+                               fs::weakly_canonical(fs::path(f).parent_path()).string());
 }
 
 TEST(LoaderErrors, VertexIndexOutOfRange) {
