@@ -1,8 +1,10 @@
-// glTF 2.0 -> Scene. tinygltf parses the JSON / GLB container and resolves buffers; everything
-// glTF-specific (accessors, node hierarchy, materials, extensions) is interpreted here, with every
-// index and byte range checked, so a malformed file gives an InputError rather than a crash.
+// glTF 2.0 -> Scene. tinygltf parses the JSON / GLB container and resolves buffers (through our
+// file callbacks: the scene's folder only); everything glTF-specific (accessors, node hierarchy,
+// materials, extensions) is interpreted here, with every index and byte range checked, so a
+// malformed or hostile file gives an InputError rather than a crash. Limits: README "Input limits".
 #include "scene/gltf_loader.h"
 
+#include "camera/json_input.h"
 #include "core/error.h"
 #include "core/hash.h"
 #include "imageio/image.h"
@@ -10,11 +12,21 @@
 
 #include <tiny_gltf.h>
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <cfloat>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <map>
+#include <optional>
 #include <set>
+#include <string_view>
 
 namespace orbitrace {
 
@@ -58,6 +70,19 @@ int number_as_int(const tinygltf::Value& v) {
     if (!v.IsNumber()) return -1;
     const double d = v.GetNumberAsDouble();
     return d >= -2147483648.0 && d <= 2147483647.0 && d == std::floor(d) ? int(d) : -1;
+}
+
+// Geometry, lights and cameras are float from here on: a double such as 1e39 becomes Inf, and
+// Embree asserts on Inf or on coordinates so large that their squares overflow. World-space
+// coordinates are therefore limited to 1e15 (a light year is 9.5e15 m).
+constexpr double kMaxCoordinate = 1e15;
+
+bool fits_float(double x) { return std::abs(x) <= double(FLT_MAX); }
+
+std::string number_text(double x) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.6g", x);
+    return buf;
 }
 
 std::string describe_value(const tinygltf::Value& v) {
@@ -122,33 +147,69 @@ double read_component(const unsigned char* p, int component_type, bool normalize
     }
 }
 
-// Locates `count` elements of `elem_size` bytes in a bufferView, checking every byte range.
-const unsigned char* view_data(const Context& ctx, int view_index, size_t byte_offset, size_t count,
-                               size_t elem_size, size_t* stride_out, const std::string& where) {
+// The bytes of a bufferView, checked to lie within its buffer. Every sum and product in these
+// checks is of numbers from the file, so each is written so that it cannot wrap around:
+// `a + b > size` becomes `a > size || b > size - a`.
+std::span<const uint8_t> view_bytes(const Context& ctx, int view_index, const std::string& where) {
     const auto& m = ctx.model;
     if (view_index < 0 || size_t(view_index) >= m.bufferViews.size())
         ctx.fail(where, "bufferView index out of range", "0.." + std::to_string(int(m.bufferViews.size()) - 1),
                  std::to_string(view_index));
     const tinygltf::BufferView& view = m.bufferViews[view_index];
+    const std::string vpath = idx("bufferViews", view_index);
     if (view.buffer < 0 || size_t(view.buffer) >= m.buffers.size())
-        ctx.fail(idx("bufferViews", view_index) + "/buffer", "buffer index out of range",
+        ctx.fail(vpath + "/buffer", "buffer index out of range",
                  "0.." + std::to_string(int(m.buffers.size()) - 1), std::to_string(view.buffer));
-    const tinygltf::Buffer& buffer = m.buffers[view.buffer];
-    if (view.byteOffset + view.byteLength > buffer.data.size())
-        ctx.fail(idx("bufferViews", view_index), "bufferView extends past its buffer",
-                 "byteOffset + byteLength <= " + std::to_string(buffer.data.size()),
-                 std::to_string(view.byteOffset + view.byteLength));
+    const std::vector<unsigned char>& data = m.buffers[view.buffer].data;
+    if (view.byteOffset > data.size() || view.byteLength > data.size() - view.byteOffset)
+        ctx.fail(vpath, "bufferView extends past its buffer",
+                 "byteOffset + byteLength <= " + std::to_string(data.size()),
+                 "byteOffset " + std::to_string(view.byteOffset) + ", byteLength " + std::to_string(view.byteLength));
+    return {data.data() + view.byteOffset, view.byteLength};
+}
+
+// Locates `count` elements of `elem_size` bytes in a bufferView, checking every byte range; the
+// last element's end, `offset + stride * (count - 1) + elem_size`, is checked by a division.
+const unsigned char* view_data(const Context& ctx, int view_index, size_t byte_offset, size_t count,
+                               size_t elem_size, size_t* stride_out, const std::string& where) {
+    const std::span<const uint8_t> bytes = view_bytes(ctx, view_index, where);
+    const tinygltf::BufferView& view = ctx.model.bufferViews[view_index];
+    const std::string vpath = idx("bufferViews", view_index);
     const size_t stride = view.byteStride ? view.byteStride : elem_size;
     if (stride < elem_size)
-        ctx.fail(idx("bufferViews", view_index) + "/byteStride", "byteStride smaller than the element",
+        ctx.fail(vpath + "/byteStride", "byteStride smaller than the element",
                  ">= " + std::to_string(elem_size), std::to_string(stride));
-    const size_t needed = count == 0 ? 0 : byte_offset + stride * (count - 1) + elem_size;
-    if (needed > view.byteLength)
-        ctx.fail(where, "accessor reads past the end of its bufferView",
-                 std::to_string(needed) + " bytes within bufferView " + std::to_string(view_index),
-                 "bufferView byteLength " + std::to_string(view.byteLength));
+    if (count > 0) {
+        const size_t avail = byte_offset > view.byteLength ? 0 : view.byteLength - byte_offset;
+        if (byte_offset > view.byteLength || elem_size > avail || count - 1 > (avail - elem_size) / stride)
+            ctx.fail(where, "accessor reads past the end of its bufferView",
+                     std::to_string(count) + " elements of " + std::to_string(elem_size) + " bytes, " +
+                         std::to_string(stride) + " apart, from byteOffset " + std::to_string(byte_offset) +
+                         " within bufferView " + std::to_string(view_index),
+                     "bufferView byteLength " + std::to_string(view.byteLength));
+    } else if (byte_offset > view.byteLength) {
+        ctx.fail(where + "/byteOffset", "byteOffset past the end of its bufferView",
+                 "<= " + std::to_string(view.byteLength), std::to_string(byte_offset));
+    }
     *stride_out = stride;
-    return buffer.data.data() + view.byteOffset + byte_offset;
+    return bytes.data() + byte_offset;
+}
+
+// An accessor without a bufferView is all zeros (plus its sparse values): a few bytes of JSON can
+// ask for any count, so its decoded size is capped. Accessors on a bufferView are capped by the
+// bytes behind them.
+constexpr size_t kMaxZeroAccessorBytes = size_t(256) << 20;
+
+const char* acc_type_name(int type) {
+    switch (type) {
+        case TINYGLTF_TYPE_SCALAR: return "SCALAR";
+        case TINYGLTF_TYPE_VEC2: return "VEC2";
+        case TINYGLTF_TYPE_VEC3: return "VEC3";
+        case TINYGLTF_TYPE_VEC4: return "VEC4";
+        case TINYGLTF_TYPE_MAT2: return "MAT2";
+        case TINYGLTF_TYPE_MAT3: return "MAT3";
+        default: return "MAT4";
+    }
 }
 
 // Reads an accessor as doubles, `components` per element (sparse accessors applied).
@@ -171,8 +232,10 @@ std::vector<double> read_accessor(const Context& ctx, int accessor_index, int ex
     const unsigned char* base = nullptr;
     if (acc.bufferView >= 0)
         base = view_data(ctx, acc.bufferView, acc.byteOffset, acc.count, size_t(nc) * cs, &stride, apath);
-    else if (acc.count > (size_t(1) << 26))
-        ctx.fail(apath + "/count", "accessor without a bufferView is too large", "at most 2^26 elements",
+    else if (acc.count > kMaxZeroAccessorBytes / sizeof(double) / size_t(nc))
+        ctx.fail(apath + "/count", "accessor without a bufferView is too large",
+                 "at most " + std::to_string(kMaxZeroAccessorBytes / sizeof(double) / size_t(nc)) + " elements of type " +
+                     acc_type_name(acc.type) + " (256 MiB decoded)",
                  std::to_string(acc.count));
     std::vector<double> out(acc.count * size_t(nc), 0.0);
     if (base) {
@@ -231,6 +294,9 @@ dmat4 local_matrix(const Context& ctx, const tinygltf::Node& node, size_t node_i
             if (!std::isfinite(v[i]))
                 ctx.fail(where + "/" + key + "/" + std::to_string(i), "non-finite number in node transform",
                          "a finite number", std::to_string(v[i]));
+            else if (!fits_float(v[i]))
+                ctx.fail(where + "/" + key + "/" + std::to_string(i), "number in node transform beyond float range",
+                         "|x| <= 3.4e38", number_text(v[i]));
     };
     check(node.matrix, 16, "matrix");
     check(node.translation, 3, "translation");
@@ -275,21 +341,42 @@ struct ImageCache {
     std::map<int, Image> decoded;  // glTF image index -> decoded pixels (filled by the image loader)
     std::map<int, std::string> failures;
     std::map<int, uint64_t> content;  // glTF image index -> hash of its encoded bytes
+    std::vector<int> in_buffer_views;                 // decoded after loading, once their ranges are checked
+    std::optional<std::pair<int, std::string>> refused;  // the first image over the size limits
 };
 
-// tinygltf hands us the encoded bytes of each image (external file, data URI or bufferView);
-// OpenImageIO decodes them. A failure is recorded, not fatal: the texture falls back to white.
+void decode_into(ImageCache& cache, int image_index, std::span<const uint8_t> bytes, const std::string& name) {
+    cache.content[image_index] = ContentHash().add(bytes).value();
+    try {
+        cache.decoded[image_index] = read_image_memory(bytes, name);
+    } catch (const ImageTooLarge& e) {
+        if (!cache.refused) cache.refused.emplace(image_index, e.what());
+    } catch (const std::exception& e) {
+        cache.failures[image_index] = e.what();
+    }
+}
+
+// tinygltf hands us the encoded bytes of each image (external file or data URI); OpenImageIO
+// decodes them. A failure is recorded, not fatal: the texture falls back to white. An image over
+// the size limits is refused (after loading). tinygltf does not check that an image's bufferView
+// lies within its buffer, so those bytes are not read here but after loading, by decode_buffer_view_images.
 bool decode_image(tinygltf::Image* image, int image_index, std::string*, std::string*, int, int,
                   const unsigned char* bytes, int size, void* user) {
     auto* cache = static_cast<ImageCache*>(user);
-    const std::string name = image->uri.empty() ? "image " + std::to_string(image_index) : image->uri;
-    cache->content[image_index] = ContentHash().add(std::span(bytes, size_t(size))).value();
-    try {
-        cache->decoded[image_index] = read_image_memory({bytes, size_t(size)}, name);
-    } catch (const std::exception& e) {
-        cache->failures[image_index] = e.what();
+    if (image->bufferView >= 0) {
+        cache->in_buffer_views.push_back(image_index);
+        return true;
     }
+    const std::string name = image->uri.empty() ? "image " + std::to_string(image_index) : image->uri;
+    decode_into(*cache, image_index, {bytes, size_t(std::max(size, 0))}, name);
     return true;
+}
+
+void decode_buffer_view_images(const Context& ctx, ImageCache& cache) {
+    for (int i : cache.in_buffer_views) {
+        const int view = ctx.model.images[i].bufferView;
+        decode_into(cache, i, view_bytes(ctx, view, idx("images", i) + "/bufferView"), "image " + std::to_string(i));
+    }
 }
 
 class MaterialBuilder {
@@ -328,6 +415,9 @@ public:
             const std::string ewhere = where + "/extensions/" + name;
             if (name == "KHR_materials_emissive_strength") {
                 m.emissive *= number(ext, "emissiveStrength", 1.0, ewhere);
+                if (!all_finite(m.emissive))
+                    m_ctx.fail(ewhere + "/emissiveStrength", "emissiveFactor x emissiveStrength beyond float range",
+                               "a product <= 3.4e38", number_text(ext.Get("emissiveStrength").GetNumberAsDouble()));
             } else if (name == "KHR_materials_ior") {
                 m.ior = number(ext, "ior", 1.5, ewhere);
             } else if (name == "KHR_materials_specular") {
@@ -349,6 +439,7 @@ private:
         vec4 out = fallback;
         for (size_t i = 0; i < n; ++i) {
             if (!std::isfinite(v[i])) m_ctx.fail(where + "/" + std::to_string(i), "non-finite number", "a finite number", std::to_string(v[i]));
+            if (!fits_float(v[i])) m_ctx.fail(where + "/" + std::to_string(i), "number beyond float range", "|x| <= 3.4e38", number_text(v[i]));
             out[int(i)] = float(v[i]);
         }
         return out;
@@ -367,6 +458,8 @@ private:
         const tinygltf::Value& v = obj.Get(key);
         if (!v.IsNumber() || !std::isfinite(v.GetNumberAsDouble()))
             m_ctx.fail(where + "/" + key, "wrong value", "a finite number");
+        if (!fits_float(v.GetNumberAsDouble()))
+            m_ctx.fail(where + "/" + key, "number beyond float range", "|x| <= 3.4e38", number_text(v.GetNumberAsDouble()));
         return float(v.GetNumberAsDouble());
     }
     TextureRef value_texture(const tinygltf::Value& obj, const char* key, bool srgb, const std::string& where) {
@@ -519,7 +612,7 @@ Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const
     mesh.name = gm.name.empty() ? "mesh " + std::to_string(mesh_index) : gm.name;
     bool any_uv0 = false, any_uv1 = false, any_tangent = false, need_tangents = false, any_color = false;
     int tangent_uv_set = 0;
-    struct Prim { std::vector<vec3> p, n; std::vector<vec4> t, c; std::vector<vec2> uv0, uv1; std::vector<uint32_t> idx; uint32_t material; uint16_t primitive = 0; };
+    struct Prim { std::vector<vec3> p, n; std::vector<vec4> t, c; std::vector<vec2> uv0, uv1; std::vector<uint32_t> idx; uint32_t material; uint32_t primitive = 0; };
     std::vector<Prim> prims;
     size_t degenerate = 0;
     for (size_t pi = 0; pi < gm.primitives.size(); ++pi) {
@@ -539,7 +632,7 @@ Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const
             continue;
         }
         Prim p;
-        p.primitive = uint16_t(pi);
+        p.primitive = uint32_t(pi);
         p.p = read_vectors<3>(ctx, pos_it->second, where + "/attributes/POSITION");
         const size_t nv = p.p.size();
         auto attr = [&](const char* name) { auto it = gp.attributes.find(name); return it == gp.attributes.end() ? -1 : it->second; };
@@ -657,6 +750,39 @@ Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const
     return mesh;
 }
 
+// Placements are checked in double before they become float: the world matrix must be finite
+// as a float, and the mesh's bounding box, moved to world space, within kMaxCoordinate.
+void check_world_transform(const Context& ctx, const dmat4& world, int node) {
+    for (int c = 0; c < 4; ++c)
+        for (int r = 0; r < 4; ++r)
+            if (!fits_float(world[c][r]))
+                ctx.fail(idx("nodes", node), "world transform beyond float range (the product of its parents' transforms)",
+                         "matrix entries |x| <= 3.4e38", number_text(world[c][r]));
+}
+
+std::pair<dvec3, dvec3> object_bounds(const Mesh& mesh) {
+    dvec3 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
+    for (const vec3& p : mesh.positions) {
+        lo = glm::min(lo, dvec3(p));
+        hi = glm::max(hi, dvec3(p));
+    }
+    return {lo, hi};
+}
+
+void check_extent(const Context& ctx, const std::pair<dvec3, dvec3>& bounds, const dmat4& world, int node) {
+    const auto& [lo, hi] = bounds;
+    if (!(lo.x <= hi.x)) return;  // no vertices
+    // An affine map takes its extremes over a box at the box's corners.
+    for (int corner = 0; corner < 8; ++corner) {
+        const dvec3 p(corner & 1 ? hi.x : lo.x, corner & 2 ? hi.y : lo.y, corner & 4 ? hi.z : lo.z);
+        const dvec3 w(world * dvec4(p, 1.0));
+        for (int k = 0; k < 3; ++k)
+            if (!(std::abs(w[k]) <= kMaxCoordinate))
+                ctx.fail(idx("nodes", node), "mesh placed beyond the scene extent limit", "world coordinates |x| <= 1e15",
+                         number_text(w[k]));
+    }
+}
+
 void bake_transform(Mesh& mesh, const mat4& m) {
     const mat3 linear(m);
     const mat3 nrm = glm::transpose(glm::inverse(linear));
@@ -673,14 +799,25 @@ void bake_transform(Mesh& mesh, const mat4& m) {
 
 // ---- Lights -----------------------------------------------------------------------------------
 
-void add_light(Context& ctx, Scene& scene, const tinygltf::Node& node, const dmat4& world) {
+void add_light(Context& ctx, Scene& scene, const tinygltf::Node& node, size_t node_index, const dmat4& world) {
     auto ext = node.extensions.find("KHR_lights_punctual");
     if (ext == node.extensions.end() || !ext->second.Has("light")) return;
     const int li = number_as_int(ext->second.Get("light"));
     if (li < 0 || size_t(li) >= ctx.model.lights.size())
-        ctx.fail("/nodes/" + node.name + "/extensions/KHR_lights_punctual/light", "light index out of range",
+        ctx.fail(idx("nodes", node_index) + "/extensions/KHR_lights_punctual/light", "light index out of range",
                  "0.." + std::to_string(int(ctx.model.lights.size()) - 1), std::to_string(li));
     const tinygltf::Light& gl = ctx.model.lights[li];
+    const std::string lwhere = "/extensions/KHR_lights_punctual/lights/" + std::to_string(li);
+    for (size_t i = 0; i < gl.color.size(); ++i)
+        if (!fits_float(gl.color[i]))
+            ctx.fail(lwhere + "/color/" + std::to_string(i), "number beyond float range", "|x| <= 3.4e38", number_text(gl.color[i]));
+    if (!fits_float(gl.intensity) || !fits_float(gl.range))
+        ctx.fail(lwhere + (fits_float(gl.intensity) ? "/range" : "/intensity"), "number beyond float range", "|x| <= 3.4e38",
+                 number_text(fits_float(gl.intensity) ? gl.range : gl.intensity));
+    for (int k = 0; k < 3; ++k)
+        if (!(std::abs(world[3][k]) <= kMaxCoordinate))
+            ctx.fail(idx("nodes", node_index), "light position beyond the scene extent limit",
+                     "|coordinate| <= 1e15", number_text(world[3][k]));
     PunctualLight l;
     l.name = gl.name;
     vec3 colour(1.0f);
@@ -700,6 +837,10 @@ void add_light(Context& ctx, Scene& scene, const tinygltf::Node& node, const dma
         ctx.warn_once("light type '" + gl.type + "' is not supported; light ignored");
         return;
     }
+    if (!all_finite(l.intensity))
+        ctx.fail(lwhere + "/intensity", "color x intensity beyond float range", "a product <= 3.4e38", number_text(gl.intensity));
+    if (l.type != PunctualLight::Type::point && !all_finite(l.direction))
+        ctx.fail(idx("nodes", node_index), "light has no direction", "a node transform that keeps -Z non-zero (no zero scale)");
     if (max_component(l.intensity) > 0.0f) scene.lights.push_back(l);
 }
 
@@ -743,9 +884,19 @@ void read_animations(Context& ctx, Scene& scene) {
             if (raw.size() != ch.times.size() * per_key * components)
                 ctx.fail(swhere + "/output", "output count does not match the key times",
                          std::to_string(ch.times.size() * per_key) + " values", std::to_string(raw.size() / components));
+            // Rotation keys must be unit quaternions (a zero one normalises to NaN). Keys stored
+            // as normalized integers (KHR_mesh_quantization) are only that exact to 1/127.
+            const bool quantized = size_t(smp.output) < m.accessors.size() &&
+                                   m.accessors[smp.output].componentType != TINYGLTF_COMPONENT_TYPE_FLOAT;
+            const double unit_tolerance = quantized ? 0.02 : 1e-3;
             for (size_t v = 0; v < raw.size() / components; ++v) {
                 dvec4 val(0.0);
                 for (int k = 0; k < components; ++k) val[k] = raw[v * components + k];
+                const bool is_key_value = per_key == 1 || v % 3 == 1;  // CUBICSPLINE: in-tangent, value, out-tangent
+                if (ch.target == AnimationChannel::Target::rotation && is_key_value &&
+                    !(std::abs(glm::length(val) - 1.0) <= unit_tolerance))
+                    ctx.fail(swhere + "/output", "rotation key " + std::to_string(v / per_key) + " is not a unit quaternion",
+                             "|q| = 1 (within " + number_text(unit_tolerance) + ")", "|q| = " + number_text(glm::length(val)));
                 // Rotations stay in file order (x, y, z, w) until they are turned into dquat.
                 ch.values.push_back(val);
             }
@@ -765,6 +916,143 @@ void read_animations(Context& ctx, Scene& scene) {
         ctx.warn_once("animated objects are rendered at rest; only a camera (or a node followed with --path gltf:NODE) is animated");
 }
 
+// ---- Files a glTF names -----------------------------------------------------------------------
+
+// Reads a whole regular file. The type is checked with stat before opening, the open does not
+// block (a FIFO would wait for a writer forever) and fstat checks the opened file again, so a
+// FIFO, a device (/dev/zero never ends) or a folder named by a file is refused, not read.
+bool read_regular_file(const fs::path& path, std::vector<uint8_t>* out, std::string* why) {
+    struct stat st {};
+    if (::stat(path.c_str(), &st) != 0) {
+        *why = std::strerror(errno);
+        return false;
+    }
+    auto not_regular = [&](mode_t mode) {
+        *why = S_ISDIR(mode) ? "a folder" : S_ISFIFO(mode) ? "a FIFO" : S_ISSOCK(mode) ? "a socket"
+             : S_ISCHR(mode) || S_ISBLK(mode) ? "a device" : "not a regular file";
+        return false;
+    };
+    if (!S_ISREG(st.st_mode)) return not_regular(st.st_mode);
+    const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    if (fd < 0) {
+        *why = std::strerror(errno);
+        return false;
+    }
+    if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+        ::close(fd);
+        return not_regular(st.st_mode);
+    }
+    out->clear();
+    out->reserve(size_t(st.st_size));
+    uint8_t buf[1 << 16];
+    for (;;) {
+        const ssize_t n = ::read(fd, buf, sizeof buf);
+        if (n < 0 && errno == EINTR) continue;
+        if (n < 0) {
+            *why = std::strerror(errno);
+            ::close(fd);
+            return false;
+        }
+        if (n == 0) break;
+        out->insert(out->end(), buf, buf + n);
+    }
+    ::close(fd);
+    return true;
+}
+
+// tinygltf's file callbacks, so that a URI in a file from a stranger reads only what sits in the
+// scene's folder. tinygltf looks for a URI at base_dir + "/" + uri and then at "./" + uri (the
+// current folder, whichever that is): the second is never answered. Absolute URIs and URIs that
+// leave the folder, after `..` and symlinks are resolved, are refused unless allowed, and only
+// regular files are read. A refused URI is recorded and answered "not found"; load_gltf_memory
+// throws the refusal with its place after tinygltf returns. A URI outside the folder is refused
+// before anything is known about its target, so no message tells whether or how big it is.
+struct UriPolicy {
+    std::string prefix;  // base_dir as tinygltf joins it, ending in '/'
+    fs::path folder;     // base_dir, absolute, with symlinks resolved
+    bool allow_outside = false;
+    struct Refusal { std::string uri, what, expected, found; };
+    std::vector<Refusal> refusals;
+
+    std::optional<fs::path> resolve(const std::string& joined) {
+        if (joined.compare(0, prefix.size(), prefix) != 0) return std::nullopt;  // the current-folder fallback
+        const std::string uri = joined.substr(prefix.size());
+        const fs::path given(uri);
+        auto refuse = [&](const std::string& what, const std::string& expected, const std::string& found) {
+            refusals.push_back({uri, what, expected, found});
+            return std::nullopt;
+        };
+        const std::string inside = "a path inside the scene's folder " + folder.string() + " (--allow-outside-uris lifts this)";
+        if (given.is_absolute() && !allow_outside) return refuse("absolute URI", inside, "'" + uri + "'");
+        std::error_code ec;
+        fs::path target = fs::weakly_canonical(given.is_absolute() ? given : folder / given, ec);
+        if (ec) target = (given.is_absolute() ? given : folder / given).lexically_normal();
+        if (!allow_outside) {
+            const auto [f, t] = std::mismatch(folder.begin(), folder.end(), target.begin(), target.end());
+            if (f != folder.end() || t == target.end()) return refuse("URI leaves the scene's folder", inside, "'" + uri + "'");
+        }
+        struct stat st {};
+        if (::stat(target.c_str(), &st) != 0) return std::nullopt;  // missing: tinygltf says so
+        if (!S_ISREG(st.st_mode)) {
+            std::string kind;
+            std::vector<uint8_t> none;
+            read_regular_file(target, &none, &kind);
+            return refuse("URI names " + kind + ", not a file", "a regular file", "'" + uri + "'");
+        }
+        return target;
+    }
+
+    static bool file_exists(const std::string& path, void* self) {
+        return static_cast<UriPolicy*>(self)->resolve(path).has_value();
+    }
+    static std::string expand_path(const std::string& path, void*) { return path; }
+    static bool read_file(std::vector<unsigned char>* out, std::string* err, const std::string& path, void* self) {
+        const std::optional<fs::path> target = static_cast<UriPolicy*>(self)->resolve(path);
+        std::string why = "refused";
+        if (target && read_regular_file(*target, out, &why)) return true;
+        if (err) *err += why;
+        return false;
+    }
+    static bool write_file(std::string* err, const std::string&, const std::vector<unsigned char>&, void*) {
+        if (err) *err += "orbitrace does not write glTF files";
+        return false;
+    }
+};
+
+// A URI decoded as tinygltf decodes it before looking for the file: %XX escapes, '+' a space.
+std::string percent_decoded(const std::string& uri) {
+    std::string out;
+    for (size_t i = 0; i < uri.size(); ++i) {
+        if (uri[i] == '+') {
+            out += ' ';
+        } else if (uri[i] == '%' && i + 2 < uri.size() && std::isxdigit((unsigned char)uri[i + 1]) &&
+                   std::isxdigit((unsigned char)uri[i + 2])) {
+            out += char(std::stoi(uri.substr(i + 1, 2), nullptr, 16));
+            i += 2;
+        } else {
+            out += uri[i];
+        }
+    }
+    return out;
+}
+
+// Where a refused URI sits (e.g. "/buffers/0/uri"), looked up in the JSON on this error path only.
+std::string uri_place(std::string_view json_text, const std::string& uri) {
+    const nlohmann::json doc = nlohmann::json::parse(json_text, nullptr, /*allow_exceptions=*/false);
+    if (!doc.is_object()) return {};
+    for (const char* list : {"buffers", "images"}) {
+        const auto it = doc.find(list);
+        if (it == doc.end() || !it->is_array()) continue;
+        for (size_t i = 0; i < it->size(); ++i) {
+            const nlohmann::json& item = (*it)[i];
+            if (!item.is_object() || !item.contains("uri") || !item["uri"].is_string()) continue;
+            const std::string u = item["uri"].get<std::string>();
+            if (u == uri || percent_decoded(u) == uri) return idx(list, i) + "/uri";
+        }
+    }
+    return {};
+}
+
 }  // namespace
 
 Scene load_gltf(const fs::path& file, const LoadOptions& options) {
@@ -772,14 +1060,9 @@ Scene load_gltf(const fs::path& file, const LoadOptions& options) {
     std::error_code ec;
     if (!fs::exists(file, ec)) throw input_error(fname, "scene file not found");
     if (fs::is_directory(file, ec)) throw input_error(fname, "is a folder", "a .gltf or .glb file");
-    FILE* f = std::fopen(fname.c_str(), "rb");
-    if (!f) throw input_error(fname, "cannot open scene file", "a readable file", std::strerror(errno));
     std::vector<uint8_t> bytes;
-    uint8_t buf[1 << 16];
-    for (size_t n; (n = std::fread(buf, 1, sizeof buf, f)) > 0;) bytes.insert(bytes.end(), buf, buf + n);
-    const bool read_error = std::ferror(f);
-    std::fclose(f);
-    if (read_error) throw input_error(fname, "cannot read scene file", "a readable file", std::strerror(errno));
+    std::string why;
+    if (!read_regular_file(file, &bytes, &why)) throw input_error(fname, "cannot read scene file", "a regular, readable file", why);
     std::string ext = file.extension().string();
     std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
     if (ext == ".glb" && bytes.size() < 12)
@@ -797,23 +1080,60 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
     tinygltf::TinyGLTF loader;
     ImageCache images;
     loader.SetImageLoader(decode_image, &images);
+    const std::string base = base_dir.empty() ? std::string(".") : base_dir.string();
+    UriPolicy uris;
+    uris.prefix = base.back() == '/' ? base : base + "/";
+    std::error_code ec;
+    const fs::path folder = fs::absolute(base, ec);
+    uris.folder = fs::weakly_canonical(folder, ec);
+    if (ec) uris.folder = folder.lexically_normal();
+    uris.allow_outside = options.allow_outside_uris;
+    loader.SetFsCallbacks({&UriPolicy::file_exists, &UriPolicy::expand_path, &UriPolicy::read_file,
+                           &UriPolicy::write_file, &uris});
     std::string err, warn;
     bool ok = false;
     // The GLB magic decides, not the name.
     const bool is_glb = bytes.size() >= 4 && std::memcmp(bytes.data(), "glTF", 4) == 0;
-    const std::string base = base_dir.empty() ? std::string(".") : base_dir.string();
     if (bytes.size() > 0xFFFFFFFFu) throw input_error(fname, "file too large", "at most 4 GiB");
+    // The JSON (a GLB's first chunk) is checked for depth before tinygltf parses it: its parser,
+    // its extras and our messages all recurse once per level.
+    std::string_view json_text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+    size_t json_at = 0;
+    if (is_glb) {
+        uint32_t chunk_length = 0;
+        if (bytes.size() >= 20) std::memcpy(&chunk_length, bytes.data() + 12, 4);
+        json_at = 20;
+        json_text = bytes.size() >= 20 ? json_text.substr(20, std::min<size_t>(chunk_length, bytes.size() - 20)) : std::string_view();
+    }
+    json_input::check_json_depth(json_text, fname, json_at);
     if (is_glb) ok = loader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(), unsigned(bytes.size()), base);
     else ok = loader.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(bytes.data()), unsigned(bytes.size()), base);
+    if (!uris.refusals.empty()) {
+        const UriPolicy::Refusal& r = uris.refusals.front();
+        const std::string place = uri_place(json_text, r.uri);
+        throw input_error(place.empty() ? fname : fname + ":" + place, r.what, r.expected, r.found);
+    }
 
     Context ctx{model, fname, options.warn ? options.warn : [](const std::string& m) {
         std::fprintf(stderr, "orbitrace: warning: %s\n", m.c_str());
     }, {}};
+    // tinygltf reports a missing buffer as "File not found : <uri>": name its place and folder.
+    const std::string not_found = "File not found : ";
+    if (const size_t at = err.find(not_found); !ok && at != std::string::npos) {
+        const size_t end = err.find('\n', at);
+        const std::string uri = err.substr(at + not_found.size(), end == std::string::npos ? end : end - at - not_found.size());
+        const std::string place = uri_place(json_text, uri);
+        throw input_error(place.empty() ? fname : fname + ":" + place, "buffer file not found",
+                          "'" + uri + "' in the scene's folder " + uris.folder.string());
+    }
     if (!ok || !err.empty()) {
         std::string msg = err.empty() ? "cannot parse glTF" : err;
         while (!msg.empty() && (msg.back() == '\n' || msg.back() == ' ')) msg.pop_back();
         throw input_error(fname, msg);
     }
+    decode_buffer_view_images(ctx, images);
+    if (images.refused)
+        throw input_error(fname + ":" + idx("images", images.refused->first), images.refused->second);
     // tinygltf reports images it could not find as warnings; they are repeated by our own texture
     // warnings with context, so only the rest is passed on.
     size_t start = 0;
@@ -869,19 +1189,44 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
     for (size_t i = 0; i < scene.materials.size(); ++i)
         if (scene.materials[i].normal_texture.valid()) normal_uv_set[i] = int8_t(scene.materials[i].normal_texture.texcoord);
 
-    // Nodes of the default scene, depth first, with cycle detection.
+    // Nodes of the default scene, depth first.
     std::vector<int> roots;
+    int scene_index = -1;
     if (!model.scenes.empty()) {
-        const int si = model.defaultScene >= 0 ? model.defaultScene : 0;
-        if (size_t(si) >= model.scenes.size())
-            ctx.fail("/scene", "default scene index out of range", "0.." + std::to_string(int(model.scenes.size()) - 1), std::to_string(si));
-        roots = model.scenes[si].nodes;
+        scene_index = model.defaultScene >= 0 ? model.defaultScene : 0;
+        if (size_t(scene_index) >= model.scenes.size())
+            ctx.fail("/scene", "default scene index out of range", "0.." + std::to_string(int(model.scenes.size()) - 1), std::to_string(scene_index));
+        roots = model.scenes[scene_index].nodes;
     } else {
         std::vector<bool> is_child(model.nodes.size());
         for (const auto& n : model.nodes)
             for (int c : n.children) if (c >= 0 && size_t(c) < is_child.size()) is_child[c] = true;
         for (size_t i = 0; i < model.nodes.size(); ++i) if (!is_child[i]) roots.push_back(int(i));
     }
+    // glTF nodes form a forest: no node is the child of two nodes. A file that breaks this can
+    // double its work per level (20 levels of two children lists each: a million placements),
+    // so it is refused before anything is placed. A claim is where a node is listed: the parent
+    // node (-1 for the scene's roots) and the position in its list.
+    struct Claim { int parent = -2; size_t slot = 0; };
+    std::vector<Claim> claimed(model.nodes.size());
+    auto claim_place = [&](const Claim& c) {
+        return c.parent >= 0 ? idx("nodes", c.parent) + "/children/" + std::to_string(c.slot)
+                             : idx("scenes", scene_index < 0 ? 0 : scene_index) + "/nodes/" + std::to_string(c.slot);
+    };
+    auto claim = [&](int node, const Claim& by) {
+        if (claimed[node].parent != -2)
+            ctx.fail(idx("nodes", node), claim_place(claimed[node]) + " and " + claim_place(by) + " both claim node " + std::to_string(node),
+                     "each node in at most one children list (glTF nodes form a forest)");
+        claimed[node] = by;
+    };
+    for (size_t p = 0; p < model.nodes.size(); ++p)
+        for (size_t c = 0; c < model.nodes[p].children.size(); ++c) {
+            const int child = model.nodes[p].children[c];
+            if (child < 0 || size_t(child) >= model.nodes.size())
+                ctx.fail(idx("nodes", p) + "/children/" + std::to_string(c), "node index out of range",
+                         "0.." + std::to_string(int(model.nodes.size()) - 1), std::to_string(child));
+            claim(child, {int(p), c});
+        }
     // Every node's rest transform; parents are set for nodes of the default scene below.
     scene.nodes.resize(model.nodes.size());
     for (size_t i = 0; i < model.nodes.size(); ++i) {
@@ -898,16 +1243,19 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
     struct Placement { int node; int mesh; dmat4 world; };
     std::vector<Placement> placements;
     std::vector<int> mesh_uses(model.meshes.size(), 0);
-    std::vector<bool> on_stack(model.nodes.size(), false);
-    std::function<void(int, const dmat4&, const std::string&)> visit = [&](int ni, const dmat4& parent, const std::string& where) {
-        if (ni < 0 || size_t(ni) >= model.nodes.size())
-            ctx.fail(where, "node index out of range", "0.." + std::to_string(int(model.nodes.size()) - 1), std::to_string(ni));
-        if (on_stack[ni]) ctx.fail(idx("nodes", ni), "the node hierarchy has a cycle");
-        on_stack[ni] = true;
+    // An explicit stack, not recursion: a chain of 15,000 nodes must not overflow the call
+    // stack. Pre-order, children in file order, as a recursive visit would place them. A node
+    // is popped once to be visited and once more (`leave`) after its subtree.
+    struct Visit { int node; Claim from; bool leave; };
+    std::vector<Visit> stack;
+    std::vector<dmat4> worlds(model.nodes.size());
+    std::vector<bool> on_path(model.nodes.size(), false), visited(model.nodes.size(), false);
+    std::vector<Claim> reached(model.nodes.size());
+    auto visit = [&](int ni, const Claim& from) {
         const tinygltf::Node& node = model.nodes[ni];
-        const dmat4 world = parent * scene.nodes[ni].matrix;
-        for (int c : node.children)
-            if (c >= 0 && size_t(c) < scene.nodes.size()) scene.nodes[c].parent = ni;
+        const dmat4 world = (from.parent >= 0 ? worlds[from.parent] : dmat4(1.0)) * scene.nodes[ni].matrix;
+        worlds[ni] = world;
+        for (int c : node.children) scene.nodes[c].parent = ni;
         if (node.mesh >= 0) {
             if (size_t(node.mesh) >= model.meshes.size())
                 ctx.fail(idx("nodes", ni) + "/mesh", "mesh index out of range", "0.." + std::to_string(int(model.meshes.size()) - 1), std::to_string(node.mesh));
@@ -922,12 +1270,25 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
             if (gc.type == "perspective") {
                 SceneCamera cam;
                 cam.name = !gc.name.empty() ? gc.name : !node.name.empty() ? node.name : "camera " + std::to_string(node.camera);
-                cam.pose = pose_from_matrix(world);
+                try {
+                    cam.pose = pose_from_matrix(world);
+                } catch (const InputError& e) {
+                    ctx.fail(idx("nodes", ni), e.what());
+                }
+                for (int k = 0; k < 3; ++k)
+                    if (!(std::abs(cam.pose.position[k]) <= kMaxCoordinate))
+                        ctx.fail(idx("nodes", ni), "camera position beyond the scene extent limit", "|coordinate| <= 1e15",
+                                 number_text(cam.pose.position[k]));
                 cam.node = ni;
                 scene.nodes[ni].camera = int32_t(scene.cameras.size());
                 if (!(gc.perspective.yfov > 0.0 && gc.perspective.yfov < kPiD))
                     ctx.fail(idx("cameras", node.camera) + "/perspective/yfov", "field of view out of range", "0 < yfov < pi", std::to_string(gc.perspective.yfov));
                 cam.yfov_rad = gc.perspective.yfov;
+                // The image's missing side is derived from the aspect ratio: 1e-12 would ask for
+                // a frame 1.6e13 pixels high. No camera is more than 1000:1.
+                if (gc.perspective.aspectRatio != 0.0 && !(gc.perspective.aspectRatio >= 1e-3 && gc.perspective.aspectRatio <= 1e3))
+                    ctx.fail(idx("cameras", node.camera) + "/perspective/aspectRatio", "aspect ratio out of range",
+                             "0.001 <= aspectRatio <= 1000", number_text(gc.perspective.aspectRatio));
                 if (gc.perspective.aspectRatio > 0.0) cam.aspect = gc.perspective.aspectRatio;
                 scene.cameras.push_back(cam);
             } else {
@@ -935,12 +1296,34 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
                               std::to_string(node.camera) + " ignored");
             }
         }
-        add_light(ctx, scene, node, world);
-        for (size_t c = 0; c < node.children.size(); ++c)
-            visit(node.children[c], world, idx("nodes", ni) + "/children/" + std::to_string(c));
-        on_stack[ni] = false;
+        add_light(ctx, scene, node, ni, world);
     };
-    for (size_t r = 0; r < roots.size(); ++r) visit(roots[r], dmat4(1.0), "/scenes/0/nodes/" + std::to_string(r));
+    for (size_t r = 0; r < roots.size(); ++r) {
+        stack.push_back({roots[r], {-1, r}, false});
+        while (!stack.empty()) {
+            const Visit v = stack.back();
+            stack.pop_back();
+            if (v.leave) {
+                on_path[v.node] = false;
+                continue;
+            }
+            const int ni = v.node;
+            if (ni < 0 || size_t(ni) >= model.nodes.size())
+                ctx.fail(claim_place(v.from), "node index out of range", "0.." + std::to_string(int(model.nodes.size()) - 1), std::to_string(ni));
+            if (on_path[ni]) ctx.fail(idx("nodes", ni), "the node hierarchy has a cycle");
+            // Children were claimed once each above; a node reached twice is a root of the scene
+            // that is also listed as a root again or as some node's child.
+            if (visited[ni])
+                ctx.fail(idx("nodes", ni), claim_place(reached[ni]) + " and " + claim_place(v.from) + " both claim node " + std::to_string(ni),
+                         "each node once in the scene's roots and children lists (glTF nodes form a forest)");
+            reached[ni] = v.from;
+            visited[ni] = on_path[ni] = true;
+            visit(ni, v.from);
+            stack.push_back({ni, {}, true});
+            const std::vector<int>& children = model.nodes[ni].children;
+            for (size_t c = children.size(); c > 0; --c) stack.push_back({children[c - 1], {ni, c - 1}, false});
+        }
+    }
 
     // Geometry is identified by its accessors, not its mesh index: files such as
     // MetalRoughSpheresNoTextures give every node its own mesh (for its own material) over the
@@ -965,6 +1348,7 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
     for (size_t i = 0; i < model.meshes.size(); ++i) keys[i] = geometry_key(int(i));
     for (const Placement& pl : placements) ++geometry_uses[keys[pl.mesh]];
     std::map<std::vector<int>, int> shared_mesh_index;
+    std::vector<std::optional<std::pair<dvec3, dvec3>>> shared_bounds;  // by scene mesh index
     auto primitive_materials = [&](int mesh_index) {
         std::vector<uint32_t> out;
         for (const tinygltf::Primitive& p : model.meshes[mesh_index].primitives) {
@@ -976,10 +1360,12 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
     for (const Placement& pl : placements) {
         Instance inst;
         inst.node_name = model.nodes[pl.node].name;
+        check_world_transform(ctx, pl.world, pl.node);
         const mat4 world(pl.world);
         const std::vector<int>& key = keys[pl.mesh];
         if (geometry_uses[key] == 1) {
             Mesh mesh = build_mesh(ctx, model.meshes[pl.mesh], pl.mesh, vertex_color_material, default_material, normal_uv_set);
+            check_extent(ctx, object_bounds(mesh), pl.world, pl.node);
             bake_transform(mesh, world);
             inst.mesh = uint32_t(scene.meshes.size());
             scene.meshes.push_back(std::move(mesh));
@@ -990,6 +1376,9 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
                 scene.meshes.push_back(build_mesh(ctx, model.meshes[pl.mesh], pl.mesh, vertex_color_material, default_material, normal_uv_set));
             }
             inst.mesh = uint32_t(it->second);
+            if (shared_bounds.size() <= inst.mesh) shared_bounds.resize(inst.mesh + 1);
+            if (!shared_bounds[inst.mesh]) shared_bounds[inst.mesh] = object_bounds(scene.meshes[inst.mesh]);
+            check_extent(ctx, *shared_bounds[inst.mesh], pl.world, pl.node);
             inst.world_from_object = world;
             inst.normal_to_world = glm::transpose(glm::inverse(mat3(world)));
             inst.identity = false;

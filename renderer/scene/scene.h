@@ -90,7 +90,7 @@ struct Mesh {
     std::vector<vec4> colors;       // COLOR_0, linear RGBA; empty unless a primitive has it (white for the others)
     std::vector<uint32_t> indices;  // 3 per triangle
     std::vector<uint32_t> triangle_material;  // per triangle, index into Scene::materials
-    std::vector<uint16_t> triangle_primitive;  // per triangle, the glTF primitive it came from
+    std::vector<uint32_t> triangle_primitive;  // per triangle, the glTF primitive it came from
 
     size_t triangle_count() const { return indices.size() / 3; }
 };
