@@ -31,6 +31,7 @@ std::string& command_line();
 
 void add_path_command(CLI::App& app, CommandList& commands);
 void add_frames_command(CLI::App& app, CommandList& commands);
+void add_info_command(CLI::App& app, CommandList& commands);
 void add_render_command(CLI::App& app, CommandList& commands);
 void add_diff_command(CLI::App& app, CommandList& commands);
 void add_preview_command(CLI::App& app, CommandList& commands);

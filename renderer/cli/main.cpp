@@ -40,6 +40,7 @@ int main(int argc, char** argv) {
     CommandList commands;
     add_path_command(app, commands);
     add_frames_command(app, commands);
+    add_info_command(app, commands);
     add_render_command(app, commands);
     add_diff_command(app, commands);
     add_preview_command(app, commands);

@@ -1055,6 +1055,8 @@ std::string uri_place(std::string_view json_text, const std::string& uri) {
 
 }  // namespace
 
+bool gltf_extension_supported(const std::string& name) { return kSupportedExtensions.count(name) > 0; }
+
 Scene load_gltf(const fs::path& file, const LoadOptions& options) {
     const std::string fname = file.string();
     std::error_code ec;
@@ -1156,6 +1158,8 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
 
     Scene scene;
     scene.file = fname;
+    scene.extensions_used = model.extensionsUsed;
+    scene.extensions_required = model.extensionsRequired;
     // What the pixels depend on: the glTF / GLB bytes, every buffer (external .bin files and data
     // URIs resolved) and the encoded bytes of every image, in index order.
     ContentHash content;

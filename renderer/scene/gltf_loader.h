@@ -24,6 +24,10 @@ struct LoadOptions {
 // Throws InputError naming the file and the problem for anything malformed.
 Scene load_gltf(const std::filesystem::path& file, const LoadOptions& options = {});
 
+// Whether orbitrace interprets a glTF extension (others are ignored with a warning when used,
+// and refused when required).
+bool gltf_extension_supported(const std::string& name);
+
 // The same from bytes already in memory (a .gltf's JSON or a whole .glb); external buffers and
 // images are looked up in base_dir (and nowhere else). `name` is used in messages.
 Scene load_gltf_memory(std::span<const uint8_t> bytes, const std::filesystem::path& base_dir,

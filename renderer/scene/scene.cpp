@@ -139,6 +139,17 @@ size_t Scene::stored_triangle_count() const {
     return n;
 }
 
+size_t Scene::memory_bytes() const {
+    auto bytes = [](const auto& v) { return v.size() * sizeof(v[0]); };
+    size_t n = 0;
+    for (const Mesh& m : meshes)
+        n += bytes(m.positions) + bytes(m.normals) + bytes(m.tangents) + bytes(m.uv0) + bytes(m.uv1) + bytes(m.colors) +
+             bytes(m.indices) + bytes(m.triangle_material) + bytes(m.triangle_primitive);
+    for (const Texture& t : textures) n += bytes(t.texels);
+    for (const Instance& i : instances) n += sizeof(Instance) + bytes(i.primitive_material);
+    return n;
+}
+
 size_t Scene::rendered_triangle_count() const {
     size_t n = 0;
     for (const Instance& inst : instances) n += meshes[inst.mesh].triangle_count();

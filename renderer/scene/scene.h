@@ -163,6 +163,7 @@ struct Scene {
     std::vector<SceneCamera> cameras;  // in node order of the default scene
     std::vector<SceneNode> nodes;      // glTF nodes (same indices); only those in the default scene have parents set
     Bounds bounds;                     // world-space bounds of all instances
+    std::vector<std::string> extensions_used, extensions_required;  // as the file lists them
     uint64_t content_hash = 0;         // of the file and all it references (ContentHash; load_gltf sets it)
 
     uint32_t material_of(uint32_t instance, uint32_t prim) const {
@@ -180,6 +181,7 @@ struct Scene {
 
     size_t stored_triangle_count() const;
     size_t rendered_triangle_count() const;
+    size_t memory_bytes() const;  // meshes, textures and instances as held in memory
 };
 
 }  // namespace orbitrace
