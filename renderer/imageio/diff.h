@@ -1,11 +1,17 @@
 // Numerical comparison of two images of the same size and channels (`orbitrace diff`, golden
 // tests). B is the reference. Errors are per channel value, |a - b|, over all channels.
+// Non-finite values: equal infinities are equal (depth is +inf where nothing was hit); a NaN, or
+// an infinity the other image does not have at the same place, is a mismatch that makes every
+// error metric infinite, so no threshold passes it.
 #pragma once
 
+#include "imageio/exr.h"
 #include "imageio/image.h"
 
 #include <cstddef>
 #include <filesystem>
+#include <string>
+#include <vector>
 
 namespace orbitrace {
 
@@ -19,14 +25,29 @@ struct DiffStats {
     int max_x = 0, max_y = 0, max_channel = 0;  // ... and where (top row is y = 0)
     std::size_t pixels_over = 0;    // pixels whose largest channel error exceeds pixel_threshold
     double fraction_over = 0;       // pixels_over / (width * height)
+    double psnr = 0;    // 10 log10(1 / mean (a - b)^2), peak 1 (display white); +inf if equal
     std::size_t nonfinite_a = 0;    // NaN or Inf values in A
     std::size_t nonfinite_b = 0;
+    std::size_t nonfinite_mismatch = 0;  // values where A and B are not both the same infinity
+                                         // yet one of them is NaN or Inf
 };
 
 // Throws std::invalid_argument if the sizes or channel counts differ (callers check first and
-// report the files). A NaN or Inf in either image makes every metric infinite (OIIO's compare
-// treats their difference as infinite), so no threshold passes it.
+// report the files). Any non-finite mismatch makes rmse, relmse, mae and max_error +inf and
+// psnr -inf, and counts its pixel as an outlier.
 DiffStats compare_images(const Image& a, const Image& b, double pixel_threshold);
+
+// Every image orbitrace writes, with channel names: EXRs through read_exr (all layers), other
+// formats as one main layer named by channel count (Y; Y, A; R, G, B; R, G, B, A).
+// Throws InputError naming the file.
+ExrImage read_image_layers(const std::filesystem::path& file);
+
+// The full channel names ("R", "albedo.R") of `image`, in read_exr's order.
+std::vector<std::string> channel_names(const ExrImage& image);
+
+// The channels of `image` named `names` (full names, e.g. "depth.Z"), interleaved in that
+// order. Throws InputError naming `file` and the first missing channel.
+Image extract_channels(const ExrImage& image, const std::vector<std::string>& names, const std::string& file);
 
 // A false-colour PNG of the largest per-channel error of each pixel, |a - b| / scale mapped
 // through matplotlib's "inferno" ramp (black = equal, yellow-white >= scale). scale <= 0 uses

@@ -66,6 +66,34 @@ TEST(CompareImages, NonFiniteValuesAreCountedAndMakeMetricsInfinite) {
         EXPECT_TRUE(std::isinf(metric)) << "non-finite values must fail every threshold";
 }
 
+TEST(CompareImages, EqualInfinitiesAreEqualAndPsnrFollowsItsDefinition) {
+    const float inf = std::numeric_limits<float>::infinity();
+    const Image depth = make(2, 1, 1, {inf, 2.0f});
+    const DiffStats same = compare_images(depth, depth, 0.0);
+    EXPECT_EQ(same.rmse, 0.0);
+    EXPECT_EQ(same.max_error, 0.0);
+    EXPECT_EQ(same.nonfinite_a, 1u);
+    EXPECT_EQ(same.nonfinite_mismatch, 0u);
+    EXPECT_TRUE(std::isinf(same.psnr) && same.psnr > 0);
+    const DiffStats opposite = compare_images(depth, make(2, 1, 1, {-inf, 2.0f}), 0.0);
+    EXPECT_TRUE(std::isinf(opposite.rmse));
+    EXPECT_EQ(opposite.nonfinite_mismatch, 1u);
+    EXPECT_EQ(opposite.pixels_over, 1u);
+    // MSE 0.01 -> PSNR 20 dB.
+    EXPECT_NEAR(compare_images(make(1, 1, 1, {0.1f}), make(1, 1, 1, {0.0f}), 0.0).psnr, 20.0, 1e-5);
+}
+
+TEST(CompareImages, OneNanAmongManyValuesStillFails) {
+    // issue 21: OIIO's compare let a single NaN pass under rmse and mae.
+    std::vector<float> px(64 * 3, 0.5f);
+    const Image clean = make(8, 8, 3, px);
+    px[100] = std::numeric_limits<float>::quiet_NaN();
+    const DiffStats s = compare_images(make(8, 8, 3, px), clean, 0.0);
+    EXPECT_TRUE(std::isinf(s.rmse));
+    EXPECT_TRUE(std::isinf(s.mae));
+    EXPECT_EQ(s.pixels_over, 1u);
+}
+
 TEST(CompareImages, ShapeMismatchThrows) {
     EXPECT_THROW(compare_images(make(1, 1, 1, {0}), make(1, 1, 3, {0, 0, 0}), 0), std::invalid_argument);
     EXPECT_THROW(compare_images(make(2, 1, 1, {0, 0}), make(1, 2, 1, {0, 0}), 0), std::invalid_argument);
