@@ -28,6 +28,8 @@ using CommandList = std::vector<Command>;
 // The command line this process was started with, each argument shell-quoted where needed
 // (main sets it; frames record it as orbitrace:commandLine).
 std::string& command_line();
+// `arg` as one shell word: unchanged if it needs no quoting, else in single quotes.
+std::string shell_quoted(const std::string& arg);
 
 void add_path_command(CLI::App& app, CommandList& commands);
 void add_frames_command(CLI::App& app, CommandList& commands);

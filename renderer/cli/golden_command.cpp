@@ -2,17 +2,20 @@
 // golden.json in-process (the render command's validation via prepare_render, one scene load and
 // BVH per case) and compare each frame with DIR/<name>_<frame>.exr, or rewrite those references.
 // check exits 0 when every frame passes, 1 when any fails, 2 on input errors (missing manifest or
-// reference). update is the only way references change, and writes them only after every frame
-// rendered, each file atomically.
+// reference), and can write JUnit, JSON and HTML reports. update is the only way references
+// change, and writes them only after every frame rendered, each file atomically.
 #include "cli/commands.h"
 #include "cli/render_setup.h"
 #include "core/error.h"
 #include "film/frame_output.h"
 #include "film/golden.h"
+#include "film/golden_report.h"
 #include "imageio/exr.h"
 #include "integrator/render.h"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <optional>
@@ -32,6 +35,7 @@ struct GoldenArgs {
     std::optional<uint32_t> seed;     // replaces every case's seed (noise measurement, seed tolerance)
     int threads = 0;
     bool quiet = false;
+    std::string junit, json, html;    // check: report files
 };
 
 std::string num(double v) {
@@ -119,10 +123,32 @@ std::string noise_note(const GoldenCase& c, size_t frame_index) {
     return buf;
 }
 
+// A report's folder must exist (it is the user's choice of place); index.html's folder is made.
+fs::path report_file(const std::string& flag, const std::string& value, bool make_folder) {
+    if (value.empty()) return {};
+    const fs::path file = fs::absolute(value);
+    std::error_code ec;
+    if (make_folder) fs::create_directories(file.parent_path(), ec);
+    if (!fs::is_directory(file.parent_path(), ec))
+        throw input_error(flag + " " + value, "the folder does not exist", "a file in an existing folder");
+    if (fs::is_directory(file, ec)) throw input_error(flag + " " + value, "is a folder", "a file name");
+    return file;
+}
+
+std::string reproduce_command(const GoldenManifest& m, const GoldenCase& c, const GoldenArgs& a) {
+    std::string cmd = "orbitrace golden check " + shell_quoted(m.file.string()) + " --case " + c.name;
+    if (!a.references.empty()) cmd += " --references " + shell_quoted(a.references);
+    if (a.seed) cmd += " --seed " + std::to_string(*a.seed);
+    return cmd;
+}
+
 int run_check(const GoldenArgs& a) {
     const GoldenManifest m = load_golden_manifest(a.dir);
     const std::vector<const GoldenCase*> cases = selected_cases(m, a);
     const fs::path ref_dir = reference_dir(m, a);
+    const fs::path junit = report_file("--junit", a.junit, false);
+    const fs::path json_file = report_file("--json", a.json, false);
+    const fs::path html = report_file("--html", a.html, true);
     const std::string update_hint = "run `orbitrace golden update " + a.dir + "` to create it";
     size_t missing = 0;
     fs::path first_missing;
@@ -138,13 +164,35 @@ int run_check(const GoldenArgs& a) {
                           update_hint);
 
     const fs::path out_dir = a.out_dir.empty() ? m.dir / "failures" : fs::path(a.out_dir);
+    // Artifacts of an earlier failure of a case checked now would outlive its passing: remove them
+    // (only those of the selected frames; other files in the folder stay).
+    for (const GoldenCase* c : cases)
+        for (int f : c->frames)
+            for (const fs::path& p : golden_failure_files(out_dir, golden_stem(*c, f))) {
+                std::error_code ec;
+                fs::remove(p, ec);
+            }
+    if (!html.empty())
+        for (const GoldenCase* c : cases)
+            for (int f : c->frames)
+                for (const fs::path& p : golden_failure_files(html.parent_path(), golden_stem(*c, f))) {
+                    std::error_code ec;
+                    fs::remove(p, ec);
+                }
     const auto start = std::chrono::steady_clock::now();
     int frames = 0, failed = 0;
+    GoldenRun run;
+    run.manifest = m.file;
     std::printf("golden check %s: %zu case(s)%s\n", m.file.string().c_str(), cases.size(),
                 a.seed ? (", every seed replaced by " + std::to_string(*a.seed)).c_str() : "");
     for (const GoldenCase* c : cases) {
         size_t index = 0;
+        GoldenCaseResult result;
+        result.c = c;
+        result.command = reproduce_command(m, *c, a);
+        const auto case_start = std::chrono::steady_clock::now();
         render_case(m, *c, a, [&](int f, const ExrImage& actual, double seconds) {
+            const auto compare_start = std::chrono::steady_clock::now();
             const fs::path ref = golden_reference(ref_dir, *c, f);
             const Image expected = rgb_of(read_exr(ref));
             const Image actual_rgb = rgb_of(actual);
@@ -154,23 +202,35 @@ int run_check(const GoldenArgs& a) {
                                   std::to_string(expected.width) + "x" + std::to_string(expected.height));
             const GoldenVerdict v = judge_golden_frame(actual_rgb, expected, c->thresholds);
             ++frames;
-            std::printf("%s %-28s frame %-4d %s%s %.4g (<= %.4g)%s  outliers %.3g%% (<= %.3g%% over %.3g)  %.2f s\n",
-                        v.pass ? "PASS" : "FAIL", c->name.c_str(), f, to_string(c->thresholds.metric),
-                        c->thresholds.downsample > 1 ? ("/" + std::to_string(c->thresholds.downsample)).c_str() : "", v.value,
-                        c->thresholds.threshold, noise_note(*c, index).c_str(), v.percent_over,
-                        c->thresholds.fail_percent, c->thresholds.pixel_threshold, seconds);
+            std::printf("%s %-28s frame %-4d %s%s  %s  %.2f s\n", v.pass ? "PASS" : "FAIL", c->name.c_str(), f,
+                        describe_metric(*c, v).c_str(), noise_note(*c, index).c_str(), describe_outliers(*c, v).c_str(),
+                        seconds);
+            GoldenFrameResult fr{f, v, seconds, ref, {}};
             if (!v.pass) {
                 ++failed;
+                result.pass = false;
                 std::printf("     %s\n", v.failure.c_str());
                 const GoldenArtifacts art = write_golden_failure(out_dir, golden_stem(*c, f), actual, expected, c->thresholds);
                 for (const fs::path* p : {&art.actual_exr, &art.expected_png, &art.actual_png, &art.diff_png})
                     std::printf("     wrote %s\n", p->string().c_str());
             }
+            if (!html.empty())
+                fr.images = write_golden_previews(html.parent_path(), golden_stem(*c, f), actual_rgb, expected, c->thresholds);
+            fr.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - compare_start).count();
+            result.frames.push_back(std::move(fr));
             std::fflush(stdout);
             ++index;
         });
+        result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - case_start).count();
+        run.cases.push_back(std::move(result));
     }
     const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    run.seconds = total_s;
+    if (!junit.empty()) write_golden_junit(junit, run);
+    if (!json_file.empty()) write_golden_json(json_file, run);
+    if (!html.empty()) write_golden_html(html, run);
+    for (const fs::path* p : {&junit, &json_file, &html})
+        if (!p->empty()) std::printf("report %s\n", p->string().c_str());
     if (failed)
         std::printf("golden check: %d of %d frames FAILED (%.1f s); artifacts in %s; if the change is intended, "
                     "review them and run `orbitrace golden update %s`\n",
@@ -227,7 +287,7 @@ int run_update(const GoldenArgs& a) {
 void add_common_options(CLI::App& sub, GoldenArgs& a) {
     sub.add_option("dir", a.dir, "Folder with golden.json (or the manifest file itself)")->required();
     sub.add_option("--references", a.references,
-                   "Folder of the reference EXRs (default: the manifest's; tools/measure_golden_noise.py uses another)");
+                   "Folder of the reference EXRs (default: the manifest's)");
     sub.add_option("--case", a.cases, "Only this case (repeatable)");
     sub.add_option("--seed", a.seed, "Render every case with this seed instead of its own");
     sub.add_option("--threads", a.threads, "Worker threads (default 0 = all cores)")->check(CLI::NonNegativeNumber);
@@ -243,6 +303,10 @@ void add_golden_command(CLI::App& app, CommandList& commands) {
     CLI::App* check = golden->add_subcommand("check", "Render every case and compare with its references; exit 1 on any failure");
     add_common_options(*check, *check_args);
     check->add_option("--out-dir", check_args->out_dir, "Where failure artifacts go (default DIR/failures)");
+    check->add_option("--junit", check_args->junit, "Also write a JUnit XML report (one testcase per case) to this file");
+    check->add_option("--json", check_args->json, "Also write the results as JSON to this file");
+    check->add_option("--html", check_args->html,
+                      "Also write an HTML report, e.g. report/index.html, with its images beside it");
     commands.push_back({check, [check_args] { return run_check(*check_args); }});
     auto update_args = std::make_shared<GoldenArgs>();
     CLI::App* update = golden->add_subcommand("update", "Render every case and overwrite its references (review the change first)");

@@ -14,8 +14,6 @@ std::string& command_line() {
     return line;
 }
 
-namespace {
-
 std::string shell_quoted(const std::string& arg) {
     if (!arg.empty() && arg.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-+=/.,:@%") == std::string::npos)
         return arg;
@@ -24,7 +22,6 @@ std::string shell_quoted(const std::string& arg) {
     return out + "'";
 }
 
-}  // namespace
 }  // namespace orbitrace::cli
 
 int main(int argc, char** argv) {

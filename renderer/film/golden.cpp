@@ -166,6 +166,7 @@ GoldenCase read_case(const Node& n, const fs::path& base) {
         if (!(c.thresholds.fail_percent >= 0.0 && c.thresholds.fail_percent <= 100.0))
             throw f.error("out of range", "a percentage in [0, 100]");
     }
+    c.thresholds.check_outliers = n.has("fail_percent") && n.has("pixel_threshold");
     if (n.has("fail_percent") != n.has("pixel_threshold"))
         throw input_error(n.where(), std::string("\"") + (n.has("fail_percent") ? "fail_percent" : "pixel_threshold") +
                                          "\" given alone", "pixel_threshold and fail_percent together");
@@ -293,22 +294,35 @@ GoldenVerdict judge_golden_frame(const Image& actual, const Image& expected, con
     return v;
 }
 
+std::vector<fs::path> golden_failure_files(const fs::path& out_dir, const std::string& stem) {
+    std::vector<fs::path> out;
+    for (const char* suffix : {".actual.exr", ".expected.png", ".actual.png", ".diff.png"})
+        out.push_back(out_dir / (stem + suffix));
+    return out;
+}
+
+GoldenArtifacts write_golden_previews(const fs::path& out_dir, const std::string& stem, const Image& actual_rgb,
+                                      const Image& expected, const GoldenThresholds& t) {
+    GoldenArtifacts a;
+    a.expected_png = out_dir / (stem + ".expected.png");
+    a.actual_png = out_dir / (stem + ".actual.png");
+    a.diff_png = out_dir / (stem + ".diff.png");
+    write_png(a.expected_png, tonemap_srgb(expected, 0.0));
+    write_png(a.actual_png, tonemap_srgb(actual_rgb, 0.0));
+    write_diff_png(a.diff_png, actual_rgb, expected, 4.0 * t.pixel_threshold);
+    return a;
+}
+
 GoldenArtifacts write_golden_failure(const fs::path& out_dir, const std::string& stem, const ExrImage& actual,
                                      const Image& expected, const GoldenThresholds& t) {
     std::error_code ec;
     fs::create_directories(out_dir, ec);
     if (!fs::is_directory(out_dir, ec))
         throw input_error(out_dir.string(), "cannot create the failure folder", "a folder you may write to");
-    GoldenArtifacts a;
-    a.actual_exr = out_dir / (stem + ".actual.exr");
-    a.expected_png = out_dir / (stem + ".expected.png");
-    a.actual_png = out_dir / (stem + ".actual.png");
-    a.diff_png = out_dir / (stem + ".diff.png");
     const Image actual_rgb = rgb_of(actual);
+    GoldenArtifacts a = write_golden_previews(out_dir, stem, actual_rgb, expected, t);
+    a.actual_exr = out_dir / (stem + ".actual.exr");
     write_exr(a.actual_exr, actual, ExrPixelType::float32, ExrCompression::zip);
-    write_png(a.expected_png, tonemap_srgb(expected, 0.0));
-    write_png(a.actual_png, tonemap_srgb(actual_rgb, 0.0));
-    write_diff_png(a.diff_png, actual_rgb, expected, 4.0 * t.pixel_threshold);
     return a;
 }
 

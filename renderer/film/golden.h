@@ -33,6 +33,7 @@ struct GoldenThresholds {
     double threshold = 0.0;
     double pixel_threshold = 0.0;
     double fail_percent = 100.0;
+    bool check_outliers = false;   // pixel_threshold and fail_percent were given
 };
 
 // What tools/measure_golden_noise.sh measured between two renders with different seeds, one
@@ -100,6 +101,15 @@ GoldenVerdict judge_golden_frame(const Image& actual, const Image& expected, con
 struct GoldenArtifacts {
     std::filesystem::path actual_exr, expected_png, actual_png, diff_png;
 };
+
+// The files write_golden_failure writes for `stem` (whether they exist or not), so a check can
+// remove what an earlier failure left: a case that passes has no artifacts.
+std::vector<std::filesystem::path> golden_failure_files(const std::filesystem::path& out_dir, const std::string& stem);
+
+// <stem>.expected.png, <stem>.actual.png and <stem>.diff.png into out_dir (which must exist),
+// tone-mapped and coloured as write_golden_failure does; actual_exr stays empty.
+GoldenArtifacts write_golden_previews(const std::filesystem::path& out_dir, const std::string& stem,
+                                      const Image& actual_rgb, const Image& expected, const GoldenThresholds& t);
 
 // Writes <stem>.actual.exr (the full frame, float), <stem>.expected.png and <stem>.actual.png
 // (tonemap_srgb previews, exposure 0) and <stem>.diff.png (false colour, brightest at
