@@ -1,6 +1,7 @@
-// `orbitrace golden check DIR` / `orbitrace golden update DIR`: render every case of DIR's
+// `orbitrace golden check DIR` / `update DIR` / `measure DIR`: render every case of DIR's
 // golden.json in-process (the render command's validation via prepare_render, one scene load and
-// BVH per case) and compare each frame with DIR/<name>_<frame>.exr, or rewrite those references.
+// BVH per case) and compare each frame with DIR/<name>_<frame>.exr, rewrite those references, or
+// measure seed-to-seed noise and write the thresholds into the manifest.
 // check exits 0 when every frame passes, 1 when any fails, 2 on input errors (missing manifest or
 // reference), and can write JUnit, JSON and HTML reports. update is the only way references
 // change, and writes them only after every frame rendered, each file atomically.
@@ -13,11 +14,15 @@
 #include "imageio/exr.h"
 #include "integrator/render.h"
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <memory>
+#include <sstream>
 #include <optional>
 #include <string>
 #include <vector>
@@ -36,6 +41,10 @@ struct GoldenArgs {
     int threads = 0;
     bool quiet = false;
     std::string junit, json, html;    // check: report files
+    std::vector<uint32_t> seeds{1, 2};  // measure: the two seeds compared
+    double margin = 2.0;              // measure: threshold = margin x measured noise
+    double min_fail_percent = 0.5;    // measure: floor for fail_percent
+    bool dry_run = false;             // measure: print, do not write the manifest
 };
 
 std::string num(double v) {
@@ -284,6 +293,94 @@ int run_update(const GoldenArgs& a) {
     return kExitOk;
 }
 
+// x rounded up to 2 significant figures: thresholds read better that way, and never drop below x.
+double round_up(double x) {
+    if (!(x > 0)) return 0.0;
+    const double scale = std::pow(10.0, 1.0 - std::floor(std::log10(x)));
+    return std::ceil(x * scale - 1e-9) / scale;
+}
+
+// Renders every selected case with two seeds and compares them with the check's own code, then
+// sets threshold = margin x the largest noise of the case's frames and, for cases that count
+// outliers, fail_percent = max(margin x the largest outlier share, the floor), at most 100. Cases
+// without pixel_threshold keep outliers unchecked. The new manifest is parsed as `check` parses
+// it before it replaces the old one, so measure never writes a manifest check rejects.
+int run_measure(const GoldenArgs& a) {
+    const GoldenManifest m = load_golden_manifest(a.dir);
+    const std::vector<const GoldenCase*> cases = selected_cases(m, a);
+    if (a.seeds.size() != 2 || a.seeds[0] == a.seeds[1])
+        throw input_error("--seeds", "need two different seeds", "e.g. --seeds 1 2");
+    if (!(a.margin >= 1.0)) throw input_error("--margin " + num(a.margin), "margin below 1", "a factor >= 1, e.g. 2");
+    std::ifstream in(m.file);
+    std::stringstream text;
+    text << in.rdbuf();
+    nlohmann::ordered_json manifest = nlohmann::ordered_json::parse(text.str());
+
+    std::printf("| case | frame | metric | seed %u vs %u | outliers %% | threshold | fail_percent |\n|---|---|---|---|---|---|---|\n",
+                a.seeds[0], a.seeds[1]);
+    for (const GoldenCase* c : cases) {
+        std::vector<Image> first;
+        GoldenArgs seeded = a;
+        seeded.seed = a.seeds[0];
+        render_case(m, *c, seeded, [&](int, const ExrImage& img, double) { first.push_back(rgb_of(img)); });
+        seeded.seed = a.seeds[1];
+        GoldenNoise noise;
+        noise.seeds = {a.seeds[0], a.seeds[1]};
+        noise.margin = a.margin;
+        size_t index = 0;
+        render_case(m, *c, seeded, [&](int f, const ExrImage& img, double) {
+            const GoldenVerdict v = judge_golden_frame(rgb_of(img), first[index++], c->thresholds);
+            if (!std::isfinite(v.value))
+                throw input_error(m.file.string() + ": case '" + c->name + "'", "frame " + std::to_string(f) +
+                                  " renders non-finite values", "finite radiance (run orbitrace render on it)");
+            noise.value.push_back(v.value);
+            noise.percent_over.push_back(v.percent_over);
+        });
+        const double threshold = round_up(a.margin * *std::max_element(noise.value.begin(), noise.value.end()));
+        const double fail_percent = std::min(100.0, round_up(std::max(
+            a.margin * *std::max_element(noise.percent_over.begin(), noise.percent_over.end()), a.min_fail_percent)));
+        auto percent = [&](double p) {
+            char buf[32];
+            std::snprintf(buf, sizeof buf, "%.3g", p);
+            return c->thresholds.check_outliers ? std::string(buf) : std::string("not checked");
+        };
+        for (size_t i = 0; i < c->frames.size(); ++i)
+            std::printf("| %s | %d | %s | %.4g | %s | %.3g | %s |\n", c->name.c_str(), c->frames[i],
+                        to_string(c->thresholds.metric), noise.value[i], percent(noise.percent_over[i]).c_str(), threshold,
+                        percent(fail_percent).c_str());
+        for (auto& j : manifest["cases"]) {
+            if (j.value("name", "") != c->name) continue;
+            j["threshold"] = threshold;
+            nlohmann::ordered_json n = {{"seeds", noise.seeds}, {"margin", a.margin}, {"value", noise.value}};
+            if (c->thresholds.check_outliers) {
+                j["fail_percent"] = fail_percent;
+                n["percent_over"] = noise.percent_over;
+            }
+            j["noise"] = n;
+        }
+        std::fflush(stdout);
+    }
+    const std::string out = manifest.dump(2) + "\n";
+    parse_golden_manifest(out, m.file);  // throws if check would reject it: then nothing is written
+    if (a.dry_run) {
+        std::printf("dry run: %s left as it was\n", m.file.string().c_str());
+        return kExitOk;
+    }
+    const fs::path tmp = m.file.parent_path() / ("." + m.file.filename().string() + ".tmp");
+    {
+        std::ofstream o(tmp, std::ios::binary);
+        o << out;
+        o.close();
+        if (!o) throw input_error(m.file.string(), "cannot write the manifest", "a writable folder");
+    }
+    std::error_code ec;
+    fs::rename(tmp, m.file, ec);
+    if (ec) throw input_error(m.file.string(), "cannot replace the manifest", "a writable folder", ec.message());
+    std::printf("wrote thresholds and noise of %zu case(s) into %s\n", cases.size(), m.file.string().c_str());
+    std::fflush(stdout);
+    return kExitOk;
+}
+
 void add_common_options(CLI::App& sub, GoldenArgs& a) {
     sub.add_option("dir", a.dir, "Folder with golden.json (or the manifest file itself)")->required();
     sub.add_option("--references", a.references,
@@ -312,6 +409,18 @@ void add_golden_command(CLI::App& app, CommandList& commands) {
     CLI::App* update = golden->add_subcommand("update", "Render every case and overwrite its references (review the change first)");
     add_common_options(*update, *update_args);
     commands.push_back({update, [update_args] { return run_update(*update_args); }});
+    auto measure_args = std::make_shared<GoldenArgs>();
+    CLI::App* measure = golden->add_subcommand(
+        "measure", "Render every case with two seeds and write thresholds from the measured noise into the manifest");
+    add_common_options(*measure, *measure_args);
+    measure->add_option("--seeds", measure_args->seeds, "The two seeds compared")->expected(2)->capture_default_str();
+    measure->add_option("--margin", measure_args->margin, "threshold = margin x the largest noise")->capture_default_str();
+    measure->add_option("--min-fail-percent", measure_args->min_fail_percent,
+                        "Floor for fail_percent (outlier counts of a few pixels vary a lot between seeds)")
+        ->check(CLI::Range(0.0, 100.0))
+        ->capture_default_str();
+    measure->add_flag("--dry-run", measure_args->dry_run, "Print the table, leave the manifest as it is");
+    commands.push_back({measure, [measure_args] { return run_measure(*measure_args); }});
 }
 
 }  // namespace orbitrace::cli

@@ -184,6 +184,24 @@ TEST_F(GoldenReport, OutliersWithoutThresholdsReadNotChecked) {
     EXPECT_THAT(r.out, ::testing::Not(HasSubstr("outliers 100%")));
 }
 
+TEST_F(GoldenReport, MeasureWritesAManifestCheckAccepts) {
+    // The case of issue 19: no pixel_threshold, where the old script wrote fail_percent 200.
+    nlohmann::json m = nlohmann::json::parse(read_text(m_dir / "golden.json"));
+    m["cases"][0].erase("pixel_threshold");
+    m["cases"][0].erase("fail_percent");
+    std::ofstream(m_dir / "golden.json") << m.dump(2);
+    const test::ProcessResult r = run_orbitrace(m_dir, "golden measure . --case box_ok --seeds 3 4");
+    ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+    const nlohmann::json after = nlohmann::json::parse(read_text(m_dir / "golden.json"));
+    EXPECT_FALSE(after["cases"][0].contains("fail_percent"));
+    EXPECT_GT(after["cases"][0]["threshold"].get<double>(), 0.0);
+    EXPECT_EQ(after["cases"][0]["noise"]["seeds"], nlohmann::json::array({3, 4}));
+    EXPECT_EQ(after["cases"][1]["threshold"], 0.001) << "cases not selected stay as they were";
+    const test::ProcessResult c = run_orbitrace(m_dir, "golden check . --case box_ok --seed 5");
+    EXPECT_EQ(c.exit_code, 0) << c.out << c.err;
+    EXPECT_EQ(run_orbitrace(m_dir, "golden measure . --seeds 1 1").exit_code, 2);
+}
+
 TEST_F(GoldenReport, ReportFolderMustExist) {
     const test::ProcessResult r = run_orbitrace(m_dir, "golden check . --junit nowhere/junit.xml");
     EXPECT_EQ(r.exit_code, 2);
