@@ -185,7 +185,7 @@ TEST_F(DiffCommand, AFrameWithAovsAgainstOneWithoutComparesTheBeauty) {
 }
 
 TEST_F(DiffCommand, ANanOrInfinityInOneImageFailsEveryMetric) {
-    // As ../shared/bad-inputs/diff_one_nan.exr and diff_one_inf.exr of issue 21: one bad value.
+    // As issue 21's reproducers diff_one_nan.exr and diff_one_inf.exr, generated here: one bad value.
     write("nan.exr", 4, 4, {"R", "G", "B"}, {{5, std::numeric_limits<float>::quiet_NaN()}});
     write("inf.exr", 4, 4, {"R", "G", "B"}, {{5, std::numeric_limits<float>::infinity()}});
     for (const std::string file : {"nan.exr", "inf.exr"})
