@@ -5,6 +5,8 @@
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
+#include <utility>
+#include <vector>
 
 namespace orbitrace {
 namespace {
@@ -59,66 +61,85 @@ double hyab(const Vec3& a, const Vec3& b) {
     return std::abs(a[0] - b[0]) + std::hypot(a[1] - b[1], a[2] - b[2]);
 }
 
-struct Kernel {
+// Every FLIP filter is a sum of separable terms kx(x) ky(y): the contrast-sensitivity functions
+// are sums of Gaussians, and the feature detectors' weights change sign with x only. Filtering
+// rows and then columns is ~10x faster than the 2D kernels at 67 pixels per degree (1080p: 1 s).
+struct Separable {
     int radius = 0;
-    std::vector<double> w;  // (2 radius + 1)^2, row-major
-    double at(int dx, int dy) const { return w[size_t(dy + radius) * (2 * radius + 1) + size_t(dx + radius)]; }
+    std::vector<std::pair<std::vector<double>, std::vector<double>>> terms;  // (kx, ky), 2 radius + 1 each
 };
 
 // The contrast sensitivity of one opponent channel as a sum of two Gaussians in visual degrees
-// (the paper's Table 1 parameters a1, b1, a2, b2), normalised to sum 1. Every channel uses the
+// (the paper's a1, b1, a2, b2), normalised to sum 1 over the 2D kernel. Every channel uses the
 // radius of the widest Gaussian of the three.
-Kernel csf_kernel(double ppd, double a1, double b1, double a2, double b2) {
+Separable csf_filter(double ppd, double a1, double b1, double a2, double b2) {
     constexpr double pi = std::numbers::pi;
     const double widest = 0.04;  // b1 of blue-yellow, the largest b of all three channels
-    Kernel k;
-    k.radius = int(std::ceil(3.0 * std::sqrt(widest / (2.0 * pi * pi)) * ppd));
-    double sum = 0.0;
-    for (int y = -k.radius; y <= k.radius; ++y)
-        for (int x = -k.radius; x <= k.radius; ++x) {
-            const double r2 = (double(x) * x + double(y) * y) / (ppd * ppd);
-            const double v = a1 * std::sqrt(pi / b1) * std::exp(-pi * pi * r2 / b1) +
-                             a2 * std::sqrt(pi / b2) * std::exp(-pi * pi * r2 / b2);
-            k.w.push_back(v);
-            sum += v;
+    Separable f;
+    f.radius = int(std::ceil(3.0 * std::sqrt(widest / (2.0 * pi * pi)) * ppd));
+    double total = 0.0;
+    for (const auto& [a, b] : {std::pair{a1, b1}, std::pair{a2, b2}}) {
+        if (a == 0.0) continue;
+        std::vector<double> k;
+        double sum = 0.0;
+        for (int x = -f.radius; x <= f.radius; ++x) {
+            k.push_back(std::exp(-pi * pi * (double(x) * x) / (ppd * ppd) / b));
+            sum += k.back();
         }
-    for (double& v : k.w) v /= sum;
-    return k;
+        const double coefficient = a * std::sqrt(pi / b);
+        total += coefficient * sum * sum;
+        std::vector<double> kx = k;
+        for (double& v : kx) v *= coefficient;
+        f.terms.push_back({std::move(kx), std::move(k)});
+    }
+    for (auto& term : f.terms)
+        for (double& v : term.first) v /= total;
+    return f;
 }
 
-// Edge (first derivative of a Gaussian) or point (second derivative) detector along x, with
-// positive weights summing to 1 and negative ones to -1, so that a unit step or dot reads ~1.
-Kernel feature_kernel(double ppd, bool point) {
+// Edge (first derivative of a Gaussian) or point (second derivative) detector along x, with the
+// 2D kernel's positive weights summing to 1 and its negative ones to -1, so that a unit step or
+// dot reads ~1. The sign depends on x alone, so the normalisation splits between the factors.
+Separable feature_filter(double ppd, bool point) {
     const double sd = 0.5 * 0.082 * ppd;  // 0.082 deg: peak to trough of the human edge detector
-    Kernel k;
-    k.radius = int(std::ceil(3.0 * sd));
-    double pos = 0.0, neg = 0.0;
-    for (int y = -k.radius; y <= k.radius; ++y)
-        for (int x = -k.radius; x <= k.radius; ++x) {
-            const double g = std::exp(-(double(x) * x + double(y) * y) / (2.0 * sd * sd));
-            const double v = point ? (double(x) * x / (sd * sd) - 1.0) * g : -x * g;
-            k.w.push_back(v);
-            (v > 0 ? pos : neg) += v;
-        }
-    for (double& v : k.w) v = v > 0 ? v / pos : v < 0 ? v / -neg : 0.0;
-    return k;
+    Separable f;
+    f.radius = int(std::ceil(3.0 * sd));
+    std::vector<double> kx, ky;
+    double pos = 0.0, neg = 0.0, sum_g = 0.0;
+    for (int x = -f.radius; x <= f.radius; ++x) {
+        const double g = std::exp(-(double(x) * x) / (2.0 * sd * sd));
+        const double v = point ? (double(x) * x / (sd * sd) - 1.0) * g : -x * g;
+        kx.push_back(v);
+        ky.push_back(g);
+        (v > 0 ? pos : neg) += v;
+        sum_g += g;
+    }
+    for (double& v : kx) v = v > 0 ? v / pos : v < 0 ? v / -neg : 0.0;
+    for (double& v : ky) v /= sum_g;
+    f.terms.push_back({std::move(kx), std::move(ky)});
+    return f;
 }
 
-// Convolution with the borders clamped (replicated); `transpose` applies the kernel's transpose.
-std::vector<double> convolve(const std::vector<double>& img, int w, int h, const Kernel& k, bool transpose = false) {
-    std::vector<double> out(img.size());
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x) {
-            double s = 0.0;
-            for (int dy = -k.radius; dy <= k.radius; ++dy) {
-                const int sy = std::clamp(y + dy, 0, h - 1);
-                for (int dx = -k.radius; dx <= k.radius; ++dx) {
-                    const int sx = std::clamp(x + dx, 0, w - 1);
-                    s += img[size_t(sy) * w + sx] * (transpose ? k.at(dy, dx) : k.at(dx, dy));
-                }
+// Convolution with the borders clamped (replicated); `transpose` swaps the roles of x and y.
+std::vector<double> convolve(const std::vector<double>& img, int w, int h, const Separable& f, bool transpose = false) {
+    std::vector<double> out(img.size(), 0.0), rows(img.size());
+    const int r = f.radius;
+    for (const auto& [kx0, ky0] : f.terms) {
+        const std::vector<double>& kx = transpose ? ky0 : kx0;
+        const std::vector<double>& ky = transpose ? kx0 : ky0;
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                double s = 0.0;
+                for (int d = -r; d <= r; ++d) s += img[size_t(y) * w + std::clamp(x + d, 0, w - 1)] * kx[size_t(d + r)];
+                rows[size_t(y) * w + x] = s;
             }
-            out[size_t(y) * w + x] = s;
-        }
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                double s = 0.0;
+                for (int d = -r; d <= r; ++d) s += rows[size_t(std::clamp(y + d, 0, h - 1)) * w + x] * ky[size_t(d + r)];
+                out[size_t(y) * w + x] += s;
+            }
+    }
     return out;
 }
 
@@ -145,9 +166,9 @@ Prepared prepare(const Image& image, double ppd) {
     }
     // Table 1 of the paper: achromatic, red-green, blue-yellow (a2 = 0 channels get b2 = 1e-5
     // only to keep the formula finite).
-    const Kernel ka = csf_kernel(ppd, 1.0, 0.0047, 0.0, 1e-5);
-    const Kernel krg = csf_kernel(ppd, 1.0, 0.0053, 0.0, 1e-5);
-    const Kernel kby = csf_kernel(ppd, 34.1, 0.04, 13.5, 0.025);
+    const Separable ka = csf_filter(ppd, 1.0, 0.0047, 0.0, 1e-5);
+    const Separable krg = csf_filter(ppd, 1.0, 0.0053, 0.0, 1e-5);
+    const Separable kby = csf_filter(ppd, 34.1, 0.04, 13.5, 0.025);
     opp[0] = convolve(opp[0], w, h, ka);
     opp[1] = convolve(opp[1], w, h, krg);
     opp[2] = convolve(opp[2], w, h, kby);
@@ -159,7 +180,7 @@ Prepared prepare(const Image& image, double ppd) {
         out.lab[p] = hunt_lab_from_rgb(rgb);
     }
     for (bool point : {false, true}) {
-        const Kernel k = feature_kernel(ppd, point);
+        const Separable k = feature_filter(ppd, point);
         const std::vector<double> gx = convolve(grey, w, h, k), gy = convolve(grey, w, h, k, true);
         std::vector<double>& mag = point ? out.point : out.edge;
         mag.resize(n);
