@@ -12,6 +12,7 @@
 #include "film/golden.h"
 #include "film/golden_report.h"
 #include "imageio/exr.h"
+#include "imageio/flip.h"
 #include "integrator/render.h"
 
 #include <nlohmann/json.hpp>
@@ -214,7 +215,7 @@ int run_check(const GoldenArgs& a) {
             std::printf("%s %-28s frame %-4d %s%s  %s  %.2f s\n", v.pass ? "PASS" : "FAIL", c->name.c_str(), f,
                         describe_metric(*c, v).c_str(), noise_note(*c, index).c_str(), describe_outliers(*c, v).c_str(),
                         seconds);
-            GoldenFrameResult fr{f, v, seconds, ref, {}};
+            GoldenFrameResult fr{f, v, seconds, ref, flip_ldr(actual_rgb, expected).mean, {}};
             if (!v.pass) {
                 ++failed;
                 result.pass = false;

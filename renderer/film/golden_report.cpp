@@ -144,6 +144,7 @@ nlohmann::ordered_json run_json(const GoldenRun& run, const fs::path& image_dir)
                               {"rmse", number(v.stats.rmse)},
                               {"max_error", number(v.stats.max_error)},
                               {"psnr_db", number(v.stats.psnr)},
+                              {"flip", number(f.flip)},
                               {"seconds", f.seconds},
                               {"reference", f.reference.string()}};
             if (!f.images.expected_png.empty())
@@ -205,7 +206,7 @@ void write_golden_html(const fs::path& file, const GoldenRun& run) {
         for (const GoldenFrameResult& f : c.frames) {
             o << "<div class=\"frame\">\n<div><b>frame " << f.frame << "</b><br>" << h(describe_metric(*c.c, f.verdict))
               << "<br>" << h(describe_outliers(*c.c, f.verdict)) << "<br>PSNR " << fmt("%.2f", f.verdict.stats.psnr)
-              << " dB<br>" << (f.verdict.pass ? "pass" : "<b>" + h(f.verdict.failure) + "</b>") << "</div>\n";
+              << " dB, FLIP " << fmt("%.4f", f.flip) << "<br>" << (f.verdict.pass ? "pass" : "<b>" + h(f.verdict.failure) + "</b>") << "</div>\n";
             const std::pair<const char*, const fs::path*> images[] = {
                 {"expected", &f.images.expected_png}, {"actual", &f.images.actual_png}, {"diff", &f.images.diff_png}};
             for (const auto& [label, path] : images)

@@ -16,6 +16,7 @@ struct GoldenFrameResult {
     GoldenVerdict verdict;
     double seconds = 0.0;             // render and comparison
     std::filesystem::path reference;  // the reference EXR
+    double flip = 0.0;                // mean LDR-FLIP of actual against expected (reports only)
     GoldenArtifacts images;           // previews for the HTML report (empty without one)
 };
 

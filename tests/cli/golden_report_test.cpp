@@ -98,6 +98,8 @@ TEST_F(GoldenReport, OneBrokenReferenceIsTheOnlyFailureInEveryReport) {
     EXPECT_EQ(j["cases"][1]["pass"], false);
     EXPECT_GT(j["cases"][1]["frames"][0]["value"].get<double>(), 0.001);
     EXPECT_EQ(j["cases"][1]["frames"][0]["threshold"], 0.001);
+    EXPECT_LT(j["cases"][0]["frames"][0]["flip"].get<double>(), 0.01) << "half rounding only";
+    EXPECT_GT(j["cases"][1]["frames"][0]["flip"].get<double>(), 0.05) << "a reference at half brightness";
     EXPECT_THAT(j["cases"][1]["command"].get<std::string>(), HasSubstr("golden check"));
     EXPECT_THAT(j["cases"][1]["command"].get<std::string>(), HasSubstr("--case box_broken"));
 
