@@ -102,7 +102,11 @@ ExrImage read_image_layers(const std::filesystem::path& file) {
     std::vector<std::string> names;
     if (image.channels >= 1 && image.channels <= 4) names = names_by_count[size_t(image.channels) - 1];
     else
-        for (int c = 0; c < image.channels; ++c) names.push_back("C" + std::to_string(c));
+        for (int c = 0; c < image.channels; ++c) {
+            std::string name = "C";  // appended piecewise: GCC 12 warns falsely (-Wrestrict) on "C" + s
+            name += std::to_string(c);
+            names.push_back(name);
+        }
     out.layers.push_back({"", std::move(names), std::move(image.pixels)});
     return out;
 }
