@@ -84,7 +84,13 @@ double read_yfov(const Node& n) {
 CameraPose read_pose(const Node& n, std::initializer_list<const char*> allowed) {
     check_keys(n, allowed);
     CameraPose pose;
-    pose.position = read_vec3(required(n, "position", "an array of 3 numbers"));
+    const Node position = required(n, "position", "an array of 3 numbers");
+    pose.position = read_vec3(position);
+    // The renderer works in float: a camera beyond 1e15 m has no usable precision left (and
+    // interpolating between such keys can overflow).
+    for (int i = 0; i < 3; ++i)
+        if (std::abs(pose.position[i]) > 1e15)
+            throw position.error("camera position beyond the scene extent limit", "coordinates within +-1e15");
     const bool has_look = n.has("look_at");
     const bool has_quat = n.has("orientation_xyzw");
     if (has_look && has_quat)
@@ -162,7 +168,8 @@ CameraPath parse_camera_path(const std::string& json_text, const std::string& fi
     if (frame_count <= 0)
         throw frames_node.error("frame count must be positive", "an integer >= 1");
     // Frame numbers are ints everywhere downstream (CLI ranges, output names).
-    if (frame_count > (1 << 30)) throw frames_node.error("frame count too large", "at most 2^30");
+    // 2^24 frames is a week at 24 fps; more would only build multi-gigabyte frame lists.
+    if (frame_count > (1 << 24)) throw frames_node.error("frame count too large", "at most 2^24 (16777216)");
     const int frames = frames_node.value.get<int>();
     const Node fps_node = required(root, "fps", "a positive number");
     const double fps = read_number(fps_node, "a positive number");

@@ -6,6 +6,7 @@
 #include "imageio/sequence.h"
 
 #include <algorithm>
+#include <filesystem>
 #include <cstdio>
 #include <memory>
 #include <optional>
@@ -29,7 +30,19 @@ struct PreviewArgs {
 int run_preview(const PreviewArgs& args) {
     if (args.contact_sheet.empty() && args.gif.empty())
         throw input_error("preview", "nothing to write", "--contact-sheet FILE.png and/or --gif FILE.gif");
+    if (args.thumb_width > 4096)
+        throw input_error("--thumb-width", "too wide", "at most 4096 pixels", std::to_string(args.thumb_width));
+    if (args.gif_width > 4096)
+        throw input_error("--gif-width", "too wide", "at most 4096 pixels", std::to_string(args.gif_width));
     const std::vector<SequenceFrame> frames = find_sequence_frames(args.pattern);
+    // Never write over an input frame.
+    for (const std::string& out : {args.contact_sheet, args.gif}) {
+        if (out.empty()) continue;
+        std::error_code ec;
+        for (const SequenceFrame& f : frames)
+            if (std::filesystem::equivalent(out, f.file, ec))
+                throw input_error(out, "is one of the input frames", "an output file that is not a frame of " + args.pattern);
+    }
     if (frames.empty())
         throw input_error(args.pattern, "no frames found", "files named like " +
                                                                frame_filename(args.pattern, 1));

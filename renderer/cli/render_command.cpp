@@ -21,6 +21,7 @@
 #include <cstdio>
 #include <memory>
 #include <mutex>
+#include <sstream>
 #include <string>
 
 namespace orbitrace::cli {
@@ -152,8 +153,48 @@ private:
     std::mutex m_mutex;
 };
 
+void install_signal_handlers() {
+    struct sigaction sa {};
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, nullptr);
+    sigaction(SIGTERM, &sa, nullptr);
+}
+
+const char* signal_name() { return g_signal == SIGTERM ? "SIGTERM" : "SIGINT"; }
+
+// --pixel x,y --sample s: the one sample a non-finite warning names, traced one ray at a time
+// (the reference tracer the batched one is held to) for every selected frame; nothing is written.
+int trace_debug_sample(const RenderArgs& args, const RenderJob& job) {
+    int x = -1, y = -1;
+    char comma = 0, extra = 0;
+    std::istringstream in(args.debug_pixel);
+    if (!(in >> x >> comma >> y) || comma != ',' || (in >> extra) || x < 0 || y < 0 || x >= job.settings.width ||
+        y >= job.settings.height)
+        throw input_error("--pixel", "not a pixel of the frame", "x,y with 0 <= x < " + std::to_string(job.settings.width) +
+                          " and 0 <= y < " + std::to_string(job.settings.height), "'" + args.debug_pixel + "'");
+    if (args.debug_sample < 0 || args.debug_sample >= job.settings.spp)
+        throw input_error("--sample", "out of range", "0 <= s < --spp " + std::to_string(job.settings.spp), std::to_string(args.debug_sample));
+    const Renderer renderer(*job.scene, job.environment);
+    for (int f : job.frames) {
+        const vec3 l = renderer.trace_sample(job.camera_for(f), job.settings, x, y, args.debug_sample);
+        std::printf("frame %d pixel %d,%d sample %d: radiance %.9g %.9g %.9g%s\n", job.output_number(f), x, y, args.debug_sample,
+                    l.x, l.y, l.z, all_finite(l) ? "" : "  (non-finite)");
+    }
+    return kExitOk;
+}
+
 int render_frames(const RenderArgs& args, Reporter& report) {
+    // From the start: a signal while the scene loads stops the run before it renders, with a
+    // message, instead of killing it silently.
+    install_signal_handlers();
     const RenderJob job = prepare_render(args);  // validates everything before any work
+    if (g_interrupted) {
+        std::fprintf(stderr, "orbitrace: interrupted by %s while loading; nothing rendered or written\n", signal_name());
+        return kExitInterrupted;
+    }
+
+    if (!args.debug_pixel.empty()) return trace_debug_sample(args, job);
 
     // What is already there: a frame of this very render (same fingerprint) is kept under
     // --resume; anything else is re-rendered with a warning (--resume), refused before any work
@@ -200,11 +241,10 @@ int render_frames(const RenderArgs& args, Reporter& report) {
         report.warning(args.scene + ": the scene has no light (no punctual light, no emissive surface) and the environment "
                        "is black: the frames will be black. Light it with --env studio, --env R,G,B or --env FILE.hdr");
 
-    struct sigaction sa {};
-    sa.sa_handler = on_signal;
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGINT, &sa, nullptr);
-    sigaction(SIGTERM, &sa, nullptr);
+    if (g_interrupted) {
+        std::fprintf(stderr, "orbitrace: interrupted by %s before rendering; nothing written\n", signal_name());
+        return kExitInterrupted;
+    }
 
     report.start(job, todo.size(), skipped);
     // Frame k is written in the background while frame k+1 renders; last_written is the last
@@ -233,7 +273,7 @@ int render_frames(const RenderArgs& args, Reporter& report) {
             writer.finish();  // the previous frame lands (or its error is reported) first
             const int last = last_written.load();
             std::fprintf(stderr, "orbitrace: interrupted by %s during frame %d; no partial file written; %s\n",
-                         g_signal == SIGTERM ? "SIGTERM" : "SIGINT", number,
+                         signal_name(), number,
                          last >= 0 ? ("last finished frame: " + std::to_string(job.output_number(last)) + " (" + job.output_for(last).string() + ")").c_str()
                                    : "no frame finished in this run");
             return kExitInterrupted;

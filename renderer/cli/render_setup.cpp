@@ -10,6 +10,7 @@
 #include "scene/gltf_loader.h"
 
 #include <fcntl.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <charconv>
@@ -129,9 +130,24 @@ bool writable_folder(const fs::path& folder) {
     return true;
 }
 
+// The memory this process may use: physical memory, capped by `ulimit -v` (RLIMIT_AS) and by
+// the cgroup v2 limit of the process (containers, Slurm's cgroup plugin); 0 if unknown.
 uint64_t physical_memory_bytes() {
     const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
-    return pages > 0 && page > 0 ? uint64_t(pages) * uint64_t(page) : 0;
+    uint64_t have = pages > 0 && page > 0 ? uint64_t(pages) * uint64_t(page) : 0;
+    auto cap = [&](uint64_t limit) {
+        if (limit > 0 && (have == 0 || limit < have)) have = limit;
+    };
+    struct rlimit as {};
+    if (::getrlimit(RLIMIT_AS, &as) == 0 && as.rlim_cur != RLIM_INFINITY) cap(uint64_t(as.rlim_cur));
+    std::ifstream cgroup("/proc/self/cgroup");
+    for (std::string line; std::getline(cgroup, line);) {
+        if (line.rfind("0::", 0) != 0) continue;  // the cgroup v2 entry
+        std::ifstream max("/sys/fs/cgroup" + line.substr(3) + "/memory.max");
+        std::string value;
+        if (max >> value && value != "max") cap(std::strtoull(value.c_str(), nullptr, 10));
+    }
+    return have;
 }
 
 }  // namespace
@@ -271,7 +287,8 @@ RenderJob prepare_render(const RenderArgs& a) {
         throw input_error(a.width < 0 ? "--width" : "--height", "must be positive", "an integer >= 1",
                           std::to_string(a.width < 0 ? a.width : a.height));
     if (a.max_depth < 0) throw input_error("--max-depth", "must not be negative", "an integer >= 0", std::to_string(a.max_depth));
-    if (a.threads < 0) throw input_error("--threads", "must not be negative", "0 (all cores) or a positive count", std::to_string(a.threads));
+    if (a.threads < 0 || a.threads > 1024)
+        throw input_error("--threads", "out of range", "0 (all cores) or a count up to 1024", std::to_string(a.threads));
     if (!(a.shutter >= 0.0 && a.shutter <= 1.0))
         throw input_error("--shutter", "out of range", "a fraction of a frame in [0, 1]", std::to_string(a.shutter));
     if (a.progress != "auto" && a.progress != "json" && a.progress != "none")
@@ -397,7 +414,8 @@ RenderJob prepare_render(const RenderArgs& a) {
     const uint64_t have = physical_memory_bytes();
     if (have && need > 0.75 * double(have)) {
         char msg[160];
-        std::snprintf(msg, sizeof msg, "about %.1f GB for a %dx%d frame; this machine has %.1f GB", need / 1e9, w, h, double(have) / 1e9);
+        std::snprintf(msg, sizeof msg, "about %.1f GB for a %dx%d frame; this process may use %.1f GB (memory, ulimit -v, cgroup)",
+                      need / 1e9, w, h, double(have) / 1e9);
         throw input_error("--width/--height", "the frame would exceed memory", "a resolution that fits in memory", msg);
     }
     if (double(w) * double(h) * double(a.spp) > 1e15)
@@ -425,6 +443,19 @@ RenderJob prepare_render(const RenderArgs& a) {
     }
     if (!a.shard.empty()) selected = select_shard(selected, a.shard, job.frame_offset);
     for (int f : selected) job.frames.push_back(f - job.frame_offset);
+    // Every pose the render will use must be finite and within the extent limit, also the shutter's
+    // end (a path can turn finite keys into an overflow in between).
+    if (job.path)
+        for (int f : job.frames)
+            for (const double t : {double(f), double(f) + a.shutter}) {
+                const CameraPose p = job.path->pose_at(t);
+                const bool ok = glm::all(glm::lessThanEqual(glm::abs(p.position), dvec3(1e15))) &&
+                                std::isfinite(p.orientation.w) && std::isfinite(p.orientation.x) &&
+                                std::isfinite(p.orientation.y) && std::isfinite(p.orientation.z);
+                if (!ok)
+                    throw input_error(job.camera_description, "the camera pose of frame " + std::to_string(job.output_number(f)) +
+                                      " is not finite or is beyond 1e15 m", "a path whose every pose is finite and within +-1e15");
+            }
     if (job.frames.size() > 1 && !has_frame_field(a.out))
         throw input_error("--out " + a.out, "several frames need a frame number in the file name",
                           "a pattern such as out/frame_####.exr or out/frame_%04d.exr");

@@ -26,6 +26,11 @@ ParsedPattern parse_pattern(const std::string& pattern) {
         if (found)
             throw input_error(pattern, "the frame pattern has more than one frame field",
                               kExpectedField);
+        // A frame number has at most 10 digits; a wider field would be cut off by the
+        // formatting buffer and every frame would get the same name.
+        if (width > 10)
+            throw input_error(pattern, "frame field too wide", "at most 10 digits (##########)",
+                              std::to_string(width) + " digits");
         found = true;
         parsed.width = width;
         out = &parsed.suffix;

@@ -455,6 +455,11 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
                 for (int s = 0; s < st.spp; ++s) {
                     const int k = s % kGroup;
                     if (k == 0) {  // the next group of this pixel's samples
+                        // A tile of a huge --spp can take minutes: stop within it when asked.
+                        if (control.cancel && control.cancel->load(std::memory_order_relaxed)) {
+                            cancelled = true;
+                            return;
+                        }
                         const int count = std::min(kGroup, st.spp - s);
                         camera_samples(cam, basis, x, y, s, {cams.data(), size_t(count)}, moving_bases, seeds);
                         for (int j = 0; j < count; ++j) group_first[j] = FirstHit{};

@@ -168,7 +168,7 @@ TEST(PathFile, FrameCountsAndRates) {
     EXPECT_EQ(error_of(R"({"frames": 2.5, "fps": 24, )" + kCamera + "}"),
               "blog.json:/frames: wrong type; expected a positive integer, found 2.5");
     EXPECT_EQ(error_of(R"({"frames": 4000000000, "fps": 24, )" + kCamera + "}"),
-              "blog.json:/frames: frame count too large; expected at most 2^30, found 4000000000");
+              "blog.json:/frames: frame count too large; expected at most 2^24 (16777216), found 4000000000");
     EXPECT_EQ(error_of(R"({"frames": 10, "fps": 0, )" + kCamera + "}"),
               "blog.json:/fps: fps must be positive; expected a positive number, found 0");
     EXPECT_EQ(error_of(R"({"fps": 24, )" + kCamera + "}"),

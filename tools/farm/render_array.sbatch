@@ -31,5 +31,15 @@ fi
 echo "render_array: job ${SLURM_ARRAY_JOB_ID:-?}_${SLURM_ARRAY_TASK_ID} (restart ${SLURM_RESTART_COUNT:-0}) on $(hostname -s): shard ${SLURM_ARRAY_TASK_ID}/${shards}"
 # exec: orbitrace itself receives scancel's/preemption's SIGTERM, stops between tiles, writes no
 # partial frame and exits 130; the requeued task's --resume skips the frames already written.
+# The user's own --threads wins over the task's CPU count, and --overwrite (or --resume=strict)
+# over the default --resume: passing either through submit.sh must not make every task fail on a
+# repeated or contradictory flag.
+resume=(--resume) threads=(--threads "${SLURM_CPUS_PER_TASK:-0}")
+for a in "$@"; do
+    case $a in
+        --overwrite|--resume|--resume=*) resume=() ;;
+        --threads|--threads=*) threads=() ;;
+    esac
+done
 exec "${ORBITRACE:-build/orbitrace}" render "$scene" --path "$path" --out "$out" \
-    --shard "${SLURM_ARRAY_TASK_ID}/${shards}" --resume --threads "${SLURM_CPUS_PER_TASK:-0}" "$@"
+    --shard "${SLURM_ARRAY_TASK_ID}/${shards}" "${resume[@]}" "${threads[@]}" "$@"
