@@ -91,4 +91,19 @@ std::vector<int> select_shard(const std::vector<int>& frames, const std::string&
     return mine;
 }
 
+std::vector<int> select_frames(int frame_count, int offset, const std::string& frame, const std::string& frames,
+                               const std::string& shard) {
+    if (offset < 0 || offset > 100000000)
+        throw input_error("--frame-offset", "out of range", "0 <= N <= 100000000", std::to_string(offset));
+    if (!frame.empty() && !frames.empty()) throw input_error("--frame/--frames", "given together", "one of them");
+    if (frame.find_first_of(",-") != std::string::npos)
+        throw input_error("--frame", "one frame number expected", "K (use --frames for ranges and lists)", "'" + frame + "'");
+    std::vector<int> selected;
+    if (!frame.empty()) selected = parse_frame_list(frame, frame_count, offset, "--frame");
+    else if (!frames.empty()) selected = parse_frame_list(frames, frame_count, offset);
+    else
+        for (int f = 0; f < frame_count; ++f) selected.push_back(f + offset);
+    return shard.empty() ? selected : select_shard(selected, shard, offset);
+}
+
 }  // namespace orbitrace

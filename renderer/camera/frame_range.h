@@ -32,4 +32,10 @@ std::vector<int> parse_frame_list(const std::string& text, int frame_count, int 
 // together give the same frames as one run. Throws InputError ("--shard: ...").
 std::vector<int> select_shard(const std::vector<int>& frames, const std::string& shard, int lowest = 0);
 
+// The output frame numbers of a render or of `orbitrace frames`: `frame` ("K", --frame) or
+// `frames` (a list, --frames), else all `frame_count` frames, numbered from `offset`
+// (--frame-offset); then `shard` ("K/N", --shard) if given. Throws InputError naming the flag.
+std::vector<int> select_frames(int frame_count, int offset, const std::string& frame, const std::string& frames,
+                               const std::string& shard);
+
 }  // namespace orbitrace

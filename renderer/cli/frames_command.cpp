@@ -31,17 +31,9 @@ int run_frames(const FramesArgs& a) {
     if (gltf && a.scene.empty()) throw input_error("--path " + a.path, "a glTF animation path needs its scene", "--scene SCENE.gltf");
     if (!gltf && !a.scene.empty()) throw input_error("--scene", "only used with a gltf[:NODE] path", "no --scene for a path file");
     if (!(a.fps > 0.0 && a.fps <= 1000.0)) throw input_error("--fps", "out of range", "0 < fps <= 1000", std::to_string(a.fps));
-    if (a.frame_offset < 0 || a.frame_offset > 100000000)
-        throw input_error("--frame-offset", "out of range", "0 <= N <= 100000000", std::to_string(a.frame_offset));
-    if (!a.frame.empty() && !a.frames.empty()) throw input_error("--frame/--frames", "given together", "one of them");
     const CameraPath path = gltf ? gltf_camera_path(std::make_shared<const Scene>(load_gltf(a.scene)), a.path, a.fps)
                                  : load_camera_path(a.path);
-    const int count = path.frame_count();
-    std::vector<int> frames;
-    if (!a.frame.empty()) frames = parse_frame_list(a.frame, count, a.frame_offset, "--frame");
-    else if (!a.frames.empty()) frames = parse_frame_list(a.frames, count, a.frame_offset);
-    else for (int f = 0; f < count; ++f) frames.push_back(f + a.frame_offset);
-    if (!a.shard.empty()) frames = select_shard(frames, a.shard, a.frame_offset);
+    const std::vector<int> frames = select_frames(path.frame_count(), a.frame_offset, a.frame, a.frames, a.shard);
     if (!a.out.empty() && frames.size() > 1 && !has_frame_field(a.out))
         throw input_error("--out " + a.out, "several frames need a frame number in the file name",
                           "a pattern such as out/frame_####.exr or out/frame_%04d.exr");

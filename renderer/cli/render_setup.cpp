@@ -423,25 +423,12 @@ RenderJob prepare_render(const RenderArgs& a) {
 
     // Frames: all of the path unless selected; a pose without a path renders one frame. The
     // user names output frame numbers (path frame + --frame-offset); the job keeps path frames.
-    if (a.frame_offset < 0 || a.frame_offset > 100000000)
-        throw input_error("--frame-offset", "out of range", "0 <= N <= 100000000", std::to_string(a.frame_offset));
     job.frame_offset = a.frame_offset;
     const int count = job.path ? job.path->frame_count() : 1;
     if (!job.path && !a.frames.empty()) throw input_error("--frames", "needs --path", "a camera path to take frames from");
-    if (!job.path && !a.frame.empty() && a.frame != std::to_string(job.frame_offset))
+    if (!job.path && !a.frame.empty() && a.frame != std::to_string(a.frame_offset))
         throw input_error("--frame", "needs --path", "a camera path to take the frame from");
-    if (!a.frame.empty() && !a.frames.empty()) throw input_error("--frame/--frames", "given together", "one of them");
-    std::vector<int> selected;
-    if (!a.frame.empty()) {
-        if (a.frame.find(',') != std::string::npos || a.frame.find('-') != std::string::npos)
-            throw input_error("--frame", "one frame number expected", "K (use --frames for ranges and lists)", "'" + a.frame + "'");
-        selected = parse_frame_list(a.frame, count, job.frame_offset, "--frame");
-    } else if (!a.frames.empty()) {
-        selected = parse_frame_list(a.frames, count, job.frame_offset);
-    } else {
-        for (int f = 0; f < count; ++f) selected.push_back(f + job.frame_offset);
-    }
-    if (!a.shard.empty()) selected = select_shard(selected, a.shard, job.frame_offset);
+    const std::vector<int> selected = select_frames(count, a.frame_offset, a.frame, a.frames, a.shard);
     for (int f : selected) job.frames.push_back(f - job.frame_offset);
     // Every pose the render will use must be finite and within the extent limit, also the shutter's
     // end (a path can turn finite keys into an overflow in between).
