@@ -4,6 +4,7 @@ byte-identical files). Each scene's glTF asset.extras say what an exact render m
 
   scenes/furnace_sphere.gltf           white-furnace sphere: albedo-1 Lambert
   scenes/test/furnace_ggx_sphere.gltf  the same sphere as a white GGX metal at roughness 1
+  scenes/test/furnace_dielectric_sphere.gltf  the same sphere as a white dielectric at roughness 0.3
   scenes/test/plane_directional.gltf   albedo-0.5 Lambert plane under a directional light, E = 3 lux
   scenes/test/plane_point.gltf         the same plane under a point light of 10 cd, 1 m above
   scenes/blog_scene.gltf               the scene of the quaternion-camera blog's orbits: a cube with a
@@ -106,11 +107,19 @@ def write(path, doc):
         f.write("\n")
 
 
-def furnace_sphere(ggx):
+def furnace_sphere(ggx, dielectric=False):
     b = Builder()
     p, n, i = uv_sphere(1.0)
     b.mesh("sphere", p, n, i, 0)
-    if ggx:
+    if dielectric:
+        materials = [{"name": "white_dielectric_rough03",
+                      "pbrMetallicRoughness": {"baseColorFactor": [1, 1, 1, 1], "metallicFactor": 0.0,
+                                               "roughnessFactor": 0.3}}]
+        extras = {"expect": "in a uniform environment of radiance 1 (--env 1,1,1) the background is 1 and no "
+                            "sphere pixel exceeds 1: a white dielectric (Lambert under GGX, ior 1.5) reflects "
+                            "at most what it receives, at grazing angles too"}
+        path = os.path.join(ROOT, "test", "furnace_dielectric_sphere.gltf")
+    elif ggx:
         materials = [{"name": "white_ggx_metal_rough1",
                       "pbrMetallicRoughness": {"baseColorFactor": [1, 1, 1, 1], "metallicFactor": 1.0,
                                                "roughnessFactor": 1.0}}]
@@ -249,6 +258,7 @@ if __name__ == "__main__":
     os.makedirs(os.path.join(ROOT, "test"), exist_ok=True)
     furnace_sphere(False)
     furnace_sphere(True)
+    furnace_sphere(False, dielectric=True)
     plane("directional")
     plane("point")
     blog_scene()

@@ -4,6 +4,7 @@
 #include "render_util.h"
 
 #include <cmath>
+#include <cstdio>
 
 namespace orbitrace::test {
 
@@ -62,6 +63,25 @@ TEST(Furnace, GgxSphereLosesOnlyWhatTheModelPredicts) {
     predicted /= n;
     EXPECT_LT(predicted, 0.99);  // single-scattering GGX does lose energy at roughness 1...
     EXPECT_NEAR(rendered, predicted, 0.01 * predicted) << "rendered " << rendered << " predicted " << predicted;
+}
+
+// A white rough dielectric (Lambert under GGX) in a white furnace: no pixel may exceed the
+// environment, grazing rims included, where glTF's fresnel_mix reflected up to 1.7 times it.
+// With the diffuse lobe coupled to the specular layer's albedo it reflects exactly 1.
+TEST(Furnace, DielectricSphereNeverExceedsTheEnvironment) {
+    const Scene scene = load_quiet(source_path("scenes/test/furnace_dielectric_sphere.gltf"));
+    const Environment env = Environment::constant(vec3(1.0f));
+    const Renderer r(scene, env);
+    const RenderOutput out = r.render(scene_camera(scene, 32, 32), settings(32, 32, 256));
+    double mean = 0.0, brightest = 0.0;
+    for (const vec4& p : out.rgba) {
+        mean += p.x;
+        brightest = std::max({brightest, double(p.x), double(p.y), double(p.z)});
+    }
+    mean /= double(out.rgba.size());
+    std::printf("mean %.4f, brightest pixel %.4f\n", mean, brightest);
+    EXPECT_LE(brightest, 1.05);  // 256 spp of noise around 1
+    EXPECT_NEAR(mean, 1.0, 0.005);
 }
 
 TEST(Furnace, BoxSumsBouncesExactlyForEveryMaxDepth) {

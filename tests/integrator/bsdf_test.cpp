@@ -1,0 +1,230 @@
+// The glTF BSDF on its own (integrator/bsdf.h), tested as pbrt-v4 and Mitsuba 3 test theirs:
+// directional albedo by the BSDF's own sampling and by eval() alone must agree and never exceed 1
+// (energy is never created; the loss is printed), the sampled directions follow pdf() by a
+// chi-square test over (cos theta, phi) bins, and eval() is reciprocal.
+#include "integrator/bsdf.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <vector>
+
+namespace orbitrace::test {
+namespace {
+
+struct Lobe {
+    float metallic = 0.0f;
+    float roughness = 0.5f;
+    float specular = 1.0f;  // KHR_materials_specular factor
+};
+
+GltfBsdf make_white(const Lobe& l) { return GltfBsdf(vec3(1.0f), l.metallic, l.roughness, 1.5f, l.specular, vec3(1.0f)); }
+vec3 view_at(float cos_o) { return {std::sqrt(std::max(0.0f, 1.0f - cos_o * cos_o)), 0.0f, cos_o}; }
+
+struct Estimate {
+    double mean = 0.0, sigma = 0.0;  // Monte Carlo mean and its standard error
+};
+
+template <class F>
+Estimate mean_of(int n, F&& sample) {
+    double sum = 0.0, sum2 = 0.0;
+    for (int i = 0; i < n; ++i) {
+        const double v = sample();
+        sum += v;
+        sum2 += v * v;
+    }
+    const double m = sum / n;
+    return {m, std::sqrt(std::max(0.0, sum2 / n - m * m) / n)};
+}
+
+// E(wo) = integral of f cos over the hemisphere, as the integrator sees it: the mean of sample()'s
+// weights (a failed sample, a direction below the horizon, counts as zero).
+Estimate albedo_by_sampling(const GltfBsdf& b, const vec3& wo, int n, uint32_t seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u01(0.0f, 1.0f);
+    return mean_of(n, [&] {
+        const float u_lobe = u01(rng);
+        const vec2 u(u01(rng), u01(rng));
+        BsdfSample s;
+        if (!b.sample(wo, u_lobe, u, sample_cosine_hemisphere(u), s)) return 0.0;
+        return double(s.weight.y);
+    });
+}
+
+// The same integral from eval() alone, sharing no code with sample(): a defensive mixture of
+// uniform hemisphere directions and half vectors drawn from D(h) cos(theta_h) (the classic, not
+// the visible-normal, GGX sampling), so that rough and near-mirror lobes both converge.
+Estimate albedo_by_evaluation(const GltfBsdf& b, const vec3& wo, int n, uint32_t seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u01(0.0f, 1.0f);
+    const double a2 = double(b.alpha()) * b.alpha();
+    const auto pdf_ndf = [&](const vec3& wi) {  // density of wi = reflect(-wo, h), h ~ D cos
+        const vec3 h = glm::normalize(wo + wi);
+        const double c2 = double(h.z) * h.z, d = c2 * (a2 - 1.0) + 1.0;
+        return a2 / (kPiD * d * d) * h.z / (4.0 * std::max(1e-12, double(glm::dot(wo, h))));
+    };
+    return mean_of(n, [&] {
+        vec3 wi;
+        if (u01(rng) < 0.5f) {
+            const float z = u01(rng), phi = 2.0f * kPi * u01(rng), r = std::sqrt(std::max(0.0f, 1.0f - z * z));
+            wi = vec3(r * std::cos(phi), r * std::sin(phi), z);
+        } else {
+            const double u = u01(rng), phi = 2.0 * kPiD * u01(rng);
+            const double ch = std::sqrt((1.0 - u) / (1.0 + (a2 - 1.0) * u)), sh = std::sqrt(std::max(0.0, 1.0 - ch * ch));
+            const vec3 h(float(sh * std::cos(phi)), float(sh * std::sin(phi)), float(ch));
+            wi = glm::reflect(-wo, h);
+        }
+        if (wi.z <= 0.0f) return 0.0;
+        const double pdf = 0.5 / (2.0 * kPiD) + 0.5 * pdf_ndf(wi);
+        return double(b.eval(wo, wi).y) * wi.z / pdf;
+    });
+}
+
+constexpr float kRoughness[] = {0.05f, 0.1f, 0.2f, 0.4f, 0.6f, 0.8f, 1.0f};
+constexpr float kCosView[] = {0.05f, 0.1f, 0.2f, 0.5f, 0.8f, 1.0f};
+
+// For every lobe of the grid (metal or dielectric, with or without the specular layer) and view
+// angle: sampling and evaluation agree within their noise, and neither exceeds 1. The albedo
+// table is printed; 1 - albedo is the energy the single-scattering model loses.
+TEST(Bsdf, DirectionalAlbedoAgreesBetweenSamplingAndEvalAndNeverExceedsOne) {
+    constexpr int n = 1 << 17;
+    uint32_t seed = 1;
+    for (float metallic : {0.0f, 1.0f}) {
+        for (float specular : {1.0f, 0.0f}) {
+            std::printf("white %s, specular %.0f: albedo by sample() (rows roughness, columns cos theta_o)\n      ",
+                        metallic > 0.0f ? "metal" : "dielectric", specular);
+            for (float c : kCosView) std::printf("%7.2f", c);
+            std::printf("\n");
+            for (float roughness : kRoughness) {
+                std::printf("%5.2f ", roughness);
+                for (float cos_o : kCosView) {
+                    const Lobe lobe{metallic, roughness, specular};
+                    const GltfBsdf b = make_white(lobe);
+                    const vec3 wo = view_at(cos_o);
+                    const Estimate s = albedo_by_sampling(b, wo, n, seed++);
+                    const Estimate e = albedo_by_evaluation(b, wo, n, seed++);
+                    std::printf("%7.3f", s.mean);
+                    const std::string where = "metallic " + std::to_string(metallic) + " roughness " +
+                                              std::to_string(roughness) + " specular " + std::to_string(specular) +
+                                              " cos_o " + std::to_string(cos_o);
+                    const double noise = 5.0 * std::hypot(s.sigma, e.sigma);
+                    EXPECT_NEAR(s.mean, e.mean, noise + 2e-3) << where << ": sample() and eval() disagree";
+                    EXPECT_LE(s.mean, 1.0 + 5.0 * s.sigma + 2e-3) << where << ": energy created (by sample())";
+                    EXPECT_LE(e.mean, 1.0 + 5.0 * e.sigma + 2e-3) << where << ": energy created (by eval())";
+                }
+                std::printf("\n");
+            }
+        }
+    }
+}
+
+// Chi-square test of sample()'s directions against pdf() (pbrt-v4's ChiSquareTest, Mitsuba's
+// chi2): a histogram over 32 x 64 bins of (cos theta, phi) against pdf() integrated over each
+// bin, bins expecting fewer than 5 samples pooled. The integral of pdf() is the probability that
+// a sample succeeds (the rest is visible normals reflecting below the horizon), and sample()
+// returns the pdf() and eval() of the direction it draws.
+TEST(Bsdf, SampledDirectionsFollowPdfByChiSquare) {
+    constexpr int n_cos = 32, n_phi = 64, sub = 12, n = 400000;
+    const Lobe lobes[] = {{0.0f, 0.25f, 1.0f}, {0.0f, 0.5f, 1.0f}, {0.0f, 1.0f, 1.0f},
+                          {1.0f, 0.25f, 1.0f}, {1.0f, 0.5f, 1.0f}, {1.0f, 1.0f, 1.0f}, {0.5f, 0.4f, 0.5f}};
+    const float views[] = {0.15f, 0.5f, 0.95f};
+    const int tests = int(std::size(lobes) * std::size(views));
+    const double significance = 1.0 - std::pow(1.0 - 0.01, 1.0 / tests);  // Sidak correction
+    uint32_t seed = 100;
+    for (const Lobe& lobe : lobes) {
+        for (float cos_o : views) {
+            const GltfBsdf b = make_white(lobe);
+            const vec3 wo = view_at(cos_o);
+            const std::string where = "metallic " + std::to_string(lobe.metallic) + " roughness " +
+                                      std::to_string(lobe.roughness) + " cos_o " + std::to_string(cos_o);
+            std::vector<double> observed(n_cos * n_phi, 0.0), expected(n_cos * n_phi, 0.0);
+            std::mt19937 rng(seed++);
+            std::uniform_real_distribution<float> u01(0.0f, 1.0f);
+            int succeeded = 0;
+            for (int i = 0; i < n; ++i) {
+                const float u_lobe = u01(rng);
+                const vec2 u(u01(rng), u01(rng));
+                BsdfSample s;
+                if (!b.sample(wo, u_lobe, u, sample_cosine_hemisphere(u), s)) continue;
+                ++succeeded;
+                ASSERT_GT(s.wi.z, 0.0f) << where;
+                ASSERT_NEAR(s.pdf, b.pdf(wo, s.wi), 1e-4f * s.pdf) << where;
+                const vec3 w = b.eval(wo, s.wi) * s.wi.z / s.pdf;
+                ASSERT_NEAR(s.weight.y, w.y, 1e-4f * w.y + 1e-6f) << where;
+                const int ic = std::min(int(s.wi.z * n_cos), n_cos - 1);
+                float phi = std::atan2(s.wi.y, s.wi.x);
+                if (phi < 0.0f) phi += 2.0f * kPi;
+                const int ip = std::min(int(phi / (2.0f * kPi) * n_phi), n_phi - 1);
+                observed[ic * n_phi + ip] += 1.0;
+            }
+            // Midpoint rule on a sub x sub grid per bin; d(omega) = d(cos theta) d(phi).
+            double integral = 0.0;
+            const double dc = 1.0 / (n_cos * sub), dp = 2.0 * kPiD / (n_phi * sub);
+            for (int ic = 0; ic < n_cos; ++ic) {
+                for (int ip = 0; ip < n_phi; ++ip) {
+                    double sum = 0.0;
+                    for (int a = 0; a < sub; ++a) {
+                        const double c = (ic * sub + a + 0.5) * dc, st = std::sqrt(1.0 - c * c);
+                        for (int k = 0; k < sub; ++k) {
+                            const double phi = (ip * sub + k + 0.5) * dp;
+                            sum += b.pdf(wo, vec3(float(st * std::cos(phi)), float(st * std::sin(phi)), float(c)));
+                        }
+                    }
+                    expected[ic * n_phi + ip] = sum * dc * dp;
+                    integral += sum * dc * dp;
+                }
+            }
+            EXPECT_NEAR(integral, double(succeeded) / n, 5e-3) << where << ": pdf() does not integrate to the sampled mass";
+            EXPECT_LE(integral, 1.0 + 5e-3) << where;
+            double chi2 = 0.0, pooled_o = 0.0, pooled_e = 0.0;
+            int dof = -1;
+            for (size_t i = 0; i < observed.size(); ++i) {
+                const double e = expected[i] * n;
+                if (e == 0.0) {
+                    ASSERT_EQ(observed[i], 0.0) << where << ": samples where pdf() is 0, bin " << i;
+                } else if (e < 5.0) {
+                    pooled_o += observed[i];
+                    pooled_e += e;
+                } else {
+                    chi2 += (observed[i] - e) * (observed[i] - e) / e;
+                    ++dof;
+                }
+            }
+            if (pooled_e > 0.0) {
+                chi2 += (pooled_o - pooled_e) * (pooled_o - pooled_e) / pooled_e;
+                ++dof;
+            }
+            ASSERT_GT(dof, 50) << where;
+            // Wilson-Hilferty: (chi2 / k)^(1/3) is nearly normal with mean 1 - 2/(9k), variance 2/(9k).
+            const double k = dof, z = (std::cbrt(chi2 / k) - (1.0 - 2.0 / (9.0 * k))) / std::sqrt(2.0 / (9.0 * k));
+            const double p = 0.5 * std::erfc(z / std::sqrt(2.0));
+            EXPECT_GT(p, significance) << where << ": chi2 " << chi2 << " with " << dof << " degrees of freedom";
+        }
+    }
+}
+
+// eval(wo, wi) == eval(wi, wo): the glTF model (Schlick on the half vector, height-correlated
+// Smith) and its diffuse coupling are symmetric in the two directions.
+TEST(Bsdf, EvalIsReciprocal) {
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> u01(0.0f, 1.0f);
+    const auto direction = [&] {
+        const vec2 u(u01(rng), u01(rng));
+        const float z = std::max(u.x, 1e-3f), r = std::sqrt(1.0f - z * z), phi = 2.0f * kPi * u.y;
+        return vec3(r * std::cos(phi), r * std::sin(phi), z);
+    };
+    for (int i = 0; i < 20000; ++i) {
+        const vec3 base(u01(rng), u01(rng), u01(rng)), spec_color(u01(rng), u01(rng), u01(rng));
+        const float metallic = i % 3 == 0 ? 0.0f : u01(rng), specular = i % 5 == 0 ? 1.0f : u01(rng);
+        const GltfBsdf b(base, metallic, 0.05f + 0.95f * u01(rng), 1.0f + u01(rng), specular, spec_color);
+        const vec3 wo = direction(), wi = direction();
+        const vec3 f = b.eval(wo, wi), g = b.eval(wi, wo);
+        for (int c = 0; c < 3; ++c)
+            ASSERT_NEAR(f[c], g[c], 1e-4f * std::max(f[c], g[c]) + 1e-7f) << "case " << i << " channel " << c;
+    }
+}
+
+}  // namespace
+}  // namespace orbitrace::test
