@@ -3,10 +3,26 @@
 // dielectric f0/f90. Directions are in the local shading frame (normal = +Z), pointing away from
 // the surface. Sampling uses GGX visible normals (Heitz 2018, "Sampling the GGX Distribution of
 // Visible Normals"). Reflection only: glTF core has no transmission.
+//
+// The dielectric's diffuse lobe is weighted by what the specular layer leaves, per direction
+// (Kelemen and Szirmay-Kalos 2001, "A Microfacet Based Coupled Specular-Matte BRDF Model"):
+//   f_diffuse = base / pi * (1 - E(wo)) (1 - E(wi)) / (1 - E_avg),
+// E(mu) the directional albedo of the Fresnel-weighted GGX lobe, E_avg = 2 int E(mu) mu dmu.
+// Appendix B's fresnel_mix, mix(diffuse, specular, F(VdotH)), weights the diffuse lobe by
+// 1 - F(VdotH) instead: at grazing views the specular lobe reflects nearly everything
+// (VdotH ~ cos theta_o there) while the diffuse lobe, seen through half vectors far from
+// grazing, keeps ~96 %, so a white dielectric reflected up to 1.7 times what it received
+// (tests/integrator/bsdf_test.cpp). The coupling is reciprocal, keeps the specular lobe exactly
+// as glTF defines it, and makes a white dielectric reflect exactly 1 at every angle and roughness
+// (up to the table's interpolation error, <= 3e-3).
 #pragma once
 
 #include "core/math.h"
 #include "core/sampling.h"
+#include "integrator/ggx.h"
+#include "integrator/ggx_albedo.h"
+
+#include <algorithm>
 
 namespace orbitrace {
 
@@ -18,19 +34,23 @@ struct BsdfSample {
 
 class GltfBsdf {
 public:
-    // roughness is glTF's perceptual roughness; alpha = roughness^2 (clamped away from 0 so
-    // that a "perfect mirror" stays a very sharp but finite lobe that MIS can still weigh).
+    // roughness is glTF's perceptual roughness.
     GltfBsdf(vec3 base_color, float metallic, float roughness, float ior, float specular, vec3 specular_color)
-        : m_base(base_color), m_metallic(metallic) {
-        const float a = std::max(roughness * roughness, 1e-3f);
-        m_alpha2 = a * a;
-        m_alpha = a;
+        : m_base(base_color), m_metallic(metallic), m_ggx(ggx_alpha(roughness)) {
         const float r = (ior - 1.0f) / (ior + 1.0f);
         m_f0_dielectric = glm::min(vec3(r * r) * specular_color, vec3(1.0f)) * specular;
         m_f90_dielectric = specular;
         // No specular layer at all (KHR_materials_specular factor 0, not metallic): pure Lambert,
         // evaluated without the GGX terms that would be multiplied by zero.
         m_lambert = metallic <= 0.0f && specular <= 0.0f;
+        if (!m_lambert) {
+            m_albedo = ggx_albedo::row(roughness);
+            // The diffuse lobe's normalisation base / (pi (1 - E_avg)), per channel; 0 when the
+            // specular layer reflects everything and leaves the diffuse lobe nothing.
+            const vec3 e_avg = m_f0_dielectric * m_albedo.avg.a + (vec3(m_f90_dielectric) - m_f0_dielectric) * m_albedo.avg.b;
+            const vec3 rest = vec3(1.0f) - e_avg;
+            for (int c = 0; c < 3; ++c) m_diffuse[c] = rest[c] > 1e-6f ? m_base[c] * kInvPi / rest[c] : 0.0f;
+        }
     }
 
     vec3 eval(const vec3& wo, const vec3& wi) const {
@@ -38,11 +58,13 @@ public:
         if (m_lambert) return m_base * kInvPi;
         const vec3 h = glm::normalize(wo + wi);
         const float voh = std::max(glm::dot(wo, h), 0.0f);
-        const float spec = ggx_d(h.z) * smith_g2(wo.z, wi.z) / (4.0f * wo.z * wi.z);
+        const float spec = m_ggx.brdf(wo, wi, h);
         const float s5 = schlick_weight(voh);
         const vec3 f_dielectric = m_f0_dielectric + (vec3(m_f90_dielectric) - m_f0_dielectric) * s5;
         const vec3 f_metal = m_base + (vec3(1.0f) - m_base) * s5;
-        const vec3 dielectric = (vec3(1.0f) - f_dielectric) * m_base * kInvPi + f_dielectric * spec;
+        if (m_metallic >= 1.0f) return f_metal * spec;  // what the mix below gives, without the table
+        const vec3 diffuse = m_diffuse * (vec3(1.0f) - dielectric_albedo(wo.z)) * (vec3(1.0f) - dielectric_albedo(wi.z));
+        const vec3 dielectric = diffuse + f_dielectric * spec;
         const vec3 metal = f_metal * spec;
         return glm::mix(dielectric, metal, m_metallic);
     }
@@ -52,7 +74,7 @@ public:
         if (m_lambert) return pdf_cosine_hemisphere(wi.z);
         const float ps = specular_probability(wo.z);
         const vec3 h = glm::normalize(wo + wi);
-        return ps * pdf_specular(wo, h) + (1.0f - ps) * pdf_cosine_hemisphere(wi.z);
+        return ps * m_ggx.pdf_reflected(wo, h) + (1.0f - ps) * pdf_cosine_hemisphere(wi.z);
     }
 
     // u_lobe picks the lobe, u the direction; cosine_wi must be sample_cosine_hemisphere(u), the
@@ -69,7 +91,7 @@ public:
         const float ps = specular_probability(wo.z);
         vec3 wi;
         if (u_lobe < ps) {
-            const vec3 h = sample_visible_normal(wo, u);
+            const vec3 h = m_ggx.sample_visible_normal(wo, u);
             wi = glm::reflect(-wo, h);
             if (wi.z <= 0.0f) return false;
         } else {
@@ -83,59 +105,25 @@ public:
         return true;
     }
 
-    // Fresnel-weighted diffuse albedo estimate (the "albedo" AOV and a cheap lobe weight).
+    // Fresnel-weighted diffuse albedo estimate (the "albedo" AOV).
     vec3 albedo() const { return glm::mix(m_base * (vec3(1.0f) - m_f0_dielectric), m_base, m_metallic); }
 
-    float alpha() const { return m_alpha; }
+    float alpha() const { return m_ggx.alpha(); }
 
 private:
-    static float schlick_weight(float c) {
-        const float m = std::clamp(1.0f - c, 0.0f, 1.0f);
-        const float m2 = m * m;
-        return m2 * m2 * m;
+    // E(mu) of the dielectric's specular layer, per channel.
+    vec3 dielectric_albedo(float mu) const {
+        const ggx_albedo::Entry e = ggx_albedo::at(m_albedo, mu);
+        return m_f0_dielectric * e.a + (vec3(m_f90_dielectric) - m_f0_dielectric) * e.b;
     }
-    float ggx_d(float cos_h) const {
-        const float c2 = cos_h * cos_h;
-        const float d = c2 * (m_alpha2 - 1.0f) + 1.0f;
-        return m_alpha2 / (kPi * d * d);
-    }
-    float smith_lambda(float cos_t) const {
-        const float c2 = cos_t * cos_t;
-        const float t2 = std::max(0.0f, 1.0f - c2) / std::max(c2, 1e-12f);
-        return 0.5f * (std::sqrt(1.0f + m_alpha2 * t2) - 1.0f);
-    }
-    float smith_g1(float cos_t) const { return 1.0f / (1.0f + smith_lambda(cos_t)); }
-    float smith_g2(float cos_o, float cos_i) const {  // height-correlated
-        return 1.0f / (1.0f + smith_lambda(cos_o) + smith_lambda(cos_i));
-    }
-    // D_wo(h) / (4 wo.h) = G1(wo) D(h) / (4 wo.z): the density of wi = reflect(-wo, h).
-    float pdf_specular(const vec3& wo, const vec3& h) const {
-        if (h.z <= 0.0f || glm::dot(wo, h) <= 0.0f) return 0.0f;
-        return smith_g1(wo.z) * ggx_d(h.z) / (4.0f * wo.z);
-    }
-    vec3 sample_visible_normal(const vec3& wo, vec2 u) const {
-        // Stretch to the unit-roughness configuration, sample the projected hemisphere, unstretch.
-        const vec3 vh = glm::normalize(vec3(m_alpha * wo.x, m_alpha * wo.y, wo.z));
-        const float len2 = vh.x * vh.x + vh.y * vh.y;
-        const vec3 t1 = len2 > 0.0f ? vec3(-vh.y, vh.x, 0.0f) / std::sqrt(len2) : vec3(1.0f, 0.0f, 0.0f);
-        const vec3 t2 = glm::cross(vh, t1);
-        const float r = std::sqrt(u.x);
-        const float phi = 2.0f * kPi * u.y;
-        const float p1 = r * std::cos(phi);
-        float p2 = r * std::sin(phi);
-        const float s = 0.5f * (1.0f + vh.z);
-        p2 = (1.0f - s) * std::sqrt(std::max(0.0f, 1.0f - p1 * p1)) + s * p2;
-        const vec3 nh = p1 * t1 + p2 * t2 + std::sqrt(std::max(0.0f, 1.0f - p1 * p1 - p2 * p2)) * vh;
-        return glm::normalize(vec3(m_alpha * nh.x, m_alpha * nh.y, std::max(1e-6f, nh.z)));
-    }
-    // Probability of sampling the specular lobe: its share of the expected reflected energy
-    // at this view angle (Schlick at cos_o), so a pure Lambert material never samples GGX.
+    // Probability of sampling the specular lobe: its share of the reflected energy at this view
+    // angle (the lobes' directional albedos), so a pure Lambert material never samples GGX.
     float specular_probability(float cos_o) const {
-        const float s5 = schlick_weight(cos_o);
-        const float fd = luminance(m_f0_dielectric + (vec3(m_f90_dielectric) - m_f0_dielectric) * s5);
-        const float fm = luminance(m_base + (vec3(1.0f) - m_base) * s5);
-        const float spec = (1.0f - m_metallic) * fd + m_metallic * fm;
-        const float diff = (1.0f - m_metallic) * (1.0f - fd) * luminance(m_base);
+        const ggx_albedo::Entry e = ggx_albedo::at(m_albedo, cos_o);
+        const vec3 e_dielectric = m_f0_dielectric * e.a + (vec3(m_f90_dielectric) - m_f0_dielectric) * e.b;
+        const vec3 e_metal = m_base * e.a + (vec3(1.0f) - m_base) * e.b;
+        const float spec = (1.0f - m_metallic) * luminance(e_dielectric) + m_metallic * luminance(e_metal);
+        const float diff = (1.0f - m_metallic) * luminance(m_base * (vec3(1.0f) - e_dielectric));
         if (spec <= 0.0f) return 0.0f;
         if (diff <= 0.0f) return 1.0f;
         return std::clamp(spec / (spec + diff), 0.05f, 0.95f);
@@ -143,10 +131,11 @@ private:
 
     vec3 m_base;
     float m_metallic;
-    float m_alpha = 1.0f;
-    float m_alpha2 = 1.0f;
+    Ggx m_ggx;
     vec3 m_f0_dielectric{0.04f};
     float m_f90_dielectric = 1.0f;
+    vec3 m_diffuse{0.0f};  // base / (pi (1 - E_avg)): the coupled diffuse lobe's constant
+    ggx_albedo::Row m_albedo{};
     bool m_lambert = false;
 };
 

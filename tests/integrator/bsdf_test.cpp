@@ -205,6 +205,34 @@ TEST(Bsdf, SampledDirectionsFollowPdfByChiSquare) {
     }
 }
 
+// The albedo table (integrator/ggx_albedo_table.h) is what the GGX code in ggx.h integrates to,
+// at nodes and between them: regenerate it with tools/make_ggx_albedo_table.cpp when ggx.h changes.
+TEST(Bsdf, AlbedoTableMatchesTheGgxLobe) {
+    constexpr int n = 128;
+    for (float roughness : {0.0f, 0.1f, 0.25f, 0.5f, 0.77f, 1.0f}) {
+        for (float mu : {0.01f, 0.05f, 0.2f, 0.5f, 0.9f, 1.0f}) {
+            const Ggx ggx(ggx_alpha(roughness));
+            const vec3 wo = view_at(mu);
+            double a = 0.0, b = 0.0;
+            for (int p = 0; p < n; ++p) {
+                for (int q = 0; q < n; ++q) {
+                    const vec3 h = ggx.sample_visible_normal(wo, vec2((p + 0.5f) / n, (q + 0.5f) / n));
+                    const vec3 wi = glm::reflect(-wo, h);
+                    if (wi.z <= 0.0f) continue;
+                    const double w = ggx.g2(mu, wi.z) / ggx.g1(mu);
+                    a += w;
+                    b += w * schlick_weight(glm::dot(wo, h));
+                }
+            }
+            const ggx_albedo::Entry e = ggx_albedo::at(ggx_albedo::row(roughness), mu);
+            // A bends most between roughness nodes at low roughness (3.4e-3 at 0.1, the table above
+            // the lobe, so never creating energy); it is weighted by f0 (0.04 at ior 1.5), B by ~1.
+            EXPECT_NEAR(e.a, a / (n * n), 5e-3) << "roughness " << roughness << " mu " << mu;
+            EXPECT_NEAR(e.b, b / (n * n), 3e-3) << "roughness " << roughness << " mu " << mu;
+        }
+    }
+}
+
 // eval(wo, wi) == eval(wi, wo): the glTF model (Schlick on the half vector, height-correlated
 // Smith) and its diffuse coupling are symmetric in the two directions.
 TEST(Bsdf, EvalIsReciprocal) {

@@ -1,0 +1,71 @@
+// GGX microfacet reflection (isotropic, height-correlated Smith masking-shadowing) and Schlick's
+// Fresnel weight. Directions are in the local shading frame (normal = +Z), pointing away from the
+// surface.
+#pragma once
+
+#include "core/math.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace orbitrace {
+
+// Isotropic GGX microfacet distribution with height-correlated Smith masking-shadowing.
+class Ggx {
+public:
+    explicit Ggx(float alpha) : m_alpha(alpha), m_alpha2(alpha * alpha) {}
+
+    float alpha() const { return m_alpha; }
+    float d(float cos_h) const {
+        const float c2 = cos_h * cos_h;
+        const float d = c2 * (m_alpha2 - 1.0f) + 1.0f;
+        return m_alpha2 / (kPi * d * d);
+    }
+    float lambda(float cos_t) const {
+        const float c2 = cos_t * cos_t;
+        const float t2 = std::max(0.0f, 1.0f - c2) / std::max(c2, 1e-12f);
+        return 0.5f * (std::sqrt(1.0f + m_alpha2 * t2) - 1.0f);
+    }
+    float g1(float cos_t) const { return 1.0f / (1.0f + lambda(cos_t)); }
+    float g2(float cos_o, float cos_i) const { return 1.0f / (1.0f + lambda(cos_o) + lambda(cos_i)); }
+    // D * G2 / (4 cos_o cos_i): the specular BRDF without Fresnel.
+    float brdf(const vec3& wo, const vec3& wi, const vec3& h) const {
+        return d(h.z) * g2(wo.z, wi.z) / (4.0f * wo.z * wi.z);
+    }
+    // D_wo(h) / (4 wo.h) = G1(wo) D(h) / (4 wo.z): the density of wi = reflect(-wo, h).
+    float pdf_reflected(const vec3& wo, const vec3& h) const {
+        if (h.z <= 0.0f || glm::dot(wo, h) <= 0.0f) return 0.0f;
+        return g1(wo.z) * d(h.z) / (4.0f * wo.z);
+    }
+    vec3 sample_visible_normal(const vec3& wo, vec2 u) const {
+        // Stretch to the unit-roughness configuration, sample the projected hemisphere, unstretch.
+        const vec3 vh = glm::normalize(vec3(m_alpha * wo.x, m_alpha * wo.y, wo.z));
+        const float len2 = vh.x * vh.x + vh.y * vh.y;
+        const vec3 t1 = len2 > 0.0f ? vec3(-vh.y, vh.x, 0.0f) / std::sqrt(len2) : vec3(1.0f, 0.0f, 0.0f);
+        const vec3 t2 = glm::cross(vh, t1);
+        const float r = std::sqrt(u.x);
+        const float phi = 2.0f * kPi * u.y;
+        const float p1 = r * std::cos(phi);
+        float p2 = r * std::sin(phi);
+        const float s = 0.5f * (1.0f + vh.z);
+        p2 = (1.0f - s) * std::sqrt(std::max(0.0f, 1.0f - p1 * p1)) + s * p2;
+        const vec3 nh = p1 * t1 + p2 * t2 + std::sqrt(std::max(0.0f, 1.0f - p1 * p1 - p2 * p2)) * vh;
+        return glm::normalize(vec3(m_alpha * nh.x, m_alpha * nh.y, std::max(1e-6f, nh.z)));
+    }
+
+private:
+    float m_alpha;
+    float m_alpha2;
+};
+
+inline float schlick_weight(float c) {
+    const float m = std::clamp(1.0f - c, 0.0f, 1.0f);
+    const float m2 = m * m;
+    return m2 * m2 * m;
+}
+
+// alpha = roughness^2, clamped away from 0 so that a "perfect mirror" stays a very sharp but
+// finite lobe that MIS can still weigh.
+inline float ggx_alpha(float roughness) { return std::max(roughness * roughness, 1e-3f); }
+
+}  // namespace orbitrace
