@@ -5,6 +5,7 @@ byte-identical files). Each scene's glTF asset.extras say what an exact render m
   scenes/furnace_sphere.gltf           white-furnace sphere: albedo-1 Lambert
   scenes/test/furnace_ggx_sphere.gltf  the same sphere as a white GGX metal at roughness 1
   scenes/test/furnace_dielectric_sphere.gltf  the same sphere as a white dielectric at roughness 0.3
+  scenes/test/unlit_sphere.gltf        the same sphere, KHR_materials_unlit (required), base colour 0.25, 0.5, 0.75
   scenes/test/plane_directional.gltf   albedo-0.5 Lambert plane under a directional light, E = 3 lux
   scenes/test/plane_point.gltf         the same plane under a point light of 10 cd, 1 m above
   scenes/blog_scene.gltf               the scene of the quaternion-camera blog's orbits: a cube with a
@@ -136,6 +137,21 @@ def furnace_sphere(ggx, dielectric=False):
     write(path, b.gltf(extras, materials, nodes, [{"nodes": [0, 1]}], cams, ["KHR_materials_specular"]))
 
 
+def unlit_sphere():
+    b = Builder()
+    p, n, i = uv_sphere(1.0)
+    b.mesh("sphere", p, n, i, 0)
+    materials = [{"name": "unlit_blue", "pbrMetallicRoughness": {"baseColorFactor": [0.25, 0.5, 0.75, 1]},
+                  "emissiveFactor": [1, 0, 0], "extensions": {"KHR_materials_unlit": {}}}]
+    extras = {"expect": "every pixel the sphere covers is its base colour (0.25, 0.5, 0.75) in any environment: "
+                        "unlit shows the base colour, reflects nothing and ignores emissiveFactor"}
+    nodes = [{"name": "sphere", "mesh": 0}, {"name": "camera", "camera": 0, "translation": [0, 0, 4]}]
+    cams = [{"type": "perspective", "perspective": {"yfov": 0.6, "aspectRatio": 1.0, "znear": 0.01}}]
+    doc = b.gltf(extras, materials, nodes, [{"nodes": [0, 1]}], cams, ["KHR_materials_unlit"])
+    doc["extensionsRequired"] = ["KHR_materials_unlit"]
+    write(os.path.join(ROOT, "test", "unlit_sphere.gltf"), doc)
+
+
 def plane(kind):
     b = Builder()
     s = 5.0
@@ -259,6 +275,7 @@ if __name__ == "__main__":
     furnace_sphere(False)
     furnace_sphere(True)
     furnace_sphere(False, dielectric=True)
+    unlit_sphere()
     plane("directional")
     plane("point")
     blog_scene()

@@ -134,7 +134,7 @@ LightSampler::LightSampler(const Scene& scene, const Environment* environment)
                 return inst.identity ? p : vec3(inst.world_from_object * vec4(p, 1.0f));
             };
             EmissiveTriangle tri{i, t, world(0), world(1) - world(0), world(2) - world(0), vec3(0.0f), 0.0f, m.double_sided,
-                                 m.emissive_texture.valid() ? &m : nullptr, m.emissive};
+                                 m.emissive_texture.valid() || (m.unlit && m.vertex_color) ? &m : nullptr, m.emissive};
             const vec3 c = glm::cross(tri.e1, tri.e2);
             tri.area = 0.5f * glm::length(c);
             if (!(tri.area > 0.0f)) continue;  // a zero-area emitter emits nothing

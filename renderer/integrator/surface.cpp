@@ -72,6 +72,7 @@ float eval_opacity(const Scene& scene, const Material& m, const SurfaceHit& s) {
 vec3 eval_emission(const Scene& scene, const Material& m, const SurfaceHit& s) {
     vec3 e = m.emissive;
     if (m.emissive_texture.valid()) e *= vec3(sample_texture(scene, m.emissive_texture, s));
+    if (m.unlit && m.vertex_color) e *= vec3(s.color);
     return e;
 }
 

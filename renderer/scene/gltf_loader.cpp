@@ -26,7 +26,7 @@ namespace fs = std::filesystem;
 // when required (the file says it cannot be rendered correctly without it).
 const std::set<std::string> kSupportedExtensions = {
     "KHR_materials_specular", "KHR_materials_emissive_strength", "KHR_materials_ior",
-    "KHR_texture_transform", "KHR_lights_punctual",
+    "KHR_materials_unlit", "KHR_texture_transform", "KHR_lights_punctual",
 };
 
 struct Context {
@@ -335,9 +335,23 @@ public:
                 if (ext.Has("specularColorFactor")) m.specular_color = vec3(value_vec(ext.Get("specularColorFactor"), 3, ewhere + "/specularColorFactor"));
                 m.specular_texture = value_texture(ext, "specularTexture", false, ewhere);
                 m.specular_color_texture = value_texture(ext, "specularColorTexture", true, ewhere);
+            } else if (name == "KHR_materials_unlit") {
+                m.unlit = true;
             } else {
                 m_ctx.warn_once("material extension " + name + " is not supported; ignored");
             }
+        }
+        if (m.unlit) {
+            // KHR_materials_unlit shows the base colour (x texture x COLOR_0) whatever the light. A
+            // path tracer does that with a black surface emitting that radiance (its other
+            // properties, emission included, are ignored, as the extension says); it then also
+            // lights its surroundings, as any emitter does. Alpha is kept.
+            m.emissive = vec3(m.base_color);
+            m.emissive_texture = m.base_color_texture;
+            m.base_color = vec4(vec3(0.0f), m.base_color.a);
+            m.metallic = 0.0f;
+            m.specular = 0.0f;
+            m.normal_texture = {};
         }
         return m;
     }
@@ -830,7 +844,7 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
         if (!kSupportedExtensions.count(e))
             throw input_error(fname + ":/extensionsRequired", "requires extension " + e + ", which orbitrace does not support",
                               "one of KHR_materials_specular, KHR_materials_emissive_strength, KHR_materials_ior, "
-                              "KHR_texture_transform, KHR_lights_punctual", e);
+                              "KHR_materials_unlit, KHR_texture_transform, KHR_lights_punctual", e);
     for (const std::string& e : model.extensionsUsed)
         if (!kSupportedExtensions.count(e)) ctx.warn_once("extension " + e + " is not supported; it is ignored");
 

@@ -75,6 +75,9 @@ struct Material {
     // COLOR_0 multiplies base colour and alpha. Set only on the loader's copies of a material for
     // primitives that have COLOR_0, so shading reads SurfaceHit::color only where there is one.
     bool vertex_color = false;
+    // KHR_materials_unlit: the loader makes the surface black and its emission the base colour
+    // (factor, texture); the vertex colour multiplies that emission too.
+    bool unlit = false;
 
     bool is_emissive() const { return max_component(emissive) > 0.0f; }
     bool has_alpha() const { return alpha_mode != AlphaMode::opaque; }
