@@ -120,6 +120,39 @@ TEST(Bsdf, DirectionalAlbedoAgreesBetweenSamplingAndEvalAndNeverExceedsOne) {
     }
 }
 
+// Energy is never created by any material, not only the white grid above: random base and
+// specular colours (specularColor up to 4, so f0 reaches its clamp at 1), ior 1-3, any metallic,
+// roughness and specular factor, each channel of the albedo by sample() at most 1.
+TEST(Bsdf, NoMaterialReflectsMoreThanItReceives) {
+    constexpr int n = 1 << 13;
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> u01(0.0f, 1.0f);
+    for (int i = 0; i < 300; ++i) {
+        const vec3 base(u01(rng), u01(rng), u01(rng)), spec_color = 4.0f * vec3(u01(rng), u01(rng), u01(rng));
+        const float metallic = i % 4 == 0 ? 0.0f : u01(rng), roughness = 0.05f + 0.95f * u01(rng);
+        const float ior = 1.0f + 2.0f * u01(rng), specular = i % 3 == 0 ? 1.0f : u01(rng), cos_o = 0.02f + 0.98f * u01(rng);
+        const GltfBsdf b(base, metallic, roughness, ior, specular, spec_color);
+        const vec3 wo = view_at(cos_o);
+        std::mt19937 srng(1000 + i);
+        dvec3 sum(0.0), sum2(0.0);
+        for (int k = 0; k < n; ++k) {
+            const float u_lobe = u01(srng);
+            const vec2 u(u01(srng), u01(srng));
+            BsdfSample bs;
+            if (!b.sample(wo, u_lobe, u, sample_cosine_hemisphere(u), bs)) continue;
+            sum += dvec3(bs.weight);
+            sum2 += dvec3(bs.weight) * dvec3(bs.weight);
+        }
+        for (int c = 0; c < 3; ++c) {
+            const double m = sum[c] / n, sigma = std::sqrt(std::max(0.0, sum2[c] / n - m * m) / n);
+            EXPECT_LE(m, 1.0 + 5.0 * sigma + 3e-3)
+                << "case " << i << " channel " << c << ": base " << base[c] << " metallic " << metallic << " roughness "
+                << roughness << " ior " << ior << " specular " << specular << " specular colour " << spec_color[c]
+                << " cos_o " << cos_o;
+        }
+    }
+}
+
 // Chi-square test of sample()'s directions against pdf() (pbrt-v4's ChiSquareTest, Mitsuba's
 // chi2): a histogram over 32 x 64 bins of (cos theta, phi) against pdf() integrated over each
 // bin, bins expecting fewer than 5 samples pooled. The integral of pdf() is the probability that
