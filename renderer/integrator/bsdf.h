@@ -72,9 +72,7 @@ public:
     float pdf(const vec3& wo, const vec3& wi) const {
         if (wo.z <= 0.0f || wi.z <= 0.0f) return 0.0f;
         if (m_lambert) return pdf_cosine_hemisphere(wi.z);
-        const float ps = specular_probability(wo.z);
-        const vec3 h = glm::normalize(wo + wi);
-        return ps * m_ggx.pdf_reflected(wo, h) + (1.0f - ps) * pdf_cosine_hemisphere(wi.z);
+        return pdf_mixture(specular_probability(wo.z), wo, wi);
     }
 
     // u_lobe picks the lobe, u the direction; cosine_wi must be sample_cosine_hemisphere(u), the
@@ -99,7 +97,7 @@ public:
             if (wi.z <= 0.0f) return false;
         }
         out.wi = wi;
-        out.pdf = pdf(wo, wi);
+        out.pdf = pdf_mixture(ps, wo, wi);  // = pdf(wo, wi), without a second table lookup
         if (!(out.pdf > 0.0f)) return false;
         out.weight = eval(wo, wi) * wi.z / out.pdf;
         return true;
@@ -111,6 +109,11 @@ public:
     float alpha() const { return m_ggx.alpha(); }
 
 private:
+    // pdf() for a specular-lobe probability ps already computed at wo.
+    float pdf_mixture(float ps, const vec3& wo, const vec3& wi) const {
+        const vec3 h = glm::normalize(wo + wi);
+        return ps * m_ggx.pdf_reflected(wo, h) + (1.0f - ps) * pdf_cosine_hemisphere(wi.z);
+    }
     // E(mu) of the dielectric's specular layer, per channel.
     vec3 dielectric_albedo(float mu) const {
         const ggx_albedo::Entry e = ggx_albedo::at(m_albedo, mu);
