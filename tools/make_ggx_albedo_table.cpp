@@ -1,6 +1,6 @@
 // Writes renderer/integrator/ggx_albedo_table.h: the directional albedo of the GGX lobe
 // (integrator/ggx.h) without Fresnel (A) and weighted by Schlick's (1 - VdotH)^5 (B), on a grid
-// uniform in perceptual roughness and in sqrt(cos theta_o), by visible-normal quadrature (a
+// uniform in sqrt(perceptual roughness) and in sqrt(cos theta_o), by visible-normal quadrature (a
 // 512 x 512 midpoint grid per node, whose estimand G2 / G1 is bounded), and each row's average
 // 2 int E mu dmu of the interpolation integrator/ggx_albedo.h reads. Reruns give identical bytes.
 //   g++ -O2 -std=c++20 -Irenderer tools/make_ggx_albedo_table.cpp -o /tmp/ggx_table -ltbb &&
@@ -16,8 +16,12 @@ using namespace orbitrace;
 
 namespace {
 
-constexpr int kRoughnessNodes = 32, kMuNodes = 64, kGrid = 512;
+constexpr int kRoughnessNodes = 48, kMuNodes = 64, kGrid = 512;
 
+float node_roughness(int i) {
+    const float x = float(i) / float(kRoughnessNodes - 1);
+    return x * x;
+}
 float node_mu(int j) {
     const float x = float(j) / float(kMuNodes - 1);
     return x * x;
@@ -29,7 +33,7 @@ int main() {
     std::vector<double> a(kRoughnessNodes * kMuNodes), b(a.size());
     tbb::parallel_for(0, int(a.size()), [&](int k) {
         const int i = k / kMuNodes, j = k % kMuNodes;
-        const Ggx ggx(ggx_alpha(float(i) / float(kRoughnessNodes - 1)));
+        const Ggx ggx(ggx_alpha(node_roughness(i)));
         const float mu = std::max(node_mu(j), 1e-4f);
         const vec3 wo(std::sqrt(1.0f - mu * mu), 0.0f, mu);
         const double g1 = ggx.g1(mu);
@@ -50,7 +54,7 @@ int main() {
     std::printf("// Written by tools/make_ggx_albedo_table.cpp; do not edit. See integrator/ggx_albedo.h.\n");
     std::printf("#pragma once\n\nnamespace orbitrace::ggx_albedo {\n\n");
     std::printf("inline constexpr int kRoughnessNodes = %d, kMuNodes = %d;\n\n", kRoughnessNodes, kMuNodes);
-    std::printf("// [roughness i / %d][sqrt(mu) j / %d] = {A, B}\n", kRoughnessNodes - 1, kMuNodes - 1);
+    std::printf("// [sqrt(roughness) i / %d][sqrt(mu) j / %d] = {A, B}\n", kRoughnessNodes - 1, kMuNodes - 1);
     std::printf("inline constexpr float kTable[kRoughnessNodes][kMuNodes][2] = {\n");
     for (int i = 0; i < kRoughnessNodes; ++i) {
         std::printf("    {");

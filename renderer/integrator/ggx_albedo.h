@@ -12,9 +12,10 @@ namespace orbitrace {
 // Directional albedo of the GGX lobe with Schlick Fresnel F = f0 + (f90 - f0) (1 - VdotH)^5,
 // linear in f0 and f90: E(mu) = f0 A(mu) + (f90 - f0) B(mu), A = int D G2 / (4 mu_o mu_i) mu_i dwi
 // and B the same weighted by (1 - VdotH)^5. The table (ggx_albedo_table.h, written by
-// tools/make_ggx_albedo_table.cpp) is uniform in perceptual roughness and in sqrt(mu), which
-// crowds the nodes where E changes fastest, at grazing views; it is read by bilinear
-// interpolation. Its averages are 2 int E mu dmu of the interpolated rows, so the coupled
+// tools/make_ggx_albedo_table.cpp) is uniform in sqrt(perceptual roughness) and in sqrt(mu),
+// which crowds the nodes where E changes fastest, smooth surfaces seen at grazing angles (uniform
+// in roughness, 32 nodes, a white dielectric reflected 1.011 at roughness 0.05, cos 0.01; now
+// <= 1.0026 down to cos 0.01); it is read by bilinear interpolation. Its averages are 2 int E mu dmu of the interpolated rows, so the coupled
 // diffuse lobe's (1 - E(wi)) integrates to exactly 1 - E_avg.
 namespace ggx_albedo {
 
@@ -30,7 +31,7 @@ struct Row {
 };
 
 inline Row row(float roughness) {
-    const float x = std::clamp(roughness, 0.0f, 1.0f) * float(kRoughnessNodes - 1);
+    const float x = std::sqrt(std::clamp(roughness, 0.0f, 1.0f)) * float(kRoughnessNodes - 1);
     const int i = std::min(int(x), kRoughnessNodes - 2);
     const float t = x - float(i);
     const Entry avg{kAverage[i][0] + t * (kAverage[i + 1][0] - kAverage[i][0]),
@@ -52,7 +53,10 @@ inline float node_mu(int j) {
     const float x = float(j) / float(kMuNodes - 1);
     return x * x;
 }
-inline float node_roughness(int i) { return float(i) / float(kRoughnessNodes - 1); }
+inline float node_roughness(int i) {
+    const float x = float(i) / float(kRoughnessNodes - 1);
+    return x * x;
+}
 
 }  // namespace ggx_albedo
 

@@ -258,9 +258,7 @@ TEST(Bsdf, AlbedoTableMatchesTheGgxLobe) {
                 }
             }
             const ggx_albedo::Entry e = ggx_albedo::at(ggx_albedo::row(roughness), mu);
-            // A bends most between roughness nodes at low roughness (3.4e-3 at 0.1, the table above
-            // the lobe, so never creating energy); it is weighted by f0 (0.04 at ior 1.5), B by ~1.
-            EXPECT_NEAR(e.a, a / (n * n), 5e-3) << "roughness " << roughness << " mu " << mu;
+            EXPECT_NEAR(e.a, a / (n * n), 3e-3) << "roughness " << roughness << " mu " << mu;
             EXPECT_NEAR(e.b, b / (n * n), 3e-3) << "roughness " << roughness << " mu " << mu;
         }
     }
