@@ -15,7 +15,7 @@ if [ -n "$hits" ]; then
 fi
 # Every third-party model ships its licence.
 status=0
-for d in tests/data/models/*/ tests/golden/models/*/; do
+for d in tests/data/models/*/ tests/data/refused/*/ tests/golden/models/*/; do
     [ -f "$d/LICENSE.txt" ] || { echo "$d has no LICENSE.txt"; status=1; }
 done
 # No file over 4 MiB (the repository's size rule).

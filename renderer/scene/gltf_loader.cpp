@@ -1071,6 +1071,20 @@ std::string uri_place(std::string_view json_text, const std::string& uri) {
 
 bool gltf_extension_supported(const std::string& name) { return kSupportedExtensions.count(name) > 0; }
 
+namespace {
+
+void check_required_extensions(const std::string& fname, const tinygltf::Model& model) {
+    for (const std::string& e : model.extensionsRequired)
+        if (!kSupportedExtensions.count(e)) {
+            std::string supported;
+            for (const std::string& name : kSupportedExtensions) supported += (supported.empty() ? "" : ", ") + name;
+            throw input_error(fname + ":/extensionsRequired", "requires extension " + e + ", which orbitrace does not support",
+                              "only extensions orbitrace supports (" + supported + ")", e);
+        }
+}
+
+}  // namespace
+
 Scene load_gltf(const fs::path& file, const LoadOptions& options) {
     const std::string fname = file.string();
     std::error_code ec;
@@ -1143,6 +1157,14 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
                           "'" + uri + "' in the scene's folder " + uris.folder.string());
     }
     if (!ok || !err.empty()) {
+        // tinygltf stops at the first accessor a compression extension (Draco, meshopt) left
+        // without a bufferView: name the extension the file requires instead of that symptom.
+        const nlohmann::json doc = nlohmann::json::parse(json_text, nullptr, false);
+        if (doc.is_object() && doc.contains("extensionsRequired") && doc["extensionsRequired"].is_array())
+            for (const auto& e : doc["extensionsRequired"])
+                if (e.is_string() && !kSupportedExtensions.count(e.get<std::string>()))
+                    model.extensionsRequired.push_back(e.get<std::string>());
+        check_required_extensions(fname, model);
         std::string msg = err.empty() ? "cannot parse glTF" : err;
         while (!msg.empty() && (msg.back() == '\n' || msg.back() == ' ')) msg.pop_back();
         throw input_error(fname, msg);
@@ -1162,11 +1184,7 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
         start = end + 1;
     }
 
-    for (const std::string& e : model.extensionsRequired)
-        if (!kSupportedExtensions.count(e))
-            throw input_error(fname + ":/extensionsRequired", "requires extension " + e + ", which orbitrace does not support",
-                              "one of KHR_materials_specular, KHR_materials_emissive_strength, KHR_materials_ior, "
-                              "KHR_materials_unlit, KHR_texture_transform, KHR_lights_punctual", e);
+    check_required_extensions(fname, model);
     for (const std::string& e : model.extensionsUsed)
         if (!kSupportedExtensions.count(e)) ctx.warn_once("extension " + e + " is not supported; it is ignored");
 

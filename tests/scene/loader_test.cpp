@@ -347,5 +347,20 @@ TEST(LoaderRegressions, ForgedCountsAndSparseIndicesAreNamed) {
                 ::testing::HasSubstr("/nodes/0: the node hierarchy has a cycle"));
 }
 
+// A Draco-compressed file: tinygltf stops at an accessor without data, but the message names the
+// extension the file requires (issue 15), not that symptom.
+TEST(LoaderErrors, CompressedMeshNamesTheRequiredExtension) {
+    const std::string file = source("tests/data/refused/MorphPrimitivesTest-Draco/MorphPrimitivesTest.gltf");
+    try {
+        LoadOptions quiet;
+        quiet.warn = [](const std::string&) {};
+        load_gltf(file, quiet);
+        FAIL() << "loaded a Draco file";
+    } catch (const InputError& e) {
+        EXPECT_THAT(e.what(), ::testing::HasSubstr(file + ":/extensionsRequired: requires extension KHR_draco_mesh_compression, "
+                                                   "which orbitrace does not support; expected only extensions orbitrace supports ("));
+    }
+}
+
 }  // namespace
 }  // namespace orbitrace
