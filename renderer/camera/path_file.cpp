@@ -234,6 +234,14 @@ CameraPath parse_camera_path(const std::string& json_text, const std::string& fi
 }
 
 CameraPath load_camera_path(const std::filesystem::path& file) {
+    // A path file is a few kilobytes; parsed JSON takes ~25 bytes per input byte, so a limit of
+    // 16 MiB bounds the parse at about 400 MB instead of whatever a stray file would take.
+    std::error_code ec;
+    if (std::filesystem::exists(file, ec) && !std::filesystem::is_regular_file(file, ec))
+        throw input_error(file.string(), "not a regular file", "a camera path JSON file");  // a FIFO would hang
+    const auto size = std::filesystem::file_size(file, ec);
+    if (!ec && size > (16u << 20))
+        throw input_error(file.string(), "camera path file too large", "at most 16 MiB", std::to_string(size) + " bytes");
     std::ifstream in(file, std::ios::binary);
     if (!in)
         throw input_error(file.string(), "cannot open camera path file", "a readable JSON file");

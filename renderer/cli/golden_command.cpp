@@ -287,8 +287,13 @@ int run_update(const GoldenArgs& a) {
                 change = "old reference unreadable";
             }
         }
-        write_exr(file, p.image, ExrPixelType::half, ExrCompression::zip);
-        std::printf("wrote %s (%s)\n", file.string().c_str(), change.c_str());
+        // Half keeps references small, but turns radiance above 65504 into infinity, which every
+        // later check would fail on: such a frame is stored as float.
+        bool fits_half = true;
+        for (const ExrLayer& layer : p.image.layers)
+            for (float v : layer.pixels) fits_half &= !(std::abs(v) > 65504.0f) || std::isinf(v);
+        write_exr(file, p.image, fits_half ? ExrPixelType::half : ExrPixelType::float32, ExrCompression::zip);
+        std::printf("wrote %s (%s%s)\n", file.string().c_str(), change.c_str(), fits_half ? "" : "; float: values beyond half's range");
     }
     std::fflush(stdout);
     return kExitOk;

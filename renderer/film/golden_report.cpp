@@ -60,8 +60,12 @@ std::string relative_name(const fs::path& image, const fs::path& html_dir) {
 
 std::string describe_metric(const GoldenCase& c, const GoldenVerdict& v) {
     const GoldenThresholds& t = c.thresholds;
-    return std::string(to_string(t.metric)) + (t.downsample > 1 ? "/" + std::to_string(t.downsample) : "") + " " +
-           fmt("%.4g", v.value) + " (<= " + fmt("%.4g", t.threshold) + ")";
+    std::string s = to_string(t.metric);  // appended piecewise: GCC 12 warns falsely (-Wrestrict) on "/" + s
+    if (t.downsample > 1) {
+        s += '/';
+        s += std::to_string(t.downsample);
+    }
+    return s + " " + fmt("%.4g", v.value) + " (<= " + fmt("%.4g", t.threshold) + ")";
 }
 
 std::string describe_outliers(const GoldenCase& c, const GoldenVerdict& v) {

@@ -60,6 +60,14 @@ TEST(HostileFlags, CameraPathsThatCannotBeRendered) {
                                         R"( {"frame": 5, "position": [-1e+308, 0, 0], "look_at": [0, 0, 0]}]})";
     expect_refused("render " + kBlog + " --path " + quoted((dir / "far.json").string()) + " --out " + quoted((dir / "f_####.exr").string()),
                    "camera position beyond the scene extent limit");
+    // A 100 MB path file is refused before it is parsed; a FIFO is not read (it would hang).
+    {
+        std::ofstream big(dir / "big.json");
+        big << R"({"frames": 1, "fps": 24, "description": ")" << std::string(17u << 20, 'x') << R"(", "camera": {"position": [0,0,3], "look_at": [0,0,0]}})";
+    }
+    expect_refused("path " + quoted((dir / "big.json").string()), "camera path file too large; expected at most 16 MiB");
+    ASSERT_EQ(run_command("mkfifo " + quoted((dir / "fifo.json").string())).exit_code, 0);
+    expect_refused("path " + quoted((dir / "fifo.json").string()), "not a regular file");
 }
 
 // The warning for non-finite samples tells users to run --pixel x,y --sample s: it traces that
