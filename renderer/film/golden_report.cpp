@@ -29,7 +29,10 @@ size_t failed_cases(const GoldenRun& run) {
 
 // Written beside the target and renamed over it, so a CI never reads half a report.
 void write_text_file(const fs::path& file, const std::string& text) {
-    const fs::path tmp = file.parent_path() / ("." + file.filename().string() + ".tmp");
+    std::string name = ".";  // appended piecewise: GCC 12 warns falsely (-Wrestrict) on "." + s
+    name += file.filename().string();
+    name += ".tmp";
+    const fs::path tmp = file.parent_path() / name;
     {
         std::ofstream out(tmp, std::ios::binary);
         out << text;
