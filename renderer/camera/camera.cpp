@@ -5,6 +5,7 @@
 #include "core/error.h"
 
 #include <cassert>
+#include <algorithm>
 #include <cmath>
 
 namespace orbitrace {
@@ -133,6 +134,11 @@ std::optional<dvec2> PinholeProjection::project(const CameraPose& pose,
     const double x_ndc = (c.x / -c.z) / (tan_half * aspect());
     const double y_ndc = (c.y / -c.z) / tan_half;
     return dvec2(0.5 * (x_ndc + 1.0) * double(width), 0.5 * (1.0 - y_ndc) * double(height));
+}
+
+double fit_distance(double radius, double yfov_rad, double aspect) {
+    const double half = 0.5 * std::min(yfov_rad, 2.0 * std::atan(std::tan(0.5 * yfov_rad) * aspect));
+    return 1.1 * radius / std::sin(half);
 }
 
 }  // namespace orbitrace

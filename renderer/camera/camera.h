@@ -44,6 +44,10 @@ CameraPose rotate_around(const CameraPose& pose, const dvec3& pivot, const dvec3
 // When forward is (anti)parallel to up, a documented fallback up is used (see camera.cpp).
 dquat look_at(const dvec3& eye, const dvec3& target, const dvec3& up);
 
+// The distance at which a sphere of radius r fits a pinhole frame with a 10 % margin: a sphere at
+// distance d fills a cone of half-angle asin(r / d), which must fit the narrower half field of view.
+double fit_distance(double radius, double yfov_rad, double aspect);
+
 // Pose from a glTF camera node's world matrix; scale (and any reflection) is removed.
 CameraPose pose_from_matrix(const dmat4& world_from_camera);
 dmat4 world_from_camera(const CameraPose& pose);

@@ -73,6 +73,10 @@ public:
     static CameraPath from_function(int frame_count, double fps, std::function<CameraPose(double frame)> pose_at,
                                     std::optional<double> yfov_rad);
 
+    // A path file saying "pivot": "bounds_center" or "distance": "fit" is placed on a scene.
+    bool scene_relative() const { return m_scene_relative; }
+    void mark_scene_relative() { m_scene_relative = true; }
+
     int frame_count() const { return m_frame_count; }
     double fps() const { return m_fps; }
     std::optional<double> yfov_rad() const { return m_yfov_rad; }
@@ -94,6 +98,7 @@ private:
 
     int m_frame_count = 1;
     double m_fps = 24.0;
+    bool m_scene_relative = false;
     std::optional<double> m_yfov_rad;
     using Data = std::variant<MoveData, KeyData, FunctionData>;
     Data m_data;
@@ -103,9 +108,23 @@ private:
         : m_frame_count(frame_count), m_fps(fps), m_yfov_rad(yfov_rad), m_data(std::move(data)) {}
 };
 
+// Where a scene-relative path file is placed: with "pivot": "bounds_center" every point in the
+// file (camera positions, look_at targets, orbit pivots) is relative to the centre of the scene's
+// world bounds; with "distance": "fit" the file's lengths are scaled so that its initial camera is
+// at the distance where the bounding sphere fits the frame (fit_distance) for the field of view
+// (--yfov-deg, else the file's, else 40 degrees) and the aspect.
+struct PathPlacement {
+    dvec3 centre{0.0};
+    double radius = 1.0;
+    std::optional<double> yfov_rad;  // an override (--yfov-deg)
+    double aspect = 4.0 / 3.0;
+};
+
 // Parses a camera-path JSON file. Throws InputError naming the file, the JSON pointer, what was
-// expected and what was found.
-CameraPath load_camera_path(const std::filesystem::path& file);
-CameraPath parse_camera_path(const std::string& json_text, const std::string& file_name);
+// expected and what was found. A scene-relative file without a placement is read as it stands
+// (its coordinates taken as world coordinates), to check it before a scene is loaded.
+CameraPath load_camera_path(const std::filesystem::path& file, const PathPlacement* placement = nullptr);
+CameraPath parse_camera_path(const std::string& json_text, const std::string& file_name,
+                             const PathPlacement* placement = nullptr);
 
 }  // namespace orbitrace

@@ -142,10 +142,29 @@ Move read_move(const Node& n) {
 
 }  // namespace
 
-CameraPath parse_camera_path(const std::string& json_text, const std::string& file_name) {
+CameraPath parse_camera_path(const std::string& json_text, const std::string& file_name, const PathPlacement* placement) {
     const json doc = parse_json(json_text, file_name);
     const Node root{doc, "", file_name};
     require_object(root, "a JSON object");
+    // Scene-relative paths (README, "Camera paths"): p -> origin + scale * p once read.
+    const bool pivot_centre = root.has("pivot") && read_string(root.child("pivot"), {"bounds_center"}) == "bounds_center";
+    const bool fit = root.has("distance") && read_string(root.child("distance"), {"fit"}) == "fit";
+    dvec3 origin(0.0);
+    double scale = 1.0;
+    auto place = [&](const dvec3& p) { return origin + scale * p; };
+    // Called with the file's initial camera position and field of view once they are read.
+    auto set_placement = [&](const dvec3& initial_position, std::optional<double> file_yfov, const Node& where) {
+        if (!placement) return;
+        if (pivot_centre) origin = placement->centre;
+        if (fit) {
+            const double d0 = glm::length(initial_position);
+            if (!(d0 > 1e-9))
+                throw where.error("\"distance\": \"fit\" needs the initial camera away from the origin",
+                                  "a position at a distance from [0, 0, 0], the point the file orbits");
+            const double yfov = placement->yfov_rad.value_or(file_yfov.value_or(radians(40.0)));
+            scale = fit_distance(std::max(placement->radius, 1e-9), yfov, placement->aspect) / d0;
+        }
+    };
 
     const bool keyframed = root.has("keyframes");
     for (const char* key : {"camera", "moves"})
@@ -155,9 +174,9 @@ CameraPath parse_camera_path(const std::string& json_text, const std::string& fi
                               "either camera and moves, or keyframes");
     if (keyframed)
         check_keys(root, {"description", "frames", "fps", "yfov_deg", "keyframes",
-                          "orientation_interpolation", "position_interpolation"});
+                          "orientation_interpolation", "position_interpolation", "pivot", "distance"});
     else
-        check_keys(root, {"description", "frames", "fps", "yfov_deg", "camera", "moves"});
+        check_keys(root, {"description", "frames", "fps", "yfov_deg", "camera", "moves", "pivot", "distance"});
 
     if (root.has("description") && !root.value.at("description").is_string())
         throw root.child("description").error("wrong type", "a string");
@@ -195,7 +214,14 @@ CameraPath parse_camera_path(const std::string& json_text, const std::string& fi
             for (size_t i = 0; i < list.value.size(); ++i)
                 moves.push_back(read_move(list.element(i)));
         }
-        return CameraPath::from_moves(frames, fps, initial, std::move(moves), yfov);
+        set_placement(initial.position, yfov, camera.child("position"));
+        CameraPose placed = initial;
+        placed.position = place(initial.position);
+        for (Move& m : moves)
+            if (auto* orbit = std::get_if<OrbitMove>(&m)) orbit->pivot = place(orbit->pivot);
+        CameraPath path = CameraPath::from_moves(frames, fps, placed, std::move(moves), yfov);
+        if (pivot_centre || fit) path.mark_scene_relative();
+        return path;
     }
 
     const Node list = root.child("keyframes");
@@ -230,10 +256,14 @@ CameraPath parse_camera_path(const std::string& json_text, const std::string& fi
               : s == "catmull_rom" ? PositionInterpolation::catmull_rom
                                    : PositionInterpolation::linear;
     }
-    return CameraPath::from_keyframes(frames, fps, std::move(keys), orient, pos, yfov);
+    set_placement(keys.front().pose.position, yfov, list.element(0).child("position"));
+    for (PathKeyframe& k : keys) k.pose.position = place(k.pose.position);
+    CameraPath path = CameraPath::from_keyframes(frames, fps, std::move(keys), orient, pos, yfov);
+    if (pivot_centre || fit) path.mark_scene_relative();
+    return path;
 }
 
-CameraPath load_camera_path(const std::filesystem::path& file) {
+CameraPath load_camera_path(const std::filesystem::path& file, const PathPlacement* placement) {
     // A path file is a few kilobytes; parsed JSON takes ~25 bytes per input byte, so a limit of
     // 16 MiB bounds the parse at about 400 MB instead of whatever a stray file would take.
     std::error_code ec;
@@ -248,7 +278,7 @@ CameraPath load_camera_path(const std::filesystem::path& file) {
     std::ostringstream text;
     text << in.rdbuf();
     if (in.bad()) throw input_error(file.string(), "cannot read camera path file");
-    return parse_camera_path(text.str(), file.string());
+    return parse_camera_path(text.str(), file.string(), placement);
 }
 
 }  // namespace orbitrace

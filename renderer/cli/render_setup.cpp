@@ -104,13 +104,6 @@ Environment make_environment(const std::string& spec) {
     return Environment::equirect(img.width, img.height, img.channels, img.pixels);
 }
 
-// The distance at which a sphere of radius r fits the frame with a 10 % margin: a sphere at
-// distance d fills a cone of half-angle asin(r / d), which must fit the narrower half field of view.
-double fit_distance(double r, double yfov_rad, double aspect) {
-    const double half = 0.5 * std::min(yfov_rad, 2.0 * std::atan(std::tan(0.5 * yfov_rad) * aspect));
-    return 1.1 * r / std::sin(half);
-}
-
 // A camera that frames the scene's bounds from the front-right-above (glTF models face +Z).
 CameraPose framing_pose(const Scene& scene, double yfov_rad, double aspect) {
     const Bounds b = scene.bounds.empty() ? Bounds{vec3(-1.0f), vec3(1.0f)} : scene.bounds;
@@ -357,6 +350,16 @@ RenderJob prepare_render(const RenderArgs& a) {
     job.scene = std::make_shared<const Scene>(load_gltf(a.scene, load_options));
     const Scene& scene = *job.scene;
     if (gltf_path) job.path = gltf_camera_path(job.scene, a.path, a.fps, a.warn);
+    if (job.path && job.path->scene_relative()) {  // "pivot": "bounds_center" / "distance": "fit"
+        if (scene.bounds.empty()) throw input_error("--path " + a.path, "a scene-relative path needs geometry to place it on", "a scene with triangles");
+        PathPlacement placement;
+        placement.centre = dvec3(scene.bounds.centre());
+        placement.radius = std::max(double(scene.bounds.radius()), 1e-6 * std::max(1.0, glm::length(placement.centre)));
+        if (a.yfov_deg > 0.0) placement.yfov_rad = radians(a.yfov_deg);
+        // The aspect the resolution below will have: a path gives none, so 4:3 unless both sides are given.
+        if (a.width > 0 && a.height > 0) placement.aspect = double(a.width) / double(a.height);
+        job.path = load_camera_path(a.path, &placement);
+    }
 
     // Camera source, in priority order: flags, path, the scene's first camera, a framing camera.
     std::optional<double> yfov;

@@ -93,10 +93,38 @@ TEST(PathFile, NonFiniteNumbers) {
         "blog.json:/moves/0/deg_per_frame: wrong type; expected a finite number, found null");
 }
 
+// "pivot": "bounds_center" and "distance": "fit" place a path on a scene: points move with the
+// bounds' centre, lengths scale so the initial camera sits at the fitting distance.
+TEST(PathFile, SceneRelativePathsArePlacedOnTheBounds) {
+    const std::string text = R"({"frames": 10, "fps": 24, "pivot": "bounds_center", "distance": "fit", )"
+                             R"("camera": {"position": [0,0,3], "look_at": [0,0,0], "yfov_deg": 40}, )"
+                             R"("moves": [{"type": "orbit", "pivot": [-0.5,0,0], "axis": [0,1,0], "deg_per_frame": 3}]})";
+    const CameraPath as_is = parse_camera_path(text, "blog.json");
+    EXPECT_TRUE(as_is.scene_relative());
+    EXPECT_NEAR(glm::distance(as_is.pose_at(0).position, dvec3(0, 0, 3)), 0.0, 1e-12);
+    PathPlacement placement;
+    placement.centre = dvec3(10, -2, 5);
+    placement.radius = 0.25;
+    const CameraPath placed = parse_camera_path(text, "blog.json", &placement);
+    const double s = fit_distance(0.25, radians(40.0), 4.0 / 3.0) / 3.0;
+    EXPECT_NEAR(glm::distance(placed.pose_at(0).position, placement.centre + dvec3(0, 0, 3 * s)), 0.0, 1e-9);
+    // The orbit turns about the placed pivot: the camera's distance to it is kept.
+    const dvec3 pivot = placement.centre + dvec3(-0.5 * s, 0, 0);
+    for (double f : {0.0, 3.0, 7.5})
+        EXPECT_NEAR(glm::distance(placed.pose_at(f).position, pivot), glm::distance(placed.pose_at(0).position, pivot), 1e-9);
+    // The orientation is the file's: looking at the centre at frame 0.
+    EXPECT_NEAR(glm::dot(placed.pose_at(0).forward(), dvec3(0, 0, -1)), 1.0, 1e-12);
+    EXPECT_EQ(error_of(R"({"frames": 1, "fps": 24, "pivot": "origin", )" + kCamera + "}"),
+              "blog.json:/pivot: unknown value; expected one of bounds_center, found \"origin\"");
+    EXPECT_THROW(parse_camera_path(R"({"frames": 1, "fps": 24, "distance": "fit", "camera": {"position": [0,0,0], "orientation_xyzw": [0,0,0,1]}})",
+                                   "blog.json", &placement),
+                 InputError);
+}
+
 TEST(PathFile, UnknownAndDuplicateKeys) {
     EXPECT_EQ(error_of(kHead + R"("colour": 1, )" + kCamera + "}"),
               "blog.json:/colour: unknown key; expected one of description, frames, fps, yfov_deg, "
-              "camera, moves, found \"colour\"");
+              "camera, moves, pivot, distance, found \"colour\"");
     EXPECT_EQ(
         error_of(with_moves(
             R"({"type": "orbit", "pivot": [0,0,0], "axis": [0,1,0], "deg_per_frame": 3, "axis": [1,0,0]})")),

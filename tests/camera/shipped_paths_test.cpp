@@ -11,7 +11,7 @@ namespace {
 TEST(ShippedPaths, EveryFileParses) {
     const std::filesystem::path dir = std::string(ORBITRACE_SOURCE_DIR) + "/camera_paths";
     int count = 0;
-    for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    for (const auto& entry : std::filesystem::recursive_directory_iterator(dir)) {  // any_model/ too
         if (entry.path().extension() != ".json") continue;
         SCOPED_TRACE(entry.path().string());
         ++count;
@@ -26,7 +26,7 @@ TEST(ShippedPaths, EveryFileParses) {
             EXPECT_VEC_NEAR(path.pose_at(0).up(), dvec3(0, 1, 0), 1e-15);
         });
     }
-    EXPECT_EQ(count, 8);
+    EXPECT_EQ(count, 14);  // 8, and the six blog paths placed on any model
 }
 
 TEST(ShippedPaths, SlerpKeyframesKeepTheOriginInView) {

@@ -3,6 +3,7 @@
 // bounds project inside the frame, the bounds' centre onto the frame's centre, and the model
 // covers a good part of the frame.
 #include "cli_util.h"
+#include "camera/camera.h"
 #include "imageio/exr.h"
 #include "scene/gltf_loader.h"
 
@@ -130,6 +131,53 @@ TEST(Orbit, BadSpecsAreInputErrors) {
         EXPECT_EQ(r.exit_code, 2) << flags;
         EXPECT_THAT(r.err, ::testing::HasSubstr(message)) << flags;
     }
+}
+
+// The blog paths placed on any model (camera_paths/any_model/: "pivot": "bounds_center",
+// "distance": "fit"): blog_orbit_y frames a moved, scaled model like --orbit does, and the offset
+// pivot of blog_orbit_offset_pivot stays relative to the bounds' centre, scaled with the fit, and
+// on one pixel through the orbit.
+TEST(Orbit, BlogPathsPlayOnAnyModel) {
+    const fs::path dir = fresh_dir("any_model");
+    const std::string scene = off_centre_cornell(dir, 3.0, dvec3(-20.0, 7.0, 4.0));
+    fs::create_directories(dir / "y");
+    const ProcessResult r = run_orbitrace("render " + quoted(scene) + " --path " + quoted(kSourceDir + "/camera_paths/any_model/blog_orbit_y.json") +
+                                          " --frames 0-119:30 --spp 1 --width 64 --height 48 -q --out " + quoted((dir / "y" / "f_####.exr").string()));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const Bounds b = bounds_of(scene);
+    for (int f = 0; f < 120; f += 30) {
+        char name[32];
+        std::snprintf(name, sizeof name, "f_%04d.exr", f);
+        const ExrImage img = read_exr(dir / "y" / name);
+        const glm::mat4 ndc = std::get<glm::mat4>(*img.find_attribute("worldToNDC"));
+        const vec2 c = project(ndc, b.centre());
+        EXPECT_NEAR(c.x, 0.5f, 1e-4f) << name;
+        EXPECT_NEAR(c.y, 0.5f, 1e-4f) << name;
+        for (int k = 0; k < 8; ++k) {
+            const vec3 corner((k & 1) ? b.hi.x : b.lo.x, (k & 2) ? b.hi.y : b.lo.y, (k & 4) ? b.hi.z : b.lo.z);
+            const vec2 p = project(ndc, corner);
+            EXPECT_TRUE(p.x > 0.0f && p.x < 1.0f && p.y > 0.0f && p.y < 1.0f) << name << " corner " << k;
+        }
+    }
+    // The offset pivot: (-0.5, 0, 0) in the file's units, i.e. centre + (-0.5 s, 0, 0) with s the
+    // fit scale (the file's camera starts 3 units out); it stays on one pixel.
+    fs::create_directories(dir / "offset");
+    ASSERT_EQ(run_orbitrace("render " + quoted(scene) + " --path " + quoted(kSourceDir + "/camera_paths/any_model/blog_orbit_offset_pivot.json") +
+                            " --frames 0,40,80 --spp 1 --width 64 --height 48 -q --out " + quoted((dir / "offset" / "f_####.exr").string())).exit_code, 0);
+    const double s = fit_distance(b.radius(), radians(40.0), 4.0 / 3.0) / 3.0;
+    const vec3 pivot = b.centre() + vec3(float(-0.5 * s), 0.0f, 0.0f);
+    const ExrImage f0 = read_exr(dir / "offset" / "f_0000.exr");
+    const vec2 p0 = project(std::get<glm::mat4>(*f0.find_attribute("worldToNDC")), pivot);
+    EXPECT_NEAR(glm::distance(vec3(std::get<vec3>(*f0.find_attribute("orbitrace:cameraPosition"))), b.centre()), float(3.0 * s), 1e-3f * float(s));
+    for (const char* name : {"f_0040.exr", "f_0080.exr"}) {
+        const ExrImage img = read_exr(dir / "offset" / name);
+        const vec2 p = project(std::get<glm::mat4>(*img.find_attribute("worldToNDC")), pivot);
+        EXPECT_NEAR(p.x, p0.x, 1e-4f) << name;
+        EXPECT_NEAR(p.y, p0.y, 1e-4f) << name;
+    }
+    // Read without a scene (orbitrace path), the file's numbers are taken as they stand.
+    const ProcessResult csv = run_orbitrace("path " + quoted(kSourceDir + "/camera_paths/any_model/blog_orbit_y.json") + " --frames 0");
+    EXPECT_THAT(csv.out, ::testing::HasSubstr("0,0,0,0,3,1,0,0,0"));
 }
 
 // --camera auto frames the bounds for a still even when the file has a camera.
