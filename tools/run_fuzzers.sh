@@ -14,7 +14,8 @@ cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_
 cmake --build build-fuzz -j"$(nproc)" --target fuzz_camera_path fuzz_gltf
 rm -rf build-fuzz/corpus build-fuzz/findings
 mkdir -p build-fuzz/corpus/camera_path build-fuzz/corpus/gltf build-fuzz/findings
-cp camera_paths/*.json camera_paths/any_model/*.json build-fuzz/corpus/camera_path/
+cp camera_paths/*.json build-fuzz/corpus/camera_path/
+for f in camera_paths/any_model/*.json; do cp "$f" "build-fuzz/corpus/camera_path/any_model_$(basename "$f")"; done
 cp scenes/test/plane_*.gltf scenes/cornell_box.gltf scenes/furnace_box.gltf build-fuzz/corpus/gltf/
 cp tests/fuzz_regressions/*.gltf build-fuzz/corpus/gltf/
 find tests/data/models -name '*.gltf' -size -200k -exec cp {} build-fuzz/corpus/gltf/ \;
