@@ -11,6 +11,8 @@ option(ORBITRACE_TESTS "Build the GoogleTest suites" ON)
 option(ORBITRACE_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(ORBITRACE_FUZZ "Build the libFuzzer targets (clang; implies ASan + UBSan)" OFF)
 
+include(GNUInstallDirs)
+
 # Dependency versions are pinned here, in one place (Debian bookworm packages).
 find_package(glm REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
@@ -46,7 +48,11 @@ target_compile_features(orbitrace_options INTERFACE cxx_std_20)
 target_compile_definitions(orbitrace_options INTERFACE
     GLM_ENABLE_EXPERIMENTAL
     ORBITRACE_VERSION="${PROJECT_VERSION}")
-target_include_directories(orbitrace_options INTERFACE ${PROJECT_SOURCE_DIR}/renderer)
+# Headers include each other by module ("camera/camera_path.h"); installed, they live under
+# include/orbitrace/ and a user includes <orbitrace/sequence/sequence.h>.
+target_include_directories(orbitrace_options INTERFACE
+    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/renderer>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/orbitrace> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # Floating point exactly as written: no contraction into FMA (an image is the same on every
 # x86-64 CPU, whichever SIMD clone runs), and neither errno from math functions nor FP traps,
 # which nothing here reads or enables. Without those two, square roots and selects are
@@ -81,11 +87,48 @@ orbitrace_module(scene      DEPS orbitrace_core orbitrace_camera orbitrace_image
 orbitrace_module(accel      DEPS orbitrace_scene embree)
 orbitrace_module(integrator DEPS orbitrace_accel orbitrace_camera TBB::tbb Threads::Threads)
 orbitrace_module(film       DEPS orbitrace_integrator orbitrace_imageio)
+orbitrace_module(sequence   DEPS orbitrace_film orbitrace_scene orbitrace_camera)
+
+set(ORBITRACE_MODULES core camera imageio scene accel integrator film sequence)
+
+# The whole library as one target, orbitrace::orbitrace (examples/library uses it installed).
+add_library(orbitrace_library INTERFACE)
+foreach(m ${ORBITRACE_MODULES})
+    target_link_libraries(orbitrace_library INTERFACE orbitrace_${m})
+endforeach()
+set_target_properties(orbitrace_library PROPERTIES EXPORT_NAME orbitrace)
+add_library(orbitrace::orbitrace ALIAS orbitrace_library)
 
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/renderer/cli/*.cpp)
 add_executable(orbitrace ${cli_srcs})
-target_link_libraries(orbitrace PRIVATE orbitrace_film orbitrace_scene orbitrace_camera CLI11::CLI11 nlohmann_json::nlohmann_json orbitrace_warnings)
+# --version names the commit it was built from (when built from a git checkout).
+execute_process(COMMAND git -C ${PROJECT_SOURCE_DIR} describe --always --dirty --abbrev=12
+                OUTPUT_VARIABLE ORBITRACE_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT ORBITRACE_GIT_COMMIT)
+    set(ORBITRACE_GIT_COMMIT unknown)
+endif()
+target_compile_definitions(orbitrace PRIVATE ORBITRACE_GIT_COMMIT="${ORBITRACE_GIT_COMMIT}")
+target_link_libraries(orbitrace PRIVATE orbitrace_sequence orbitrace_film orbitrace_scene orbitrace_camera CLI11::CLI11 nlohmann_json::nlohmann_json orbitrace_warnings)
 set_target_properties(orbitrace PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+
+# cmake --install: bin/orbitrace, the libraries, the headers under include/orbitrace/, the CMake
+# package (find_package(orbitrace CONFIG) -> orbitrace::orbitrace) and the shipped scenes and paths.
+include(CMakePackageConfigHelpers)
+set(ORBITRACE_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/orbitrace)
+install(TARGETS orbitrace RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+set(installed_libs orbitrace_library orbitrace_options orbitrace_warnings)
+foreach(m ${ORBITRACE_MODULES})
+    list(APPEND installed_libs orbitrace_${m})
+endforeach()
+install(TARGETS ${installed_libs} EXPORT orbitraceTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(EXPORT orbitraceTargets NAMESPACE orbitrace:: DESTINATION ${ORBITRACE_CMAKE_DIR})
+install(DIRECTORY renderer/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/orbitrace FILES_MATCHING PATTERN "*.h" PATTERN "cli" EXCLUDE)
+configure_package_config_file(cmake/orbitraceConfig.cmake.in ${PROJECT_BINARY_DIR}/orbitraceConfig.cmake
+                              INSTALL_DESTINATION ${ORBITRACE_CMAKE_DIR})
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/orbitraceConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/orbitraceConfig.cmake ${PROJECT_BINARY_DIR}/orbitraceConfigVersion.cmake
+        DESTINATION ${ORBITRACE_CMAKE_DIR})
+install(DIRECTORY scenes camera_paths DESTINATION ${CMAKE_INSTALL_DATADIR}/orbitrace)
 
 if(ORBITRACE_FUZZ)
     # The loader computes sizes from numbers in the file: there, any unsigned wrap-around is a
@@ -93,7 +136,10 @@ if(ORBITRACE_FUZZ)
     set_source_files_properties(renderer/scene/gltf_loader.cpp PROPERTIES COMPILE_OPTIONS
         "-fsanitize=unsigned-integer-overflow;-fno-sanitize-recover=unsigned-integer-overflow;-fsanitize-ignorelist=${PROJECT_SOURCE_DIR}/fuzz/unsigned_overflow.ignore")
     add_subdirectory(fuzz)
-elseif(ORBITRACE_TESTS)
+endif()
+if(ORBITRACE_TESTS)
+    # In the fuzz tree too: tools/run_tests.sh runs the library unit tests there under ASan +
+    # UBSan, so CI compiles the libraries with sanitizers once, not twice.
     enable_testing()
     add_subdirectory(tests)
 endif()

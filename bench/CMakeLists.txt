@@ -1,5 +1,5 @@
 find_package(benchmark REQUIRED)
 add_executable(orbitrace_bench render_bench.cpp)
-target_link_libraries(orbitrace_bench PRIVATE orbitrace_film benchmark::benchmark orbitrace_warnings)
+target_link_libraries(orbitrace_bench PRIVATE orbitrace_sequence benchmark::benchmark orbitrace_warnings)
 target_compile_definitions(orbitrace_bench PRIVATE ORBITRACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_target_properties(orbitrace_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -31,6 +31,7 @@
 #include "imageio/exr.h"
 #include "integrator/render.h"
 #include "scene/gltf_loader.h"
+#include "sequence/sequence.h"
 
 #include <benchmark/benchmark.h>
 #include <embree3/rtcore_config.h>
@@ -558,106 +559,66 @@ void Packets(benchmark::State& state, const std::string& name) {
     k["blocked_diff"] = double(block_diff);
 }
 
-// An N-frame orbit of the blog scene as `orbitrace render --path` runs it: one Renderer built,
-// then per frame the camera of the path, render, make_frame_exr and write_exr (half, zip, atomic
-// with fsync) into a temporary folder. Against: the same N frames, each rendered by
-// Renderer::render alone (on a Renderer built beforehand). Each frame's render alone runs next to
-// that frame of the sequence, before or after it in turn, so changing machine load falls on both
-// sides alike; the sequence's time is its build plus its frames, nothing else runs in between.
-// Args: width, height, spp.
+// An N-frame orbit of the blog scene through the sequence API, as `orbitrace render --path` runs
+// it: render_sequence builds one Renderer, then per frame renders, makes the EXR and writes it
+// (half, zip, atomic with fsync; in the background while the next frame renders) into a
+// temporary folder. Against: the same N frames, each rendered by Renderer::render alone (on a
+// Renderer built beforehand). The two sides take turns being first, pass by pass, so changing
+// machine load falls on both alike. Args: width, height, spp.
 constexpr int kAnimFrames = 8;
 
 void Animation(benchmark::State& state) {
-    BenchScene& b = bench_scene("blog");
-    const CameraPath path = load_camera_path(source_path("camera_paths/blog_orbit_y.json"));
-    PinholeProjection projection;
-    projection.yfov_rad = path.yfov_rad().value_or(radians(40.0));
-    projection.width = int(state.range(0));
-    projection.height = int(state.range(1));
-    RenderSettings st;
-    st.width = projection.width;
-    st.height = projection.height;
-    st.spp = int(state.range(2));
-    st.max_depth = 8;
-    st.threads = 0;  // the CLI's default: all cores
-    const Renderer alone(*b.scene, b.env);
     std::string dir_template = (fs::temp_directory_path() / "orbitrace_bench_XXXXXX").string();
     if (!mkdtemp(dir_template.data())) {
         state.SkipWithError("cannot create a temporary folder");
         return;
     }
     const fs::path dir = dir_template;
-    auto camera_for = [&](int f) {  // RenderJob::camera_for
-        FrameCamera cam;
-        cam.projection = projection;
-        cam.path = &path;
-        cam.frame = f;
-        return cam;
-    };
+    SequenceSpec spec;
+    spec.scene = source_path("scenes/blog_scene.gltf");
+    spec.camera = PathFileCamera{source_path("camera_paths/blog_orbit_y.json")};
+    spec.frames = "0-" + std::to_string(kAnimFrames - 1);
+    spec.output = (dir / "frame_####.exr").string();
+    spec.width = int(state.range(0));
+    spec.height = int(state.range(1));
+    spec.spp = int(state.range(2));
+    spec.threads = 0;  // the CLI's default: all cores
+    const SequenceJob job = prepare_sequence(spec, [](const std::string&) {});
+    const Renderer alone(*job.scene, job.environment);
     double seq_s = 0, build_s = 0, exr_s = 0, seq_render_s = 0, alone_s = 0;
-    std::unique_ptr<FrameWriter> writer;
-    // One frame of run_render's loop; seconds.
-    auto sequence_frame = [&](const Renderer& renderer, int f) {
+    SequenceCallbacks cb;
+    cb.scene_ready = [&](const Renderer&, double seconds) { build_s += seconds; };
+    double pass_render_s = 0;
+    cb.frame_rendered = [&](int, int, const fs::path&, const RenderStats& stats) { pass_render_s += stats.seconds; };
+    std::atomic<bool> cancel{false};  // as the CLI passes its signal flag
+    auto sequence = [&] {
+        pass_render_s = 0;
         const auto t0 = Clock::now();
-        const FrameCamera cam = camera_for(f);
-        std::atomic<bool> cancel{false};
-        std::atomic<uint64_t> rays{0};
-        RenderControl control;  // as run_render sets it up (its progress line is off without a tty)
-        control.cancel = &cancel;
-        control.rays_traced = &rays;
-        control.on_tile = [&](int, int) { g_sink += rays.load() & 1; };
-        const auto tr = Clock::now();
-        auto out = std::make_shared<RenderOutput>(renderer.render(cam, st, control));
-        seq_render_s += seconds_since(tr);
-        const auto tw = Clock::now();
-        FrameInfo info;  // RenderJob::frame_info
-        info.frame = f;
-        info.fps = path.fps();
-        info.spp = st.spp;
-        info.seed = st.seed;
-        info.max_depth = st.max_depth;
-        info.pose = path.pose_at(f);
-        info.projection = projection;
-        info.scene_file = source_path("scenes/blog_scene.gltf");
-        info.render_seconds = out->stats.seconds;
-        char name[32];
-        std::snprintf(name, sizeof name, "frame_%04d.exr", f);
-        // As run_render: written in the background while the next frame renders (the time
-        // counted here is the wait for the previous write).
-        writer->submit(dir / name, [out, info] { return make_frame_exr(*out, info, {}); }, ExrPixelType::half,
-                       ExrCompression::zip);
-        exr_s += seconds_since(tw);
-        return seconds_since(t0);
+        const double build_before = build_s;
+        render_sequence(job, ExistingFrames::overwrite, &cancel, cb);
+        const double pass_s = seconds_since(t0);
+        seq_s += pass_s;
+        seq_render_s += pass_render_s;
+        exr_s += pass_s - pass_render_s - (build_s - build_before);  // inspecting, writing, waiting for the writer
+        return pass_s;
     };
-    auto alone_frame = [&](int f) {
+    auto frames_alone = [&] {
         const auto t0 = Clock::now();
-        benchmark::DoNotOptimize(alone.render(camera_for(f), st).rgba.data());
+        for (int f : job.frames) benchmark::DoNotOptimize(alone.render(job.camera_for(f), job.settings).rgba.data());
         alone_s += seconds_since(t0);
     };
     int64_t pass = 0;
     for (auto _ : state) {
-        const auto t0 = Clock::now();
-        const Renderer renderer(*b.scene, b.env);  // the sequence's one build
-        writer = std::make_unique<FrameWriter>();
-        double pass_s = seconds_since(t0);
-        build_s += pass_s;
-        for (int f = 0; f < kAnimFrames; ++f) {
-            const bool alone_first = (f + pass) % 2 == 1;
-            if (alone_first) alone_frame(f);
-            pass_s += sequence_frame(renderer, f);
-            if (!alone_first) alone_frame(f);
-        }
-        const auto tf = Clock::now();
-        writer->finish();  // the last frame's write is part of the sequence
-        const double last_write = seconds_since(tf);
-        pass_s += last_write;
-        exr_s += last_write;
-        seq_s += pass_s;
+        double pass_s = 0;
+        if (pass % 2 == 1) frames_alone();
+        pass_s = sequence();
+        if (pass % 2 == 0) frames_alone();
         state.SetIterationTime(pass_s);
         ++pass;
     }
     std::error_code ec;
     fs::remove_all(dir, ec);
+    const RenderSettings& st = job.settings;
     auto& k = state.counters;
     k["frames"] = kAnimFrames;
     k["width"] = st.width;
@@ -669,7 +630,7 @@ void Animation(benchmark::State& state) {
     k["overhead"] = seq_s / alone_s;  // goal <= 1.02
     k["overhead_without_build"] = (seq_s - build_s) / alone_s;
     k["build_s"] = build_s / double(pass);
-    k["exr_s"] = exr_s / double(pass);  // time the sequence waited for its background writes, all frames
+    k["exr_s"] = exr_s / double(pass);  // the sequence minus its build and renders: inspecting outputs, writing, waiting
     k["sequence_render_s"] = seq_render_s / double(pass);
     k["render_overhead"] = seq_render_s / alone_s;  // the renders inside the sequence vs alone
 }

@@ -27,11 +27,11 @@ struct FramesArgs {
 };
 
 int run_frames(const FramesArgs& a) {
-    const bool gltf = a.path.rfind("gltf", 0) == 0 && (a.path.size() == 4 || a.path[4] == ':');
+    const bool gltf = is_gltf_path(a.path);
     if (gltf && a.scene.empty()) throw input_error("--path " + a.path, "a glTF animation path needs its scene", "--scene SCENE.gltf");
     if (!gltf && !a.scene.empty()) throw input_error("--scene", "only used with a gltf[:NODE] path", "no --scene for a path file");
     if (!(a.fps > 0.0 && a.fps <= 1000.0)) throw input_error("--fps", "out of range", "0 < fps <= 1000", std::to_string(a.fps));
-    const CameraPath path = gltf ? gltf_camera_path(std::make_shared<const Scene>(load_gltf(a.scene)), a.path, a.fps)
+    const CameraPath path = gltf ? gltf_camera_path(std::make_shared<const Scene>(load_gltf(a.scene)), gltf_animation(a.path, a.fps))
                                  : load_camera_path(a.path);
     const std::vector<int> frames = select_frames(path.frame_count(), a.frame_offset, a.frame, a.frames, a.shard);
     if (!a.out.empty() && frames.size() > 1 && !has_frame_field(a.out))

@@ -6,8 +6,9 @@
 // reference), and can write JUnit, JSON and HTML reports. update is the only way references
 // change, and writes them only after every frame rendered, each file atomically.
 #include "cli/commands.h"
-#include "cli/render_setup.h"
+#include "sequence/sequence.h"
 #include "core/error.h"
+#include "core/numbers.h"
 #include "film/frame_output.h"
 #include "film/golden.h"
 #include "film/golden_report.h"
@@ -48,33 +49,22 @@ struct GoldenArgs {
     bool dry_run = false;             // measure: print, do not write the manifest
 };
 
-std::string num(double v) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.17g", v);
-    return buf;
-}
-
-// The case as render-command flags, so prepare_render validates and sets it up exactly as
-// `orbitrace render` would. The output name is a placeholder: goldens are written here.
-RenderArgs render_args_for(const GoldenCase& c, const GoldenArgs& a) {
-    RenderArgs r;
-    r.scene = c.scene.string();
-    r.out = (fs::temp_directory_path() / "orbitrace_golden_####.exr").string();
-    r.path = c.path.string();
-    if (c.camera_pos) r.camera_pos = num(c.camera_pos->x) + "," + num(c.camera_pos->y) + "," + num(c.camera_pos->z);
-    if (c.camera_quat)
-        r.camera_quat = num(c.camera_quat->w) + "," + num(c.camera_quat->x) + "," + num(c.camera_quat->y) + "," +
-                        num(c.camera_quat->z);
-    r.yfov_deg = c.yfov_deg;
-    r.spp = c.spp;
-    r.width = c.width;
-    r.height = c.height;
-    r.max_depth = c.max_depth;
-    r.env = c.env;
-    r.seed = a.seed.value_or(c.seed);
-    r.threads = a.threads;
-    r.quiet = true;
-    return r;
+// The case as a sequence: prepare_sequence validates and sets it up exactly as `orbitrace
+// render` would. No output: goldens are made in memory and written (or compared) here.
+SequenceSpec sequence_spec_for(const GoldenManifest& m, const GoldenCase& c, const GoldenArgs& a) {
+    SequenceSpec s;
+    s.scene = c.scene;
+    if (c.camera_pos) s.camera = FixedCamera{*c.camera_pos, c.camera_quat};
+    else if (!c.path.empty()) s.camera = PathFileCamera{c.path};
+    s.yfov_deg = c.yfov_deg;
+    s.spp = c.spp;
+    s.width = c.width;
+    s.height = c.height;
+    s.max_depth = c.max_depth;
+    s.environment.source = parse_environment_source(c.env, m.file.string() + ": case '" + c.name + "': env");
+    s.seed = a.seed.value_or(c.seed);
+    s.threads = a.threads;
+    return s;
 }
 
 std::vector<const GoldenCase*> selected_cases(const GoldenManifest& m, const GoldenArgs& a) {
@@ -98,7 +88,7 @@ std::vector<const GoldenCase*> selected_cases(const GoldenManifest& m, const Gol
 // byte-stable).
 template <class OnFrame>
 void render_case(const GoldenManifest& m, const GoldenCase& c, const GoldenArgs& a, OnFrame&& on_frame) {
-    RenderJob job = prepare_render(render_args_for(c, a));
+    SequenceJob job = prepare_sequence(sequence_spec_for(m, c, a), [](const std::string&) {});
     if (job.path) {
         for (int f : c.frames)
             if (f >= job.path->frame_count())
@@ -106,13 +96,12 @@ void render_case(const GoldenManifest& m, const GoldenCase& c, const GoldenArgs&
                                   "frames 0 to " + std::to_string(job.path->frame_count() - 1) + " of " + c.path.string());
         job.frames = c.frames;
     }
+    job.scene_file = c.scene.lexically_relative(m.dir).string();
     const Renderer renderer(*job.scene, job.environment);
     for (int f : job.frames) {
-        const FrameCamera cam = job.camera_for(f);
-        const RenderOutput out = renderer.render(cam, job.settings);
-        FrameInfo info = job.frame_info(f, cam);
-        info.scene_file = c.scene.lexically_relative(m.dir).string();
-        on_frame(f, make_frame_exr(out, info, {}), out.stats.seconds);
+        RenderStats stats;
+        ExrImage image = render_frame_image(job, renderer, f, &stats);
+        on_frame(f, std::move(image), stats.seconds);
     }
 }
 
@@ -316,7 +305,7 @@ int run_measure(const GoldenArgs& a) {
     const std::vector<const GoldenCase*> cases = selected_cases(m, a);
     if (a.seeds.size() != 2 || a.seeds[0] == a.seeds[1])
         throw input_error("--seeds", "need two different seeds", "e.g. --seeds 1 2");
-    if (!(a.margin >= 1.0)) throw input_error("--margin " + num(a.margin), "margin below 1", "a factor >= 1, e.g. 2");
+    if (!(a.margin >= 1.0)) throw input_error("--margin " + format_number(a.margin), "margin below 1", "a factor >= 1, e.g. 2");
     std::ifstream in(m.file);
     std::stringstream text;
     text << in.rdbuf();

@@ -32,7 +32,7 @@ int main(int argc, char** argv) {
     std::signal(SIGXFSZ, SIG_IGN);
     CLI::App app{"orbitrace " ORBITRACE_VERSION
                  ": a CPU path tracer that renders glTF scenes along quaternion camera paths"};
-    app.set_version_flag("--version", "orbitrace " ORBITRACE_VERSION);
+    app.set_version_flag("--version", "orbitrace " ORBITRACE_VERSION " (commit " ORBITRACE_GIT_COMMIT ")");
     app.require_subcommand(1);
     CommandList commands;
     add_path_command(app, commands);

@@ -1,15 +1,9 @@
-// `orbitrace render`: load the scene and build its BVH once, then path trace every selected frame
-// of a camera path (or one pose) and write each as an EXR, atomically.
-#include "camera/camera_path.h"
-#include "camera/frame_range.h"
+// `orbitrace render`: the flags become a SequenceSpec, the sequence API renders it; here are the
+// progress bar / lines / JSON events, the signals and the exit codes.
 #include "cli/commands.h"
 #include "cli/render_setup.h"
 #include "core/error.h"
-#include "film/frame_output.h"
-#include "film/frame_writer.h"
-#include "imageio/exr.h"
-#include "integrator/render.h"
-#include "scene/gltf_loader.h"
+#include "sequence/sequence.h"
 
 #include <nlohmann/json.hpp>
 
@@ -52,7 +46,7 @@ public:
         print_warning(message);
         emit({{"event", "warning"}, {"message", message}});
     }
-    void start(const RenderJob& job, size_t to_render, int skipped) {
+    void start(const SequenceJob& job, size_t to_render, int skipped) {
         std::lock_guard lock(m_mutex);
         m_frames = int(to_render);
         m_skipped = skipped;
@@ -165,7 +159,7 @@ const char* signal_name() { return g_signal == SIGTERM ? "SIGTERM" : "SIGINT"; }
 
 // --pixel x,y --sample s: the one sample a non-finite warning names, traced one ray at a time
 // (the reference tracer the batched one is held to) for every selected frame; nothing is written.
-int trace_debug_sample(const RenderArgs& args, const RenderJob& job) {
+int trace_debug_sample(const RenderArgs& args, const SequenceJob& job) {
     int x = -1, y = -1;
     char comma = 0, extra = 0;
     std::istringstream in(args.debug_pixel);
@@ -184,130 +178,79 @@ int trace_debug_sample(const RenderArgs& args, const RenderJob& job) {
     return kExitOk;
 }
 
+// The flags as a sequence, rendered with the progress, log lines and messages of the CLI.
 int render_frames(const RenderArgs& args, Reporter& report) {
     // From the start: a signal while the scene loads stops the run before it renders, with a
     // message, instead of killing it silently.
     install_signal_handlers();
-    const RenderJob job = prepare_render(args);  // validates everything before any work
+    const SequenceJob job = prepare_sequence(sequence_spec(args), args.warn);  // validates everything before any work
     if (g_interrupted) {
         std::fprintf(stderr, "orbitrace: interrupted by %s while loading; nothing rendered or written\n", signal_name());
         return kExitInterrupted;
     }
-
     if (!args.debug_pixel.empty()) return trace_debug_sample(args, job);
 
-    // What is already there: a frame of this very render (same fingerprint) is kept under
-    // --resume; anything else is re-rendered with a warning (--resume), refused before any work
-    // (--resume=strict, or neither flag), or replaced (--overwrite).
-    const bool resume = !args.resume.empty(), strict = args.resume == "strict";
-    std::vector<int> todo;
-    int skipped = 0;
-    for (int f : job.frames) {
-        remove_stale_temp_files(job, f);
-        std::string why;
-        const OutputState state = inspect_output(job, f, &why);
-        const std::string file = job.output_for(f).string();
-        if (state == OutputState::complete && resume) {
-            ++skipped;
-            continue;
-        }
-        if (state != OutputState::missing && !args.overwrite) {
-            if (!resume && state == OutputState::complete)
-                throw input_error(file, "frame already exists",
-                                  "--resume to skip finished frames or --overwrite to render them again");
-            if (!resume)
-                throw input_error(file, "a file that is not a frame of this render is in the way: " + why,
-                                  "--resume (re-renders it) or --overwrite");
-            if (strict)
-                throw input_error(file, "--resume=strict: not a frame of this render: " + why,
-                                  "the scene, camera and settings the frames there were rendered with, or --resume to re-render them");
-            report.warning(file + ": " + why + "; re-rendering it");
-        }
-        todo.push_back(f);
-    }
-    if (!args.quiet && skipped)
-        std::fprintf(stderr, "orbitrace: --resume: %d of %zu frames already complete\n", skipped, job.frames.size());
-
-    const Scene& scene = *job.scene;
-    const auto build_start = std::chrono::steady_clock::now();
-    const Renderer renderer(scene, job.environment);
-    const double build_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - build_start).count();
-    if (!args.quiet)
-        std::fprintf(stderr, "orbitrace: %s: %zu triangles (%zu stored), %zu emissive, %zu punctual lights; BVH %.2f s\n",
-                     args.scene.c_str(), scene.rendered_triangle_count(), scene.stored_triangle_count(),
-                     renderer.lights().emissive_triangle_count(), scene.lights.size(), build_s);
-
-    if (scene.lights.empty() && renderer.lights().emissive_triangle_count() == 0 && job.environment.is_black())
-        report.warning(args.scene + ": the scene has no light (no punctual light, no emissive surface) and the environment "
-                       "is black: the frames will be black. Light it with --env studio, --env R,G,B or --env FILE.hdr");
-
-    if (g_interrupted) {
-        std::fprintf(stderr, "orbitrace: interrupted by %s before rendering; nothing written\n", signal_name());
-        return kExitInterrupted;
-    }
-
-    report.start(job, todo.size(), skipped);
-    // Frame k is written in the background while frame k+1 renders; last_written is the last
-    // frame whose file is complete under its final name.
-    std::atomic<int> last_written{-1};
-    FrameWriter writer;  // after everything its callbacks use, so it is destroyed (and waited for) first
-    uint64_t nonfinite_total = 0;
-    for (size_t k = 0; k < todo.size(); ++k) {
-        const int f = todo[k];
-        const int number = job.output_number(f);
-        const FrameCamera cam = job.camera_for(f);
-        RenderControl control;
-        control.cancel = &g_interrupted;
-        std::atomic<uint64_t> rays_so_far{0};
-        control.rays_traced = &rays_so_far;
-        control.on_tile = [&](int done, int total) { report.tile(done, total, rays_so_far.load()); };
-        report.frame_start(int(k), number, job.output_for(f).string());
-        auto out = std::make_shared<RenderOutput>();
-        try {
-            *out = renderer.render(cam, job.settings, control);
-        } catch (const std::runtime_error&) {
-            if (!g_interrupted) throw;
-        }
-        if (g_interrupted) {
-            report.end_frame_line();
-            writer.finish();  // the previous frame lands (or its error is reported) first
-            const int last = last_written.load();
-            std::fprintf(stderr, "orbitrace: interrupted by %s during frame %d; no partial file written; %s\n",
-                         signal_name(), number,
-                         last >= 0 ? ("last finished frame: " + std::to_string(job.output_number(last)) + " (" + job.output_for(last).string() + ")").c_str()
-                                   : "no frame finished in this run");
-            return kExitInterrupted;
-        }
-        FrameInfo info = job.frame_info(f, cam);
-        info.render_seconds = out->stats.seconds;
-        const RenderStats stats = out->stats;
+    SequenceCallbacks cb;
+    cb.warning = args.warn;
+    cb.scene_ready = [&](const Renderer& renderer, double build_s) {
+        const Scene& scene = *job.scene;
+        if (!args.quiet)
+            std::fprintf(stderr, "orbitrace: %s: %zu triangles (%zu stored), %zu emissive, %zu punctual lights; BVH %.2f s\n",
+                         args.scene.c_str(), scene.rendered_triangle_count(), scene.stored_triangle_count(),
+                         renderer.lights().emissive_triangle_count(), scene.lights.size(), build_s);
+    };
+    size_t to_render = 0;
+    cb.start = [&](size_t frames, int skipped) {
+        to_render = frames;
+        if (!args.quiet && skipped)
+            std::fprintf(stderr, "orbitrace: --resume: %d of %zu frames already complete\n", skipped, job.frames.size());
+        report.start(job, frames, skipped);
+    };
+    cb.frame_start = [&](int index, int number, const std::filesystem::path& file) { report.frame_start(index, number, file.string()); };
+    cb.tile = [&](int done, int total, uint64_t rays) { report.tile(done, total, rays); };
+    std::vector<std::string> lines;  // the log line of each frame, printed once it is written
+    std::mutex lines_mutex;
+    cb.frame_rendered = [&](int index, int number, const std::filesystem::path& file, const RenderStats& stats) {
         std::string line;
         if (!args.quiet) {
             const double rays = double(stats.closest_rays + stats.shadow_rays);
             char buf[256];
-            std::snprintf(buf, sizeof buf, "frame %d (%zu/%zu): %.2f s, %.2f Mrays/s (%.2f M closest, %.2f M shadow) -> ", number, k + 1,
-                          todo.size(), stats.seconds, rays / stats.seconds * 1e-6, stats.closest_rays * 1e-6, stats.shadow_rays * 1e-6);
-            line = buf + job.output_for(f).string();
+            std::snprintf(buf, sizeof buf, "frame %d (%d/%zu): %.2f s, %.2f Mrays/s (%.2f M closest, %.2f M shadow) -> ", number,
+                          index + 1, to_render, stats.seconds, rays / stats.seconds * 1e-6, stats.closest_rays * 1e-6,
+                          stats.shadow_rays * 1e-6);
+            line = buf + file.string();
         }
         report.end_frame_line();
-        const std::string file = job.output_for(f).string();
-        const int spp = job.settings.spp;
-        writer.submit(
-            job.output_for(f), [out, info, &job] { return make_frame_exr(*out, info, job.aovs); }, job.pixel_type,
-            job.compression, [&last_written, &report, f, number, file, spp, line, seconds = stats.seconds] {
-                last_written = f;
-                report.frame_done(number, file, seconds, spp, line);
-            });
-        nonfinite_total += stats.nonfinite_samples;
-        if (stats.nonfinite_samples)
-            report.warning("frame " + std::to_string(number) + ": " + std::to_string(stats.nonfinite_samples) +
-                           " non-finite samples dropped; first at --pixel " + std::to_string(stats.first_nonfinite_x) + "," +
-                           std::to_string(stats.first_nonfinite_y) + " --sample " + std::to_string(stats.first_nonfinite_sample));
+        std::lock_guard lock(lines_mutex);
+        lines.push_back(line);
+    };
+    cb.frame_written = [&](int number, const std::filesystem::path& file, const RenderStats& stats) {
+        std::string line;
+        {
+            std::lock_guard lock(lines_mutex);
+            line = lines.front();
+            lines.erase(lines.begin());
+        }
+        report.frame_done(number, file.string(), stats.seconds, job.settings.spp, line);
+    };
+    const SequenceResult result = render_sequence(job, existing_frames(args), &g_interrupted, cb);
+    if (result.cancelled) {
+        report.end_frame_line();
+        if (result.cancelled_frame < 0) {
+            std::fprintf(stderr, "orbitrace: interrupted by %s before rendering; nothing written\n", signal_name());
+        } else {
+            const std::string last = result.last_written >= 0
+                                         ? "last finished frame: " + std::to_string(result.last_written) + " (" +
+                                               result.last_written_file.string() + ")"
+                                         : std::string("no frame finished in this run");
+            std::fprintf(stderr, "orbitrace: interrupted by %s during frame %d; no partial file written; %s\n", signal_name(),
+                         result.cancelled_frame, last.c_str());
+        }
+        return kExitInterrupted;
     }
-    writer.finish();
-    if (!args.quiet && todo.size() > 1)
-        std::fprintf(stderr, "orbitrace: %zu frames rendered, %d skipped, %llu non-finite samples dropped\n", todo.size(),
-                     skipped, (unsigned long long)nonfinite_total);
+    if (!args.quiet && to_render > 1)
+        std::fprintf(stderr, "orbitrace: %zu frames rendered, %d skipped, %llu non-finite samples dropped\n", to_render,
+                     result.skipped, (unsigned long long)result.nonfinite_samples);
     return kExitOk;
 }
 

@@ -1,14 +1,8 @@
-// The render command's flags and the validated job built from them: scene, environment, camera
-// source, frames, output names and settings. Shared by `render`, `golden` and the benchmarks so
-// every entry point validates input the same way.
+// The render command's flags, and the typed SequenceSpec they make (sequence/sequence.h holds
+// the job, its checks and the frame loop, shared with `golden`, the benchmarks and library users).
 #pragma once
 
-#include "camera/camera_path.h"
-#include "film/frame_output.h"
-#include "imageio/exr.h"
-#include "integrator/lights.h"
-#include "integrator/render.h"
-#include "scene/scene.h"
+#include "sequence/sequence.h"
 
 #include <CLI/CLI.hpp>
 
@@ -20,10 +14,6 @@
 #include <vector>
 
 namespace orbitrace::cli {
-
-// Where warnings go: stderr ("orbitrace: warning: ..."), and with --progress json also stdout.
-using WarningSink = std::function<void(const std::string&)>;
-void print_warning(const std::string& message);
 
 struct RenderArgs {
     std::string scene;
@@ -66,75 +56,14 @@ struct RenderArgs {
 
 void add_render_options(CLI::App& app, RenderArgs& args);
 
-// --orbit AXIS[:DEG_PER_FRAME]: a turntable of any model. AXIS is x, y, z, xy (per frame DEG about
-// +Y, then DEG about +X, as blog_orbit_xy.json) or AX,AY,AZ; DEG defaults to 3, and the path has
-// round(360 / DEG) frames (a seamless loop when DEG divides 360). The pivot is the centre of the
-// scene's world bounds; the camera starts on the +Z side, `elevation_deg` above the pivot, at the
-// distance where the bounding sphere fits the frame (10 % margin) for the field of view and aspect.
-CameraPath orbit_camera_path(const Scene& scene, const std::string& spec, double elevation_deg, double yfov_rad,
-                             double aspect, double fps);
+// The flags as a typed sequence: parses the numbers and lists, checks which flags go together
+// (one camera source, --resume or --overwrite); prepare_sequence checks the rest.
+SequenceSpec sequence_spec(const RenderArgs& args);
+// --resume / --resume=strict / --overwrite, or refuse what is in the way.
+ExistingFrames existing_frames(const RenderArgs& args);
 
-// --path gltf[:NODE]: the scene's own animation as a camera path, frame f at time t0 + f / fps.
-CameraPath gltf_camera_path(std::shared_ptr<const Scene> scene, const std::string& spec, double fps,
-                            const WarningSink& warn = print_warning);
-
-// What made a frame's pixels. Stored in every frame's header (orbitrace:fingerprint and its
-// parts) so that --resume keeps only frames of this very render: the scene's content (the file
-// and every buffer and image it uses), the camera source (a path file's content), the
-// environment (a map's content) and every setting that changes pixels, and the orbitrace
-// version. Thread count and lossless compression are not in it: they change no pixel.
-struct Fingerprint {
-    std::string scene;        // Scene::content_hash, hex
-    std::string camera;       // e.g. "path 1a2b...", "gltf Camera fps=24", "pose 0,0,3 1,0,0,0", "framing"
-    std::string environment;  // "rgb 0.5,0.5,0.5" or "map <content hash>"
-    std::string settings;     // "width=64;height=48;spp=8;..."
-    std::string version = ORBITRACE_VERSION;
-
-    std::string digest() const;  // one hash of all the parts, hex
-    // The header attributes that store it, and the parts read back from a header (empty when
-    // the file has none: written by an older orbitrace or another program).
-    std::vector<std::pair<std::string, std::string>> attributes() const;
-    static std::optional<Fingerprint> from_header(const ExrImage& image);
-    // What differs from `before`, for a message: "scene content, seed 0 -> 1".
-    std::string differences_from(const Fingerprint& before) const;
-};
-
-enum class OutputState { missing, complete, stale, invalid };
-
-struct RenderJob {
-    std::shared_ptr<const Scene> scene;
-    Environment environment = Environment::constant(vec3(0.0f));
-    RenderSettings settings;
-    std::optional<CameraPath> path;
-    CameraPose fixed_pose;
-    PinholeProjection projection;
-    double shutter = 0.0;
-    double fps = 24.0;
-    std::vector<int> frames;  // path frames, selected and in this shard, ascending
-    int frame_offset = 0;     // a path frame f is output frame f + frame_offset (file name, header)
-    std::string out_pattern;
-    std::vector<std::string> aovs;
-    ExrPixelType pixel_type = ExrPixelType::half;
-    ExrCompression compression = ExrCompression::zip;
-    std::string scene_file;
-    std::string camera_description;  // e.g. "glTF camera 'Camera'", for the log
-    Fingerprint fingerprint;
-
-    int output_number(int frame) const { return frame + frame_offset; }
-    std::filesystem::path output_for(int frame) const;  // of path frame `frame`
-    FrameCamera camera_for(int frame) const;
-    FrameInfo frame_info(int frame, const FrameCamera& camera) const;
-};
-
-// Validates every flag and loads the scene; throws InputError with the flag or file named.
-RenderJob prepare_render(const RenderArgs& args);
-
-// Whether the output of `frame` already holds a complete frame of this job: readable, the right
-// size, frame number and layers (else invalid), and the same fingerprint (else stale). `why`
-// gets what is wrong with it.
-OutputState inspect_output(const RenderJob& job, int frame, std::string* why = nullptr);
-
-// Removes temporary files that a killed run left beside the frame's output (their writer is gone).
-void remove_stale_temp_files(const RenderJob& job, int frame);
+// --path gltf[:NODE] as a camera source ("gltf" -> the first camera's node).
+GltfAnimationCamera gltf_animation(const std::string& path_flag, double fps);
+bool is_gltf_path(const std::string& path_flag);
 
 }  // namespace orbitrace::cli

@@ -521,7 +521,7 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
             for (int t = r.begin(); t != r.end(); ++t) render_tile(t);
         });
     });
-    if (cancelled) throw std::runtime_error("cancelled");
+    if (cancelled) throw RenderCancelled();
 
     stats.camera_rays = uint64_t(n) * uint64_t(st.spp);
     stats.closest_rays = closest;

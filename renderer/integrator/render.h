@@ -16,6 +16,7 @@
 #include <memory>
 #include <mutex>
 #include <span>
+#include <stdexcept>
 #include <vector>
 
 namespace orbitrace {
@@ -71,6 +72,11 @@ struct RayLog {
     std::vector<Ray> camera, closest, shadow;  // closest = bounce and alpha-skip rays
 };
 
+// Thrown by Renderer::render when RenderControl::cancel became true: nothing of the frame is kept.
+struct RenderCancelled : std::runtime_error {
+    RenderCancelled() : std::runtime_error("render cancelled") {}
+};
+
 struct RenderControl {
     std::function<void(int done, int total)> on_tile;  // called from worker threads
     const std::atomic<bool>* cancel = nullptr;          // checked between tiles
@@ -88,7 +94,7 @@ public:
     const Accelerator& accelerator() const { return *m_accel; }
     const LightSampler& lights() const { return *m_lights; }
 
-    // Throws std::runtime_error("cancelled") if control.cancel became true.
+    // Throws RenderCancelled if control.cancel became true.
     RenderOutput render(const FrameCamera& camera, const RenderSettings& settings, const RenderControl& control = {}) const;
 
     // One sample of one pixel, for debugging a NaN (--pixel x,y --sample s).

@@ -1,0 +1,80 @@
+// A frame's fingerprint: what made its pixels, stored in its header and compared on resume.
+#include "sequence/sequence.h"
+
+#include "core/hash.h"
+
+#include <sstream>
+
+namespace orbitrace {
+
+namespace {
+
+// "a=1;b=2" -> {{"a", "1"}, {"b", "2"}}, in the string's order.
+std::vector<std::pair<std::string, std::string>> split_settings(const std::string& s) {
+    std::vector<std::pair<std::string, std::string>> out;
+    std::stringstream ss(s);
+    for (std::string item; std::getline(ss, item, ';');) {
+        const size_t eq = item.find('=');
+        out.emplace_back(item.substr(0, eq), eq == std::string::npos ? std::string() : item.substr(eq + 1));
+    }
+    return out;
+}
+
+const std::string* find_setting(const std::vector<std::pair<std::string, std::string>>& settings, const std::string& key) {
+    for (const auto& [k, v] : settings)
+        if (k == key) return &v;
+    return nullptr;
+}
+
+}  // namespace
+
+std::string Fingerprint::digest() const {
+    return ContentHash().add(scene).add(camera).add(environment).add(settings).add(version).hex();
+}
+
+std::vector<std::pair<std::string, std::string>> Fingerprint::attributes() const {
+    return {{"fingerprint", digest()}, {"sceneHash", scene}, {"camera", camera},
+            {"environment", environment}, {"settings", settings}};  // orbitrace:version is written for every frame
+}
+
+std::optional<Fingerprint> Fingerprint::from_header(const ExrImage& image) {
+    auto text = [&](const char* key) -> std::optional<std::string> {
+        const ExrAttributeValue* v = image.find_attribute(std::string("orbitrace:") + key);
+        if (!v || !std::holds_alternative<std::string>(*v)) return std::nullopt;
+        return std::get<std::string>(*v);
+    };
+    Fingerprint fp;
+    const auto digest = text("fingerprint"), scene = text("sceneHash"), camera = text("camera"),
+               env = text("environment"), settings = text("settings"), version = text("version");
+    if (!digest || !scene || !camera || !env || !settings || !version) return std::nullopt;
+    fp.scene = *scene;
+    fp.camera = *camera;
+    fp.environment = *env;
+    fp.settings = *settings;
+    fp.version = *version;
+    if (fp.digest() != *digest) return std::nullopt;  // edited by hand: not to be trusted
+    return fp;
+}
+
+std::string Fingerprint::differences_from(const Fingerprint& before) const {
+    std::vector<std::string> d;
+    if (scene != before.scene) d.push_back("the scene's content");
+    if (camera != before.camera)
+        d.push_back(camera.rfind("path ", 0) == 0 && before.camera.rfind("path ", 0) == 0
+                        ? "the camera path's content" : "the camera ('" + before.camera + "' -> '" + camera + "')");
+    if (environment != before.environment) d.push_back("the environment ('" + before.environment + "' -> '" + environment + "')");
+    const auto now = split_settings(settings), then = split_settings(before.settings);
+    for (const auto& [key, value] : now) {
+        const std::string* old = find_setting(then, key);
+        if (!old || *old != value)
+            d.push_back(key + " " + (!old ? "unset" : old->empty() ? "none" : *old) + " -> " + (value.empty() ? "none" : value));
+    }
+    for (const auto& [key, value] : then)
+        if (!find_setting(now, key)) d.push_back(key + " " + value + " -> unset");
+    if (version != before.version) d.push_back("orbitrace version " + before.version + " -> " + version);
+    std::string out;
+    for (const std::string& s : d) out += (out.empty() ? "" : ", ") + s;
+    return out;
+}
+
+}  // namespace orbitrace

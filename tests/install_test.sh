@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# The installed package works for a program of one's own (issue 20): `cmake --install` into a
+# temporary prefix, then examples/library (a separate CMake project, find_package(orbitrace))
+# is configured and built against it, and its three frames must equal the installed CLI's bit
+# for bit (pixels compared at threshold 0).
+# Usage: install_test.sh SOURCE_DIR BUILD_DIR
+set -euo pipefail
+src=$1
+build=$2
+tmp=$(mktemp -d "${TMPDIR:-/tmp}/orbitrace-install.XXXXXX")
+trap 'rm -rf "$tmp"' EXIT
+prefix="$tmp/prefix"
+cmake --install "$build" --prefix "$prefix" >/dev/null
+for f in bin/orbitrace include/orbitrace/sequence/sequence.h include/orbitrace/core/error.h \
+         lib/cmake/orbitrace/orbitraceConfig.cmake lib/cmake/orbitrace/orbitraceConfigVersion.cmake \
+         lib/liborbitrace_sequence.a share/orbitrace/scenes/blog_scene.gltf share/orbitrace/camera_paths/blog_orbit_y.json; do
+    [ -e "$prefix/$f" ] || { echo "install_test: $f was not installed" >&2; exit 1; }
+done
+if [ -e "$prefix/include/orbitrace/cli" ]; then echo "install_test: the CLI's private headers were installed" >&2; exit 1; fi
+"$prefix/bin/orbitrace" --version | grep -Eq '^orbitrace [0-9.]+ \(commit [0-9a-z-]+\)$' ||
+    { echo "install_test: --version does not name the commit: $("$prefix/bin/orbitrace" --version)" >&2; exit 1; }
+
+generator=()
+command -v ninja >/dev/null && generator=(-G Ninja)
+cmake -S "$src/examples/library" -B "$tmp/example" "${generator[@]}" -DCMAKE_BUILD_TYPE=Release \
+    -DCMAKE_PREFIX_PATH="$prefix" >"$tmp/configure.log" 2>&1 || { cat "$tmp/configure.log"; exit 1; }
+cmake --build "$tmp/example" >"$tmp/build.log" 2>&1 || { cat "$tmp/build.log"; exit 1; }
+
+share="$prefix/share/orbitrace"
+"$tmp/example/render_three_frames" "$share/scenes/blog_scene.gltf" "$share/camera_paths/blog_orbit_y.json" "$tmp/lib"
+"$prefix/bin/orbitrace" render "$share/scenes/blog_scene.gltf" --path "$share/camera_paths/blog_orbit_y.json" \
+    --frames 0-2 --width 64 --height 48 --spp 8 --seed 0 --out "$tmp/cli/frame_####.exr" -q
+for f in 0000 0001 0002; do
+    "$prefix/bin/orbitrace" diff "$tmp/lib/frame_$f.exr" "$tmp/cli/frame_$f.exr" --threshold 0 >"$tmp/diff.log" ||
+        { cat "$tmp/diff.log"; echo "install_test: frame $f of the library example differs from the CLI's" >&2; exit 1; }
+done
+echo "install_test: installed, built examples/library against it, 3 frames equal the CLI's"

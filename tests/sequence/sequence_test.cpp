@@ -1,0 +1,188 @@
+// The sequence API in-process: prepare_sequence's checks (errors name the flag that sets the
+// field), the camera sources, and render_sequence's handling of what is already on disk.
+#include "sequence/sequence.h"
+
+#include "core/error.h"
+#include "imageio/exr.h"
+#include "scratch.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <filesystem>
+#include <string>
+
+namespace orbitrace {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string source(const std::string& rel) { return std::string(ORBITRACE_SOURCE_DIR) + "/" + rel; }
+
+SequenceSpec small_spec(const fs::path& out_dir) {
+    SequenceSpec s;
+    s.scene = source("scenes/blog_scene.gltf");
+    s.camera = PathFileCamera{source("camera_paths/blog_orbit_y.json")};
+    s.frames = "0-2";
+    s.width = 16;
+    s.height = 12;
+    s.spp = 2;
+    s.output = (out_dir / "frame_####.exr").string();
+    return s;
+}
+
+const WarningSink kQuiet = [](const std::string&) {};
+
+// The InputError's message, or "" if `f` did not throw one.
+template <class F>
+std::string input_error_of(F&& f) {
+    try {
+        f();
+    } catch (const InputError& e) {
+        return e.what();
+    }
+    return "";
+}
+
+TEST(PrepareSequence, ErrorsNameTheFlagThatSetsTheField) {
+    const fs::path dir = test::scratch_dir("seq_errors");
+    struct Case {
+        const char* flag;
+        void (*edit)(SequenceSpec&);
+    };
+    const Case cases[] = {
+        {"--spp", [](SequenceSpec& s) { s.spp = 0; }},
+        {"--width", [](SequenceSpec& s) { s.width = -3; }},
+        {"--threads", [](SequenceSpec& s) { s.threads = 5000; }},
+        {"--shutter", [](SequenceSpec& s) { s.shutter = 2.0; }},
+        {"--yfov-deg", [](SequenceSpec& s) { s.yfov_deg = 190.0; }},
+        {"--aov", [](SequenceSpec& s) { s.aovs = {"albedo", "motion"}; }},
+        {"--env-strength", [](SequenceSpec& s) { s.environment.strength = -1.0; }},
+        {"--out", [](SequenceSpec& s) { s.output += ".png"; }},
+        {"--frames", [](SequenceSpec& s) { s.frames = "5-2"; }},
+        {"--orbit-elevation", [](SequenceSpec& s) { s.camera = OrbitCamera{"y", 95.0, 24.0}; }},
+        {"--orbit", [](SequenceSpec& s) { s.camera = OrbitCamera{"w:3", 20.0, 24.0}; }},
+        {"--camera-quat", [](SequenceSpec& s) { s.camera = FixedCamera{dvec3(0, 0, 3), dquat(2.0, 0.0, 0.0, 0.0)}; }},
+        {"--fps", [](SequenceSpec& s) { s.camera = GltfAnimationCamera{"", 0.0}; }},
+    };
+    for (const Case& c : cases) {
+        SequenceSpec s = small_spec(dir / "out");
+        c.edit(s);
+        const std::string message = input_error_of([&] { prepare_sequence(s, kQuiet); });
+        EXPECT_NE(message.find(c.flag), std::string::npos) << c.flag << ": '" << message << "'";
+    }
+    // Nothing was created for the failed jobs: the output folder appears only once every check passed.
+    EXPECT_FALSE(fs::exists(dir / "out"));
+    prepare_sequence(small_spec(dir / "out"), kQuiet);
+    EXPECT_TRUE(fs::is_directory(dir / "out"));
+}
+
+TEST(PrepareSequence, CameraSources) {
+    const fs::path dir = test::scratch_dir("seq_sources");
+    SequenceSpec s = small_spec(dir);
+    SequenceJob job = prepare_sequence(s, kQuiet);
+    ASSERT_TRUE(job.path);
+    EXPECT_EQ(job.frames, (std::vector<int>{0, 1, 2}));
+    EXPECT_EQ(job.fingerprint.camera.rfind("path ", 0), 0u) << job.fingerprint.camera;
+
+    s.frames.clear();
+    s.camera = OrbitCamera{"y:90", 20.0, 24.0};
+    job = prepare_sequence(s, kQuiet);
+    ASSERT_TRUE(job.path);
+    EXPECT_EQ(job.path->frame_count(), 4);  // 360 / 90
+    EXPECT_EQ(job.fingerprint.camera, "orbit y:90 elevation=20");
+
+    s.camera = FixedCamera{dvec3(0.0, 1.0, 6.0), std::nullopt};  // looks at the bounds' centre
+    s.output = (dir / "one.exr").string();
+    job = prepare_sequence(s, kQuiet);
+    EXPECT_FALSE(job.path);
+    EXPECT_EQ(job.frames, (std::vector<int>{0}));
+    const dvec3 forward = job.fixed_pose.orientation * dvec3(0.0, 0.0, -1.0);
+    const dvec3 to_centre = glm::normalize(dvec3(job.scene->bounds.centre()) - job.fixed_pose.position);
+    EXPECT_GT(glm::dot(forward, to_centre), 0.9999);
+
+    s.camera = FramingCamera{};
+    job = prepare_sequence(s, kQuiet);
+    EXPECT_EQ(job.fingerprint.camera, "framing");
+    s.camera = SceneFileCamera{};
+    job = prepare_sequence(s, kQuiet);
+    EXPECT_EQ(job.fingerprint.camera, "gltf camera 0");  // blog_scene.gltf has a camera
+}
+
+TEST(PrepareSequence, EnvironmentSources) {
+    EXPECT_EQ(std::get<vec3>(parse_environment_source("0.5")), vec3(0.5f));
+    EXPECT_EQ(std::get<vec3>(parse_environment_source("1,2,3")), vec3(1.0f, 2.0f, 3.0f));
+    EXPECT_TRUE(std::holds_alternative<StudioEnvironment>(parse_environment_source("studio")));
+    EXPECT_EQ(std::get<fs::path>(parse_environment_source("sky.hdr")), fs::path("sky.hdr"));
+    EXPECT_NE(input_error_of([] { parse_environment_source("1,2", "golden.json: /cases/0/env"); }).find("golden.json: /cases/0/env"),
+              std::string::npos);
+    EXPECT_NE(input_error_of([] { parse_environment_source("-1"); }).find("--env"), std::string::npos);
+}
+
+TEST(RenderSequence, WritesResumesRefusesAndOverwrites) {
+    const fs::path dir = test::scratch_dir("seq_render");
+    const SequenceJob job = prepare_sequence(small_spec(dir), kQuiet);
+    int written = 0;
+    SequenceCallbacks cb;
+    cb.warning = kQuiet;
+    cb.frame_written = [&](int, const fs::path& file, const RenderStats&) {
+        ++written;
+        EXPECT_TRUE(fs::exists(file));
+    };
+    SequenceResult r = render_sequence(job, ExistingFrames::refuse, nullptr, cb);
+    EXPECT_EQ(r.rendered, 3);
+    EXPECT_EQ(written, 3);
+    EXPECT_EQ(r.last_written, 2);
+    for (int f : job.frames) EXPECT_EQ(inspect_output(job, f), OutputState::complete);
+
+    // Refused before any work: the frames are there.
+    EXPECT_NE(input_error_of([&] { render_sequence(job, ExistingFrames::refuse, nullptr, cb); }).find("frame already exists"),
+              std::string::npos);
+    // Resume keeps them; a stale frame (another seed) is re-rendered, or refused when strict.
+    r = render_sequence(job, ExistingFrames::resume, nullptr, cb);
+    EXPECT_EQ(r.rendered, 0);
+    EXPECT_EQ(r.skipped, 3);
+    SequenceSpec other = small_spec(dir);
+    other.seed = 7;
+    const SequenceJob job7 = prepare_sequence(other, kQuiet);
+    EXPECT_EQ(inspect_output(job7, 1), OutputState::stale);
+    EXPECT_NE(input_error_of([&] { render_sequence(job7, ExistingFrames::resume_strict, nullptr, cb); }).find("seed 0 -> 7"),
+              std::string::npos);
+    r = render_sequence(job7, ExistingFrames::resume, nullptr, cb);
+    EXPECT_EQ(r.rendered, 3);
+    r = render_sequence(job7, ExistingFrames::overwrite, nullptr, cb);
+    EXPECT_EQ(r.rendered, 3);
+    EXPECT_EQ(r.skipped, 0);
+}
+
+TEST(RenderSequence, CancelledBeforeTheFirstFrameWritesNothing) {
+    const fs::path dir = test::scratch_dir("seq_cancel");
+    const SequenceJob job = prepare_sequence(small_spec(dir), kQuiet);
+    const std::atomic<bool> cancel{true};
+    const SequenceResult r = render_sequence(job, ExistingFrames::refuse, &cancel, {});
+    EXPECT_TRUE(r.cancelled);
+    EXPECT_EQ(r.rendered, 0);
+    EXPECT_TRUE(fs::is_empty(dir));
+}
+
+TEST(RenderSequence, InMemoryFrameEqualsTheWrittenOne) {
+    const fs::path dir = test::scratch_dir("seq_memory");
+    SequenceSpec s = small_spec(dir);
+    s.frames = "1";
+    s.pixel_type = ExrPixelType::float32;
+    const SequenceJob job = prepare_sequence(s, kQuiet);
+    render_sequence(job);
+    const ExrImage written = read_exr(job.output_for(1));
+    const Renderer renderer(*job.scene, job.environment);
+    const ExrImage memory = render_frame_image(job, renderer, 1);
+    ASSERT_EQ(written.width, memory.width);
+    const ExrLayer* a = written.find_layer("");
+    const ExrLayer* b = memory.find_layer("");
+    ASSERT_TRUE(a && b);
+    ASSERT_EQ(a->pixels.size(), b->pixels.size());
+    for (size_t i = 0; i < a->pixels.size(); ++i) ASSERT_EQ(a->pixels[i], b->pixels[i]) << i;
+    EXPECT_FALSE(memory.find_attribute("capDate"));  // timeless
+}
+
+}  // namespace
+}  // namespace orbitrace
