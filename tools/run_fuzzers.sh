@@ -9,9 +9,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-60}
-cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
-    -DORBITRACE_FUZZ=ON >/dev/null
-cmake --build build-fuzz -j"$(nproc)" --target fuzz_camera_path fuzz_gltf
+bash tools/sanitizer_build.sh fuzz_camera_path fuzz_gltf
 rm -rf build-fuzz/corpus build-fuzz/findings
 mkdir -p build-fuzz/corpus/camera_path build-fuzz/corpus/gltf build-fuzz/findings
 cp camera_paths/*.json build-fuzz/corpus/camera_path/

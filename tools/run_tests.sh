@@ -14,14 +14,13 @@ cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release
 cmake --build build -j"$jobs"
 
 if [ "${ORBITRACE_QUICK:-0}" != 1 ]; then
-    echo "== unit tests under ASan + UBSan"
-    cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DORBITRACE_SANITIZERS=ON -DORBITRACE_BENCHMARKS=OFF
+    echo "== unit tests under ASan + UBSan (clang, the fuzzers' tree)"
     asan_tests=(test_core test_camera test_scene test_accel test_imageio test_integrator)
-    cmake --build build-asan -j"$jobs" --target "${asan_tests[@]}"
+    bash tools/sanitizer_build.sh "${asan_tests[@]}"
     for t in "${asan_tests[@]}"; do
         # Third-party libraries (OpenImageIO's caches, TBB's pools) keep allocations until exit.
         ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-            "build-asan/tests/$t" --gtest_brief=1
+            "build-fuzz/tests/$t" --gtest_brief=1
     done
     echo "== fuzzers"
     bash tools/run_fuzzers.sh "${ORBITRACE_FUZZ_SECONDS:-60}"
