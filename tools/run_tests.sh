@@ -17,11 +17,15 @@ if [ "${ORBITRACE_QUICK:-0}" != 1 ]; then
     echo "== unit tests under ASan + UBSan (clang, the fuzzers' tree)"
     asan_tests=(test_core test_camera test_scene test_accel test_imageio test_integrator)
     bash tools/sanitizer_build.sh "${asan_tests[@]}"
-    for t in "${asan_tests[@]}"; do
-        # Third-party libraries (OpenImageIO's caches, TBB's pools) keep allocations until exit.
+    # Each binary in two gtest shards, $jobs at a time: the integrator's tests dominate and
+    # would otherwise run on one core. A failing shard's log is printed whole.
+    # Third-party libraries (OpenImageIO's caches, TBB's pools) keep allocations until exit.
+    mkdir -p build-fuzz/asan-logs
+    for t in "${asan_tests[@]}"; do for s in 0 1; do echo "$t $s"; done; done |
         ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-            "build-fuzz/tests/$t" --gtest_brief=1
-    done
+        xargs -P "$jobs" -L 1 sh -c 'GTEST_TOTAL_SHARDS=2 GTEST_SHARD_INDEX=$1 "build-fuzz/tests/$0" --gtest_brief=1 \
+            >"build-fuzz/asan-logs/$0.$1.log" 2>&1 && echo "$0 shard $1/2: $(grep -o "[0-9]* tests\? from.*ran.*" "build-fuzz/asan-logs/$0.$1.log")" ||
+            { cat "build-fuzz/asan-logs/$0.$1.log"; echo "$0 shard $1/2 FAILED under ASan/UBSan"; exit 255; }'
     echo "== fuzzers"
     bash tools/run_fuzzers.sh "${ORBITRACE_FUZZ_SECONDS:-60}"
 fi
