@@ -8,6 +8,7 @@
 #include "core/error.h"
 #include "core/hash.h"
 #include "imageio/image.h"
+#include "scene/gltf_material_extensions.h"
 #include "scene/tangents.h"
 
 #include <tiny_gltf.h>
@@ -39,6 +40,7 @@ namespace fs = std::filesystem;
 const std::set<std::string> kSupportedExtensions = {
     "KHR_materials_specular", "KHR_materials_emissive_strength", "KHR_materials_ior",
     "KHR_materials_unlit", "KHR_texture_transform", "KHR_lights_punctual",
+    "KHR_materials_transmission", "KHR_materials_volume", "KHR_materials_clearcoat", "KHR_materials_sheen",
 };
 
 struct Context {
@@ -427,7 +429,7 @@ public:
                 m.specular_color_texture = value_texture(ext, "specularColorTexture", true, ewhere);
             } else if (name == "KHR_materials_unlit") {
                 m.unlit = true;
-            } else {
+            } else if (!read_material_extension(name, ext, ewhere, extension_context(), m)) {
                 m_ctx.warn_once("material extension " + name + " is not supported; ignored");
             }
         }
@@ -442,11 +444,28 @@ public:
             m.metallic = 0.0f;
             m.specular = 0.0f;
             m.normal_texture = {};
+            m.layered = false;  // nor transmits, nor has a coat or sheen
         }
         return m;
     }
 
 private:
+    // The readers below, for the lobe extensions' parser (scene/gltf_material_extensions.cpp).
+    MaterialContext extension_context() {
+        MaterialContext c;
+        c.number = [this](const tinygltf::Value& o, const char* k, double f, const std::string& w) { return number(o, k, f, w); };
+        c.color = [this](const tinygltf::Value& o, const char* k, vec3 f, const std::string& w) {
+            return o.Has(k) ? vec3(value_vec(o.Get(k), 3, w + "/" + k)) : f;
+        };
+        c.texture = [this](const tinygltf::Value& o, const char* k, bool srgb, const std::string& w) {
+            return value_texture(o, k, srgb, w);
+        };
+        c.normal_texture = [this](const tinygltf::Value& o, const char* k, float* scale, const std::string& w) {
+            if (o.Has(k)) *scale = number(o.Get(k), "scale", 1.0, w + "/" + k);
+            return value_texture(o, k, false, w);
+        };
+        return c;
+    }
     vec4 vec_from(const std::vector<double>& v, size_t n, const std::string& where, vec4 fallback) {
         if (v.empty()) return fallback;
         if (v.size() != n) m_ctx.fail(where, "wrong array length", std::to_string(n) + " numbers", std::to_string(v.size()));

@@ -5,7 +5,9 @@
 #include "camera/camera.h"
 #include "core/math.h"
 
+#include <cmath>
 #include <cstdint>
+#include <limits>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -78,7 +80,35 @@ struct Material {
     // KHR_materials_unlit: the loader makes the surface black and its emission the base colour
     // (factor, texture); the vertex colour multiplies that emission too.
     bool unlit = false;
+    // KHR_materials_transmission, _volume, _clearcoat, _sheen (scene/gltf_material_extensions.cpp;
+    // integrator/layers.h). Defaults are the extensions' own, and leave the material as glTF core.
+    float transmission = 0.0f;        // transmissionFactor
+    TextureRef transmission_texture;  // R
+    float thickness = 0.0f;           // KHR_materials_volume thicknessFactor; 0 = thin-walled
+    TextureRef thickness_texture;     // G
+    vec3 attenuation_color{1.0f};     // KHR_materials_volume
+    float attenuation_distance = std::numeric_limits<float>::infinity();
+    bool volume = false;              // KHR_materials_volume present
+    float clearcoat = 0.0f;           // clearcoatFactor
+    TextureRef clearcoat_texture;     // R
+    float clearcoat_roughness = 0.0f;
+    TextureRef clearcoat_roughness_texture;  // G
+    TextureRef clearcoat_normal_texture;
+    float clearcoat_normal_scale = 1.0f;
+    vec3 sheen_color{0.0f};           // sheenColorFactor
+    TextureRef sheen_color_texture;   // RGB, sRGB
+    float sheen_roughness = 0.0f;
+    TextureRef sheen_roughness_texture;  // A
+    // Any of the lobes above is present (the integrator then shades with integrator/layers.h;
+    // materials without them take exactly the path they took before).
+    bool layered = false;
 
+    // Absorption coefficient inside the volume (Beer-Lambert), per metre: -ln(attenuationColor) / attenuationDistance.
+    vec3 sigma_a() const {
+        if (!volume || !std::isfinite(attenuation_distance) || !(attenuation_distance > 0.0f)) return vec3(0.0f);
+        const vec3 c = glm::clamp(attenuation_color, vec3(1e-6f), vec3(1.0f));
+        return -glm::log(c) / attenuation_distance;
+    }
     bool is_emissive() const { return max_component(emissive) > 0.0f; }
     bool has_alpha() const { return alpha_mode != AlphaMode::opaque; }
 };

@@ -1,0 +1,47 @@
+#include "scene/gltf_material_extensions.h"
+
+#include <algorithm>
+
+namespace orbitrace {
+
+bool is_layer_extension(const std::string& name) {
+    return name == "KHR_materials_transmission" || name == "KHR_materials_volume" ||
+           name == "KHR_materials_clearcoat" || name == "KHR_materials_sheen";
+}
+
+bool read_material_extension(const std::string& name, const tinygltf::Value& ext, const std::string& where,
+                             const MaterialContext& ctx, Material& m) {
+    if (name == "KHR_materials_transmission") {
+        m.transmission = std::clamp(ctx.number(ext, "transmissionFactor", 0.0, where), 0.0f, 1.0f);
+        m.transmission_texture = ctx.texture(ext, "transmissionTexture", false, where);
+        m.layered |= m.transmission > 0.0f;
+    } else if (name == "KHR_materials_volume") {
+        // Path tracing follows the real geometry inside the volume, so thickness only says whether
+        // there is one (0: thin-walled); the thickness texture is read for that alone.
+        m.volume = true;
+        m.thickness = std::max(ctx.number(ext, "thicknessFactor", 0.0, where), 0.0f);
+        m.thickness_texture = ctx.texture(ext, "thicknessTexture", false, where);
+        m.attenuation_color = glm::clamp(ctx.color(ext, "attenuationColor", vec3(1.0f), where), vec3(0.0f), vec3(1.0f));
+        // Absent = infinite (no absorption); a value must be positive (0 or less is treated as absent).
+        const float d = ctx.number(ext, "attenuationDistance", double(std::numeric_limits<float>::infinity()), where);
+        m.attenuation_distance = d > 0.0f ? d : std::numeric_limits<float>::infinity();
+    } else if (name == "KHR_materials_clearcoat") {
+        m.clearcoat = std::clamp(ctx.number(ext, "clearcoatFactor", 0.0, where), 0.0f, 1.0f);
+        m.clearcoat_texture = ctx.texture(ext, "clearcoatTexture", false, where);
+        m.clearcoat_roughness = std::clamp(ctx.number(ext, "clearcoatRoughnessFactor", 0.0, where), 0.0f, 1.0f);
+        m.clearcoat_roughness_texture = ctx.texture(ext, "clearcoatRoughnessTexture", false, where);
+        m.clearcoat_normal_texture = ctx.normal_texture(ext, "clearcoatNormalTexture", &m.clearcoat_normal_scale, where);
+        m.layered |= m.clearcoat > 0.0f;
+    } else if (name == "KHR_materials_sheen") {
+        m.sheen_color = glm::clamp(ctx.color(ext, "sheenColorFactor", vec3(0.0f), where), vec3(0.0f), vec3(1.0f));
+        m.sheen_color_texture = ctx.texture(ext, "sheenColorTexture", true, where);
+        m.sheen_roughness = std::clamp(ctx.number(ext, "sheenRoughnessFactor", 0.0, where), 0.0f, 1.0f);
+        m.sheen_roughness_texture = ctx.texture(ext, "sheenRoughnessTexture", false, where);
+        m.layered |= max_component(m.sheen_color) > 0.0f;
+    } else {
+        return false;
+    }
+    return true;
+}
+
+}  // namespace orbitrace
