@@ -3,6 +3,7 @@
 #include "core/ray.h"
 #include "core/sampler.h"
 #include "integrator/bsdf.h"
+#include "integrator/layers.h"
 #include "integrator/shading_normal.h"
 #include "integrator/surface.h"
 
@@ -68,11 +69,13 @@ Renderer::CameraBasis make_basis(const CameraPose& pose, const PinholeProjection
 // The lobe's part below the geometric surface, folded above it: for a direction wi above the
 // surface, the BSDF (times cosine) and pdf at its mirror image below (normal-mapped materials).
 vec3 mirror_below(const vec3& w, const vec3& ng) { return w - 2.0f * glm::dot(w, ng) * ng; }
-vec3 folded_eval(const GltfBsdf& bsdf, const Frame& frame, const vec3& wo_local, const vec3& wi, const vec3& ng) {
+template <class Bsdf>
+vec3 folded_eval(const Bsdf& bsdf, const Frame& frame, const vec3& wo_local, const vec3& wi, const vec3& ng) {
     const vec3 m = frame.to_local(mirror_below(wi, ng));
     return bsdf.eval(wo_local, m) * std::abs(m.z);
 }
-float folded_pdf(const GltfBsdf& bsdf, const Frame& frame, const vec3& wo_local, const vec3& wi, const vec3& ng) {
+template <class Bsdf>
+float folded_pdf(const Bsdf& bsdf, const Frame& frame, const vec3& wo_local, const vec3& wi, const vec3& ng) {
     return bsdf.pdf(wo_local, frame.to_local(mirror_below(wi, ng)));
 }
 
@@ -185,6 +188,8 @@ bool Renderer::shade(PathState& path, int bounce, bool found, const Hit& hit, co
         }
         return false;
     }
+    // Beer-Lambert: the segment just travelled lay inside an absorbing volume (KHR_materials_volume).
+    if (path.absorbing) beta *= glm::exp(-path.sigma * glm::distance(path.prev_p, s.p));
     const Material& mat = m_scene.materials[s.material];
     const ShadingPoint sp = eval_material(m_scene, s);
     const vec3 wo = -ray.direction;
@@ -199,23 +204,58 @@ bool Renderer::shade(PathState& path, int bounce, bool found, const Hit& hit, co
         if (prev_pdf > 0.0f) w = power_heuristic(prev_pdf, m_lights->pdf_emissive(hit, path.prev_p, s));
         radiance += beta * sp.emission * w;
     }
-    const GltfBsdf bsdf(sp.base_color, sp.metallic, sp.roughness, mat.ior, sp.specular, sp.specular_color);
-    if (first && bounce == 0) {
+    const auto write_first = [&](const vec3& albedo) {
         first->hit = true;  // the coverage (alpha) is always needed, the rest with AOVs only
         if (st.aovs) {
-            first->albedo = bsdf.albedo();
+            first->albedo = albedo;
             first->normal = ns;
             first->position = s.p;
             first->depth = float(glm::dot(dvec3(s.p) - basis.origin_d, basis.forward_d));
         }
+    };
+    if (mat.layered) {
+        // Transmission, clearcoat, sheen (integrator/layers.h).
+        const LayerPoint lp = eval_layers(m_scene, mat, s);
+        LayerParams p;
+        p.transmission = lp.transmission;
+        // ior 1 refracts nothing: a thin wall, which passes light straight through.
+        p.thin = lp.thin || std::abs(mat.ior - 1.0f) < 1e-3f;
+        p.eta = p.thin || s.front_face ? mat.ior : 1.0f / mat.ior;
+        p.clearcoat = lp.clearcoat;
+        p.clearcoat_roughness = lp.clearcoat_roughness;
+        const Frame frame = Frame::from_normal(ns);
+        if (lp.clearcoat > 0.0f) {
+            vec3 nc = s.front_face ? lp.coat_normal : -lp.coat_normal;
+            if (glm::dot(nc, wo) <= 0.0f) nc = ng;
+            p.coat_normal = glm::normalize(frame.to_local(nc));
+        }
+        p.sheen_color = lp.sheen_color;
+        p.sheen_roughness = lp.sheen_roughness;
+        const LayeredBsdf bsdf(sp.base_color, sp.metallic, sp.roughness, mat.ior, sp.specular, sp.specular_color, p);
+        if (first && bounce == 0) write_first(bsdf.albedo());
+        if (bounce == st.max_depth + 1) return false;
+        return scatter(path, bounce, s, mat, ng, ns, wo, bsdf, bsdf.transmits(), p.thin, st, shadow, drawn, light);
     }
+    const GltfBsdf bsdf(sp.base_color, sp.metallic, sp.roughness, mat.ior, sp.specular, sp.specular_color);
+    if (first && bounce == 0) write_first(bsdf.albedo());
     if (bounce == st.max_depth + 1) return false;
+    return scatter(path, bounce, s, mat, ng, ns, wo, bsdf, false, true, st, shadow, drawn, light);
+}
+
+// Next-event estimation and the next ray, for either BSDF. A transmitting BSDF (transmits) may
+// send both the shadow ray and the path through the surface, to the side opposite ng.
+template <class Bsdf>
+bool Renderer::scatter(PathState& path, int bounce, const SurfaceHit& s, const Material& mat, const vec3& ng, vec3 ns,
+                       const vec3& wo, const Bsdf& bsdf, bool transmits, bool thin, const RenderSettings& st,
+                       ShadowQuery& shadow, const BounceSamples* drawn, const LightPick* light) const {
+    vec3& beta = path.beta;
     // A mapped normal may reflect the view below the real surface, where the path would end (the
     // black rims of glossy normal-mapped surfaces): bend it just enough (shading_normal.h).
     // Only mapped normals, so surfaces without normal maps render exactly as before.
-    // The rest of the lobe below the surface is folded back above it (folded_* below).
-    const bool fold = mat.normal_texture.valid();
-    if (fold) ns = ensure_valid_reflection(ng, wo, ns);
+    // The rest of the lobe below the surface is folded back above it (folded_* below), except on
+    // transmitting surfaces, where below the surface is the transmitted lobe's.
+    const bool fold = mat.normal_texture.valid() && !transmits;
+    if (mat.normal_texture.valid()) ns = ensure_valid_reflection(ng, wo, ns);
 
     const Frame frame = Frame::from_normal(ns);
     const vec3 wo_local = frame.to_local(wo);
@@ -227,15 +267,21 @@ bool Renderer::shade(PathState& path, int bounce, bool found, const Hit& hit, co
     if (!drawn) own_numbers = BounceSamples::draw(path.sampler, roulette_after(bounce, st));
     const BounceSamples& u = drawn ? *drawn : own_numbers;
 
+    // What a ray crossing the surface travels through next (a thin wall changes nothing).
+    const bool cross_absorbing = thin ? path.absorbing : s.front_face && max_component(mat.sigma_a()) > 0.0f;
+    const vec3 cross_sigma = thin ? path.sigma : (s.front_face ? mat.sigma_a() : vec3(0.0f));
+
     // Next-event estimation.
     LightPick own_pick;
     if (!light && !m_lights->empty())
         own_pick.found = m_lights->sample(s.p, u.light_choice, vec2(u.light[0], u.light[1]), own_pick.sample);
     const LightPick& pick = light ? *light : own_pick;
     const LightSample& ls = pick.sample;
-    if (pick.found && glm::dot(ls.wi, ng) > 0.0f) {
+    const float light_side = pick.found ? glm::dot(ls.wi, ng) : 0.0f;
+    if (pick.found && (light_side > 0.0f || (transmits && light_side < 0.0f))) {
         const vec3 wi_local = frame.to_local(ls.wi);
-        vec3 f = bsdf.eval(wo_local, wi_local) * std::abs(wi_local.z);
+        vec3 f(0.0f);
+        if ((wi_local.z > 0.0f) == (light_side > 0.0f)) f = bsdf.eval(wo_local, wi_local) * std::abs(wi_local.z);
         if (fold) f += folded_eval(bsdf, frame, wo_local, ls.wi, ng);
         if (max_component(f * ls.radiance) > 0.0f) {
             const float bsdf_pdf = ls.delta   ? 0.0f
@@ -243,9 +289,16 @@ bool Renderer::shade(PathState& path, int bounce, bool found, const Hit& hit, co
                                               : bsdf.pdf(wo_local, wi_local);
             const float w = ls.delta ? 1.0f : power_heuristic(ls.pdf, bsdf_pdf);
             shadow.wanted = true;
-            shadow.ray = Ray{origin, ls.wi, std::isinf(ls.distance) ? ls.distance : ls.distance * (1.0f - 1e-4f)};
+            const float tmax = std::isinf(ls.distance) ? ls.distance : ls.distance * (1.0f - 1e-4f);
+            shadow.ray = Ray{light_side > 0.0f ? origin : offset_ray_origin(s.p, -ng), ls.wi, tmax};
             shadow.p = s.p;
             shadow.contribution = beta * f * ls.radiance * (w / ls.pdf);
+            // The segment to the light through an absorbing volume (a light inside glass).
+            const bool absorbing = light_side > 0.0f ? path.absorbing : cross_absorbing;
+            if (absorbing) {
+                const vec3 sigma = light_side > 0.0f ? path.sigma : cross_sigma;
+                shadow.contribution *= std::isinf(ls.distance) ? vec3(0.0f) : glm::exp(-sigma * ls.distance);
+            }
         }
     }
 
@@ -262,17 +315,23 @@ bool Renderer::shade(PathState& path, int bounce, bool found, const Hit& hit, co
         if (!(bs.pdf > 0.0f)) return false;
         bs.weight = (bsdf.eval(wo_local, wi_local) * std::abs(wi_local.z) + folded_eval(bsdf, frame, wo_local, wi, ng)) / bs.pdf;
     }
-    if (glm::dot(wi, ng) <= 0.0f) return false;  // below the true surface: no light leaks through
+    const bool through = bs.wi.z < 0.0f;  // transmitted: must leave on the other side of the true surface
+    const float side = glm::dot(wi, ng);
+    if (through ? side >= 0.0f : side <= 0.0f) return false;  // no light leaks through the wrong side
     beta *= bs.weight;
-    prev_pdf = bs.pdf;
+    path.prev_pdf = bs.pdf;
     path.prev_p = s.p;
+    if (through) {
+        path.absorbing = cross_absorbing;
+        path.sigma = cross_sigma;
+    }
     if (roulette_after(bounce, st)) {
         const float q = std::min(0.95f, max_component(beta));
         if (u.rr >= q) return false;
         beta /= q;
     }
     if (max_component(beta) <= 0.0f) return false;
-    path.ray = Ray{origin, wi};  // unit: a unit local direction through an orthonormal frame
+    path.ray = Ray{through ? offset_ray_origin(s.p, -ng) : origin, wi};  // unit: a unit local direction through an orthonormal frame
     return true;
 }
 

@@ -143,6 +143,8 @@ private:
             prev_pdf = 0.0f;
             prev_p = cs.ray.origin;
             sample = uint32_t(cs.sample);
+            absorbing = false;
+            sigma = vec3(0.0f);
         }
         Ray ray;
         Sampler sampler;
@@ -150,6 +152,10 @@ private:
         float prev_pdf = 0.0f;  // solid-angle pdf of the BSDF sample that made `ray`; 0 = camera ray
         vec3 prev_p{0.0f};
         uint32_t sample = 0;
+        // Inside an absorbing volume (entered through a KHR_materials_volume surface): absorption
+        // coefficient sigma per metre. One medium at a time: leaving any volume leaves it.
+        bool absorbing = false;
+        vec3 sigma{0.0f};
     };
     // Next-event estimation's shadow ray, and what it adds to the path when the segment is clear.
     struct ShadowQuery {
@@ -187,6 +193,12 @@ private:
     bool shade(PathState& p, int bounce, bool found, const Hit& hit, const SurfaceHit& s, const CameraBasis& basis,
                const RenderSettings& settings, FirstHit* first, ShadowQuery& shadow, const BounceSamples* drawn,
                const LightPick* light) const;
+    // shade's second half for either BSDF (GltfBsdf, or LayeredBsdf for Material::layered):
+    // next-event estimation and the next ray.
+    template <class Bsdf>
+    bool scatter(PathState& p, int bounce, const SurfaceHit& s, const Material& mat, const vec3& ng, vec3 ns,
+                 const vec3& wo, const Bsdf& bsdf, bool transmits, bool thin, const RenderSettings& settings,
+                 ShadowQuery& shadow, const BounceSamples* drawn, const LightPick* light) const;
     // One path, one ray at a time: trace_sample's tracer, and the reference the batched tracer
     // is tested against.
     vec3 trace_path(const CameraSample& cs, const RenderSettings& settings, TraceCounters& counters) const;

@@ -43,6 +43,20 @@ vec4 sample_texture(const Scene& scene, const TextureRef& ref, const SurfaceHit&
     s.front_face = true;
 }
 
+// The shading normal of a normal texture (the vertex normal without one, or without tangents).
+vec3 mapped_normal(const Scene& scene, const TextureRef& ref, float scale, const SurfaceHit& s) {
+    if (!ref.valid() || s.tangent == vec4(0.0f)) return s.ns;
+    const vec3 t_raw = vec3(s.tangent) - s.ns * glm::dot(s.ns, vec3(s.tangent));
+    if (!(glm::length2(t_raw) > 1e-12f)) return s.ns;
+    const vec3 t = glm::normalize(t_raw);
+    const vec3 b = glm::cross(s.ns, t) * (s.tangent.w < 0.0f ? -1.0f : 1.0f);
+    vec3 tn = vec3(sample_texture(scene, ref, s)) * 2.0f - 1.0f;
+    tn.x *= scale;
+    tn.y *= scale;
+    const vec3 n = tn.x * t + tn.y * b + tn.z * s.ns;
+    return glm::length2(n) > 1e-12f ? glm::normalize(n) : s.ns;
+}
+
 }  // namespace
 
 SurfaceHit make_surface_point(const Scene& scene, uint32_t instance, uint32_t prim, float b1, float b2) {
@@ -100,20 +114,34 @@ ShadingPoint eval_textured_material(const Scene& scene, const SurfaceHit& s) {
     if (m.specular_texture.valid()) sp.specular *= sample_texture(scene, m.specular_texture, s).a;
     if (m.specular_color_texture.valid()) sp.specular_color *= vec3(sample_texture(scene, m.specular_color_texture, s));
     sp.emission = eval_emission(scene, m, s);
-    sp.normal = s.ns;
-    if (m.normal_texture.valid() && s.tangent != vec4(0.0f)) {
-        const vec3 t_raw = vec3(s.tangent) - s.ns * glm::dot(s.ns, vec3(s.tangent));
-        if (glm::length2(t_raw) > 1e-12f) {
-            const vec3 t = glm::normalize(t_raw);
-            const vec3 b = glm::cross(s.ns, t) * (s.tangent.w < 0.0f ? -1.0f : 1.0f);
-            vec3 tn = vec3(sample_texture(scene, m.normal_texture, s)) * 2.0f - 1.0f;
-            tn.x *= m.normal_scale;
-            tn.y *= m.normal_scale;
-            const vec3 n = tn.x * t + tn.y * b + tn.z * s.ns;
-            if (glm::length2(n) > 1e-12f) sp.normal = glm::normalize(n);
-        }
-    }
+    sp.normal = mapped_normal(scene, m.normal_texture, m.normal_scale, s);
     return sp;
+}
+
+LayerPoint eval_layers(const Scene& scene, const Material& m, const SurfaceHit& s) {
+    LayerPoint lp;
+    lp.transmission = m.transmission;
+    if (m.transmission_texture.valid()) lp.transmission *= sample_texture(scene, m.transmission_texture, s).r;
+    if (m.volume) {
+        float thickness = m.thickness;
+        if (m.thickness_texture.valid()) thickness *= sample_texture(scene, m.thickness_texture, s).g;
+        lp.thin = !(thickness > 0.0f);
+    }
+    lp.clearcoat = m.clearcoat;
+    if (m.clearcoat > 0.0f) {
+        if (m.clearcoat_texture.valid()) lp.clearcoat *= sample_texture(scene, m.clearcoat_texture, s).r;
+        lp.clearcoat_roughness = m.clearcoat_roughness;
+        if (m.clearcoat_roughness_texture.valid())
+            lp.clearcoat_roughness *= sample_texture(scene, m.clearcoat_roughness_texture, s).g;
+        lp.coat_normal = mapped_normal(scene, m.clearcoat_normal_texture, m.clearcoat_normal_scale, s);
+    }
+    lp.sheen_color = m.sheen_color;
+    if (max_component(m.sheen_color) > 0.0f) {
+        if (m.sheen_color_texture.valid()) lp.sheen_color *= vec3(sample_texture(scene, m.sheen_color_texture, s));
+        lp.sheen_roughness = m.sheen_roughness;
+        if (m.sheen_roughness_texture.valid()) lp.sheen_roughness *= sample_texture(scene, m.sheen_roughness_texture, s).a;
+    }
+    return lp;
 }
 
 }  // namespace orbitrace

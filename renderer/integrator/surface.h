@@ -29,6 +29,18 @@ struct ShadingPoint {
     vec3 normal{0.0f, 0.0f, 1.0f};  // shading normal after normal mapping, front side
 };
 
+// The lobes of KHR_materials_transmission, _volume, _clearcoat and _sheen at a point, textures
+// applied (Material::layered materials; integrator/layers.h).
+struct LayerPoint {
+    float transmission = 0.0f;
+    bool thin = true;  // no KHR_materials_volume, or its thickness is 0 here
+    float clearcoat = 0.0f;
+    float clearcoat_roughness = 0.0f;
+    vec3 coat_normal{0.0f, 0.0f, 1.0f};  // world, front side: the clearcoat normal map's, else the vertex normal
+    vec3 sheen_color{0.0f};
+    float sheen_roughness = 0.0f;
+};
+
 SurfaceHit make_surface_hit(const Scene& scene, const Hit& hit, const Ray& ray);
 // The same, written into `out` (assigning a returned SurfaceHit copies it through the stack,
 // which stalls on store forwarding when it is read right away).
@@ -42,6 +54,7 @@ float eval_opacity(const Scene& scene, const Material& m, const SurfaceHit& s);
 vec3 eval_emission(const Scene& scene, const Material& m, const SurfaceHit& s);
 // The material at s with its textures and vertex colour applied (any material).
 ShadingPoint eval_textured_material(const Scene& scene, const SurfaceHit& s);
+LayerPoint eval_layers(const Scene& scene, const Material& m, const SurfaceHit& s);
 // The same; inline for a material without textures or vertex colours, whose shading point is its factors, so the
 // integrator's shading works on registers, not on a ShadingPoint returned through memory.
 inline ShadingPoint eval_material(const Scene& scene, const SurfaceHit& s) {

@@ -1,0 +1,351 @@
+// The extension lobes (integrator/layers.h: transmission thin-walled and into / out of a volume,
+// clearcoat, sheen, and all of them at once), tested as bsdf_test.cpp tests the base: over the
+// whole sphere of directions (transmission goes below the surface), the albedo by sample() never
+// exceeds 1 (the loss is printed), agrees with eval() integrated independently, the sampled
+// directions follow pdf() by a chi-square test and pdf() integrates to the sampled mass, and
+// eval() is reciprocal (for refraction, in the form a BTDF without radiance's 1/eta^2 is).
+#include "integrator/layers.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace orbitrace::test {
+namespace {
+
+vec3 view_at(float cos_o) { return {std::sqrt(std::max(0.0f, 1.0f - cos_o * cos_o)), 0.0f, cos_o}; }
+
+struct Config {
+    std::string name;
+    float roughness = 0.5f;
+    float metallic = 0.0f;
+    LayerParams p;
+};
+
+LayeredBsdf make(const Config& c, vec3 base = vec3(1.0f)) {
+    return LayeredBsdf(base, c.metallic, c.roughness, 1.5f, 1.0f, vec3(1.0f), c.p);
+}
+
+Config transmission(float roughness, bool thin, bool entering) {
+    Config c;
+    c.name = std::string(thin ? "thin" : entering ? "entering" : "leaving") + " transmission r=" + std::to_string(roughness);
+    c.roughness = roughness;
+    c.p.transmission = 1.0f;
+    c.p.thin = thin;
+    c.p.eta = thin || entering ? 1.5f : 1.0f / 1.5f;
+    return c;
+}
+Config clearcoat(float roughness, float coat_roughness) {
+    Config c;
+    c.name = "clearcoat r=" + std::to_string(roughness) + " coat r=" + std::to_string(coat_roughness);
+    c.roughness = roughness;
+    c.p.clearcoat = 1.0f;
+    c.p.clearcoat_roughness = coat_roughness;
+    return c;
+}
+Config sheen(float roughness, float sheen_roughness) {
+    Config c;
+    c.name = "sheen r=" + std::to_string(roughness) + " sheen r=" + std::to_string(sheen_roughness);
+    c.roughness = roughness;
+    c.p.sheen_color = vec3(1.0f);
+    c.p.sheen_roughness = sheen_roughness;
+    return c;
+}
+Config everything(float roughness) {
+    Config c = transmission(roughness, false, true);
+    c.name = "coat + sheen + half transmission r=" + std::to_string(roughness);
+    c.p.transmission = 0.5f;
+    c.p.clearcoat = 0.7f;
+    c.p.clearcoat_roughness = 0.3f;
+    c.p.sheen_color = vec3(0.8f);
+    c.p.sheen_roughness = 0.5f;
+    c.metallic = 0.2f;
+    return c;
+}
+
+struct Estimate {
+    double mean = 0.0, sigma = 0.0;
+};
+
+Estimate albedo_by_sampling(const LayeredBsdf& b, const vec3& wo, int n, uint32_t seed, double* transmitted = nullptr) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u01(0.0f, 1.0f);
+    double sum = 0.0, sum2 = 0.0, below = 0.0;
+    for (int i = 0; i < n; ++i) {
+        const float u_lobe = u01(rng);
+        const vec2 u(u01(rng), u01(rng));
+        BsdfSample s;
+        if (!b.sample(wo, u_lobe, u, sample_cosine_hemisphere(u), s)) continue;
+        const double v = s.weight.y;
+        sum += v;
+        sum2 += v * v;
+        if (s.wi.z < 0.0f) below += v;
+    }
+    if (transmitted) *transmitted = below / n;
+    const double m = sum / n;
+    return {m, std::sqrt(std::max(0.0, sum2 / n - m * m) / n)};
+}
+
+// eval() integrated over the sphere with uniform directions (nothing of sample()): rough lobes only.
+Estimate albedo_by_evaluation(const LayeredBsdf& b, const vec3& wo, int n, uint32_t seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u01(0.0f, 1.0f);
+    double sum = 0.0, sum2 = 0.0;
+    for (int i = 0; i < n; ++i) {
+        const float z = 2.0f * u01(rng) - 1.0f, phi = 2.0f * kPi * u01(rng), r = std::sqrt(std::max(0.0f, 1.0f - z * z));
+        const vec3 wi(r * std::cos(phi), r * std::sin(phi), z);
+        const double v = double(b.eval(wo, wi).y) * std::abs(z) * 4.0 * kPiD;
+        sum += v;
+        sum2 += v * v;
+    }
+    const double m = sum / n;
+    return {m, std::sqrt(std::max(0.0, sum2 / n - m * m) / n)};
+}
+
+std::vector<Config> furnace_configs() {
+    std::vector<Config> out;
+    for (float r : {0.05f, 0.2f, 0.5f, 1.0f}) {
+        out.push_back(transmission(r, true, true));
+        out.push_back(transmission(r, false, true));
+        out.push_back(transmission(r, false, false));
+        out.push_back(clearcoat(r, 0.05f));
+        out.push_back(clearcoat(r, 0.6f));
+        out.push_back(sheen(r, 0.1f));
+        out.push_back(sheen(r, 0.6f));
+        out.push_back(sheen(r, 1.0f));
+        out.push_back(everything(r));
+    }
+    return out;
+}
+
+// White furnace: albedo (reflected + transmitted) by sample() <= 1 for every configuration and
+// view; eval() integrated with uniform directions agrees where the lobe is rough enough for it.
+TEST(Layers, WhiteFurnaceNeverCreatesEnergyAndSamplingAgreesWithEval) {
+    constexpr int n = 1 << 16;
+    const float views[] = {0.05f, 0.2f, 0.5f, 0.8f, 1.0f};
+    uint32_t seed = 1;
+    std::printf("albedo by sample() (transmitted part in brackets), columns cos theta_o:");
+    for (float c : views) std::printf("%14.2f", c);
+    std::printf("\n");
+    for (const Config& c : furnace_configs()) {
+        std::printf("%-45s", c.name.c_str());
+        const LayeredBsdf b = make(c);
+        for (float cos_o : views) {
+            const vec3 wo = view_at(cos_o);
+            double t = 0.0;
+            const Estimate s = albedo_by_sampling(b, wo, n, seed++, &t);
+            std::printf("  %5.3f [%5.3f]", s.mean, t);
+            const std::string where = c.name + " cos_o " + std::to_string(cos_o);
+            EXPECT_LE(s.mean, 1.0 + 5.0 * s.sigma + 3e-3) << where << ": energy created";
+            EXPECT_GT(s.mean, 0.2) << where << ": implausibly dark";
+            const bool rough = c.roughness >= 0.5f && c.p.clearcoat_roughness != 0.05f;
+            if (rough) {
+                const Estimate e = albedo_by_evaluation(b, wo, 1 << 18, seed++);
+                EXPECT_NEAR(s.mean, e.mean, 5.0 * std::hypot(s.sigma, e.sigma) + 3e-3) << where << ": sample() and eval() disagree";
+            }
+        }
+        std::printf("\n");
+    }
+}
+
+// Coloured, partly metallic random layered materials: no channel above 1.
+TEST(Layers, NoRandomLayeredMaterialReflectsOrTransmitsMoreThanItReceives) {
+    constexpr int n = 1 << 13;
+    std::mt19937 rng(17);
+    std::uniform_real_distribution<float> u01(0.0f, 1.0f);
+    for (int i = 0; i < 200; ++i) {
+        Config c;
+        c.roughness = 0.05f + 0.95f * u01(rng);
+        c.metallic = i % 3 == 0 ? 0.0f : u01(rng);
+        c.p.transmission = u01(rng);
+        c.p.thin = i % 2 == 0;
+        c.p.eta = c.p.thin ? 1.0f + 1.5f * u01(rng) : (i % 4 == 1 ? 1.5f : 1.0f / 1.5f);
+        c.p.clearcoat = u01(rng);
+        c.p.clearcoat_roughness = u01(rng);
+        c.p.sheen_color = vec3(u01(rng), u01(rng), u01(rng));
+        c.p.sheen_roughness = u01(rng);
+        const vec3 base(u01(rng), u01(rng), u01(rng));
+        const LayeredBsdf b = make(c, base);
+        const vec3 wo = view_at(0.02f + 0.98f * u01(rng));
+        std::mt19937 srng(500 + i);
+        dvec3 sum(0.0), sum2(0.0);
+        for (int k = 0; k < n; ++k) {
+            const float u_lobe = u01(srng);
+            const vec2 u(u01(srng), u01(srng));
+            BsdfSample bs;
+            if (!b.sample(wo, u_lobe, u, sample_cosine_hemisphere(u), bs)) continue;
+            ASSERT_TRUE(all_finite(bs.weight)) << "case " << i;
+            sum += dvec3(bs.weight);
+            sum2 += dvec3(bs.weight) * dvec3(bs.weight);
+        }
+        for (int ch = 0; ch < 3; ++ch) {
+            const double m = sum[ch] / n, sigma = std::sqrt(std::max(0.0, sum2[ch] / n - m * m) / n);
+            EXPECT_LE(m, 1.0 + 5.0 * sigma + 3e-3) << "case " << i << " channel " << ch << ": roughness " << c.roughness
+                << " metallic " << c.metallic << " transmission " << c.p.transmission << " thin " << c.p.thin << " eta "
+                << c.p.eta << " clearcoat " << c.p.clearcoat << " coat roughness " << c.p.clearcoat_roughness
+                << " sheen " << c.p.sheen_color[ch] << " sheen roughness " << c.p.sheen_roughness << " cos_o " << wo.z;
+        }
+    }
+}
+
+// Chi-square of sample()'s directions against pdf() over the sphere (64 cos theta bins from -1 to
+// 1, 64 phi bins), as bsdf_test.cpp does for the hemisphere; sample() returns pdf() and eval() of
+// what it draws, and pdf() integrates to the fraction of samples that succeed.
+TEST(Layers, SampledDirectionsFollowPdfByChiSquare) {
+    constexpr int n_cos = 64, n_phi = 64, sub = 10, n = 400000;
+    std::vector<Config> configs = {transmission(0.3f, true, true),  transmission(0.3f, false, true),
+                                   transmission(0.6f, false, false), transmission(0.5f, false, true),
+                                   clearcoat(0.6f, 0.3f),            sheen(0.5f, 0.5f),
+                                   sheen(0.3f, 1.0f),                everything(0.5f)};
+    Config tilted = clearcoat(0.7f, 0.4f);
+    tilted.name += " tilted coat normal";
+    tilted.p.coat_normal = glm::normalize(vec3(0.3f, -0.2f, 1.0f));
+    configs.push_back(tilted);
+    const float views[] = {0.2f, 0.7f};
+    const int tests = int(configs.size() * std::size(views));
+    const double significance = 1.0 - std::pow(1.0 - 0.01, 1.0 / tests);
+    uint32_t seed = 300;
+    for (const Config& c : configs) {
+        for (float cos_o : views) {
+            const LayeredBsdf b = make(c);
+            const vec3 wo = view_at(cos_o);
+            const std::string where = c.name + " cos_o " + std::to_string(cos_o);
+            std::vector<double> observed(n_cos * n_phi, 0.0), expected(n_cos * n_phi, 0.0);
+            std::mt19937 rng(seed++);
+            std::uniform_real_distribution<float> u01(0.0f, 1.0f);
+            int succeeded = 0;
+            for (int i = 0; i < n; ++i) {
+                const float u_lobe = u01(rng);
+                const vec2 u(u01(rng), u01(rng));
+                BsdfSample s;
+                if (!b.sample(wo, u_lobe, u, sample_cosine_hemisphere(u), s)) continue;
+                ++succeeded;
+                ASSERT_NEAR(s.pdf, b.pdf(wo, s.wi), 1e-4f * s.pdf) << where;
+                const vec3 w = b.eval(wo, s.wi) * std::abs(s.wi.z) / s.pdf;
+                ASSERT_NEAR(s.weight.y, w.y, 1e-4f * w.y + 1e-6f) << where;
+                const int ic = std::clamp(int((s.wi.z + 1.0f) * 0.5f * n_cos), 0, n_cos - 1);
+                float phi = std::atan2(s.wi.y, s.wi.x);
+                if (phi < 0.0f) phi += 2.0f * kPi;
+                const int ip = std::min(int(phi / (2.0f * kPi) * n_phi), n_phi - 1);
+                observed[ic * n_phi + ip] += 1.0;
+            }
+            double integral = 0.0;
+            const double dc = 2.0 / (n_cos * sub), dp = 2.0 * kPiD / (n_phi * sub);
+            for (int ic = 0; ic < n_cos; ++ic) {
+                for (int ip = 0; ip < n_phi; ++ip) {
+                    double sum = 0.0;
+                    for (int a = 0; a < sub; ++a) {
+                        const double z = -1.0 + (ic * sub + a + 0.5) * dc, st = std::sqrt(1.0 - z * z);
+                        for (int k = 0; k < sub; ++k) {
+                            const double phi = (ip * sub + k + 0.5) * dp;
+                            sum += b.pdf(wo, vec3(float(st * std::cos(phi)), float(st * std::sin(phi)), float(z)));
+                        }
+                    }
+                    expected[ic * n_phi + ip] = sum * dc * dp;
+                    integral += sum * dc * dp;
+                }
+            }
+            EXPECT_NEAR(integral, double(succeeded) / n, 5e-3) << where << ": pdf() does not integrate to the sampled mass";
+            EXPECT_LE(integral, 1.0 + 5e-3) << where;
+            double chi2 = 0.0, pooled_o = 0.0, pooled_e = 0.0;
+            int dof = -1;
+            for (size_t i = 0; i < observed.size(); ++i) {
+                const double e = expected[i] * n;
+                if (e == 0.0) {
+                    ASSERT_EQ(observed[i], 0.0) << where << ": samples where pdf() is 0, bin " << i;
+                } else if (e < 5.0) {
+                    pooled_o += observed[i];
+                    pooled_e += e;
+                } else {
+                    chi2 += (observed[i] - e) * (observed[i] - e) / e;
+                    ++dof;
+                }
+            }
+            if (pooled_e > 0.0) {
+                chi2 += (pooled_o - pooled_e) * (pooled_o - pooled_e) / pooled_e;
+                ++dof;
+            }
+            ASSERT_GT(dof, 50) << where;
+            const double k = dof, z = (std::cbrt(chi2 / k) - (1.0 - 2.0 / (9.0 * k))) / std::sqrt(2.0 / (9.0 * k));
+            const double p = 0.5 * std::erfc(z / std::sqrt(2.0));
+            EXPECT_GT(p, significance) << where << ": chi2 " << chi2 << " with " << dof << " degrees of freedom";
+        }
+    }
+}
+
+// Reflection is reciprocal: f(wo, wi) = f(wi, wo) for coat, sheen and the dielectric's
+// reflection. Refraction without radiance's 1/eta^2 obeys f(wo, wi; eta) = eta^2 f(wi, wo; 1/eta)
+// (eta = n on wi's side / n on wo's): radiance's BTDF f / eta^2 is then the symmetric one.
+TEST(Layers, EvalIsReciprocal) {
+    std::mt19937 rng(9);
+    std::uniform_real_distribution<float> u01(0.0f, 1.0f);
+    const auto direction = [&] {
+        const vec2 u(u01(rng), u01(rng));
+        const float z = std::max(u.x, 1e-2f), r = std::sqrt(1.0f - z * z), phi = 2.0f * kPi * u.y;
+        return vec3(r * std::cos(phi), r * std::sin(phi), z);
+    };
+    int refractions = 0;
+    for (int i = 0; i < 20000; ++i) {
+        Config c;
+        c.roughness = 0.1f + 0.9f * u01(rng);
+        c.metallic = i % 3 == 0 ? 0.0f : u01(rng);
+        c.p.transmission = u01(rng);
+        c.p.thin = false;
+        const float eta = 1.2f + u01(rng);
+        c.p.eta = eta;
+        c.p.clearcoat = u01(rng);
+        c.p.clearcoat_roughness = u01(rng);
+        c.p.sheen_color = vec3(u01(rng), u01(rng), u01(rng));
+        c.p.sheen_roughness = u01(rng);
+        const vec3 base(u01(rng), u01(rng), u01(rng));
+        const vec3 wo = direction(), wi = direction();
+        const LayeredBsdf b = make(c, base);
+        const vec3 f = b.eval(wo, wi), g = b.eval(wi, wo);
+        for (int ch = 0; ch < 3; ++ch)
+            ASSERT_NEAR(f[ch], g[ch], 1e-4f * std::max(f[ch], g[ch]) + 1e-7f) << "reflection, case " << i << " channel " << ch;
+        // Refraction: wi below, seen from the other side with the inverse eta.
+        const vec3 wt(wi.x, wi.y, -wi.z);
+        Config back = c;
+        back.p.eta = 1.0f / eta;
+        const LayeredBsdf bb = make(back, base);
+        const vec3 t = b.eval(wo, wt);
+        // Seen from below, the frame flips: wo below the interface becomes -wo's reflection.
+        const vec3 u = bb.eval(vec3(wt.x, wt.y, -wt.z), vec3(wo.x, wo.y, -wo.z));
+        if (max_component(t) > 1e-4f) ++refractions;
+        for (int ch = 0; ch < 3; ++ch)
+            ASSERT_NEAR(t[ch], eta * eta * u[ch], 2e-4f * std::max(t[ch], eta * eta * u[ch]) + 1e-5f)
+                << "refraction, case " << i << " channel " << ch;
+    }
+    EXPECT_GT(refractions, 2000);
+}
+
+// The sheen lobe's albedo table is what sheen::brdf integrates to (by sampling here); albedo() <= 1.
+TEST(Layers, SheenAlbedoTableMatchesTheLobe) {
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<float> u01(0.0f, 1.0f);
+    std::printf("sheen albedo E(mu), rows sheen roughness\n");
+    for (float r : {0.0f, 0.25f, 0.5f, 0.75f, 1.0f}) {
+        std::printf("%5.2f", r);
+        for (float mu : {0.05f, 0.2f, 0.5f, 0.8f, 1.0f}) {
+            const vec3 wo = view_at(mu);
+            double sum = 0.0;
+            constexpr int n = 1 << 18;
+            for (int i = 0; i < n; ++i) {
+                const vec3 wi = sample_cosine_hemisphere(vec2(u01(rng), u01(rng)));
+                sum += sheen::brdf(r, wo, wi) * kPi;  // f cos / (cos / pi)
+            }
+            const double e = sum / n;
+            std::printf("  %.3f", sheen::raw_albedo(r, mu));
+            EXPECT_NEAR(sheen::raw_albedo(r, mu), e, 0.01 + 0.05 * e) << "roughness " << r << " mu " << mu;
+            EXPECT_LE(sheen::albedo(r, mu), 1.0f);
+        }
+        std::printf("\n");
+    }
+}
+
+}  // namespace
+}  // namespace orbitrace::test

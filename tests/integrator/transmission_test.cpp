@@ -1,0 +1,132 @@
+// KHR_materials_transmission + _volume and KHR_materials_sheen through the whole renderer: light
+// through a glass slab with Beer-Lambert absorption, a thin-walled pane, and a sheen sphere under a
+// uniform sky. Before these lobes the slab was an opaque white box (the emitter behind it
+// invisible, the pixels black) and the sheen sphere black.
+#include "render_util.h"
+#include "scratch.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+namespace orbitrace::test {
+namespace {
+
+using nlohmann::json;
+
+// Khronos's BoxVertexColors cube ([0,1]^3, outward normals) without its colours, placed twice: a
+// slab of `glass` in z [1, 1 + depth] and, behind it, an emitter of radiance 1 facing the camera.
+Scene glass_slab_scene(const std::string& name, const json& glass, float depth) {
+    const std::filesystem::path dir = scratch_dir(name);
+    std::filesystem::copy_file(model_path("BoxVertexColors/buffer.bin"), dir / "buffer.bin");
+    json doc = json::parse(std::ifstream(model_path("BoxVertexColors/BoxVertexColors.gltf")));
+    json mesh = doc["meshes"][0];
+    mesh["primitives"][0]["attributes"].erase("COLOR_0");
+    mesh["primitives"][0]["material"] = 0;
+    json emitter_mesh = mesh;
+    emitter_mesh["primitives"][0]["material"] = 1;
+    doc["meshes"] = json::array({mesh, emitter_mesh});
+    doc["materials"] = json::array({glass, {{"pbrMetallicRoughness", {{"baseColorFactor", {0, 0, 0, 1}}, {"metallicFactor", 0.0}}},
+                                            {"emissiveFactor", {1, 1, 1}}}});
+    doc["nodes"] = json::array({{{"mesh", 0}, {"translation", {-1.0, -1.0, 1.0}}, {"scale", {3.0, 3.0, depth}}},
+                                {{"mesh", 1}, {"translation", {-2.0, -2.0, -1.1}}, {"scale", {5.0, 5.0, 0.1}}}});
+    doc["scenes"] = json::array({{{"nodes", {0, 1}}}});
+    doc["scene"] = 0;
+    doc["extensionsUsed"] = {"KHR_materials_transmission", "KHR_materials_volume"};
+    std::ofstream(dir / "slab.gltf") << doc.dump();
+    return load_quiet((dir / "slab.gltf").string());
+}
+
+json glass_material(bool volume, vec3 attenuation, float distance, float thickness) {
+    json ext = {{"KHR_materials_transmission", {{"transmissionFactor", 1.0}}}};
+    if (volume)
+        ext["KHR_materials_volume"] = {{"thicknessFactor", thickness},
+                                       {"attenuationColor", {attenuation.x, attenuation.y, attenuation.z}},
+                                       {"attenuationDistance", distance}};
+    return {{"pbrMetallicRoughness", {{"baseColorFactor", {1, 1, 1, 1}}, {"metallicFactor", 0.0}, {"roughnessFactor", 0.0}}},
+            {"extensions", ext}};
+}
+
+// The mean colour of a small frame looking straight at the emitter through the slab.
+vec3 through_slab(const Scene& scene) {
+    const Environment env = Environment::constant(vec3(0.0f));
+    const Renderer r(scene, env);
+    FrameCamera cam;
+    const dvec3 eye(0.5, 0.5, 6.0);
+    cam.pose = {eye, look_at(eye, dvec3(0.5, 0.5, 0.0), dvec3(0, 1, 0))};
+    cam.projection = {radians(4.0), 8, 8};
+    const RenderOutput out = r.render(cam, settings(8, 8, 512));
+    dvec3 sum(0.0);
+    for (const vec4& p : out.rgba) sum += dvec3(vec3(p));
+    return vec3(sum / double(out.rgba.size()));
+}
+
+// Light crosses two smooth interfaces (Fresnel F = 0.04 each at normal incidence, ior 1.5) and a
+// depth equal to attenuationDistance, so each channel keeps attenuationColor of it:
+// T = (1 - F)^2 c / (1 - F^2 c^2), the geometric series of the inter-reflections included.
+TEST(Transmission, GlassSlabTransmitsWithBeerLambertAbsorption) {
+    const vec3 c(0.5f, 0.25f, 0.8f);
+    const float depth = 0.5f;
+    const Scene scene = glass_slab_scene("glass_slab", glass_material(true, c, depth, 0.5f), depth);
+    ASSERT_TRUE(scene.materials[0].layered);
+    const vec3 got = through_slab(scene);
+    const float f = 0.04f;
+    for (int ch = 0; ch < 3; ++ch) {
+        const float expected = (1.0f - f) * (1.0f - f) * c[ch] / (1.0f - f * f * c[ch] * c[ch]);
+        EXPECT_NEAR(got[ch], expected, 0.01f) << "channel " << ch;
+    }
+}
+
+// Twice as deep: each channel keeps c^2 (Beer-Lambert is exponential in the path length).
+TEST(Transmission, AbsorptionGrowsExponentiallyWithDepth) {
+    const vec3 c(0.5f, 0.25f, 0.8f);
+    const Scene scene = glass_slab_scene("glass_slab_deep", glass_material(true, c, 0.5f, 1.0f), 1.0f);
+    const vec3 got = through_slab(scene);
+    const float f = 0.04f;
+    for (int ch = 0; ch < 3; ++ch) {
+        const float t = c[ch] * c[ch];
+        EXPECT_NEAR(got[ch], (1.0f - f) * (1.0f - f) * t / (1.0f - f * f * t * t), 0.01f) << "channel " << ch;
+    }
+}
+
+// Without KHR_materials_volume the surface is thin-walled: no absorption inside (attenuation
+// belongs to the volume extension), each wall passes 1 - F.
+TEST(Transmission, ThinWalledSlabPassesLightStraightThrough) {
+    const Scene scene = glass_slab_scene("glass_thin", glass_material(false, vec3(1.0f), 1.0f, 0.0f), 0.5f);
+    const vec3 got = through_slab(scene);
+    const float f = 0.04f;
+    for (int ch = 0; ch < 3; ++ch) EXPECT_NEAR(got[ch], (1.0f - f) * (1.0f - f) / (1.0f - f * f), 0.01f) << "channel " << ch;
+}
+
+// A black sphere with a red sheen (roughness 0.5) under a white sky reflects red: the sheen
+// lobe's albedo, about 0.1-0.5 depending on the view, where it was black.
+TEST(Sheen, SheenSphereUnderAUniformSkyIsNotBlack) {
+    const std::filesystem::path dir = scratch_dir("sheen_sphere");
+    json doc = json::parse(std::ifstream(source_path("scenes/test/unlit_sphere.gltf")));
+    doc["materials"] = json::array({{{"pbrMetallicRoughness", {{"baseColorFactor", {0, 0, 0, 1}}, {"metallicFactor", 0.0}, {"roughnessFactor", 0.6}}},
+                                     {"extensions", {{"KHR_materials_sheen", {{"sheenColorFactor", {1.0, 0.0, 0.0}}, {"sheenRoughnessFactor", 0.5}}}}}}});
+    doc["extensionsUsed"] = {"KHR_materials_sheen"};
+    doc.erase("extensionsRequired");
+    std::ofstream(dir / "sphere.gltf") << doc.dump();
+    const Scene scene = load_quiet((dir / "sphere.gltf").string());
+    const Environment env = Environment::constant(vec3(1.0f));
+    const Renderer r(scene, env);
+    const RenderOutput out = r.render(scene_camera(scene, 32, 32), settings(32, 32, 32));
+    dvec3 sum(0.0);
+    int covered = 0;
+    for (const vec4& p : out.rgba) {
+        if (p.a < 1.0f) continue;
+        sum += dvec3(vec3(p));
+        ++covered;
+    }
+    ASSERT_GT(covered, 200);
+    const dvec3 mean = sum / double(covered);
+    EXPECT_GT(mean.x, 0.15) << "sheen red";
+    EXPECT_LT(mean.x, 1.0);
+    EXPECT_GT(mean.x, 2.0 * mean.y) << "the sheen colour, not the base's specular grey";
+}
+
+}  // namespace
+}  // namespace orbitrace::test
