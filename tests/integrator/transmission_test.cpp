@@ -2,6 +2,7 @@
 // through a glass slab with Beer-Lambert absorption, a thin-walled pane, and a sheen sphere under a
 // uniform sky. Before these lobes the slab was an opaque white box (the emitter behind it
 // invisible, the pixels black) and the sheen sphere black.
+#include "imageio/image.h"
 #include "render_util.h"
 #include "scratch.h"
 
@@ -10,6 +11,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <vector>
 
 namespace orbitrace::test {
 namespace {
@@ -126,6 +128,72 @@ TEST(Sheen, SheenSphereUnderAUniformSkyIsNotBlack) {
     EXPECT_GT(mean.x, 0.15) << "sheen red";
     EXPECT_LT(mean.x, 1.0);
     EXPECT_GT(mean.x, 2.0 * mean.y) << "the sheen colour, not the base's specular grey";
+}
+
+// Khronos's TransmissionRoughnessTest (rough glass over a tiled backdrop) side by side with
+// Blender 3.4 Cycles (tests/data/cycles/, rendered by the peer script's principled mode, 256
+// spp, uniform sky 1, from the pose of `--camera auto`): on the pixels the model covers, each
+// channel's mean within 20 % and the 8 x 8 block colours correlated >= 0.95. Measured 0.95 and
+// 0.996; before transmission the glass was opaque: means 1.23-1.34 times Cycles's, correlation 0.17.
+TEST(Transmission, TransmissionRoughnessTestMatchesCycles) {
+    const Scene scene = load_quiet(model_path("TransmissionRoughnessTest/TransmissionRoughnessTest.glb"));
+    const Image ref = read_image(source_path("tests/data/cycles/TransmissionRoughnessTest_160x120_env1.exr"));
+    ASSERT_EQ(ref.width, 160);
+    ASSERT_EQ(ref.height, 120);
+    ASSERT_GE(ref.channels, 3);
+    const Environment env = Environment::constant(vec3(1.0f));
+    const Renderer r(scene, env);
+    FrameCamera cam;
+    cam.pose = {dvec3(1.54383, 1.08068, 3.18766), glm::normalize(dquat(0.962073, -0.147069, 0.227115, 0.0347183))};
+    cam.projection = {radians(40.0), 160, 120};
+    const RenderOutput out = r.render(cam, settings(160, 120, 32));
+    constexpr int B = 8;
+    dvec3 mean_t(0.0), mean_r(0.0);
+    int covered = 0;
+    std::vector<double> bt, br;
+    for (int by = 0; by + B <= 120; by += B)
+        for (int bx = 0; bx + B <= 160; bx += B) {
+            dvec3 st(0.0), sr(0.0);
+            int n = 0;
+            for (int y = by; y < by + B; ++y)
+                for (int x = bx; x < bx + B; ++x) {
+                    const vec4 t = out.rgba[size_t(y) * 160 + x];
+                    if (t.a < 0.99f) continue;
+                    const dvec3 rr(ref.at(x, y, 0), ref.at(x, y, 1), ref.at(x, y, 2));
+                    st += dvec3(vec3(t));
+                    sr += rr;
+                    ++n;
+                }
+            mean_t += st;
+            mean_r += sr;
+            covered += n;
+            if (2 * n < B * B) continue;
+            for (int c = 0; c < 3; ++c) {
+                bt.push_back(st[c] / n);
+                br.push_back(sr[c] / n);
+            }
+        }
+    ASSERT_GT(covered, 3000);
+    ASSERT_GT(bt.size(), 3u * 40u);
+    for (int c = 0; c < 3; ++c) {
+        const double ratio = mean_t[c] / mean_r[c];
+        EXPECT_GT(ratio, 0.8) << "channel " << c;
+        EXPECT_LT(ratio, 1.2) << "channel " << c;
+    }
+    double mt = 0.0, mr = 0.0;
+    for (size_t i = 0; i < bt.size(); ++i) {
+        mt += bt[i];
+        mr += br[i];
+    }
+    mt /= double(bt.size());
+    mr /= double(br.size());
+    double sxy = 0.0, sxx = 0.0, syy = 0.0;
+    for (size_t i = 0; i < bt.size(); ++i) {
+        sxy += (bt[i] - mt) * (br[i] - mr);
+        sxx += (bt[i] - mt) * (bt[i] - mt);
+        syy += (br[i] - mr) * (br[i] - mr);
+    }
+    EXPECT_GE(sxy / std::sqrt(sxx * syy), 0.95) << "block colour correlation with Cycles";
 }
 
 }  // namespace
