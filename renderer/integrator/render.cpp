@@ -20,6 +20,7 @@
 #include <chrono>
 #include <mutex>
 #include <stdexcept>
+#include <type_traits>
 
 namespace orbitrace {
 
@@ -246,8 +247,12 @@ bool Renderer::shade(PathState& path, int bounce, bool found, const Hit& hit, co
 // send both the shadow ray and the path through the surface, to the side opposite ng.
 template <class Bsdf>
 bool Renderer::scatter(PathState& path, int bounce, const SurfaceHit& s, const Material& mat, const vec3& ng, vec3 ns,
-                       const vec3& wo, const Bsdf& bsdf, bool transmits, bool thin, const RenderSettings& st,
+                       const vec3& wo, const Bsdf& bsdf, bool transmits_here, bool thin_here, const RenderSettings& st,
                        ShadowQuery& shadow, const BounceSamples* drawn, const LightPick* light) const {
+    // GltfBsdf reflects only: its instantiation compiles the transmission code away.
+    constexpr bool kLayered = std::is_same_v<Bsdf, LayeredBsdf>;
+    const bool transmits = kLayered && transmits_here;
+    const bool thin = !kLayered || thin_here;
     vec3& beta = path.beta;
     // A mapped normal may reflect the view below the real surface, where the path would end (the
     // black rims of glossy normal-mapped surfaces): bend it just enough (shading_normal.h).
@@ -315,7 +320,7 @@ bool Renderer::scatter(PathState& path, int bounce, const SurfaceHit& s, const M
         if (!(bs.pdf > 0.0f)) return false;
         bs.weight = (bsdf.eval(wo_local, wi_local) * std::abs(wi_local.z) + folded_eval(bsdf, frame, wo_local, wi, ng)) / bs.pdf;
     }
-    const bool through = bs.wi.z < 0.0f;  // transmitted: must leave on the other side of the true surface
+    const bool through = transmits && bs.wi.z < 0.0f;  // transmitted: must leave on the other side of the true surface
     const float side = glm::dot(wi, ng);
     if (through ? side >= 0.0f : side <= 0.0f) return false;  // no light leaks through the wrong side
     beta *= bs.weight;
