@@ -2,7 +2,7 @@
 // Smith masking-shadowing, Schlick Fresnel), blended by metallic, with KHR_materials_specular's
 // dielectric f0/f90. Directions are in the local shading frame (normal = +Z), pointing away from
 // the surface. Sampling uses GGX visible normals (Heitz 2018, "Sampling the GGX Distribution of
-// Visible Normals"). Reflection only: glTF core has no transmission.
+// Visible Normals"). Reflection only: transmission, clearcoat and sheen are layers.h's.
 //
 // The dielectric's diffuse lobe is weighted by what the specular layer leaves, per direction
 // (Kelemen and Szirmay-Kalos 2001, "A Microfacet Based Coupled Specular-Matte BRDF Model"):
