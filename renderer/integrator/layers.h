@@ -332,7 +332,9 @@ private:
         const float e_sheen = m_sheen_max > 0.0f ? m_sheen_max * sheen::albedo(m_sheen_roughness, wo.z) : 0.0f;
         p.coat = e_coat;
         p.sheen = rest * e_sheen;
-        const float under = rest * (1.0f - e_sheen);
+        // The base by its weight and, roughly, its colour (at least 0.1: its specular layer), so a
+        // coat over a dark base is sampled more.
+        const float under = rest * (1.0f - e_sheen) * std::clamp(luminance(m_base_color), 0.1f, 1.0f);
         p.base = under * m_w_base;
         p.trans = under * m_w_trans;
         const float sum = p.coat + p.sheen + p.base + p.trans;

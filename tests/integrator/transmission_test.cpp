@@ -3,6 +3,7 @@
 // uniform sky. Before these lobes the slab was an opaque white box (the emitter behind it
 // invisible, the pixels black) and the sheen sphere black.
 #include "imageio/image.h"
+#include "integrator/ggx_albedo.h"
 #include "render_util.h"
 #include "scratch.h"
 
@@ -128,6 +129,48 @@ TEST(Sheen, SheenSphereUnderAUniformSkyIsNotBlack) {
     EXPECT_GT(mean.x, 0.15) << "sheen red";
     EXPECT_LT(mean.x, 1.0);
     EXPECT_GT(mean.x, 2.0 * mean.y) << "the sheen colour, not the base's specular grey";
+}
+
+// A black sphere that reflects nothing itself (KHR_materials_specular factor 0) under a smooth
+// clearcoat, in a white sky: each pixel shows the coat's directional albedo at its view angle,
+// E(mu) = 0.04 A(mu) + 0.96 B(mu) of the GGX albedo table (0.04 facing the camera, rising at
+// the rim). It was black.
+TEST(Clearcoat, CoatOverABlackBaseReflectsTheCoatAlbedo) {
+    const std::filesystem::path dir = scratch_dir("clearcoat_sphere");
+    json doc = json::parse(std::ifstream(source_path("scenes/test/unlit_sphere.gltf")));
+    doc["materials"] = json::array({{{"pbrMetallicRoughness", {{"baseColorFactor", {0, 0, 0, 1}}, {"metallicFactor", 0.0}}},
+                                     {"extensions", {{"KHR_materials_specular", {{"specularFactor", 0.0}}},
+                                                     {"KHR_materials_clearcoat", {{"clearcoatFactor", 1.0}, {"clearcoatRoughnessFactor", 0.0}}}}}}});
+    doc["extensionsUsed"] = {"KHR_materials_specular", "KHR_materials_clearcoat"};
+    doc.erase("extensionsRequired");
+    std::ofstream(dir / "sphere.gltf") << doc.dump();
+    const Scene scene = load_quiet((dir / "sphere.gltf").string());
+    const Environment env = Environment::constant(vec3(1.0f));
+    const Renderer r(scene, env);
+    const FrameCamera cam = scene_camera(scene, 32, 32);
+    RenderSettings st = settings(32, 32, 256);
+    st.aovs = true;
+    const RenderOutput out = r.render(cam, st);
+    const ggx_albedo::Row row = ggx_albedo::row(0.0f);
+    // Per band of view angles (pixels are noisy: a sample sees the sky through the coat or nothing).
+    double got[3]{}, expected[3]{};
+    int count[3]{};
+    for (size_t i = 0; i < out.rgba.size(); ++i) {
+        if (out.rgba[i].a < 1.0f) continue;
+        const float mu = glm::dot(out.normal[i], glm::normalize(vec3(cam.pose.position) - out.position[i]));
+        // Towards the rim E(mu) curves fast, and a pixel's mean normal no longer gives its mean albedo.
+        if (mu < 0.4f) continue;
+        const ggx_albedo::Entry e = ggx_albedo::at(row, mu);
+        const int band = std::min(int((mu - 0.4f) / 0.2f), 2);
+        got[band] += out.rgba[i].y;
+        expected[band] += 0.04f * e.a + 0.96f * e.b;
+        ++count[band];
+    }
+    for (int b = 0; b < 3; ++b) {
+        ASSERT_GT(count[b], 20) << "band " << b;
+        const double g = got[b] / count[b], x = expected[b] / count[b];
+        EXPECT_NEAR(g, x, 0.003 + 0.05 * x) << "cos theta_o in [" << 0.4 + 0.2 * b << ", " << 0.6 + 0.2 * b << ")";
+    }
 }
 
 // Khronos's TransmissionRoughnessTest (rough glass over a tiled backdrop) side by side with
