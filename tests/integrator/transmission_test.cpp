@@ -21,7 +21,8 @@ using nlohmann::json;
 
 // Khronos's BoxVertexColors cube ([0,1]^3, outward normals) without its colours, placed twice: a
 // slab of `glass` in z [1, 1 + depth] and, behind it, an emitter of radiance 1 facing the camera.
-Scene glass_slab_scene(const std::string& name, const json& glass, float depth) {
+Scene glass_slab_scene(const std::string& name, const json& glass, float depth, const json& emitter_translation = {-2.0, -2.0, -1.1},
+                       const json& emitter_scale = {5.0, 5.0, 0.1}) {
     const std::filesystem::path dir = scratch_dir(name);
     std::filesystem::copy_file(model_path("BoxVertexColors/buffer.bin"), dir / "buffer.bin");
     json doc = json::parse(std::ifstream(model_path("BoxVertexColors/BoxVertexColors.gltf")));
@@ -34,7 +35,7 @@ Scene glass_slab_scene(const std::string& name, const json& glass, float depth) 
     doc["materials"] = json::array({glass, {{"pbrMetallicRoughness", {{"baseColorFactor", {0, 0, 0, 1}}, {"metallicFactor", 0.0}}},
                                             {"emissiveFactor", {1, 1, 1}}}});
     doc["nodes"] = json::array({{{"mesh", 0}, {"translation", {-1.0, -1.0, 1.0}}, {"scale", {3.0, 3.0, depth}}},
-                                {{"mesh", 1}, {"translation", {-2.0, -2.0, -1.1}}, {"scale", {5.0, 5.0, 0.1}}}});
+                                {{"mesh", 1}, {"translation", emitter_translation}, {"scale", emitter_scale}}});
     doc["scenes"] = json::array({{{"nodes", {0, 1}}}});
     doc["scene"] = 0;
     doc["extensionsUsed"] = {"KHR_materials_transmission", "KHR_materials_volume"};
@@ -92,6 +93,17 @@ TEST(Transmission, AbsorptionGrowsExponentiallyWithDepth) {
         const float t = c[ch] * c[ch];
         EXPECT_NEAR(got[ch], (1.0f - f) * (1.0f - f) * t / (1.0f - f * f * t * t), 0.01f) << "channel " << ch;
     }
+}
+
+// An emitter inside the glass (z 1.2-1.3 in a slab z 1-2) is seen through one interface and
+// 0.7 of glass: (1 - F) c^(0.7 / 0.5). Lights inside glass are reached by the path (and NEE from
+// the glass surface towards its inside), not blocked.
+TEST(Transmission, EmitterInsideGlassIsSeenThroughIt) {
+    const vec3 c(0.5f, 0.25f, 0.8f);
+    const Scene scene = glass_slab_scene("glass_inside", glass_material(true, c, 0.5f, 1.0f), 1.0f, {-1.0, -1.0, 1.2},
+                                         {3.0, 3.0, 0.1});
+    const vec3 got = through_slab(scene);
+    for (int ch = 0; ch < 3; ++ch) EXPECT_NEAR(got[ch], 0.96f * std::pow(c[ch], 1.4f), 0.01f) << "channel " << ch;
 }
 
 // Without KHR_materials_volume the surface is thin-walled: no absorption inside (attenuation
