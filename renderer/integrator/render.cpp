@@ -224,8 +224,9 @@ bool Renderer::shade(PathState& path, int bounce, bool found, const Hit& hit, co
         p.eta = p.thin || s.front_face ? mat.ior : 1.0f / mat.ior;
         p.clearcoat = lp.clearcoat;
         p.clearcoat_roughness = lp.clearcoat_roughness;
-        const Frame frame = Frame::from_normal(ns);
         if (lp.clearcoat > 0.0f) {
+            // The coat normal in the local frame scatter() shades in (its normal bent as there).
+            const Frame frame = Frame::from_normal(mat.normal_texture.valid() ? ensure_valid_reflection(ng, wo, ns) : ns);
             vec3 nc = s.front_face ? lp.coat_normal : -lp.coat_normal;
             if (glm::dot(nc, wo) <= 0.0f) nc = ng;
             p.coat_normal = glm::normalize(frame.to_local(nc));

@@ -1,7 +1,8 @@
 // The batched tracer (a pixel's samples in lock step, one Embree call per bounce for all their
 // rays) gives each path exactly what the one-ray-at-a-time tracer gives it: every pixel of a
 // render equals the mean of trace_sample over its samples. Checked on a scene without alpha
-// (shadow rays batched) and one with MASK and BLEND surfaces (stochastic opacity walks).
+// (shadow rays batched), one with MASK and BLEND surfaces (stochastic opacity walks) and one
+// with glass.
 #include "render_util.h"
 
 namespace orbitrace::test {
@@ -42,6 +43,16 @@ TEST(BatchedTracer, EqualsOneRayAtATimeWithAlphaSurfaces) {
     cam.pose = {eye, look_at(eye, c, dvec3(0, 1, 0))};
     cam.projection = {radians(40.0), 24, 12};
     expect_batched_equals_single_rays(scene, cam, 20, 4);
+}
+
+// Transmission (rough and smooth glass, a volume), clearcoat-free layered materials: the paths
+// that refract and the media they carry are the same in both tracers.
+TEST(BatchedTracer, EqualsOneRayAtATimeThroughGlass) {
+    const Scene scene = load_quiet(model_path("TransmissionRoughnessTest/TransmissionRoughnessTest.glb"));
+    FrameCamera cam;
+    cam.pose = {dvec3(1.54383, 1.08068, 3.18766), glm::normalize(dquat(0.962073, -0.147069, 0.227115, 0.0347183))};
+    cam.projection = {radians(25.0), 24, 18};
+    expect_batched_equals_single_rays(scene, cam, 20, 8);
 }
 
 }  // namespace
