@@ -46,5 +46,7 @@ add_test(NAME repo.self_contained COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/repo_
 set_tests_properties(repo.self_contained PROPERTIES LABELS unit TIMEOUT 60)
 add_test(NAME install.library_example COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
 set_tests_properties(install.library_example PROPERTIES LABELS unit TIMEOUT 300)
+add_test(NAME docs.commands_run COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs_commands_test.py ${PROJECT_SOURCE_DIR} $<TARGET_FILE:orbitrace>)
+set_tests_properties(docs.commands_run PROPERTIES LABELS unit TIMEOUT 300)
 add_test(NAME farm.summary_frames COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/farm/summary_test.sh $<TARGET_FILE:orbitrace> ${PROJECT_SOURCE_DIR})
 set_tests_properties(farm.summary_frames PROPERTIES LABELS unit TIMEOUT 120)

@@ -19,6 +19,7 @@ packages=(
     libbenchmark-dev      # benchmarks
     python3 python3-numpy python3-openimageio  # image-checking scripts
     slurm-wlm munge       # farm test: a throwaway single-node Slurm cluster (tests/farm/slurm_test.sh)
+    parallel              # GNU parallel: the farm recipe without a scheduler (docs/farms.md)
     chromium              # the golden HTML report is loaded and screenshotted headless (tests/cli/golden_report_test.cpp)
 )
 

@@ -178,6 +178,29 @@ int trace_debug_sample(const RenderArgs& args, const SequenceJob& job) {
     return kExitOk;
 }
 
+// --dry-run: what the render would do, one line per frame ("frame<TAB>file<TAB>state"), and
+// exit 2 if a file is in the way of the chosen policy, as the render itself would.
+int print_dry_run(const RenderArgs& args, const SequenceJob& job) {
+    const ExistingFrames policy = existing_frames(args);
+    int in_the_way = 0;
+    for (int f : job.frames) {
+        std::string why;
+        const OutputState state = inspect_output(job, f, &why);
+        const char* name = state == OutputState::missing ? "render"
+                           : state == OutputState::complete ? (policy == ExistingFrames::resume || policy == ExistingFrames::resume_strict
+                                                                   ? "keep (complete)" : policy == ExistingFrames::overwrite ? "overwrite" : "in the way (exists)")
+                           : policy == ExistingFrames::overwrite || policy == ExistingFrames::resume ? "re-render (stale)"
+                                                                                                      : "in the way (not of this render)";
+        in_the_way += std::string(name).rfind("in the way", 0) == 0;
+        std::printf("%d\t%s\t%s%s\n", job.output_number(f), job.output_for(f).c_str(), name,
+                    why.empty() ? "" : (": " + why).c_str());
+    }
+    if (!args.quiet)
+        std::fprintf(stderr, "orbitrace: --dry-run: %zu frames, %dx%d, %d spp, camera: %s; nothing rendered\n", job.frames.size(),
+                     job.settings.width, job.settings.height, job.settings.spp, job.camera_description.c_str());
+    return in_the_way ? kExitInputError : kExitOk;
+}
+
 // The flags as a sequence, rendered with the progress, log lines and messages of the CLI.
 int render_frames(const RenderArgs& args, Reporter& report) {
     // From the start: a signal while the scene loads stops the run before it renders, with a
@@ -189,6 +212,7 @@ int render_frames(const RenderArgs& args, Reporter& report) {
         return kExitInterrupted;
     }
     if (!args.debug_pixel.empty()) return trace_debug_sample(args, job);
+    if (args.dry_run) return print_dry_run(args, job);
 
     SequenceCallbacks cb;
     cb.warning = args.warn;

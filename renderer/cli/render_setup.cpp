@@ -53,6 +53,9 @@ void add_render_options(CLI::App& app, RenderArgs& a) {
                    "auto (default: a bar on a terminal, else a line per 10% of each frame), json (one JSON "
                    "object a line on stdout: start, frame_start, progress, frame_done, warning, done), none");
     app.add_flag("--allow-outside-uris", a.allow_outside_uris, "Let the scene's buffer and image URIs name files outside its folder (trusted files only)");
+    app.add_flag("--dry-run", a.dry_run,
+                 "Check every flag and file and load the scene, then print the frames and files the render would "
+                 "write (and what is in the way) instead of rendering; creates nothing");
     app.add_option("--pixel", a.debug_pixel, "Debug: trace one sample of pixel x,y (with --sample) and print it");
     app.add_option("--sample", a.debug_sample, "Debug: the sample index for --pixel");
 }
@@ -125,6 +128,7 @@ SequenceSpec sequence_spec(const RenderArgs& a) {
     s.frame_offset = a.frame_offset;
     s.output = a.out;
     s.command_line = command_line();
+    s.create_output_folder = !a.dry_run;
     s.environment.source = parse_environment_source(a.env);
     s.environment.rotate_deg = a.env_rotate_deg;
     s.environment.strength = a.env_strength;

@@ -445,7 +445,7 @@ SequenceJob prepare_sequence(const SequenceSpec& s, const WarningSink& warn) {
     // Every check has passed: the output folder may be created now.
     const fs::path folder = fs::path(s.output).parent_path();
     std::error_code ec;
-    if (!folder.empty() && !fs::is_directory(folder, ec)) {
+    if (s.create_output_folder && !folder.empty() && !fs::is_directory(folder, ec)) {
         fs::create_directories(folder, ec);
         if (ec) throw input_error("--out " + s.output, "cannot create the output folder", "a folder path you may write to", ec.message());
     }

@@ -103,6 +103,7 @@ struct SequenceSpec {
     ExrCompression compression = ExrCompression::zip;
     std::vector<std::string> aovs;      // any of albedo, normal, depth, position
     std::string command_line;           // recorded as orbitrace:commandLine when not empty
+    bool create_output_folder = true;   // false: prepare_sequence only checks that it can be created
 };
 
 // What made a frame's pixels. Stored in every frame's header (orbitrace:fingerprint and its
@@ -154,7 +155,7 @@ struct SequenceJob {
 };
 
 // Validates every field and loads the scene; throws InputError with the field or file named.
-// Creates the output folder once every check has passed.
+// Creates the output folder once every check has passed (unless spec.create_output_folder is false).
 SequenceJob prepare_sequence(const SequenceSpec& spec, const WarningSink& warn = print_warning);
 
 // ---- Rendering -------------------------------------------------------------------------------
