@@ -1,4 +1,5 @@
 #include "imageio/image.h"
+#include "imageio/texture_image.h"
 
 #include "core/error.h"
 
@@ -7,6 +8,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <cstdio>
@@ -26,8 +28,8 @@ OIIO::ImageSpec read_config() {
     return config;
 }
 
-Image read_opened(OIIO::ImageInput& in, const std::string& where) {
-    const OIIO::ImageSpec& spec = in.spec();
+// Throws unless the header declares a 2D image within the limits of image.h.
+void check_shape(const OIIO::ImageSpec& spec, const std::string& where) {
     if (spec.width <= 0 || spec.height <= 0 || spec.depth != 1 || spec.nchannels <= 0)
         throw input_error(where, "unsupported image shape", "a 2D image with channels",
                           std::to_string(spec.width) + "x" + std::to_string(spec.height) + "x" +
@@ -44,11 +46,55 @@ Image read_opened(OIIO::ImageInput& in, const std::string& where) {
                                         found)
                                 .what());
     }
+}
+
+Image read_opened(OIIO::ImageInput& in, const std::string& where) {
+    const OIIO::ImageSpec& spec = in.spec();
+    check_shape(spec, where);
     Image image{spec.width, spec.height, spec.nchannels, {}};
     image.pixels.resize(size_t(spec.width) * spec.height * spec.nchannels);
     // Subimage 0, MIP level 0; integer formats are normalised by OIIO (8-bit v -> v / 255).
     if (!in.read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, image.pixels.data()))
         throw input_error(where, "cannot decode image: " + in.geterror());
+    return image;
+}
+
+// Channels 0..min(n, 4) read straight into RGBA storage (OIIO writes with a 4-texel stride),
+// then the channels the source lacks filled in: every texel is written once, nothing zeroed.
+template <class T>
+std::shared_ptr<T[]> read_rgba(OIIO::ImageInput& in, OIIO::TypeDesc type, T one, const std::string& where) {
+    const OIIO::ImageSpec& spec = in.spec();
+    const size_t n = size_t(spec.width) * size_t(spec.height);
+    std::shared_ptr<T[]> rgba(new T[n * 4]);  // default-initialised: no zero fill
+    const int nc = std::min(spec.nchannels, 4);
+    if (!in.read_image(0, 0, 0, nc, type, rgba.get(), OIIO::stride_t(4 * sizeof(T))))
+        throw input_error(where, "cannot decode image: " + in.geterror());
+    T* p = rgba.get();
+    switch (nc) {
+        case 1:
+            for (size_t i = 0; i < n; ++i, p += 4) p[1] = p[2] = p[0], p[3] = one;
+            break;
+        case 2:
+            for (size_t i = 0; i < n; ++i, p += 4) p[3] = p[1], p[1] = p[2] = p[0];
+            break;
+        case 3:
+            for (size_t i = 0; i < n; ++i, p += 4) p[3] = one;
+            break;
+        default:
+            break;
+    }
+    return rgba;
+}
+
+TextureImage read_opened_texture(OIIO::ImageInput& in, const std::string& where) {
+    const OIIO::ImageSpec& spec = in.spec();
+    check_shape(spec, where);
+    TextureImage image{spec.width, spec.height, spec.nchannels, {}, {}};
+    // Integer formats are normalised by OIIO (8-bit v -> v / 255, 16-bit v -> v / 65535).
+    if (spec.format.basetype == OIIO::TypeDesc::UINT8)
+        image.rgba8 = read_rgba<uint8_t>(in, OIIO::TypeDesc::UINT8, 255, where);
+    else
+        image.rgba32f = read_rgba<float>(in, OIIO::TypeDesc::FLOAT, 1.0f, where);
     return image;
 }
 
@@ -127,7 +173,11 @@ Image read_image(const std::filesystem::path& file) {
     return read_opened(*in, where);
 }
 
-Image read_image_memory(std::span<const uint8_t> bytes, const std::string& name) {
+namespace {
+
+// Opens an encoded image held in memory and returns read(reader, name).
+template <class Read>
+auto read_memory(std::span<const uint8_t> bytes, const std::string& name, Read read) {
     if (bytes.empty()) throw input_error(name, "cannot decode image: the data is empty");
     std::string format = sniff_format(bytes);
     const std::string extension = std::filesystem::path(name).extension().string();
@@ -145,7 +195,7 @@ Image read_image_memory(std::span<const uint8_t> bytes, const std::string& name)
         OIIO::ImageSpec spec;
         if (!in->open(name, spec, read_config()))
             throw input_error(name, "cannot decode image: " + in->geterror());
-        Image image = read_opened(*in, name);
+        auto image = read(*in, name);
         in->close();
         return image;
     }
@@ -160,9 +210,19 @@ Image read_image_memory(std::span<const uint8_t> bytes, const std::string& name)
             why.replace(at, temp.path().string().size(), name);
         throw input_error(name, "cannot decode image: " + why);
     }
-    Image image = read_opened(*in, name);
+    auto image = read(*in, name);
     in->close();
     return image;
+}
+
+}  // namespace
+
+Image read_image_memory(std::span<const uint8_t> bytes, const std::string& name) {
+    return read_memory(bytes, name, read_opened);
+}
+
+TextureImage read_texture_memory(std::span<const uint8_t> bytes, const std::string& name) {
+    return read_memory(bytes, name, read_opened_texture);
 }
 
 }  // namespace orbitrace

@@ -1,6 +1,8 @@
 #include "integrator/lights.h"
 
+#include <algorithm>
 #include <cmath>
+#include <memory>
 
 namespace orbitrace {
 
@@ -147,6 +149,90 @@ float Environment::pdf(const vec3& world_dir) const {
 
 // ---- LightSampler -----------------------------------------------------------------------------
 
+namespace {
+
+// Texel indices of one axis that lookups at coordinates in [lo, hi] (in texels, centres at +0.5)
+// can read, bilinear or nearest, after the wrap mode: [floor(lo), floor(hi) + 1] wrapped.
+std::vector<int> texels_read(float lo, float hi, int n, WrapMode mode) {
+    const float limit = 16777216.0f;  // as Texture::sample clamps
+    const int i0 = int(std::floor(std::clamp(lo, -limit, limit)));
+    const int i1 = int(std::floor(std::clamp(hi, -limit, limit))) + 1;
+    std::vector<int> out;
+    if (int64_t(i1) - i0 + 1 >= 2 * int64_t(n)) {  // every texel, whatever the wrap mode
+        for (int i = 0; i < n; ++i) out.push_back(i);
+        return out;
+    }
+    for (int i = i0; i <= i1; ++i) out.push_back(wrap_texel(i, n, mode));
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+    return out;
+}
+
+// Mean |RGB| of an emissive texture over the texels a lookup inside a UV triangle can read
+// (the triangle's bounding box, one texel wider for the bilinear filter): zero exactly when the
+// emission is zero all over the triangle, so a triangle over black texels is never chosen, and
+// positive whenever it emits anywhere (selection stays unbiased). Footprints of more than
+// kDirect texels are summed over 16 x 16 tiles instead (the tiles they touch, whole: still zero
+// exactly when all those texels are black), so that triangles spanning a whole texture cost
+// a few thousand additions, not millions.
+class EmissionFootprint {
+public:
+    explicit EmissionFootprint(const Texture& t) : m_t(t) {}
+
+    vec3 mean(vec2 a, vec2 b, vec2 c) {
+        const float w = float(m_t.width), h = float(m_t.height);
+        const std::vector<int> xs = texels_read(std::min({a.x, b.x, c.x}) * w - 0.5f, std::max({a.x, b.x, c.x}) * w - 0.5f,
+                                                m_t.width, m_t.wrap_s);
+        const std::vector<int> ys = texels_read(std::min({a.y, b.y, c.y}) * h - 0.5f, std::max({a.y, b.y, c.y}) * h - 0.5f,
+                                                m_t.height, m_t.wrap_t);
+        dvec3 sum(0.0);
+        double count = 0.0;
+        if (xs.size() * ys.size() <= kDirect) {
+            for (int y : ys)
+                for (int x : xs) sum += dvec3(glm::abs(vec3(m_t.texel(x, y))));
+            count = double(xs.size() * ys.size());
+        } else {
+            build_tiles();
+            std::vector<int> tx, ty;
+            for (int x : xs) if (tx.empty() || tx.back() != x / kTile) tx.push_back(x / kTile);
+            for (int y : ys) if (ty.empty() || ty.back() != y / kTile) ty.push_back(y / kTile);
+            for (int y : ty)
+                for (int x : tx) {
+                    const size_t k = size_t(y) * size_t(m_tiles_x) + size_t(x);
+                    sum += m_tile_sum[k];
+                    count += m_tile_count[k];
+                }
+        }
+        return count > 0.0 ? vec3(sum / count) : vec3(0.0f);
+    }
+
+private:
+    static constexpr size_t kDirect = 4096;
+    static constexpr int kTile = 16;
+
+    void build_tiles() {
+        if (!m_tile_sum.empty()) return;
+        m_tiles_x = (m_t.width + kTile - 1) / kTile;
+        const int tiles_y = (m_t.height + kTile - 1) / kTile;
+        m_tile_sum.assign(size_t(m_tiles_x) * size_t(tiles_y), dvec3(0.0));
+        m_tile_count.assign(m_tile_sum.size(), 0.0);
+        for (int y = 0; y < m_t.height; ++y)
+            for (int x = 0; x < m_t.width; ++x) {
+                const size_t k = size_t(y / kTile) * size_t(m_tiles_x) + size_t(x / kTile);
+                m_tile_sum[k] += dvec3(glm::abs(vec3(m_t.texel(x, y))));
+                m_tile_count[k] += 1.0;
+            }
+    }
+
+    const Texture& m_t;
+    int m_tiles_x = 0;
+    std::vector<dvec3> m_tile_sum;
+    std::vector<double> m_tile_count;
+};
+
+}  // namespace
+
+
 LightSampler::LightSampler(const Scene& scene, const Environment* environment)
     : m_scene(scene),
       // A constant environment is left to BSDF sampling alone: its radiance is the same in every
@@ -154,23 +240,30 @@ LightSampler::LightSampler(const Scene& scene, const Environment* environment)
       // sampling would only add variance (the limit of MIS compensation, Karlik et al. 2019).
       m_env(environment && !environment->is_black() && !environment->is_constant() ? environment : nullptr) {
     std::vector<float> power;
-    // Mean of each emissive texture, so textured emitters get a fair share of samples.
-    std::vector<float> texture_mean(scene.textures.size(), -1.0f);
-    auto mean_of = [&](int32_t t) {
-        if (texture_mean[t] < 0.0f) {
-            double s = 0.0;
-            for (const vec4& v : scene.textures[t].texels) s += luminance(vec3(v));
-            texture_mean[t] = scene.textures[t].texels.empty() ? 1.0f : float(s / double(scene.textures[t].texels.size()));
-        }
-        return texture_mean[t];
-    };
+    // Emitted power of each triangle integrated over its emissive texture (issue 23): the
+    // texture's mean over the triangle's footprint, not over the whole image, so that of a mesh
+    // whose emissive texture is mostly black only the triangles over lit texels get samples.
+    std::vector<std::unique_ptr<EmissionFootprint>> footprint(scene.textures.size());
     for (uint32_t i = 0; i < scene.instances.size(); ++i) {
         const Instance& inst = scene.instances[i];
         const Mesh& mesh = scene.meshes[inst.mesh];
         for (uint32_t t = 0; t < mesh.triangle_count(); ++t) {
             const Material& m = scene.materials[scene.material_of(i, t)];
             if (!m.is_emissive()) continue;
-            const float scale = m.emissive_texture.valid() ? mean_of(m.emissive_texture.texture) : 1.0f;
+            vec3 scale(1.0f);
+            const uint32_t i0 = mesh.indices[3 * t], i1 = mesh.indices[3 * t + 1], i2 = mesh.indices[3 * t + 2];
+            if (m.emissive_texture.valid() && !scene.textures[m.emissive_texture.texture].empty()) {
+                const TextureRef& ref = m.emissive_texture;
+                auto& f = footprint[size_t(ref.texture)];
+                if (!f) f = std::make_unique<EmissionFootprint>(scene.textures[ref.texture]);
+                const std::vector<vec2>& uvs = ref.texcoord == 0 ? mesh.uv0 : mesh.uv1;
+                auto uv = [&](uint32_t v) { return ref.apply(uvs.empty() ? vec2(0.0f) : uvs[v]); };
+                scale = f->mean(uv(i0), uv(i1), uv(i2));
+            }
+            // Unlit with COLOR_0: the vertex colour multiplies the emission; its mean over the
+            // triangle is the mean of the three vertices' (interpolation is linear).
+            if (m.unlit && m.vertex_color && !mesh.colors.empty())
+                scale *= (glm::abs(vec3(mesh.colors[i0])) + glm::abs(vec3(mesh.colors[i1])) + glm::abs(vec3(mesh.colors[i2]))) / 3.0f;
             auto world = [&](uint32_t k) {
                 const vec3 p = mesh.positions[mesh.indices[3 * t + k]];
                 return inst.identity ? p : vec3(inst.world_from_object * vec4(p, 1.0f));
@@ -181,7 +274,7 @@ LightSampler::LightSampler(const Scene& scene, const Environment* environment)
             tri.area = 0.5f * glm::length(c);
             if (!(tri.area > 0.0f)) continue;  // a zero-area emitter emits nothing
             tri.n = glm::normalize(inst.mirrored ? -c : c);
-            const float p = luminance(m.emissive) * scale * tri.area * kPi * (m.double_sided ? 2.0f : 1.0f);
+            const float p = luminance(glm::abs(m.emissive) * scale) * tri.area * kPi * (m.double_sided ? 2.0f : 1.0f);
             if (!(p > 0.0f)) continue;
             m_triangle_of[key(i, t)] = uint32_t(m_triangles.size());
             m_triangles.push_back(tri);

@@ -8,9 +8,11 @@
 #include "core/error.h"
 #include "core/hash.h"
 #include "imageio/image.h"
+#include "imageio/texture_image.h"
 #include "scene/tangents.h"
 
 #include <tiny_gltf.h>
+#include <tbb/parallel_for.h>
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -325,10 +327,6 @@ dmat4 local_matrix(const Context& ctx, const tinygltf::Node& node, size_t node_i
 
 // ---- Textures and materials -------------------------------------------------------------------
 
-float srgb_to_linear(float c) {
-    return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
-}
-
 WrapMode wrap_mode(int gl) {
     switch (gl) {
         case TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE: return WrapMode::clamp_to_edge;
@@ -338,28 +336,20 @@ WrapMode wrap_mode(int gl) {
 }
 
 struct ImageCache {
-    std::map<int, Image> decoded;  // glTF image index -> decoded pixels (filled by the image loader)
+    std::map<int, TextureImage> decoded;  // glTF image index -> decoded pixels (by decode_images)
     std::map<int, std::string> failures;
     std::map<int, uint64_t> content;  // glTF image index -> hash of its encoded bytes
+    // Encoded bytes of the images in files and data URIs, kept from tinygltf's callback (which
+    // frees them when it returns) until decode_images decodes them all at once.
+    std::map<int, std::pair<std::vector<uint8_t>, std::string>> encoded;
     std::vector<int> in_buffer_views;                 // decoded after loading, once their ranges are checked
-    std::optional<std::pair<int, std::string>> refused;  // the first image over the size limits
+    std::optional<std::pair<int, std::string>> refused;  // the lowest-numbered image over the size limits
 };
 
-void decode_into(ImageCache& cache, int image_index, std::span<const uint8_t> bytes, const std::string& name) {
-    cache.content[image_index] = ContentHash().add(bytes).value();
-    try {
-        cache.decoded[image_index] = read_image_memory(bytes, name);
-    } catch (const ImageTooLarge& e) {
-        if (!cache.refused) cache.refused.emplace(image_index, e.what());
-    } catch (const std::exception& e) {
-        cache.failures[image_index] = e.what();
-    }
-}
-
-// tinygltf hands us the encoded bytes of each image (external file or data URI); OpenImageIO
-// decodes them. A failure is recorded, not fatal: the texture falls back to white. An image over
-// the size limits is refused (after loading). tinygltf does not check that an image's bufferView
-// lies within its buffer, so those bytes are not read here but after loading, by decode_buffer_view_images.
+// tinygltf hands us the encoded bytes of each image (external file or data URI); they are copied
+// (compressed, a fraction of the decoded size) and decoded after loading. tinygltf does not check
+// that an image's bufferView lies within its buffer, so those bytes are not read here but after
+// loading, by decode_images, once view_bytes has checked the range.
 bool decode_image(tinygltf::Image* image, int image_index, std::string*, std::string*, int, int,
                   const unsigned char* bytes, int size, void* user) {
     auto* cache = static_cast<ImageCache*>(user);
@@ -368,15 +358,51 @@ bool decode_image(tinygltf::Image* image, int image_index, std::string*, std::st
         return true;
     }
     const std::string name = image->uri.empty() ? "image " + std::to_string(image_index) : image->uri;
-    decode_into(*cache, image_index, {bytes, size_t(std::max(size, 0))}, name);
+    cache->encoded[image_index] = {std::vector<uint8_t>(bytes, bytes + std::max(size, 0)), name};
     return true;
 }
 
-void decode_buffer_view_images(const Context& ctx, ImageCache& cache) {
+// Decodes every image, concurrently (TBB: one task per image; JPEG / PNG decoding is serial
+// within an image). A failure is recorded, not fatal: the texture falls back to the material's
+// factor. An image over the size limits is refused (the caller throws, naming the lowest index
+// refused, whatever order the tasks ran in).
+void decode_images(const Context& ctx, ImageCache& cache) {
+    struct Job {
+        int index;
+        std::span<const uint8_t> bytes;
+        std::string name;
+        uint64_t hash = 0;
+        TextureImage image;
+        std::string failure, refusal;
+    };
+    std::vector<Job> jobs;
+    for (auto& [i, e] : cache.encoded) jobs.push_back({i, e.first, e.second});
     for (int i : cache.in_buffer_views) {
         const int view = ctx.model.images[i].bufferView;
-        decode_into(cache, i, view_bytes(ctx, view, idx("images", i) + "/bufferView"), "image " + std::to_string(i));
+        jobs.push_back({i, view_bytes(ctx, view, idx("images", i) + "/bufferView"), "image " + std::to_string(i)});
     }
+    tbb::parallel_for(size_t(0), jobs.size(), [&](size_t k) {
+        Job& j = jobs[k];
+        j.hash = ContentHash().add(j.bytes).value();
+        try {
+            j.image = read_texture_memory(j.bytes, j.name);
+        } catch (const ImageTooLarge& e) {
+            j.refusal = e.what();
+        } catch (const std::exception& e) {
+            j.failure = e.what();
+        }
+    });
+    for (Job& j : jobs) {
+        cache.content[j.index] = j.hash;
+        if (!j.refusal.empty()) {
+            if (!cache.refused || j.index < cache.refused->first) cache.refused.emplace(j.index, j.refusal);
+        } else if (!j.failure.empty()) {
+            cache.failures[j.index] = j.failure;
+        } else {
+            cache.decoded[j.index] = std::move(j.image);
+        }
+    }
+    cache.encoded.clear();
 }
 
 class MaterialBuilder {
@@ -553,25 +579,22 @@ private:
             m_ctx.warn_once("cannot load texture " + name + (f != m_images.failures.end() ? " (" + f->second + ")" : " (file missing or unreadable)") +
                             "; using the material's factor alone (" + where + ")");
         } else {
-            const Image& img = it->second;
+            const TextureImage& img = it->second;
             Texture tex;
             tex.width = img.width;
             tex.height = img.height;
             tex.name = m.images[source].uri.empty() ? "image " + std::to_string(source) : m.images[source].uri;
-            tex.texels.resize(size_t(img.width) * img.height);
-            for (int y = 0; y < img.height; ++y)
-                for (int x = 0; x < img.width; ++x) {
-                    vec4 v(0.0f, 0.0f, 0.0f, 1.0f);
-                    const int nc = img.channels;
-                    if (nc == 1 || nc == 2) {
-                        v = vec4(vec3(img.at(x, y, 0)), nc == 2 ? img.at(x, y, 1) : 1.0f);
-                    } else {
-                        for (int c = 0; c < std::min(nc, 4); ++c) v[c] = img.at(x, y, c);
-                    }
-                    if (srgb)
-                        for (int c = 0; c < 3; ++c) v[c] = srgb_to_linear(v[c]);
-                    tex.texels[size_t(y) * img.width + x] = v;
-                }
+            if (img.rgba8) {  // shared with the other textures of this image; sRGB decoded at lookup
+                tex.rgba8 = img.rgba8;
+                tex.srgb = srgb;
+            } else if (!srgb) {
+                tex.rgba32f = img.rgba32f;
+            } else {  // a 16-bit or float colour texture: linearised here, in its own copy
+                const size_t n = size_t(img.width) * size_t(img.height) * 4;
+                std::shared_ptr<float[]> lin(new float[n]);
+                for (size_t i = 0; i < n; ++i) lin[i] = (i % 4 == 3) ? img.rgba32f[i] : srgb_to_linear(img.rgba32f[i]);
+                tex.rgba32f = std::move(lin);
+            }
             if (gt.sampler >= 0 && size_t(gt.sampler) < m.samplers.size()) {
                 const tinygltf::Sampler& s = m.samplers[gt.sampler];
                 tex.wrap_s = wrap_mode(s.wrapS);
@@ -1169,7 +1192,7 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
         while (!msg.empty() && (msg.back() == '\n' || msg.back() == ' ')) msg.pop_back();
         throw input_error(fname, msg);
     }
-    decode_buffer_view_images(ctx, images);
+    decode_images(ctx, images);
     if (images.refused)
         throw input_error(fname + ":" + idx("images", images.refused->first), images.refused->second);
     // tinygltf reports images it could not find as warnings; they are repeated by our own texture

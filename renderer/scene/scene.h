@@ -4,6 +4,7 @@
 
 #include "camera/camera.h"
 #include "core/math.h"
+#include "scene/texture.h"
 
 #include <cstdint>
 #include <filesystem>
@@ -22,22 +23,6 @@ struct Bounds {
     bool empty() const { return lo.x > hi.x; }
     vec3 centre() const { return 0.5f * (lo + hi); }
     float radius() const { return 0.5f * glm::length(hi - lo); }
-};
-
-enum class WrapMode : uint8_t { repeat, clamp_to_edge, mirrored_repeat };
-
-// A decoded texture in linear floats, RGBA. sRGB-encoded images (base colour, emissive) are
-// converted to linear at load; data textures (metallic-roughness, normal) are kept as stored.
-struct Texture {
-    int width = 0;
-    int height = 0;
-    std::vector<vec4> texels;  // row-major, top row first (glTF UV (0,0) is the top-left corner)
-    WrapMode wrap_s = WrapMode::repeat;
-    WrapMode wrap_t = WrapMode::repeat;
-    bool nearest = false;  // magnification filter NEAREST, else bilinear
-    std::string name;      // for messages
-
-    vec4 sample(vec2 uv) const;
 };
 
 // A texture slot of a material: which texture, which UV set, and KHR_texture_transform.

@@ -364,3 +364,51 @@ TEST(LoaderErrors, CompressedMeshNamesTheRequiredExtension) {
 
 }  // namespace
 }  // namespace orbitrace
+
+namespace orbitrace {
+namespace {
+
+// Issue 23: 8-bit images stay 8 bits a channel, held once however many textures use them (here
+// as sRGB base colour and as linear metallic-roughness), and decode at lookup to what the
+// per-texel float conversion gave before; 16-bit images become floats (sRGB ones linearised at
+// load, in their own copy). 2 x 1 PNGs: RGB8 (128, 64, 255) (0, 255, 51); grey16 19661, 58982.
+TEST(Loader, TexturesKeepTheirSourcePrecisionAndShareOneCopy) {
+    const std::string p8 = "data:image/png;base64,iVBORw0KGgoAAAANSUhEUgAAAAIAAAABCAIAAAB7QOjdAAAAD0lEQVR4nGNo"
+                           "cPjP8N8YAAp0AvIvCqkLAAAAAElFTkSuQmCC";
+    const std::string p16 = "data:image/png;base64,iVBORw0KGgoAAAANSUhEUgAAAAIAAAABEAAAAACB2fwVAAAADUlEQVR4nGPw"
+                            "OfssDQAFzgJmvLeBGgAAAABJRU5ErkJggg==";
+    const std::string extra = R"(, "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0},
+        "metallicRoughnessTexture": {"index": 0}}, "emissiveFactor": [1, 1, 1], "emissiveTexture": {"index": 1},
+        "normalTexture": {"index": 1}}],
+      "textures": [{"source": 0}, {"source": 1}],
+      "images": [{"uri": ")" + p8 + R"("}, {"uri": ")" + p16 + R"("}])";
+    std::vector<std::string> w;
+    const Scene s = load_collecting(write_triangle_gltf("texture_precision.gltf", extra, R"({"mesh": 0})", "3", kTriangle,
+                                                        R"(, "material": 0)"), &w);
+    ASSERT_GE(s.materials.size(), 1u);  // the file's, then the loader's default
+    const Material& m = s.materials[0];
+    const Texture& base = s.textures.at(size_t(m.base_color_texture.texture));
+    const Texture& mr = s.textures.at(size_t(m.metallic_roughness_texture.texture));
+    const Texture& emissive = s.textures.at(size_t(m.emissive_texture.texture));
+    const Texture& normal = s.textures.at(size_t(m.normal_texture.texture));
+    ASSERT_TRUE(base.rgba8 && mr.rgba8);
+    EXPECT_EQ(base.rgba8.get(), mr.rgba8.get());  // one copy of the image
+    EXPECT_TRUE(base.srgb);
+    EXPECT_FALSE(mr.srgb);
+    EXPECT_EQ(base.texel_bytes(), 2u * 4u);
+    auto srgb = [](float c) { return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f); };
+    EXPECT_EQ(base.texel(0, 0), vec4(srgb(128 * (1.0f / 255)), srgb(64 * (1.0f / 255)), srgb(1.0f), 1.0f));
+    EXPECT_EQ(mr.texel(1, 0), vec4(0.0f, 255 * (1.0f / 255), 51 * (1.0f / 255), 1.0f));
+    // Bilinear halfway between the two texel centres: the mean of the linear values.
+    EXPECT_NEAR(base.sample(vec2(0.5f, 0.5f)).g, 0.5f * (srgb(64 / 255.0f) + 1.0f), 1e-6f);
+    ASSERT_TRUE(emissive.rgba32f && normal.rgba32f);
+    EXPECT_FALSE(emissive.rgba8 || normal.rgba8);
+    EXPECT_NE(emissive.rgba32f.get(), normal.rgba32f.get());  // the linearised copy
+    EXPECT_NEAR(normal.texel(0, 0).r, 19661.0f / 65535.0f, 1e-7f);
+    EXPECT_EQ(normal.texel(0, 0).g, normal.texel(0, 0).r);  // grey replicated
+    EXPECT_EQ(normal.texel(1, 0).a, 1.0f);
+    EXPECT_NEAR(emissive.texel(1, 0).b, srgb(58982.0f / 65535.0f), 1e-6f);
+}
+
+}  // namespace
+}  // namespace orbitrace
