@@ -140,7 +140,11 @@ const SceneSpec kScenes[] = {
     {"cornell", 256, 256, 64, 8},  {"blog", 256, 192, 16, 8},    {"mesh10k", 64, 64, 16, 8},
     {"mesh100k", 64, 64, 16, 8},   {"mesh1M", 64, 64, 16, 8},     {"inst10k", 64, 64, 16, 8},
     {"inst100k", 64, 64, 16, 8},   {"inst1M", 64, 64, 16, 8},
+    // Issue 23's textured courtyard, generated outside git by bench/make_textured_scene.py (its
+    // glTF camera); skipped with a message when it has not been generated.
+    {"textured", 320, 240, 16, 8},
 };
+const char* kTexturedScene = "bench/data/textured/textured.gltf";
 
 Scene load_quietly(const std::string& rel) {
     LoadOptions quiet;
@@ -181,8 +185,10 @@ BenchScene& bench_scene(const std::string& name) {
     if (!spec) throw std::invalid_argument("unknown bench scene " + name);
     auto b = std::make_unique<BenchScene>();
     b->spec = *spec;
-    if (name == "cornell" || name == "blog") {
-        b->scene = std::make_unique<Scene>(load_quietly(name == "cornell" ? "scenes/cornell_box.gltf" : "scenes/blog_scene.gltf"));
+    if (name == "cornell" || name == "blog" || name == "textured") {
+        b->scene = std::make_unique<Scene>(load_quietly(name == "cornell" ? "scenes/cornell_box.gltf"
+                                                        : name == "blog"  ? "scenes/blog_scene.gltf"
+                                                                          : kTexturedScene));
         b->camera.pose = b->scene->cameras.at(0).pose;  // the scene's first glTF camera
         b->camera.projection.yfov_rad = b->scene->cameras.at(0).yfov_rad;
     } else {
@@ -681,6 +687,11 @@ int main(int argc, char** argv) {
     using namespace orbitrace;
     for (const SceneSpec& s : kScenes) {
         const std::string name = s.name;
+        if (name == "textured" && !std::filesystem::exists(source_path(kTexturedScene))) {
+            std::fprintf(stderr, "orbitrace_bench: textured scene skipped: %s not found (python3 bench/make_textured_scene.py makes it)\n",
+                         kTexturedScene);
+            continue;
+        }
         benchmark::RegisterBenchmark(("Memory/" + name).c_str(), [name](benchmark::State& st) { Memory(st, name); })
             ->Arg(1)->Arg(2)->ArgName("threads")->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime();
         benchmark::RegisterBenchmark(("Build/" + name).c_str(), [name](benchmark::State& st) { Build(st, name); })

@@ -16,7 +16,7 @@ import statistics
 import subprocess
 import sys
 
-SCENES = ["cornell", "blog", "mesh10k", "mesh100k", "mesh1M", "inst10k", "inst100k", "inst1M"]
+SCENES = ["cornell", "blog", "mesh10k", "mesh100k", "mesh1M", "inst10k", "inst100k", "inst1M", "textured"]
 GOAL_RATIO = 0.6        # integrator rays/s / raw Embree rays/s
 GOAL_GROWTH = 0.10      # the ratio may drop by at most 10 % from 10k to 1M triangles
 GOAL_SCALING = 1.85     # 2 threads / 1 thread
