@@ -7,8 +7,9 @@ A courtyard of generated geometry (a tiled floor, four walls, 64 columns, about 
 36 generated textures of 1-4 M texels: base colour JPEG, normal PNG, metallic-roughness JPEG per
 material), one emissive panel of 16,384 triangles whose emissive texture is black but for a few
 bright tiles (the DamagedHelmet case of the issue: most emissive triangles emit nothing), and the
-textured Khronos sample models found in --samples (default ../shared/gltf-samples beside the
-checkout, or $ORBITRACE_GLTF_SAMPLES), placed in the courtyard. The models are merged into one
+textured Khronos sample models found in --samples (default $ORBITRACE_GLTF_SAMPLES, else
+bench/data/samples: link or copy the Khronos glTF-Sample-Assets models' folders there),
+placed in the courtyard. The models are merged into one
 glTF whose buffers and images point back at the sample folders (nothing is copied).
 
 Writes DIR/textured.gltf, DIR/textured.bin and DIR/textures/*.{jpg,png} (default
@@ -248,8 +249,7 @@ def merge_model(doc, model_path, out_dir, scale, tx, tz, rot_deg):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--samples", default=os.environ.get("ORBITRACE_GLTF_SAMPLES",
-                                                        os.path.join(REPO, "..", "shared", "gltf-samples")))
+    ap.add_argument("--samples", default=os.environ.get("ORBITRACE_GLTF_SAMPLES", os.path.join(HERE, "data", "samples")))
     ap.add_argument("--out", default=os.path.join(HERE, "data", "textured"))
     ap.add_argument("--small", action="store_true")
     args = ap.parse_args()

@@ -149,6 +149,7 @@ const char* kTexturedScene = "bench/data/textured/textured.gltf";
 Scene load_quietly(const std::string& rel) {
     LoadOptions quiet;
     quiet.warn = [](const std::string&) {};
+    quiet.allow_outside_uris = rel == kTexturedScene;  // it names the sample models where they are
     return load_gltf(source_path(rel), quiet);
 }
 

@@ -21,7 +21,8 @@ for d in tests/data/models/*/ tests/data/refused/*/ tests/golden/models/*/; do
     [ -f "$d/LICENSE.txt" ] || { echo "$d has no LICENSE.txt"; status=1; }
 done
 # No file over 4 MiB (the repository's size rule).
-big=$(find . \( -name '.git' -o -name 'build*' -o -name out \) -prune -o -type f -size +4M -print)
+# bench/data/textured is generated there by bench/make_textured_scene.py and gitignored.
+big=$(find . \( -name '.git' -o -name 'build*' -o -name out -o -path ./bench/data/textured -o -path ./bench/data/samples \) -prune -o -type f -size +4M -print)
 [ -z "$big" ] || { echo "files over 4 MiB: $big"; status=1; }
 [ "$status" -eq 0 ] && echo "self-contained: no references outside the repository, every model licensed"
 exit "$status"

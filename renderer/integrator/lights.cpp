@@ -155,8 +155,8 @@ namespace {
 // can read, bilinear or nearest, after the wrap mode: [floor(lo), floor(hi) + 1] wrapped.
 std::vector<int> texels_read(float lo, float hi, int n, WrapMode mode) {
     const float limit = 16777216.0f;  // as Texture::sample clamps
-    const int i0 = int(std::floor(std::clamp(lo, -limit, limit)));
-    const int i1 = int(std::floor(std::clamp(hi, -limit, limit))) + 1;
+    const int i0 = int(std::floor(std::fmin(std::fmax(lo, -limit), limit)));  // NaN -> -limit
+    const int i1 = int(std::floor(std::fmin(std::fmax(hi, -limit), limit))) + 1;
     std::vector<int> out;
     if (int64_t(i1) - i0 + 1 >= 2 * int64_t(n)) {  // every texel, whatever the wrap mode
         for (int i = 0; i < n; ++i) out.push_back(i);

@@ -63,8 +63,10 @@ int wrap_texel(int i, int n, WrapMode mode) {
 vec4 Texture::sample(vec2 uv) const {
     if (empty()) return vec4(1.0f);
     // Texel centres sit at half-integer coordinates; glTF UV (0,0) is the image's top-left corner.
-    const float x = std::clamp(uv.x * float(width) - 0.5f, -kMaxCoord, kMaxCoord);
-    const float y = std::clamp(uv.y * float(height) - 0.5f, -kMaxCoord, kMaxCoord);
+    // fmax / fmin rather than clamp: a NaN coordinate becomes -kMaxCoord, not an int conversion
+    // of NaN (undefined).
+    const float x = std::fmin(std::fmax(uv.x * float(width) - 0.5f, -kMaxCoord), kMaxCoord);
+    const float y = std::fmin(std::fmax(uv.y * float(height) - 0.5f, -kMaxCoord), kMaxCoord);
     if (nearest) {
         const int ix = wrap_fast(int(std::floor(x + 0.5f)), width, wrap_s);
         const int iy = wrap_fast(int(std::floor(y + 0.5f)), height, wrap_t);
