@@ -87,7 +87,7 @@ int main(int argc, char** argv) {
         Texture t;
         t.width = img.width;
         t.height = img.height;
-        t.rgba8 = img.rgba8;
+        if (img.rgba8) t.rgba8 = make_tiled_rgba8(img.rgba8.get(), img.width, img.height);
         t.rgba32f = img.rgba32f;
         t.srgb = img.rgba8 != nullptr;
         compact_bytes += t.texel_bytes();

@@ -386,6 +386,7 @@ void decode_images(const Context& ctx, ImageCache& cache) {
         j.hash = ContentHash().add(j.bytes).value();
         try {
             j.image = read_texture_memory(j.bytes, j.name);
+            if (j.image.rgba8) j.image.rgba8 = make_tiled_rgba8(j.image.rgba8.get(), j.image.width, j.image.height);
         } catch (const ImageTooLarge& e) {
             j.refusal = e.what();
         } catch (const std::exception& e) {

@@ -22,7 +22,17 @@ int wrap_texel(int i, int n, WrapMode mode);
 extern const std::array<float, 256> kUnorm8;
 extern const std::array<float, 256> kSrgb8;
 
-// A decoded texture, RGBA, row-major, top row first (glTF UV (0,0) is the top-left corner).
+// RGBA8 texels in blocks of 4 x 4 (64 bytes, one cache line), blocks row-major, the image padded
+// to whole blocks: the four texels of a bilinear lookup share one cache line 9 times in 16 and
+// never span more than four, where rows a whole image width apart always take two lines.
+// make_tiled_rgba8 re-lays a row-major image (top row first) out so.
+inline size_t tiled_texel_index(int x, int y, int width) {
+    const size_t blocks_x = size_t(width + 3) / 4;
+    return ((size_t(y) >> 2) * blocks_x + (size_t(x) >> 2)) * 16 + (size_t(y) & 3) * 4 + (size_t(x) & 3);
+}
+std::shared_ptr<uint8_t[]> make_tiled_rgba8(const uint8_t* rows, int width, int height);
+
+// A decoded texture, RGBA, top row first (glTF UV (0,0) is the top-left corner).
 // 8-bit images stay 8-bit (4 bytes a texel): where sRGB-encoded (base colour, emissive, specular
 // colour) their RGB goes through kSrgb8 at lookup, data textures (metallic-roughness, normal)
 // through kUnorm8; alpha is always linear. 16-bit, half and float images are kept as linear
@@ -31,8 +41,8 @@ extern const std::array<float, 256> kSrgb8;
 struct Texture {
     int width = 0;
     int height = 0;
-    std::shared_ptr<const uint8_t[]> rgba8;  // width * height * 4 bytes, or
-    std::shared_ptr<const float[]> rgba32f;  // width * height * 4 floats
+    std::shared_ptr<const uint8_t[]> rgba8;  // 4 bytes a texel in 4 x 4 blocks (make_tiled_rgba8), or
+    std::shared_ptr<const float[]> rgba32f;  // width * height * 4 floats, row-major
     bool srgb = false;                       // rgba8's RGB is sRGB-encoded
     WrapMode wrap_s = WrapMode::repeat;
     WrapMode wrap_t = WrapMode::repeat;
@@ -41,13 +51,18 @@ struct Texture {
 
     bool empty() const { return !rgba8 && !rgba32f; }
     // Linear RGBA of the texel at (x, y), 0 <= x < width, 0 <= y < height.
-    vec4 texel(int x, int y) const { return texel_at(size_t(y) * size_t(width) + size_t(x)); }
+    vec4 texel(int x, int y) const {
+        return texel_at(rgba8 ? tiled_texel_index(x, y, width) : size_t(y) * size_t(width) + size_t(x));
+    }
     // Bilinear (or nearest) lookup with the sampler's wrap modes; white for an empty texture.
     vec4 sample(vec2 uv) const;
     // Bytes of texel storage (shared storage counted by each texture that holds it).
-    size_t texel_bytes() const { return size_t(width) * size_t(height) * (rgba8 ? 4 : rgba32f ? 16 : 0); }
+    size_t texel_bytes() const {
+        return rgba8 ? size_t(width + 3) / 4 * (size_t(height + 3) / 4) * 64 : rgba32f ? size_t(width) * size_t(height) * 16 : 0;
+    }
     const void* storage() const { return rgba8 ? static_cast<const void*>(rgba8.get()) : rgba32f.get(); }
 
+    // The texel at storage index i (tiled_texel_index for rgba8, row-major for rgba32f).
     vec4 texel_at(size_t i) const {
         if (rgba8) {
             const uint8_t* p = rgba8.get() + 4 * i;

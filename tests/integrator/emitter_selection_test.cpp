@@ -43,7 +43,7 @@ Scene two_quads() {
     for (int y = 0; y < 2; ++y)
         for (int x = 0; x < 16; ++x)
             for (int c = 0; c < 4; ++c) px[size_t((y * 16 + x) * 4 + c)] = (x >= 8 || c == 3) ? 255 : 0;
-    t.rgba8 = px;
+    t.rgba8 = make_tiled_rgba8(px.get(), 16, 2);
     scene.textures.push_back(t);
     Material m;
     m.emissive = vec3(2.0f);
@@ -118,7 +118,7 @@ TEST(EmitterSelection, LargeFootprintsUseTilesAndStayConservative) {
     std::shared_ptr<uint8_t[]> px(new uint8_t[256 * 256 * 4]);
     for (size_t i = 0; i < 256 * 256 * 4; ++i) px[i] = (i % 4 == 3) ? 255 : 0;
     px[(size_t(200) * 256 + 250) * 4 + 1] = 255;  // one green texel, under the right quad only
-    big.rgba8 = px;
+    big.rgba8 = make_tiled_rgba8(px.get(), 256, 256);
     big.wrap_s = big.wrap_t = WrapMode::clamp_to_edge;
     scene.textures[0] = big;
     // Left quad u in [0, 0.25], right quad u in [0.75, 1]; both v in [0, 1]: 64 x 256 texels each.
