@@ -90,7 +90,8 @@ set_target_properties(orbitrace PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BI
 if(ORBITRACE_FUZZ)
     # The loader computes sizes from numbers in the file: there, any unsigned wrap-around is a
     # finding, not arithmetic modulo 2^64 (issue 21).
-    set_source_files_properties(renderer/scene/gltf_loader.cpp PROPERTIES COMPILE_OPTIONS
+    file(GLOB gltf_srcs ${PROJECT_SOURCE_DIR}/renderer/scene/gltf_*.cpp)
+    set_source_files_properties(${gltf_srcs} PROPERTIES COMPILE_OPTIONS
         "-fsanitize=unsigned-integer-overflow;-fno-sanitize-recover=unsigned-integer-overflow;-fsanitize-ignorelist=${PROJECT_SOURCE_DIR}/fuzz/unsigned_overflow.ignore")
     add_subdirectory(fuzz)
 elseif(ORBITRACE_TESTS)

@@ -1,4 +1,4 @@
-// KHR_materials_unlit: a black surface emitting its base colour (scene/gltf_loader.cpp), so the
+// KHR_materials_unlit: a black surface emitting its base colour (scene/gltf_materials.cpp), so the
 // camera sees exactly the base colour whatever lights the scene, and the material's own
 // emission is ignored, as the extension says.
 #include "render_util.h"

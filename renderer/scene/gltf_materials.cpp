@@ -1,0 +1,312 @@
+// glTF materials (metallic-roughness and the material extensions orbitrace reads) and the
+// textures they use: images decoded by OpenImageIO through tinygltf's image callback, texels made
+// linear where the glTF says sRGB, samplers and KHR_texture_transform.
+#include "scene/gltf_internal.h"
+
+#include "core/hash.h"
+#include "imageio/image.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace orbitrace::gltf_detail {
+
+namespace {
+
+float srgb_to_linear(float c) {
+    return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
+}
+
+WrapMode wrap_mode(int gl) {
+    switch (gl) {
+        case TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE: return WrapMode::clamp_to_edge;
+        case TINYGLTF_TEXTURE_WRAP_MIRRORED_REPEAT: return WrapMode::mirrored_repeat;
+        default: return WrapMode::repeat;
+    }
+}
+
+void decode_into(ImageCache& cache, int image_index, std::span<const uint8_t> bytes, const std::string& name) {
+    cache.content[image_index] = ContentHash().add(bytes).value();
+    try {
+        cache.decoded[image_index] = read_image_memory(bytes, name);
+    } catch (const ImageTooLarge& e) {
+        if (!cache.refused) cache.refused.emplace(image_index, e.what());
+    } catch (const std::exception& e) {
+        cache.failures[image_index] = e.what();
+    }
+}
+
+}  // namespace
+
+// tinygltf hands us the encoded bytes of each image (external file or data URI); OpenImageIO
+// decodes them. A failure is recorded, not fatal: the texture falls back to white. An image over
+// the size limits is refused (after loading). tinygltf does not check that an image's bufferView
+// lies within its buffer, so those bytes are not read here but after loading, by decode_buffer_view_images.
+bool decode_image(tinygltf::Image* image, int image_index, std::string*, std::string*, int, int,
+                  const unsigned char* bytes, int size, void* user) {
+    auto* cache = static_cast<ImageCache*>(user);
+    if (image->bufferView >= 0) {
+        cache->in_buffer_views.push_back(image_index);
+        return true;
+    }
+    const std::string name = image->uri.empty() ? "image " + std::to_string(image_index) : image->uri;
+    decode_into(*cache, image_index, {bytes, size_t(std::max(size, 0))}, name);
+    return true;
+}
+
+void decode_buffer_view_images(const Context& ctx, ImageCache& cache) {
+    for (int i : cache.in_buffer_views) {
+        const int view = ctx.model.images[i].bufferView;
+        decode_into(cache, i, view_bytes(ctx, view, idx("images", i) + "/bufferView"), "image " + std::to_string(i));
+    }
+}
+
+namespace {
+
+class MaterialBuilder {
+public:
+    MaterialBuilder(Context& ctx, ImageCache& images, Scene& scene) : m_ctx(ctx), m_images(images), m_scene(scene) {}
+
+    Material build(const tinygltf::Material& gm, size_t mi) {
+        const std::string where = idx("materials", mi);
+        Material m;
+        m.name = gm.name.empty() ? "material " + std::to_string(mi) : gm.name;
+        const auto& pbr = gm.pbrMetallicRoughness;
+        m.base_color = vec4(vec_from(pbr.baseColorFactor, 4, where + "/pbrMetallicRoughness/baseColorFactor", vec4(1.0f)));
+        m.base_color_texture = texture_ref(pbr.baseColorTexture.index, pbr.baseColorTexture.texCoord,
+                                           pbr.baseColorTexture.extensions, true, where + "/pbrMetallicRoughness/baseColorTexture");
+        m.metallic = std::clamp(float(pbr.metallicFactor), 0.0f, 1.0f);
+        m.roughness = std::clamp(float(pbr.roughnessFactor), 0.0f, 1.0f);
+        m.metallic_roughness_texture = texture_ref(pbr.metallicRoughnessTexture.index, pbr.metallicRoughnessTexture.texCoord,
+                                                   pbr.metallicRoughnessTexture.extensions, false,
+                                                   where + "/pbrMetallicRoughness/metallicRoughnessTexture");
+        m.normal_texture = texture_ref(gm.normalTexture.index, gm.normalTexture.texCoord, gm.normalTexture.extensions,
+                                       false, where + "/normalTexture");
+        m.normal_scale = float(gm.normalTexture.scale);
+        if (gm.occlusionTexture.index >= 0)
+            m_ctx.warn_once("occlusion textures are ignored: the path tracer computes occlusion");
+        m.emissive = vec3(vec_from(gm.emissiveFactor, 3, where + "/emissiveFactor", vec4(0.0f)));
+        m.emissive_texture = texture_ref(gm.emissiveTexture.index, gm.emissiveTexture.texCoord,
+                                         gm.emissiveTexture.extensions, true, where + "/emissiveTexture");
+        if (gm.alphaMode == "MASK") m.alpha_mode = AlphaMode::mask;
+        else if (gm.alphaMode == "BLEND") m.alpha_mode = AlphaMode::blend;
+        else if (gm.alphaMode != "OPAQUE" && !gm.alphaMode.empty())
+            m_ctx.fail(where + "/alphaMode", "unknown alphaMode", "OPAQUE, MASK or BLEND", gm.alphaMode);
+        m.alpha_cutoff = float(gm.alphaCutoff);
+        m.double_sided = gm.doubleSided;
+
+        for (const auto& [name, ext] : gm.extensions) {
+            const std::string ewhere = where + "/extensions/" + name;
+            if (name == "KHR_materials_emissive_strength") {
+                m.emissive *= number(ext, "emissiveStrength", 1.0, ewhere);
+                if (!all_finite(m.emissive))
+                    m_ctx.fail(ewhere + "/emissiveStrength", "emissiveFactor x emissiveStrength beyond float range",
+                               "a product <= 3.4e38", number_text(ext.Get("emissiveStrength").GetNumberAsDouble()));
+            } else if (name == "KHR_materials_ior") {
+                m.ior = number(ext, "ior", 1.5, ewhere);
+            } else if (name == "KHR_materials_specular") {
+                m.specular = number(ext, "specularFactor", 1.0, ewhere);
+                if (ext.Has("specularColorFactor")) m.specular_color = vec3(value_vec(ext.Get("specularColorFactor"), 3, ewhere + "/specularColorFactor"));
+                m.specular_texture = value_texture(ext, "specularTexture", false, ewhere);
+                m.specular_color_texture = value_texture(ext, "specularColorTexture", true, ewhere);
+            } else if (name == "KHR_materials_unlit") {
+                m.unlit = true;
+            } else {
+                m_ctx.warn_once("material extension " + name + " is not supported; ignored");
+            }
+        }
+        if (m.unlit) {
+            // KHR_materials_unlit shows the base colour (x texture x COLOR_0) whatever the light. A
+            // path tracer does that with a black surface emitting that radiance (its other
+            // properties, emission included, are ignored, as the extension says); it then also
+            // lights its surroundings, as any emitter does. Alpha is kept.
+            m.emissive = vec3(m.base_color);
+            m.emissive_texture = m.base_color_texture;
+            m.base_color = vec4(vec3(0.0f), m.base_color.a);
+            m.metallic = 0.0f;
+            m.specular = 0.0f;
+            m.normal_texture = {};
+        }
+        return m;
+    }
+
+private:
+    vec4 vec_from(const std::vector<double>& v, size_t n, const std::string& where, vec4 fallback) {
+        if (v.empty()) return fallback;
+        if (v.size() != n) m_ctx.fail(where, "wrong array length", std::to_string(n) + " numbers", std::to_string(v.size()));
+        vec4 out = fallback;
+        for (size_t i = 0; i < n; ++i) {
+            if (!std::isfinite(v[i])) m_ctx.fail(where + "/" + std::to_string(i), "non-finite number", "a finite number", std::to_string(v[i]));
+            if (!fits_float(v[i])) m_ctx.fail(where + "/" + std::to_string(i), "number beyond float range", "|x| <= 3.4e38", number_text(v[i]));
+            out[int(i)] = float(v[i]);
+        }
+        return out;
+    }
+    vec4 value_vec(const tinygltf::Value& v, size_t n, const std::string& where) {
+        if (!v.IsArray() || v.ArrayLen() != n) m_ctx.fail(where, "wrong value", "an array of " + std::to_string(n) + " numbers");
+        std::vector<double> d;
+        for (size_t i = 0; i < n; ++i) {
+            if (!v.Get(int(i)).IsNumber()) m_ctx.fail(where + "/" + std::to_string(i), "wrong type", "a number");
+            d.push_back(v.Get(int(i)).GetNumberAsDouble());
+        }
+        return vec_from(d, n, where, vec4(0.0f));
+    }
+    float number(const tinygltf::Value& obj, const char* key, double fallback, const std::string& where) {
+        if (!obj.Has(key)) return float(fallback);
+        const tinygltf::Value& v = obj.Get(key);
+        if (!v.IsNumber() || !std::isfinite(v.GetNumberAsDouble()))
+            m_ctx.fail(where + "/" + key, "wrong value", "a finite number");
+        if (!fits_float(v.GetNumberAsDouble()))
+            m_ctx.fail(where + "/" + key, "number beyond float range", "|x| <= 3.4e38", number_text(v.GetNumberAsDouble()));
+        return float(v.GetNumberAsDouble());
+    }
+    TextureRef value_texture(const tinygltf::Value& obj, const char* key, bool srgb, const std::string& where) {
+        if (!obj.Has(key)) return {};
+        const tinygltf::Value& t = obj.Get(key);
+        const std::string twhere = where + "/" + key;
+        if (!t.Has("index") || !t.Get("index").IsNumber()) m_ctx.fail(twhere + "/index", "missing texture index", "an integer");
+        const int texcoord = t.Has("texCoord") ? number_as_int(t.Get("texCoord")) : 0;
+        tinygltf::ExtensionMap exts;
+        if (t.Has("extensions")) {
+            const tinygltf::Value& e = t.Get("extensions");
+            for (const std::string& k : e.Keys()) exts[k] = e.Get(k);
+        }
+        const int index = number_as_int(t.Get("index"));
+        if (index < 0) m_ctx.fail(twhere + "/index", "texture index out of range", "a texture index", describe_value(t.Get("index")));
+        return texture_ref(index, texcoord, exts, srgb, twhere);
+    }
+
+    TextureRef texture_ref(int texture_index, int texcoord, const tinygltf::ExtensionMap& exts, bool srgb,
+                           const std::string& where) {
+        TextureRef ref;
+        if (texture_index < 0) return ref;
+        const auto& m = m_ctx.model;
+        if (size_t(texture_index) >= m.textures.size())
+            m_ctx.fail(where + "/index", "texture index out of range", "0.." + std::to_string(int(m.textures.size()) - 1),
+                       std::to_string(texture_index));
+        if (texcoord < 0 || texcoord > 1) {
+            m_ctx.warn_once("TEXCOORD_" + std::to_string(texcoord) + " is not supported (only 0 and 1); texture ignored");
+            return ref;
+        }
+        ref.texcoord = uint8_t(texcoord);
+        for (const auto& [name, ext] : exts) {
+            if (name != "KHR_texture_transform") {
+                m_ctx.warn_once("texture extension " + name + " is not supported; ignored");
+                continue;
+            }
+            const std::string ewhere = where + "/extensions/KHR_texture_transform";
+            vec2 offset(0.0f), scale(1.0f);
+            if (ext.Has("offset")) offset = vec2(value_vec(ext.Get("offset"), 2, ewhere + "/offset"));
+            if (ext.Has("scale")) scale = vec2(value_vec(ext.Get("scale"), 2, ewhere + "/scale"));
+            const float rotation = number(ext, "rotation", 0.0, ewhere);
+            if (ext.Has("texCoord")) ref.texcoord = uint8_t(std::clamp(number_as_int(ext.Get("texCoord")), 0, 1));
+            // translation * rotation * scale. The rotation turns UVs so that the texture turns
+            // counter-clockwise on screen: glTF's V axis points down, so in (u, v) this is
+            // [[c, s], [-s, c]] (columns (c, -s), (s, c)), the sign that Khronos's
+            // TextureTransformTest marks correct (the GLSL printed in the extension's README
+            // has the opposite sign and points that test's arrow at its red marker).
+            const mat3 t(1, 0, 0, 0, 1, 0, offset.x, offset.y, 1);
+            const float c = std::cos(rotation), s = std::sin(rotation);
+            const mat3 r(c, -s, 0, s, c, 0, 0, 0, 1);
+            const mat3 sc(scale.x, 0, 0, 0, scale.y, 0, 0, 0, 1);
+            ref.uv_transform = t * r * sc;
+        }
+        ref.texture = scene_texture(texture_index, srgb, where);
+        return ref;
+    }
+
+    // Decodes (once per glTF texture and colour space) into a Scene texture; -1 if unavailable.
+    int32_t scene_texture(int texture_index, bool srgb, const std::string& where) {
+        const auto key = std::make_pair(texture_index, srgb);
+        if (auto it = m_made.find(key); it != m_made.end()) return it->second;
+        const auto& m = m_ctx.model;
+        const tinygltf::Texture& gt = m.textures[texture_index];
+        int32_t result = -1;
+        const int source = gt.source;
+        if (source < 0 || size_t(source) >= m.images.size()) {
+            if (!gt.extensions.empty())
+                m_ctx.warn_once("texture " + std::to_string(texture_index) + " has no source this renderer can read (" +
+                                gt.extensions.begin()->first + "); using a white texture");
+            else
+                m_ctx.fail(idx("textures", texture_index) + "/source", "image index out of range",
+                           "0.." + std::to_string(int(m.images.size()) - 1), std::to_string(source));
+        } else if (auto it = m_images.decoded.find(source); it == m_images.decoded.end()) {
+            const tinygltf::Image& gi = m.images[source];
+            const std::string name = gi.uri.empty() ? "image " + std::to_string(source) : "'" + gi.uri + "'";
+            auto f = m_images.failures.find(source);
+            m_ctx.warn_once("cannot load texture " + name + (f != m_images.failures.end() ? " (" + f->second + ")" : " (file missing or unreadable)") +
+                            "; using the material's factor alone (" + where + ")");
+        } else {
+            const Image& img = it->second;
+            Texture tex;
+            tex.width = img.width;
+            tex.height = img.height;
+            tex.name = m.images[source].uri.empty() ? "image " + std::to_string(source) : m.images[source].uri;
+            tex.texels.resize(size_t(img.width) * img.height);
+            for (int y = 0; y < img.height; ++y)
+                for (int x = 0; x < img.width; ++x) {
+                    vec4 v(0.0f, 0.0f, 0.0f, 1.0f);
+                    const int nc = img.channels;
+                    if (nc == 1 || nc == 2) {
+                        v = vec4(vec3(img.at(x, y, 0)), nc == 2 ? img.at(x, y, 1) : 1.0f);
+                    } else {
+                        for (int c = 0; c < std::min(nc, 4); ++c) v[c] = img.at(x, y, c);
+                    }
+                    if (srgb)
+                        for (int c = 0; c < 3; ++c) v[c] = srgb_to_linear(v[c]);
+                    tex.texels[size_t(y) * img.width + x] = v;
+                }
+            if (gt.sampler >= 0 && size_t(gt.sampler) < m.samplers.size()) {
+                const tinygltf::Sampler& s = m.samplers[gt.sampler];
+                tex.wrap_s = wrap_mode(s.wrapS);
+                tex.wrap_t = wrap_mode(s.wrapT);
+                tex.nearest = s.magFilter == TINYGLTF_TEXTURE_FILTER_NEAREST;
+            }
+            result = int32_t(m_scene.textures.size());
+            m_scene.textures.push_back(std::move(tex));
+        }
+        m_made[key] = result;
+        return result;
+    }
+
+    Context& m_ctx;
+    ImageCache& m_images;
+    Scene& m_scene;
+    std::map<std::pair<int, bool>, int32_t> m_made;
+};
+
+}  // namespace
+
+// The material stage: the file's materials in index order, then glTF's default material, then
+// for each material used by a primitive with COLOR_0 a copy that reads it.
+MaterialTables read_materials(Context& ctx, ImageCache& images, Scene& scene) {
+    // Materials (plus a default one, glTF's default material, for primitives without).
+    MaterialBuilder mb(ctx, images, scene);
+    for (size_t i = 0; i < ctx.model.materials.size(); ++i) scene.materials.push_back(mb.build(ctx.model.materials[i], i));
+    MaterialTables t;
+    t.default_material = uint32_t(scene.materials.size());
+    Material dflt;
+    dflt.name = "default";
+    scene.materials.push_back(dflt);
+    // Primitives with COLOR_0 use a copy of their material that reads it (Material::vertex_color),
+    // so materials without vertex colours keep the shading path that never does.
+    std::vector<uint32_t>& vertex_color_material = t.vertex_color_material;
+    vertex_color_material.resize(scene.materials.size());
+    for (size_t i = 0; i < vertex_color_material.size(); ++i) vertex_color_material[i] = uint32_t(i);
+    for (const tinygltf::Mesh& gm : ctx.model.meshes)
+        for (const tinygltf::Primitive& gp : gm.primitives) {
+            if (!gp.attributes.count("COLOR_0")) continue;
+            const uint32_t mi = gp.material >= 0 && size_t(gp.material) < ctx.model.materials.size() ? uint32_t(gp.material) : t.default_material;
+            if (vertex_color_material[mi] != mi) continue;
+            Material colored = scene.materials[mi];
+            colored.vertex_color = true;
+            vertex_color_material[mi] = uint32_t(scene.materials.size());
+            scene.materials.push_back(std::move(colored));
+        }
+    t.normal_uv_set.assign(scene.materials.size(), -1);
+    for (size_t i = 0; i < scene.materials.size(); ++i)
+        if (scene.materials[i].normal_texture.valid()) t.normal_uv_set[i] = int8_t(scene.materials[i].normal_texture.texcoord);
+    return t;
+}
+
+}  // namespace orbitrace::gltf_detail

@@ -1,0 +1,307 @@
+// glTF meshes: primitives (triangles, strips and fans; POSITION, NORMAL, TANGENT, TEXCOORD_0/1,
+// COLOR_0) merged into one Mesh per glTF mesh, flat normals and MikkTSpace tangents generated where
+// the file has none, and placed in the scene: baked into world space when placed once, instanced
+// when placed several times.
+#include "scene/gltf_internal.h"
+
+#include "scene/tangents.h"
+
+#include <limits>
+
+namespace orbitrace::gltf_detail {
+
+namespace {
+
+// COLOR_0: VEC3 or VEC4 of floats or normalized unsigned bytes / shorts (glTF 2.0 3.7.2.1), as
+// linear RGBA (alpha 1 for VEC3).
+std::vector<vec4> read_colors(Context& ctx, int accessor, const std::string& where) {
+    const auto& accessors = ctx.model.accessors;
+    if (accessor >= 0 && size_t(accessor) < accessors.size()) {
+        const tinygltf::Accessor& acc = accessors[accessor];
+        const int nc = component_count(acc.type);
+        if (nc != 3 && nc != 4)
+            ctx.fail(idx("accessors", accessor) + "/type", "wrong accessor type for " + where, "VEC3 or VEC4",
+                     std::to_string(nc) + " components");
+        const bool ok = acc.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT ||
+                        (acc.normalized && (acc.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ||
+                                            acc.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT));
+        if (!ok)
+            ctx.fail(idx("accessors", accessor) + "/componentType", "wrong component type for " + where,
+                     "5126 (float), or 5121 / 5123 with normalized: true",
+                     std::to_string(acc.componentType) + (acc.normalized ? " normalized" : ""));
+        std::vector<vec4> out;
+        if (nc == 3)
+            for (const vec3& c : read_vectors<3>(ctx, accessor, where)) out.emplace_back(c, 1.0f);
+        else
+            out = read_vectors<4>(ctx, accessor, where);
+        return out;
+    }
+    return read_vectors<4>(ctx, accessor, where);  // names the bad index
+}
+
+Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const MaterialTables& materials) {
+    const std::vector<uint32_t>& vertex_color_material = materials.vertex_color_material;
+    const uint32_t default_material = materials.default_material;
+    const std::vector<int8_t>& normal_uv_set_by_material = materials.normal_uv_set;
+    Mesh mesh;
+    mesh.name = gm.name.empty() ? "mesh " + std::to_string(mesh_index) : gm.name;
+    bool any_uv0 = false, any_uv1 = false, any_tangent = false, need_tangents = false, any_color = false;
+    int tangent_uv_set = 0;
+    struct Prim { std::vector<vec3> p, n; std::vector<vec4> t, c; std::vector<vec2> uv0, uv1; std::vector<uint32_t> idx; uint32_t material; uint32_t primitive = 0; };
+    std::vector<Prim> prims;
+    size_t degenerate = 0;
+    for (size_t pi = 0; pi < gm.primitives.size(); ++pi) {
+        const tinygltf::Primitive& gp = gm.primitives[pi];
+        const std::string where = idx("meshes", mesh_index) + "/primitives/" + std::to_string(pi);
+        if (gp.mode != TINYGLTF_MODE_TRIANGLES && gp.mode != TINYGLTF_MODE_TRIANGLE_STRIP &&
+            gp.mode != TINYGLTF_MODE_TRIANGLE_FAN && gp.mode != -1) {
+            ctx.warn_once("points and lines are not rendered (mode " + std::to_string(gp.mode) + " in " + where + ")");
+            continue;
+        }
+        if (!gp.targets.empty()) ctx.warn_once("morph targets are not supported; the base mesh is rendered");
+        for (const auto& [name, ext] : gp.extensions)
+            ctx.warn_once("primitive extension " + name + " is not supported; ignored");
+        auto pos_it = gp.attributes.find("POSITION");
+        if (pos_it == gp.attributes.end()) {
+            ctx.warn_once("a primitive without POSITION is skipped (" + where + ")");
+            continue;
+        }
+        Prim p;
+        p.primitive = uint32_t(pi);
+        p.p = read_vectors<3>(ctx, pos_it->second, where + "/attributes/POSITION");
+        const size_t nv = p.p.size();
+        auto attr = [&](const char* name) { auto it = gp.attributes.find(name); return it == gp.attributes.end() ? -1 : it->second; };
+        auto check_count = [&](size_t n, const char* name) {
+            if (n != nv) ctx.fail(where + "/attributes/" + name, "attribute count differs from POSITION",
+                                  std::to_string(nv) + " elements", std::to_string(n));
+        };
+        if (int a = attr("NORMAL"); a >= 0) { p.n = read_vectors<3>(ctx, a, where + "/attributes/NORMAL"); check_count(p.n.size(), "NORMAL"); }
+        if (int a = attr("TANGENT"); a >= 0) { p.t = read_vectors<4>(ctx, a, where + "/attributes/TANGENT"); check_count(p.t.size(), "TANGENT"); }
+        if (int a = attr("TEXCOORD_0"); a >= 0) { p.uv0 = read_vectors<2>(ctx, a, where + "/attributes/TEXCOORD_0"); check_count(p.uv0.size(), "TEXCOORD_0"); }
+        if (int a = attr("TEXCOORD_1"); a >= 0) { p.uv1 = read_vectors<2>(ctx, a, where + "/attributes/TEXCOORD_1"); check_count(p.uv1.size(), "TEXCOORD_1"); }
+        if (int a = attr("COLOR_0"); a >= 0) { p.c = read_colors(ctx, a, where + "/attributes/COLOR_0"); check_count(p.c.size(), "COLOR_0"); }
+
+        std::vector<uint32_t> raw;
+        if (gp.indices >= 0) {
+            if (size_t(gp.indices) < ctx.model.accessors.size()) {
+                const int ct = ctx.model.accessors[gp.indices].componentType;
+                if (ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
+                    ct != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
+                    ctx.fail(idx("accessors", gp.indices) + "/componentType", "indices must be unsigned integers",
+                             "5121, 5123 or 5125", std::to_string(ct));
+            }
+            for (double v : read_accessor(ctx, gp.indices, 1, where + "/indices")) {
+                if (v >= double(nv))
+                    ctx.fail(idx("accessors", gp.indices), "vertex index out of range in " + where,
+                             "< " + std::to_string(nv), std::to_string(uint64_t(v)));
+                raw.push_back(uint32_t(v));
+            }
+        } else {
+            raw.resize(nv);
+            for (size_t i = 0; i < nv; ++i) raw[i] = uint32_t(i);
+        }
+        if (gp.mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
+            for (size_t i = 2; i < raw.size(); ++i) {
+                const bool odd = i % 2;
+                p.idx.insert(p.idx.end(), {raw[i - 2 + odd], raw[i - 1 - odd], raw[i]});
+            }
+        } else if (gp.mode == TINYGLTF_MODE_TRIANGLE_FAN) {
+            for (size_t i = 2; i < raw.size(); ++i) p.idx.insert(p.idx.end(), {raw[0], raw[i - 1], raw[i]});
+        } else {
+            if (raw.size() % 3)
+                ctx.fail(where + (gp.indices >= 0 ? "/indices" : "/attributes/POSITION"),
+                         "triangle list length is not a multiple of 3", "a multiple of 3", std::to_string(raw.size()));
+            p.idx = std::move(raw);
+        }
+        // Degenerate (zero-area) triangles can never be hit and would give NaN normals: drop them.
+        std::vector<uint32_t> kept;
+        kept.reserve(p.idx.size());
+        for (size_t t = 0; t + 2 < p.idx.size(); t += 3) {
+            const vec3 e = glm::cross(p.p[p.idx[t + 1]] - p.p[p.idx[t]], p.p[p.idx[t + 2]] - p.p[p.idx[t]]);
+            if (glm::length2(e) > 0.0f) kept.insert(kept.end(), {p.idx[t], p.idx[t + 1], p.idx[t + 2]});
+            else ++degenerate;
+        }
+        p.idx = std::move(kept);
+        const size_t n_materials = ctx.model.materials.size();
+        if (gp.material >= 0 && size_t(gp.material) >= n_materials)
+            ctx.fail(where + "/material", "material index out of range",
+                     "0.." + std::to_string(int(n_materials) - 1), std::to_string(gp.material));
+        p.material = gp.material >= 0 ? uint32_t(gp.material) : default_material;
+        if (!p.c.empty()) p.material = vertex_color_material[p.material];
+        // glTF: without normals, flat shading. Un-index so every triangle gets its face normal.
+        if (p.n.empty()) {
+            Prim flat;
+            flat.material = p.material;
+            flat.primitive = p.primitive;
+            for (size_t t = 0; t < p.idx.size(); t += 3) {
+                const vec3 a = p.p[p.idx[t]], b = p.p[p.idx[t + 1]], c = p.p[p.idx[t + 2]];
+                const vec3 n = glm::normalize(glm::cross(b - a, c - a));
+                for (int k = 0; k < 3; ++k) {
+                    const uint32_t v = p.idx[t + k];
+                    flat.idx.push_back(uint32_t(flat.p.size()));
+                    flat.p.push_back(p.p[v]);
+                    flat.n.push_back(n);
+                    if (!p.t.empty()) flat.t.push_back(p.t[v]);
+                    if (!p.uv0.empty()) flat.uv0.push_back(p.uv0[v]);
+                    if (!p.uv1.empty()) flat.uv1.push_back(p.uv1[v]);
+                    if (!p.c.empty()) flat.c.push_back(p.c[v]);
+                }
+            }
+            p = std::move(flat);
+        }
+        for (vec3& n : p.n) n = glm::length2(n) > 0.0f ? glm::normalize(n) : vec3(0.0f, 1.0f, 0.0f);
+        any_uv0 |= !p.uv0.empty();
+        any_uv1 |= !p.uv1.empty();
+        any_color |= !p.c.empty();
+        any_tangent |= !p.t.empty();
+        // glTF: tangents are generated from the texture coordinates the normal texture uses.
+        if (normal_uv_set_by_material[p.material] >= 0 && p.t.empty() && !need_tangents) {
+            need_tangents = true;
+            tangent_uv_set = normal_uv_set_by_material[p.material];
+        }
+        prims.push_back(std::move(p));
+    }
+    if (degenerate) ctx.warn_once(std::to_string(degenerate) + " degenerate (zero-area) triangles dropped from " + mesh.name);
+    for (Prim& p : prims) {
+        const uint32_t base = uint32_t(mesh.positions.size());
+        const size_t nv = p.p.size();
+        mesh.positions.insert(mesh.positions.end(), p.p.begin(), p.p.end());
+        mesh.normals.insert(mesh.normals.end(), p.n.begin(), p.n.end());
+        if (any_uv0) { p.uv0.resize(nv, vec2(0.0f)); mesh.uv0.insert(mesh.uv0.end(), p.uv0.begin(), p.uv0.end()); }
+        if (any_uv1) { p.uv1.resize(nv, vec2(0.0f)); mesh.uv1.insert(mesh.uv1.end(), p.uv1.begin(), p.uv1.end()); }
+        if (any_color) { p.c.resize(nv, vec4(1.0f)); mesh.colors.insert(mesh.colors.end(), p.c.begin(), p.c.end()); }
+        if (any_tangent && !need_tangents) { p.t.resize(nv, vec4(1, 0, 0, 1)); mesh.tangents.insert(mesh.tangents.end(), p.t.begin(), p.t.end()); }
+        for (uint32_t i : p.idx) mesh.indices.push_back(base + i);
+        mesh.triangle_material.insert(mesh.triangle_material.end(), p.idx.size() / 3, p.material);
+        mesh.triangle_primitive.insert(mesh.triangle_primitive.end(), p.idx.size() / 3, p.primitive);
+    }
+    if (need_tangents) {
+        const std::vector<vec2>& uv = tangent_uv_set == 1 ? mesh.uv1 : mesh.uv0;
+        if (uv.empty())
+            ctx.warn_once("a normal map on a mesh without TEXCOORD_" + std::to_string(tangent_uv_set) + " is ignored (" + mesh.name + ")");
+        else
+            generate_mikktspace_tangents(mesh, uv);
+    }
+    return mesh;
+}
+
+// Placements are checked in double before they become float: the world matrix must be finite
+// as a float, and the mesh's bounding box, moved to world space, within kMaxCoordinate.
+void check_world_transform(const Context& ctx, const dmat4& world, int node) {
+    for (int c = 0; c < 4; ++c)
+        for (int r = 0; r < 4; ++r)
+            if (!fits_float(world[c][r]))
+                ctx.fail(idx("nodes", node), "world transform beyond float range (the product of its parents' transforms)",
+                         "matrix entries |x| <= 3.4e38", number_text(world[c][r]));
+}
+
+std::pair<dvec3, dvec3> object_bounds(const Mesh& mesh) {
+    dvec3 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
+    for (const vec3& p : mesh.positions) {
+        lo = glm::min(lo, dvec3(p));
+        hi = glm::max(hi, dvec3(p));
+    }
+    return {lo, hi};
+}
+
+void check_extent(const Context& ctx, const std::pair<dvec3, dvec3>& bounds, const dmat4& world, int node) {
+    const auto& [lo, hi] = bounds;
+    if (!(lo.x <= hi.x)) return;  // no vertices
+    // An affine map takes its extremes over a box at the box's corners.
+    for (int corner = 0; corner < 8; ++corner) {
+        const dvec3 p(corner & 1 ? hi.x : lo.x, corner & 2 ? hi.y : lo.y, corner & 4 ? hi.z : lo.z);
+        const dvec3 w(world * dvec4(p, 1.0));
+        for (int k = 0; k < 3; ++k)
+            if (!(std::abs(w[k]) <= kMaxCoordinate))
+                ctx.fail(idx("nodes", node), "mesh placed beyond the scene extent limit", "world coordinates |x| <= 1e15",
+                         number_text(w[k]));
+    }
+}
+
+void bake_transform(Mesh& mesh, const mat4& m) {
+    const mat3 linear(m);
+    const mat3 nrm = glm::transpose(glm::inverse(linear));
+    for (vec3& p : mesh.positions) p = vec3(m * vec4(p, 1.0f));
+    for (vec3& n : mesh.normals) n = glm::normalize(nrm * n);
+    // A mirroring transform reverses the handedness of the tangent frame: the bitangent (which
+    // the transform carries along with the texture) is then -cross(N', T'), so w flips.
+    const bool mirrors = glm::determinant(linear) < 0.0f;
+    for (vec4& t : mesh.tangents) t = vec4(glm::normalize(linear * vec3(t)), mirrors ? -t.w : t.w);
+    // A mirroring transform reverses the winding; swap two corners so front faces stay front.
+    if (mirrors)
+        for (size_t t = 0; t < mesh.indices.size(); t += 3) std::swap(mesh.indices[t + 1], mesh.indices[t + 2]);
+}
+
+}  // namespace
+
+void place_meshes(Context& ctx, const std::vector<Placement>& placements, const MaterialTables& materials,
+                  Scene& scene) {
+    // Geometry is identified by its accessors, not its mesh index: files such as
+    // MetalRoughSpheresNoTextures give every node its own mesh (for its own material) over the
+    // same accessors. Geometry placed once is baked into world space (a one-level BVH is
+    // faster); geometry placed several times is stored once and instanced, with a per-placement
+    // material table when the materials differ.
+    auto geometry_key = [&](int mesh_index) {
+        std::vector<int> key;
+        for (const tinygltf::Primitive& p : ctx.model.meshes[mesh_index].primitives) {
+            key.push_back(p.mode);
+            key.push_back(p.indices);
+            for (const auto& [name, acc] : p.attributes) {
+                key.push_back(int(std::hash<std::string>{}(name) & 0x7fffffff));
+                key.push_back(acc);
+            }
+            key.push_back(-1);
+        }
+        return key;
+    };
+    std::map<std::vector<int>, int> geometry_uses;
+    std::vector<std::vector<int>> keys(ctx.model.meshes.size());
+    for (size_t i = 0; i < ctx.model.meshes.size(); ++i) keys[i] = geometry_key(int(i));
+    for (const Placement& pl : placements) ++geometry_uses[keys[pl.mesh]];
+    std::map<std::vector<int>, int> shared_mesh_index;
+    std::vector<std::optional<std::pair<dvec3, dvec3>>> shared_bounds;  // by scene mesh index
+    auto primitive_materials = [&](int mesh_index) {
+        std::vector<uint32_t> out;
+        for (const tinygltf::Primitive& p : ctx.model.meshes[mesh_index].primitives) {
+            const uint32_t mi = p.material >= 0 && size_t(p.material) < ctx.model.materials.size() ? uint32_t(p.material) : materials.default_material;
+            out.push_back(p.attributes.count("COLOR_0") ? materials.vertex_color_material[mi] : mi);
+        }
+        return out;
+    };
+    for (const Placement& pl : placements) {
+        Instance inst;
+        inst.node_name = ctx.model.nodes[pl.node].name;
+        check_world_transform(ctx, pl.world, pl.node);
+        const mat4 world(pl.world);
+        const std::vector<int>& key = keys[pl.mesh];
+        if (geometry_uses[key] == 1) {
+            Mesh mesh = build_mesh(ctx, ctx.model.meshes[pl.mesh], pl.mesh, materials);
+            check_extent(ctx, object_bounds(mesh), pl.world, pl.node);
+            bake_transform(mesh, world);
+            inst.mesh = uint32_t(scene.meshes.size());
+            scene.meshes.push_back(std::move(mesh));
+        } else {
+            auto it = shared_mesh_index.find(key);
+            if (it == shared_mesh_index.end()) {
+                it = shared_mesh_index.emplace(key, int(scene.meshes.size())).first;
+                scene.meshes.push_back(build_mesh(ctx, ctx.model.meshes[pl.mesh], pl.mesh, materials));
+            }
+            inst.mesh = uint32_t(it->second);
+            if (shared_bounds.size() <= inst.mesh) shared_bounds.resize(inst.mesh + 1);
+            if (!shared_bounds[inst.mesh]) shared_bounds[inst.mesh] = object_bounds(scene.meshes[inst.mesh]);
+            check_extent(ctx, *shared_bounds[inst.mesh], pl.world, pl.node);
+            inst.world_from_object = world;
+            inst.normal_to_world = glm::transpose(glm::inverse(mat3(world)));
+            inst.identity = false;
+            inst.mirrored = glm::determinant(mat3(world)) < 0.0f;
+            inst.primitive_material = primitive_materials(pl.mesh);
+        }
+        if (scene.meshes[inst.mesh].triangle_count() == 0) continue;
+        scene.instances.push_back(inst);
+    }
+    for (const Instance& inst : scene.instances)
+        for (const vec3& p : scene.meshes[inst.mesh].positions)
+            scene.bounds.extend(inst.identity ? p : vec3(inst.world_from_object * vec4(p, 1.0f)));
+}
+
+}  // namespace orbitrace::gltf_detail
