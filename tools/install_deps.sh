@@ -8,6 +8,7 @@ packages=(
     build-essential cmake ninja-build pkg-config git
     libglm-dev            # quaternions, glm::slerp (camera math)
     libtinygltf-dev       # glTF 2.0 loading (scene module)
+    libdraco-dev libmeshoptimizer-dev  # KHR_draco_mesh_compression, EXT_meshopt_compression (scene module)
     libembree-dev         # BVH build and traversal (accel module)
     libopenimageio-dev openimageio-tools  # image I/O, diffs, idiff/oiiotool
     libopenexr-dev libimath-dev           # EXR attributes (film module)

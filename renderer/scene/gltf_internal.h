@@ -1,6 +1,7 @@
 // The glTF loader's stages, shared by its source files (not part of the public API: include
 // scene/gltf_loader.h). load_gltf_memory (gltf_loader.cpp) runs them in this order:
 //   parse_gltf          gltf_parse.cpp      tinygltf's container parse, URIs confined to the folder
+//   decode_compressed_geometry  gltf_compression.cpp  Draco and meshopt data -> plain buffers
 //   read_materials      gltf_materials.cpp  materials and the textures they use
 //   read_nodes          gltf_nodes.cpp      node forest, rest transforms, cameras, lights, placements
 //   place_meshes        gltf_meshes.cpp     primitives -> meshes, baked or instanced, scene bounds
@@ -103,6 +104,12 @@ void pass_on_warnings(Context& ctx, const std::string& warn);
 
 // Throws naming the first required extension orbitrace does not support (gltf_loader.cpp).
 void check_required_extensions(const std::string& fname, const tinygltf::Model& model);
+
+// ---- Compressed geometry (gltf_compression.cpp) ----------------------------------------------
+
+// Decodes EXT_meshopt_compression bufferViews and KHR_draco_mesh_compression primitives into new
+// buffers of `model` (ctx.model) and points the bufferViews / accessors at them.
+void decode_compressed_geometry(Context& ctx, tinygltf::Model& model);
 
 // ---- Materials (gltf_materials.cpp) -----------------------------------------------------------
 

@@ -25,6 +25,7 @@ namespace {
 const std::set<std::string> kSupportedExtensions = {
     "KHR_materials_specular", "KHR_materials_emissive_strength", "KHR_materials_ior",
     "KHR_materials_unlit", "KHR_texture_transform", "KHR_lights_punctual",
+    "KHR_mesh_quantization", "KHR_draco_mesh_compression", "EXT_meshopt_compression",
 };
 
 }  // namespace
@@ -93,6 +94,7 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
     for (const auto& [index, h] : images.content) content.add(uint64_t(index)).add(h);
     scene.content_hash = content.value();
 
+    decode_compressed_geometry(ctx, model);
     const MaterialTables materials = read_materials(ctx, images, scene);
     const std::vector<Placement> placements = read_nodes(ctx, scene);
     place_meshes(ctx, placements, materials, scene);

@@ -39,6 +39,27 @@ std::vector<vec4> read_colors(Context& ctx, int accessor, const std::string& whe
     return read_vectors<4>(ctx, accessor, where);  // names the bad index
 }
 
+// The component types glTF allows for geometry attributes, with KHR_mesh_quantization's
+// additions (which orbitrace always accepts): POSITION and TEXCOORD_n any 8- or 16-bit integer,
+// normalized or not; NORMAL and TANGENT signed normalized 8- or 16-bit; all of them float. The
+// node transform dequantizes positions (the extension's point), so nothing else changes.
+void check_attribute_type(const Context& ctx, int accessor, const std::string& attribute, const std::string& where) {
+    if (accessor < 0 || size_t(accessor) >= ctx.model.accessors.size()) return;  // read_accessor names it
+    const tinygltf::Accessor& acc = ctx.model.accessors[accessor];
+    const int ct = acc.componentType;
+    if (ct == TINYGLTF_COMPONENT_TYPE_FLOAT) return;
+    const bool small_int = ct == TINYGLTF_COMPONENT_TYPE_BYTE || ct == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ||
+                           ct == TINYGLTF_COMPONENT_TYPE_SHORT || ct == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT;
+    const bool direction = attribute == "NORMAL" || attribute == "TANGENT";
+    const bool ok = direction ? acc.normalized && (ct == TINYGLTF_COMPONENT_TYPE_BYTE || ct == TINYGLTF_COMPONENT_TYPE_SHORT)
+                              : small_int;
+    if (!ok)
+        ctx.fail(idx("accessors", accessor) + "/componentType", "component type not allowed for " + where,
+                 direction ? "5126 (float), or 5120 / 5122 with normalized: true (KHR_mesh_quantization)"
+                           : "5126 (float), or 5120, 5121, 5122, 5123 (KHR_mesh_quantization)",
+                 std::to_string(ct) + (acc.normalized ? " normalized" : ""));
+}
+
 Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const MaterialTables& materials) {
     const std::vector<uint32_t>& vertex_color_material = materials.vertex_color_material;
     const uint32_t default_material = materials.default_material;
@@ -60,7 +81,8 @@ Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const
         }
         if (!gp.targets.empty()) ctx.warn_once("morph targets are not supported; the base mesh is rendered");
         for (const auto& [name, ext] : gp.extensions)
-            ctx.warn_once("primitive extension " + name + " is not supported; ignored");
+            if (name != "KHR_draco_mesh_compression")  // decoded already (gltf_compression.cpp)
+                ctx.warn_once("primitive extension " + name + " is not supported; ignored");
         auto pos_it = gp.attributes.find("POSITION");
         if (pos_it == gp.attributes.end()) {
             ctx.warn_once("a primitive without POSITION is skipped (" + where + ")");
@@ -68,6 +90,9 @@ Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const
         }
         Prim p;
         p.primitive = uint32_t(pi);
+        for (const char* name : {"POSITION", "NORMAL", "TANGENT", "TEXCOORD_0", "TEXCOORD_1"})
+            if (auto it = gp.attributes.find(name); it != gp.attributes.end())
+                check_attribute_type(ctx, it->second, name, where + "/attributes/" + name);
         p.p = read_vectors<3>(ctx, pos_it->second, where + "/attributes/POSITION");
         const size_t nv = p.p.size();
         auto attr = [&](const char* name) { auto it = gp.attributes.find(name); return it == gp.attributes.end() ? -1 : it->second; };

@@ -13,6 +13,7 @@
 #include <cctype>
 #include <cerrno>
 #include <cstring>
+#include <limits>
 #include <string_view>
 
 namespace orbitrace::gltf_detail {
@@ -154,6 +155,78 @@ std::string uri_place(std::string_view json_text, const std::string& uri) {
     return {};
 }
 
+
+// A primitive's `indices` taken out of the JSON for tinygltf, put back after it parsed.
+struct CompressedIndices {
+    size_t mesh, primitive;
+    int accessor;
+};
+
+// tinygltf 2.7 without Draco support refuses a primitive whose indices accessor has no bufferView
+// (KHR_draco_mesh_compression leaves it out) and a buffer without a URI (EXT_meshopt_compression's
+// fallback buffer). For files that use those extensions the JSON is rewritten before tinygltf sees
+// it: such indices are removed (and returned, to be restored), and a fallback buffer without a URI
+// becomes 4 zero bytes (its views are replaced by decoded ones; any other view on it then fails
+// the usual range check). Every other file is parsed as it is.
+std::optional<std::vector<uint8_t>> compressed_for_tinygltf(std::span<const uint8_t> bytes, std::string_view json_text,
+                                                            bool is_glb, std::vector<CompressedIndices>* indices) {
+    if (json_text.find("KHR_draco_mesh_compression") == std::string_view::npos &&
+        json_text.find("EXT_meshopt_compression") == std::string_view::npos)
+        return std::nullopt;
+    nlohmann::json doc = nlohmann::json::parse(json_text, nullptr, /*allow_exceptions=*/false);
+    if (!doc.is_object()) return std::nullopt;  // tinygltf reports it
+    bool changed = false;
+    if (auto meshes = doc.find("meshes"); meshes != doc.end() && meshes->is_array())
+        for (size_t m = 0; m < meshes->size(); ++m) {
+            nlohmann::json& mesh = (*meshes)[m];
+            if (!mesh.is_object() || !mesh.contains("primitives") || !mesh["primitives"].is_array()) continue;
+            for (size_t p = 0; p < mesh["primitives"].size(); ++p) {
+                nlohmann::json& prim = mesh["primitives"][p];
+                if (!prim.is_object() || !prim.contains("extensions") || !prim["extensions"].is_object() ||
+                    !prim["extensions"].contains("KHR_draco_mesh_compression") || !prim.contains("indices") ||
+                    !prim["indices"].is_number_integer())
+                    continue;
+                const int64_t a = prim["indices"].get<int64_t>();
+                if (a < 0 || a > std::numeric_limits<int>::max()) continue;
+                indices->push_back({m, p, int(a)});
+                prim.erase("indices");
+                changed = true;
+            }
+        }
+    if (auto buffers = doc.find("buffers"); buffers != doc.end() && buffers->is_array())
+        for (nlohmann::json& b : *buffers) {
+            if (!b.is_object() || b.contains("uri") || !b.contains("extensions") || !b["extensions"].is_object()) continue;
+            const nlohmann::json& e = b["extensions"];
+            if (!e.contains("EXT_meshopt_compression") || !e["EXT_meshopt_compression"].is_object() ||
+                e["EXT_meshopt_compression"].value("fallback", false) != true)
+                continue;
+            b["uri"] = "data:application/octet-stream;base64,AAAAAA==";
+            b["byteLength"] = 4;
+            changed = true;
+        }
+    if (!changed) return std::nullopt;
+    std::string text = doc.dump();
+    if (!is_glb) return std::vector<uint8_t>(text.begin(), text.end());
+    // A GLB: header, the new JSON chunk (padded with spaces to 4 bytes), then the original chunks.
+    if (bytes.size() < 20) return std::nullopt;
+    uint32_t json_length = 0;
+    std::memcpy(&json_length, bytes.data() + 12, 4);
+    const size_t rest_at = 20 + size_t(json_length);
+    if (rest_at > bytes.size()) return std::nullopt;
+    while (text.size() % 4) text += ' ';
+    std::vector<uint8_t> out(12);
+    std::memcpy(out.data(), bytes.data(), 8);
+    auto put32 = [&](uint32_t v) { const size_t at = out.size(); out.resize(at + 4); std::memcpy(out.data() + at, &v, 4); };
+    put32(0);  // total length, set below
+    put32(uint32_t(text.size()));
+    put32(0x4E4F534Au);  // "JSON"
+    out.insert(out.end(), text.begin(), text.end());
+    out.insert(out.end(), bytes.begin() + rest_at, bytes.end());
+    const uint32_t total = uint32_t(out.size());
+    std::memcpy(out.data() + 8, &total, 4);
+    return out;
+}
+
 }  // namespace
 
 std::string parse_gltf(std::span<const uint8_t> bytes, const fs::path& base_dir, const std::string& fname,
@@ -186,8 +259,17 @@ std::string parse_gltf(std::span<const uint8_t> bytes, const fs::path& base_dir,
         json_text = bytes.size() >= 20 ? json_text.substr(20, std::min<size_t>(chunk_length, bytes.size() - 20)) : std::string_view();
     }
     json_input::check_json_depth(json_text, fname, json_at);
-    if (is_glb) ok = loader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(), unsigned(bytes.size()), base);
-    else ok = loader.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(bytes.data()), unsigned(bytes.size()), base);
+    // tinygltf (Debian's, built without Draco) refuses what the compression extensions leave out:
+    // the JSON is adjusted for it first (see compressed_for_tinygltf), the original bytes are
+    // what the content hash sees.
+    std::vector<CompressedIndices> draco_indices;
+    const std::optional<std::vector<uint8_t>> adjusted = compressed_for_tinygltf(bytes, json_text, is_glb, &draco_indices);
+    const std::span<const uint8_t> input = adjusted ? std::span<const uint8_t>(*adjusted) : bytes;
+    if (is_glb) ok = loader.LoadBinaryFromMemory(&model, &err, &warn, input.data(), unsigned(input.size()), base);
+    else ok = loader.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(input.data()), unsigned(input.size()), base);
+    for (const CompressedIndices& c : draco_indices)
+        if (ok && c.mesh < model.meshes.size() && c.primitive < model.meshes[c.mesh].primitives.size())
+            model.meshes[c.mesh].primitives[c.primitive].indices = c.accessor;
     if (!uris.refusals.empty()) {
         const UriPolicy::Refusal& r = uris.refusals.front();
         const std::string place = uri_place(json_text, r.uri);

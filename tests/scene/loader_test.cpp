@@ -299,12 +299,12 @@ TEST(LoaderErrors, NanInANodeTransform) {
 }
 
 TEST(LoaderErrors, UnknownRequiredExtension) {
-    const std::string f = write_triangle_gltf("ext.gltf", R"(, "extensionsUsed": ["KHR_draco_mesh_compression"], "extensionsRequired": ["KHR_draco_mesh_compression"])");
+    const std::string f = write_triangle_gltf("ext.gltf", R"(, "extensionsUsed": ["EXT_mesh_gpu_instancing"], "extensionsRequired": ["EXT_mesh_gpu_instancing"])");
     try {
         load_gltf(f);
         FAIL();
     } catch (const InputError& e) {
-        EXPECT_THAT(e.what(), ::testing::HasSubstr("/extensionsRequired: requires extension KHR_draco_mesh_compression, which orbitrace does not support"));
+        EXPECT_THAT(e.what(), ::testing::HasSubstr("/extensionsRequired: requires extension EXT_mesh_gpu_instancing, which orbitrace does not support"));
     }
 }
 
@@ -347,17 +347,22 @@ TEST(LoaderRegressions, ForgedCountsAndSparseIndicesAreNamed) {
                 ::testing::HasSubstr("/nodes/0: the node hierarchy has a cycle"));
 }
 
-// A Draco-compressed file: tinygltf stops at an accessor without data, but the message names the
-// extension the file requires (issue 15), not that symptom.
-TEST(LoaderErrors, CompressedMeshNamesTheRequiredExtension) {
-    const std::string file = source("tests/data/refused/MorphPrimitivesTest-Draco/MorphPrimitivesTest.gltf");
+// A file tinygltf cannot parse because an extension it requires (one orbitrace does not support)
+// left an accessor without data: the message names the extension (issue 15), not that symptom.
+TEST(LoaderErrors, UnparsableFileNamesTheRequiredExtension) {
+    std::string json = R"({"asset": {"version": "2.0"}, "extensionsUsed": ["EXT_made_up_compression"],
+      "extensionsRequired": ["EXT_made_up_compression"], "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+      "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "extensions": {"EXT_made_up_compression": {}}}]}],
+      "accessors": [{"componentType": 5126, "count": 3, "type": "VEC3"}, {"componentType": 5123, "count": 3, "type": "SCALAR"}]})";
+    const fs::path file = temp_dir() / "made_up_compression.gltf";
+    std::ofstream(file) << json;
     try {
         LoadOptions quiet;
         quiet.warn = [](const std::string&) {};
         load_gltf(file, quiet);
-        FAIL() << "loaded a Draco file";
+        FAIL() << "loaded a file whose indices have no data";
     } catch (const InputError& e) {
-        EXPECT_THAT(e.what(), ::testing::HasSubstr(file + ":/extensionsRequired: requires extension KHR_draco_mesh_compression, "
+        EXPECT_THAT(e.what(), ::testing::HasSubstr(file.string() + ":/extensionsRequired: requires extension EXT_made_up_compression, "
                                                    "which orbitrace does not support; expected only extensions orbitrace supports ("));
     }
 }
