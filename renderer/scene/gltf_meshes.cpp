@@ -6,6 +6,8 @@
 
 #include "scene/tangents.h"
 
+#include <algorithm>
+#include <cstring>
 #include <limits>
 
 namespace orbitrace::gltf_detail {
@@ -60,7 +62,37 @@ void check_attribute_type(const Context& ctx, int accessor, const std::string& a
                  std::to_string(ct) + (acc.normalized ? " normalized" : ""));
 }
 
-Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const MaterialTables& materials) {
+// Adds a primitive's morph targets, `weights[k]` times target k's displacements, to its POSITION,
+// NORMAL and TANGENT (xyz; the handedness w stays): the shape at those weights, as glTF 3.7.2.2
+// defines it. Normals and tangents are normalised afterwards as any others.
+void apply_morph_targets(const Context& ctx, const tinygltf::Primitive& gp, const std::vector<double>& weights,
+                         const std::string& where, std::vector<vec3>& p, std::vector<vec3>& n, std::vector<vec4>& t) {
+    for (size_t k = 0; k < gp.targets.size() && k < weights.size(); ++k) {
+        if (weights[k] == 0.0) continue;
+        const float w = float(weights[k]);
+        const std::string twhere = where + "/targets/" + std::to_string(k);
+        for (const auto& [name, accessor] : gp.targets[k]) {
+            if (name != "POSITION" && name != "NORMAL" && name != "TANGENT") continue;  // e.g. TEXCOORD_0: not morphed
+            const std::vector<vec3> d = read_vectors<3>(ctx, accessor, twhere + "/" + name);
+            std::vector<vec3>* base = name == "POSITION" ? &p : name == "NORMAL" ? &n : nullptr;
+            const size_t count = base ? base->size() : t.size();
+            if (count == 0) continue;  // a NORMAL / TANGENT target of a primitive without that attribute
+            if (d.size() != count)
+                ctx.fail(twhere + "/" + name, "morph target count differs from the attribute's",
+                         std::to_string(count) + " elements", std::to_string(d.size()));
+            for (size_t i = 0; i < count; ++i) {
+                const vec3 moved = (base ? (*base)[i] : vec3(t[i])) + w * d[i];
+                if (!all_finite(moved))
+                    ctx.fail(twhere + "/" + name, "morph target displacement x weight beyond float range", "|x| <= 3.4e38");
+                if (base) (*base)[i] = moved;
+                else t[i] = vec4(moved, t[i].w);
+            }
+        }
+    }
+}
+
+Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const MaterialTables& materials,
+                const std::vector<double>& morph_weights) {
     const std::vector<uint32_t>& vertex_color_material = materials.vertex_color_material;
     const uint32_t default_material = materials.default_material;
     const std::vector<int8_t>& normal_uv_set_by_material = materials.normal_uv_set;
@@ -79,7 +111,6 @@ Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const
             ctx.warn_once("points and lines are not rendered (mode " + std::to_string(gp.mode) + " in " + where + ")");
             continue;
         }
-        if (!gp.targets.empty()) ctx.warn_once("morph targets are not supported; the base mesh is rendered");
         for (const auto& [name, ext] : gp.extensions)
             if (name != "KHR_draco_mesh_compression")  // decoded already (gltf_compression.cpp)
                 ctx.warn_once("primitive extension " + name + " is not supported; ignored");
@@ -104,6 +135,7 @@ Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const
         if (int a = attr("TANGENT"); a >= 0) { p.t = read_vectors<4>(ctx, a, where + "/attributes/TANGENT"); check_count(p.t.size(), "TANGENT"); }
         if (int a = attr("TEXCOORD_0"); a >= 0) { p.uv0 = read_vectors<2>(ctx, a, where + "/attributes/TEXCOORD_0"); check_count(p.uv0.size(), "TEXCOORD_0"); }
         if (int a = attr("TEXCOORD_1"); a >= 0) { p.uv1 = read_vectors<2>(ctx, a, where + "/attributes/TEXCOORD_1"); check_count(p.uv1.size(), "TEXCOORD_1"); }
+        apply_morph_targets(ctx, gp, morph_weights, where, p.p, p.n, p.t);
         if (int a = attr("COLOR_0"); a >= 0) { p.c = read_colors(ctx, a, where + "/attributes/COLOR_0"); check_count(p.c.size(), "COLOR_0"); }
 
         std::vector<uint32_t> raw;
@@ -279,10 +311,40 @@ void place_meshes(Context& ctx, const std::vector<Placement>& placements, const 
         }
         return key;
     };
+    std::vector<std::vector<int>> mesh_keys(ctx.model.meshes.size());
+    for (size_t i = 0; i < ctx.model.meshes.size(); ++i) mesh_keys[i] = geometry_key(int(i));
+    // A mesh with morph targets has the shape of its placement's weights: the node's `weights`,
+    // else the mesh's (glTF 3.7.2.2; animated weights are not played). Those weights are part of
+    // the geometry's identity.
+    std::vector<std::vector<double>> weights(placements.size());
+    std::vector<std::vector<int>> keys(placements.size());
+    for (size_t i = 0; i < placements.size(); ++i) {
+        const Placement& pl = placements[i];
+        const tinygltf::Mesh& gm = ctx.model.meshes[pl.mesh];
+        keys[i] = mesh_keys[pl.mesh];
+        size_t targets = 0;
+        for (const tinygltf::Primitive& gp : gm.primitives) targets = std::max(targets, gp.targets.size());
+        if (targets == 0) continue;
+        const tinygltf::Node& node = ctx.model.nodes[pl.node];
+        const bool from_node = !node.weights.empty();
+        weights[i] = from_node ? node.weights : gm.weights;
+        const std::string wwhere = from_node ? idx("nodes", pl.node) + "/weights" : idx("meshes", pl.mesh) + "/weights";
+        if (!weights[i].empty() && weights[i].size() != targets)
+            ctx.fail(wwhere, "one weight per morph target expected", std::to_string(targets) + " weights",
+                     std::to_string(weights[i].size()));
+        keys[i].push_back(-2);
+        for (size_t k = 0; k < weights[i].size(); ++k) {
+            if (!fits_float(weights[i][k]))
+                ctx.fail(wwhere + "/" + std::to_string(k), "weight beyond float range", "|x| <= 3.4e38", number_text(weights[i][k]));
+            uint64_t bits;
+            std::memcpy(&bits, &weights[i][k], 8);
+            keys[i].push_back(int(bits & 0x7fffffff));
+            keys[i].push_back(int(bits >> 31 & 0x7fffffff));
+            keys[i].push_back(int(bits >> 62));
+        }
+    }
     std::map<std::vector<int>, int> geometry_uses;
-    std::vector<std::vector<int>> keys(ctx.model.meshes.size());
-    for (size_t i = 0; i < ctx.model.meshes.size(); ++i) keys[i] = geometry_key(int(i));
-    for (const Placement& pl : placements) ++geometry_uses[keys[pl.mesh]];
+    for (const std::vector<int>& key : keys) ++geometry_uses[key];
     std::map<std::vector<int>, int> shared_mesh_index;
     std::vector<std::optional<std::pair<dvec3, dvec3>>> shared_bounds;  // by scene mesh index
     auto primitive_materials = [&](int mesh_index) {
@@ -293,14 +355,15 @@ void place_meshes(Context& ctx, const std::vector<Placement>& placements, const 
         }
         return out;
     };
-    for (const Placement& pl : placements) {
+    for (size_t pi = 0; pi < placements.size(); ++pi) {
+        const Placement& pl = placements[pi];
         Instance inst;
         inst.node_name = ctx.model.nodes[pl.node].name;
         check_world_transform(ctx, pl.world, pl.node);
         const mat4 world(pl.world);
-        const std::vector<int>& key = keys[pl.mesh];
+        const std::vector<int>& key = keys[pi];
         if (geometry_uses[key] == 1) {
-            Mesh mesh = build_mesh(ctx, ctx.model.meshes[pl.mesh], pl.mesh, materials);
+            Mesh mesh = build_mesh(ctx, ctx.model.meshes[pl.mesh], pl.mesh, materials, weights[pi]);
             check_extent(ctx, object_bounds(mesh), pl.world, pl.node);
             bake_transform(mesh, world);
             inst.mesh = uint32_t(scene.meshes.size());
@@ -309,7 +372,7 @@ void place_meshes(Context& ctx, const std::vector<Placement>& placements, const 
             auto it = shared_mesh_index.find(key);
             if (it == shared_mesh_index.end()) {
                 it = shared_mesh_index.emplace(key, int(scene.meshes.size())).first;
-                scene.meshes.push_back(build_mesh(ctx, ctx.model.meshes[pl.mesh], pl.mesh, materials));
+                scene.meshes.push_back(build_mesh(ctx, ctx.model.meshes[pl.mesh], pl.mesh, materials, weights[pi]));
             }
             inst.mesh = uint32_t(it->second);
             if (shared_bounds.size() <= inst.mesh) shared_bounds.resize(inst.mesh + 1);
