@@ -43,6 +43,7 @@ nlohmann::ordered_json describe(const Scene& scene, const InfoArgs& a) {
     json materials = json::array();
     for (const Material& m : scene.materials) materials.push_back(m.name);
     j["materials"] = materials;
+    j["variants"] = scene.material_variants;
     json textures = json::array();
     for (const Texture& t : scene.textures) textures.push_back({{"name", t.name}, {"width", t.width}, {"height", t.height}});
     j["textures"] = textures;
@@ -126,6 +127,7 @@ int run_info(const InfoArgs& a) {
         line("meshes:      %zu, instances %zu, materials %zu, textures %zu\n", scene.meshes.size(), scene.instances.size(),
              scene.materials.size(), scene.textures.size());
         line("lights:      %zu punctual, %zu emissive triangles\n", scene.lights.size(), j["emissive_triangles"].get<size_t>());
+        for (const std::string& v : scene.material_variants) line("variant:     '%s' (render with --variant)\n", v.c_str());
         for (const auto& c : j["cameras"])
             line("camera:      '%s' at (%g, %g, %g), yfov %g deg\n", c["name"].get<std::string>().c_str(), c["position"][0].get<double>(),
                  c["position"][1].get<double>(), c["position"][2].get<double>(), c["yfov_deg"].get<double>());

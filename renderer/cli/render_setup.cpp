@@ -268,6 +268,7 @@ void add_render_options(CLI::App& app, RenderArgs& a) {
                    "auto (default: a bar on a terminal, else a line per 10% of each frame), json (one JSON "
                    "object a line on stdout: start, frame_start, progress, frame_done, warning, done), none");
     app.add_flag("--allow-outside-uris", a.allow_outside_uris, "Let the scene's buffer and image URIs name files outside its folder (trusted files only)");
+    app.add_option("--variant", a.variant, "Render the materials of this KHR_materials_variants variant (orbitrace info lists them)");
     app.add_option("--pixel", a.debug_pixel, "Debug: trace one sample of pixel x,y (with --sample) and print it");
     app.add_option("--sample", a.debug_sample, "Debug: the sample index for --pixel");
 }
@@ -347,6 +348,7 @@ RenderJob prepare_render(const RenderArgs& a) {
     LoadOptions load_options;
     load_options.warn = a.warn;
     load_options.allow_outside_uris = a.allow_outside_uris;
+    load_options.variant = a.variant;
     job.scene = std::make_shared<const Scene>(load_gltf(a.scene, load_options));
     const Scene& scene = *job.scene;
     if (gltf_path) job.path = gltf_camera_path(job.scene, a.path, a.fps, a.warn);

@@ -59,6 +59,7 @@ struct RenderArgs {
     bool quiet = false;
     std::string progress = "auto";  // "auto" (bar on a terminal, lines otherwise), "json", "none"
     bool allow_outside_uris = false;  // buffer / image URIs outside the scene's folder
+    std::string variant;  // --variant: a KHR_materials_variants name
     WarningSink warn = print_warning;  // not a flag: the loader's and the job's warnings
     std::string debug_pixel;  // "x,y" with --sample: trace one sample and print it
     int debug_sample = 0;

@@ -126,6 +126,10 @@ struct MaterialTables {
     std::vector<int8_t> normal_uv_set;           // material -> TEXCOORD_n of its normal texture, -1 = none
 };
 
+// KHR_materials_variants: lists the file's variant names in scene.material_variants and, for a
+// non-empty `variant`, sets each primitive's material to its mapping for that variant.
+void select_material_variant(Context& ctx, tinygltf::Model& model, const std::string& variant, Scene& scene);
+
 // Appends the file's materials (and the textures they use) to scene.materials / scene.textures.
 MaterialTables read_materials(Context& ctx, ImageCache& images, Scene& scene);
 

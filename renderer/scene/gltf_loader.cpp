@@ -26,6 +26,7 @@ const std::set<std::string> kSupportedExtensions = {
     "KHR_materials_specular", "KHR_materials_emissive_strength", "KHR_materials_ior",
     "KHR_materials_unlit", "KHR_texture_transform", "KHR_lights_punctual",
     "KHR_mesh_quantization", "KHR_draco_mesh_compression", "EXT_meshopt_compression",
+    "KHR_materials_variants",
 };
 
 }  // namespace
@@ -92,9 +93,12 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
     content.add(bytes);
     for (const tinygltf::Buffer& b : model.buffers) content.add(std::span(b.data.data(), b.data.size()));
     for (const auto& [index, h] : images.content) content.add(uint64_t(index)).add(h);
+    // A chosen material variant changes the pixels as the file's bytes do (--resume compares it).
+    if (!options.variant.empty()) content.add(std::span(reinterpret_cast<const uint8_t*>(options.variant.data()), options.variant.size()));
     scene.content_hash = content.value();
 
     decode_compressed_geometry(ctx, model);
+    select_material_variant(ctx, model, options.variant, scene);
     const MaterialTables materials = read_materials(ctx, images, scene);
     const std::vector<Placement> placements = read_nodes(ctx, scene);
     place_meshes(ctx, placements, materials, scene);

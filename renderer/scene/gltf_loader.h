@@ -19,6 +19,9 @@ struct LoadOptions {
     // Buffer and image URIs must name regular files inside the scene's folder; true also allows
     // absolute URIs and ones that climb out of it with `..` or a symlink (trusted files only).
     bool allow_outside_uris = false;
+    // KHR_materials_variants: the variant whose materials the primitives take ("" = each
+    // primitive's default material). A name the file does not list is an InputError naming them.
+    std::string variant;
 };
 
 // Throws InputError naming the file and the problem for anything malformed.

@@ -277,6 +277,52 @@ private:
 
 }  // namespace
 
+void select_material_variant(Context& ctx, tinygltf::Model& model, const std::string& variant, Scene& scene) {
+    const std::string ext = "KHR_materials_variants";
+    const std::string where = "/extensions/" + ext + "/variants";
+    if (auto it = model.extensions.find(ext); it != model.extensions.end() && it->second.Has("variants")) {
+        const tinygltf::Value& list = it->second.Get("variants");
+        if (!list.IsArray()) ctx.fail(where, "wrong value", "an array of {\"name\": ...} objects");
+        for (size_t i = 0; i < list.ArrayLen(); ++i) {
+            const tinygltf::Value& v = list.Get(int(i));
+            if (!v.Has("name") || !v.Get("name").IsString())
+                ctx.fail(where + "/" + std::to_string(i) + "/name", "missing variant name", "a string");
+            scene.material_variants.push_back(v.Get("name").Get<std::string>());
+        }
+    }
+    if (variant.empty()) return;
+    const auto chosen = std::find(scene.material_variants.begin(), scene.material_variants.end(), variant);
+    if (chosen == scene.material_variants.end()) {
+        std::string names;
+        for (const std::string& n : scene.material_variants) names += (names.empty() ? "'" : ", '") + n + "'";
+        ctx.fail(scene.material_variants.empty() ? "/extensions" : where, "no material variant named '" + variant + "'",
+                 scene.material_variants.empty() ? "a file with KHR_materials_variants" : "one of " + names, variant);
+    }
+    const int index = int(chosen - scene.material_variants.begin());
+    for (size_t mi = 0; mi < model.meshes.size(); ++mi)
+        for (size_t pi = 0; pi < model.meshes[mi].primitives.size(); ++pi) {
+            tinygltf::Primitive& prim = model.meshes[mi].primitives[pi];
+            auto it = prim.extensions.find(ext);
+            if (it == prim.extensions.end() || !it->second.Has("mappings")) continue;
+            const std::string mwhere = idx("meshes", mi) + "/primitives/" + std::to_string(pi) + "/extensions/" + ext + "/mappings";
+            const tinygltf::Value& mappings = it->second.Get("mappings");
+            for (size_t k = 0; mappings.IsArray() && k < mappings.ArrayLen(); ++k) {
+                const tinygltf::Value& m = mappings.Get(int(k));
+                if (!m.Has("variants") || !m.Get("variants").IsArray()) continue;
+                const tinygltf::Value& vs = m.Get("variants");
+                bool hit = false;
+                for (size_t j = 0; j < vs.ArrayLen(); ++j) hit |= number_as_int(vs.Get(int(j))) == index;
+                if (!hit) continue;
+                const int material = m.Has("material") ? number_as_int(m.Get("material")) : -1;
+                if (material < 0 || size_t(material) >= model.materials.size())
+                    ctx.fail(mwhere + "/" + std::to_string(k) + "/material", "material index out of range",
+                             "0.." + std::to_string(int(model.materials.size()) - 1),
+                             m.Has("material") ? describe_value(m.Get("material")) : std::string("none"));
+                prim.material = material;
+            }
+        }
+}
+
 // The material stage: the file's materials in index order, then glTF's default material, then
 // for each material used by a primitive with COLOR_0 a copy that reads it.
 MaterialTables read_materials(Context& ctx, ImageCache& images, Scene& scene) {

@@ -112,7 +112,7 @@ Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const
             continue;
         }
         for (const auto& [name, ext] : gp.extensions)
-            if (name != "KHR_draco_mesh_compression")  // decoded already (gltf_compression.cpp)
+            if (name != "KHR_draco_mesh_compression" && name != "KHR_materials_variants")  // read before this stage
                 ctx.warn_once("primitive extension " + name + " is not supported; ignored");
         auto pos_it = gp.attributes.find("POSITION");
         if (pos_it == gp.attributes.end()) {

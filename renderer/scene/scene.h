@@ -167,6 +167,7 @@ struct Scene {
     std::vector<SceneNode> nodes;      // glTF nodes (same indices); only those in the default scene have parents set
     Bounds bounds;                     // world-space bounds of all instances
     std::vector<std::string> extensions_used, extensions_required;  // as the file lists them
+    std::vector<std::string> material_variants;  // KHR_materials_variants names, in file order
     uint64_t content_hash = 0;         // of the file and all it references (ContentHash; load_gltf sets it)
 
     uint32_t material_of(uint32_t instance, uint32_t prim) const {
