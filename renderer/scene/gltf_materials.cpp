@@ -222,7 +222,15 @@ private:
         const auto& m = m_ctx.model;
         const tinygltf::Texture& gt = m.textures[texture_index];
         int32_t result = -1;
-        const int source = gt.source;
+        int source = gt.source;
+        // EXT_texture_webp: the extension's image (WebP, which OpenImageIO decodes) replaces
+        // `source`, which is then an optional fallback for viewers without WebP.
+        if (auto webp = gt.extensions.find("EXT_texture_webp"); webp != gt.extensions.end() && webp->second.Has("source")) {
+            source = number_as_int(webp->second.Get("source"));
+            if (source < 0 || size_t(source) >= m.images.size())
+                m_ctx.fail(idx("textures", texture_index) + "/extensions/EXT_texture_webp/source", "image index out of range",
+                           "0.." + std::to_string(int(m.images.size()) - 1), describe_value(webp->second.Get("source")));
+        }
         if (source < 0 || size_t(source) >= m.images.size()) {
             if (!gt.extensions.empty())
                 m_ctx.warn_once("texture " + std::to_string(texture_index) + " has no source this renderer can read (" +
