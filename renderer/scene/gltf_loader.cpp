@@ -26,7 +26,7 @@ const std::set<std::string> kSupportedExtensions = {
     "KHR_materials_specular", "KHR_materials_emissive_strength", "KHR_materials_ior",
     "KHR_materials_unlit", "KHR_texture_transform", "KHR_lights_punctual",
     "KHR_mesh_quantization", "KHR_draco_mesh_compression", "EXT_meshopt_compression",
-    "KHR_materials_variants", "EXT_texture_webp",
+    "KHR_materials_variants", "EXT_texture_webp", "KHR_materials_pbrSpecularGlossiness",
 };
 
 }  // namespace
