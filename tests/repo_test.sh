@@ -17,6 +17,7 @@ if [ -n "$hits" ]; then
 fi
 # Every third-party model ships its licence.
 status=0
+shopt -s nullglob  # a folder that holds no model (tests/data/refused/ may be gone) is no error
 for d in tests/data/models/*/ tests/data/refused/*/ tests/golden/models/*/; do
     [ -f "$d/LICENSE.txt" ] || { echo "$d has no LICENSE.txt"; status=1; }
 done
