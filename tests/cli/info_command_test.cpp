@@ -6,6 +6,8 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 
 namespace orbitrace::test {
 namespace {
@@ -67,6 +69,32 @@ TEST(InfoCommand, InstancingAnimationsAndEmitters) {
     EXPECT_EQ(text.exit_code, 0);
     EXPECT_THAT(text.out, ::testing::HasSubstr("triangles:   38 rendered, 38 stored"));
     EXPECT_EQ(run_orbitrace("info /nonexistent.gltf").exit_code, 2);
+}
+
+// KHR_materials_variants: info lists the names (text and JSON); render --variant refuses a name the
+// file does not have, listing the ones it has, before rendering anything.
+TEST(InfoCommand, MaterialVariantsAreListedAndAnUnknownOneIsRefused) {
+    const std::filesystem::path dir = scratch_dir("info_variants");
+    const std::filesystem::path file = dir / "variants.gltf";
+    std::ofstream(file) << R"({"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_materials_variants"],
+      "extensions": {"KHR_materials_variants": {"variants": [{"name": "red"}, {"name": "blue"}]}},
+      "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}], "materials": [{"name": "a"}, {"name": "b"}],
+      "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "material": 0,
+        "extensions": {"KHR_materials_variants": {"mappings": [{"material": 1, "variants": [1]}]}}}]}],
+      "buffers": [{"byteLength": 44, "uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAAAAABAAIAAAA="}],
+      "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 36}, {"buffer": 0, "byteOffset": 36, "byteLength": 6}],
+      "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3"},
+                    {"bufferView": 1, "componentType": 5123, "count": 3, "type": "SCALAR"}]})";
+    EXPECT_EQ(info(file.string())["variants"], nlohmann::json({"red", "blue"}));
+    const ProcessResult text = run_orbitrace("info " + quoted(file.string()));
+    EXPECT_THAT(text.out, ::testing::HasSubstr("variant:     'blue'"));
+    const ProcessResult r = run_orbitrace("render " + quoted(file.string()) + " --variant green --out " +
+                                          quoted((dir / "f.exr").string()));
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_THAT(r.err, ::testing::HasSubstr("no material variant named 'green'; expected one of 'red', 'blue'"));
+    EXPECT_FALSE(std::filesystem::exists(dir / "f.exr"));
+    EXPECT_EQ(run_orbitrace("render " + quoted(file.string()) + " --variant blue --spp 1 --width 8 --height 6 --env 1,1,1 --quiet --out " +
+                            quoted((dir / "f.exr").string())).exit_code, 0);
 }
 
 }  // namespace
