@@ -172,6 +172,12 @@ void decode_meshopt_views(Context& ctx, tinygltf::Model& model) {
         if (count > int64_t(kMaxDecodedViewBytes) / stride)
             ctx.fail(where + "/count", "decoded bufferView too large", "count x byteStride <= 1 GiB",
                      std::to_string(count) + " x " + std::to_string(stride));
+        // meshopt's codecs compress at most 64:1 (an attribute byte of 16 equal vertices costs 2
+        // bits) and far less for indices: a stream claiming more is refused before the allocation.
+        if (count * stride > 256 * length + 4096)
+            ctx.fail(where + "/count", "decoded size implausible for the compressed length",
+                     "count x byteStride <= 256 x byteLength + 4096",
+                     std::to_string(count) + " x " + std::to_string(stride) + " from " + std::to_string(length) + " bytes");
         std::vector<unsigned char> out(size_t(count * stride));
         const unsigned char* src = data.data() + offset;
         int rc = -1;

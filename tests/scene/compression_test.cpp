@@ -181,6 +181,9 @@ TEST(Meshopt, CorruptStreamsAreInputErrors) {
     std::string json = quad.json(quad.vertex_stream);
     json.replace(json.find(R"("count": 4, "mode")"), 10, R"("count": 900000000)");
     EXPECT_THAT(error_of_text(json), HasSubstr("/bufferViews/0/extensions/EXT_meshopt_compression/count: decoded bufferView too large"));
+    json = quad.json(quad.vertex_stream);
+    json.replace(json.find(R"("count": 4, "mode")"), 10, R"("count": 1000000)");  // 12 MB from a few bytes
+    EXPECT_THAT(error_of_text(json), HasSubstr("/bufferViews/0/extensions/EXT_meshopt_compression/count: decoded size implausible"));
 }
 
 // ---- KHR_mesh_quantization ---------------------------------------------------------------------
