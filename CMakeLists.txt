@@ -18,6 +18,8 @@ find_package(glm REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(CLI11 2.1 REQUIRED)
 find_package(TinyGLTF 2.7 REQUIRED)
+find_package(draco 1.5 REQUIRED CONFIG)          # KHR_draco_mesh_compression
+find_package(meshoptimizer 0.18 REQUIRED CONFIG)  # EXT_meshopt_compression
 find_package(embree 3.13 REQUIRED CONFIG)
 find_package(OpenImageIO 2.4 REQUIRED)
 find_package(OpenEXR 3.1 REQUIRED)
@@ -83,7 +85,7 @@ endfunction()
 orbitrace_module(core       DEPS glm::glm)
 orbitrace_module(camera     DEPS orbitrace_core nlohmann_json::nlohmann_json)
 orbitrace_module(imageio    DEPS orbitrace_core OpenImageIO::OpenImageIO OpenEXR::OpenEXR)
-orbitrace_module(scene      DEPS orbitrace_core orbitrace_camera orbitrace_imageio TinyGLTF::TinyGLTF TBB::tbb)
+orbitrace_module(scene      DEPS orbitrace_core orbitrace_camera orbitrace_imageio TinyGLTF::TinyGLTF TBB::tbb draco::draco meshoptimizer::meshoptimizer)
 orbitrace_module(accel      DEPS orbitrace_scene embree)
 orbitrace_module(integrator DEPS orbitrace_accel orbitrace_camera TBB::tbb Threads::Threads)
 orbitrace_module(film       DEPS orbitrace_integrator orbitrace_imageio)
@@ -133,7 +135,8 @@ install(DIRECTORY scenes camera_paths DESTINATION ${CMAKE_INSTALL_DATADIR}/orbit
 if(ORBITRACE_FUZZ)
     # The loader computes sizes from numbers in the file: there, any unsigned wrap-around is a
     # finding, not arithmetic modulo 2^64 (issue 21).
-    set_source_files_properties(renderer/scene/gltf_loader.cpp PROPERTIES COMPILE_OPTIONS
+    file(GLOB gltf_srcs ${PROJECT_SOURCE_DIR}/renderer/scene/gltf_*.cpp)
+    set_source_files_properties(${gltf_srcs} PROPERTIES COMPILE_OPTIONS
         "-fsanitize=unsigned-integer-overflow;-fno-sanitize-recover=unsigned-integer-overflow;-fsanitize-ignorelist=${PROJECT_SOURCE_DIR}/fuzz/unsigned_overflow.ignore")
     add_subdirectory(fuzz)
 endif()

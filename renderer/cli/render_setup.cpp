@@ -53,6 +53,7 @@ void add_render_options(CLI::App& app, RenderArgs& a) {
                    "auto (default: a bar on a terminal, else a line per 10% of each frame), json (one JSON "
                    "object a line on stdout: start, frame_start, progress, frame_done, warning, done), none");
     app.add_flag("--allow-outside-uris", a.allow_outside_uris, "Let the scene's buffer and image URIs name files outside its folder (trusted files only)");
+    app.add_option("--variant", a.variant, "Render the materials of this KHR_materials_variants variant (orbitrace info lists them)");
     app.add_flag("--dry-run", a.dry_run,
                  "Check every flag and file and load the scene, then print the frames and files the render would "
                  "write (and what is in the way) instead of rendering; creates nothing");
@@ -100,6 +101,7 @@ SequenceSpec sequence_spec(const RenderArgs& a) {
     SequenceSpec s;
     s.scene = a.scene;
     s.allow_outside_uris = a.allow_outside_uris;
+    s.variant = a.variant;
     if (!a.camera_pos.empty()) {
         FixedCamera fixed;
         const auto p = parse_number_list("--camera-pos", a.camera_pos, 3, "x,y,z");

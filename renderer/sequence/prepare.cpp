@@ -314,6 +314,7 @@ SequenceJob prepare_sequence(const SequenceSpec& s, const WarningSink& warn) {
     LoadOptions load_options;
     load_options.warn = warn;
     load_options.allow_outside_uris = s.allow_outside_uris;
+    load_options.variant = s.variant;
     job.scene = std::make_shared<const Scene>(load_gltf(s.scene, load_options));
     const Scene& scene = *job.scene;
     if (animation) {

@@ -84,6 +84,7 @@ EnvironmentSpec::Source parse_environment_source(const std::string& text, const 
 struct SequenceSpec {
     std::filesystem::path scene;        // glTF 2.0 (.gltf or .glb)
     bool allow_outside_uris = false;    // buffer / image URIs outside the scene's folder (trusted files)
+    std::string variant;                // a KHR_materials_variants name ("" = the default materials)
     CameraSource camera = SceneFileCamera{};
     double yfov_deg = 0.0;              // 0: from the path / glTF camera, else 40
     int width = 0, height = 0;          // 0: 640 wide, the other side from the camera's aspect (4:3)
