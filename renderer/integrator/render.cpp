@@ -78,6 +78,10 @@ float folded_pdf(const GltfBsdf& bsdf, const Frame& frame, const vec3& wo_local,
 
 }  // namespace
 
+uint32_t sample_pattern_frame(const RenderSettings& st, double frame) {
+    return st.fixed_seed ? 0u : uint32_t(std::lround(frame));
+}
+
 Renderer::Renderer(const Scene& scene, const Environment& environment)
     : m_scene(scene), m_env(environment) {
     m_accel = make_embree_accelerator(scene, &m_accel_stats);
@@ -414,6 +418,8 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
         out.position.assign(n, vec3(0.0f));
         out.depth.assign(n, std::numeric_limits<float>::infinity());
     }
+    if (st.half_buffers)
+        for (auto& h : out.half) h.assign(n, vec3(0.0f));
     const CameraBasis basis = make_basis(cam.path ? cam.path->pose_at(cam.frame) : cam.pose, cam.projection);
     const int ts = std::max(1, st.tile_size);
     const int tiles_x = (st.width + ts - 1) / ts, tiles_y = (st.height + ts - 1) / ts;
@@ -447,8 +453,10 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
         std::array<FirstHit, kGroup> group_first;
         for (int y = y0; y < y1; ++y)
             for (int x = x0; x < x1; ++x) {
-                seeds.reset(Sampler::pixel_key(uint32_t(x), uint32_t(y), uint32_t(std::lround(cam.frame)), st.seed));
+                seeds.reset(Sampler::pixel_key(uint32_t(x), uint32_t(y), sample_pattern_frame(st, cam.frame), st.seed));
                 dvec3 sum(0.0);
+                dvec3 half_sum[2] = {dvec3(0.0), dvec3(0.0)};
+                int half_valid[2] = {0, 0};
                 int valid = 0, hits = 0;
                 dvec3 albedo(0.0), normal(0.0), position(0.0);
                 double depth = 0.0;
@@ -482,6 +490,10 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
                     }
                     sum += dvec3(l);
                     ++valid;
+                    if (st.half_buffers) {
+                        half_sum[s & 1] += dvec3(l);
+                        ++half_valid[s & 1];
+                    }
                     if (fh.hit) {
                         ++hits;
                         albedo += dvec3(fh.albedo);
@@ -493,6 +505,9 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
                 const size_t i = size_t(y) * st.width + x;
                 const vec3 mean = valid ? vec3(sum / double(valid)) : vec3(0.0f);
                 out.rgba[i] = vec4(mean, valid ? float(hits) / float(valid) : 0.0f);
+                if (st.half_buffers)
+                    for (int h = 0; h < 2; ++h)  // one sample per pixel: both halves are that sample
+                        out.half[h][i] = half_valid[h] ? vec3(half_sum[h] / double(half_valid[h])) : mean;
                 if (st.aovs && hits) {
                     out.albedo[i] = vec3(albedo / double(hits));
                     out.normal[i] = glm::length2(normal) > 0.0 ? vec3(glm::normalize(normal)) : vec3(0.0f);
@@ -534,7 +549,7 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
 vec3 Renderer::trace_sample(const FrameCamera& cam, const RenderSettings& st, int x, int y, int sample) const {
     TraceCounters c;
     const CameraBasis basis = make_basis(cam.path ? cam.path->pose_at(cam.frame) : cam.pose, cam.projection);
-    PixelSeeds seeds(Sampler::pixel_key(uint32_t(x), uint32_t(y), uint32_t(std::lround(cam.frame)), st.seed));
+    PixelSeeds seeds(Sampler::pixel_key(uint32_t(x), uint32_t(y), sample_pattern_frame(st, cam.frame), st.seed));
     CameraSample cs;
     CameraBasis moving;
     camera_samples(cam, basis, x, y, sample, {&cs, 1}, {&moving, 1}, seeds);

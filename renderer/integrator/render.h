@@ -10,6 +10,7 @@
 #include "integrator/lights.h"
 #include "scene/scene.h"
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <functional>
@@ -32,7 +33,12 @@ struct RenderSettings {
     bool film_transparent = false;  // camera rays that miss see nothing (the environment still lights)
     int tile_size = 8;       // px; small tiles keep the cores busy to the end of a small frame
                              // (16 px was 2-3 % slower on 64x64 frames with 2 threads)
+    bool fixed_seed = false; // every frame gets frame 0's sample pattern (Blender without "animated seed")
+    bool half_buffers = false;  // also fill RenderOutput::half (the denoiser's variance estimate)
 };
+
+// The sampler key's frame: the frame's own number, or 0 for every frame with fixed_seed.
+uint32_t sample_pattern_frame(const RenderSettings& settings, double frame);
 
 // The camera for one frame. With a path and a shutter > 0, each camera ray samples a time in
 // [frame, frame + shutter) and the path gives the pose at that time (motion blur).
@@ -61,6 +67,11 @@ struct RenderOutput {
     std::vector<vec3> normal;    // world-space shading normal
     std::vector<vec3> position;  // world-space position
     std::vector<float> depth;    // camera-space distance along -Z; +inf where nothing was hit
+    // With RenderSettings::half_buffers: the mean radiance of the even-numbered samples (half[0])
+    // and of the odd-numbered ones (half[1]), two independent estimates whose difference measures
+    // the noise. Internal: not written to the frame's file.
+    std::array<std::vector<vec3>, 2> half;
+    std::vector<vec3> noisy;     // the raw beauty of a denoised frame (rgba then holds the denoised one)
     RenderStats stats;
 };
 
