@@ -186,6 +186,7 @@ bool Renderer::shade(PathState& path, int bounce, bool found, const Hit& hit, co
             const vec3 le = m_env.eval(ray.direction);
             const float w = prev_pdf > 0.0f ? power_heuristic(prev_pdf, m_lights->pdf_environment(ray.direction)) : 1.0f;
             radiance += beta * le * w;
+            if (first && bounce == 0) first->emitted = le;
         }
         return false;
     }
@@ -202,6 +203,7 @@ bool Renderer::shade(PathState& path, int bounce, bool found, const Hit& hit, co
         float w = 1.0f;
         if (prev_pdf > 0.0f) w = power_heuristic(prev_pdf, m_lights->pdf_emissive(hit, path.prev_p, s));
         radiance += beta * sp.emission * w;
+        if (first && bounce == 0) first->emitted = sp.emission;
     }
     const GltfBsdf bsdf(sp.base_color, sp.metallic, sp.roughness, mat.ior, sp.specular, sp.specular_color);
     if (first && bounce == 0) {
@@ -418,8 +420,10 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
         out.position.assign(n, vec3(0.0f));
         out.depth.assign(n, std::numeric_limits<float>::infinity());
     }
-    if (st.half_buffers)
+    if (st.half_buffers) {
         for (auto& h : out.half) h.assign(n, vec3(0.0f));
+        out.emitted.assign(n, vec3(0.0f));
+    }
     const CameraBasis basis = make_basis(cam.path ? cam.path->pose_at(cam.frame) : cam.pose, cam.projection);
     const int ts = std::max(1, st.tile_size);
     const int tiles_x = (st.width + ts - 1) / ts, tiles_y = (st.height + ts - 1) / ts;
@@ -455,7 +459,7 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
             for (int x = x0; x < x1; ++x) {
                 seeds.reset(Sampler::pixel_key(uint32_t(x), uint32_t(y), sample_pattern_frame(st, cam.frame), st.seed));
                 dvec3 sum(0.0);
-                dvec3 half_sum[2] = {dvec3(0.0), dvec3(0.0)};
+                dvec3 half_sum[2] = {dvec3(0.0), dvec3(0.0)}, emitted_sum(0.0);
                 int half_valid[2] = {0, 0};
                 int valid = 0, hits = 0;
                 dvec3 albedo(0.0), normal(0.0), position(0.0);
@@ -491,7 +495,8 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
                     sum += dvec3(l);
                     ++valid;
                     if (st.half_buffers) {
-                        half_sum[s & 1] += dvec3(l);
+                        half_sum[s & 1] += dvec3(l - fh.emitted);
+                        emitted_sum += dvec3(fh.emitted);
                         ++half_valid[s & 1];
                     }
                     if (fh.hit) {
@@ -505,9 +510,13 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
                 const size_t i = size_t(y) * st.width + x;
                 const vec3 mean = valid ? vec3(sum / double(valid)) : vec3(0.0f);
                 out.rgba[i] = vec4(mean, valid ? float(hits) / float(valid) : 0.0f);
-                if (st.half_buffers)
-                    for (int h = 0; h < 2; ++h)  // one sample per pixel: both halves are that sample
-                        out.half[h][i] = half_valid[h] ? vec3(half_sum[h] / double(half_valid[h])) : mean;
+                if (st.half_buffers && valid) {
+                    out.emitted[i] = vec3(emitted_sum / double(valid));
+                    for (int h = 0; h < 2; ++h) {  // one sample per pixel: both halves are that sample
+                        const int k = half_valid[h] ? h : 1 - h;
+                        out.half[h][i] = vec3(half_sum[k] / double(half_valid[k]));
+                    }
+                }
                 if (st.aovs && hits) {
                     out.albedo[i] = vec3(albedo / double(hits));
                     out.normal[i] = glm::length2(normal) > 0.0 ? vec3(glm::normalize(normal)) : vec3(0.0f);

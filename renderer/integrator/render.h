@@ -67,10 +67,13 @@ struct RenderOutput {
     std::vector<vec3> normal;    // world-space shading normal
     std::vector<vec3> position;  // world-space position
     std::vector<float> depth;    // camera-space distance along -Z; +inf where nothing was hit
-    // With RenderSettings::half_buffers: the mean radiance of the even-numbered samples (half[0])
-    // and of the odd-numbered ones (half[1]), two independent estimates whose difference measures
-    // the noise. Internal: not written to the frame's file.
+    // With RenderSettings::half_buffers: the mean reflected radiance (the sample's radiance minus
+    // what its camera ray saw emitted) of the even-numbered samples (half[0]) and of the odd ones
+    // (half[1]), two independent estimates whose difference measures the noise; and the mean over
+    // all samples of what the camera rays saw emitted (lights, the sky), which needs no denoising:
+    // rgb = (half[0] + half[1]) / 2 + emitted, up to rounding and when both halves count alike.
     std::array<std::vector<vec3>, 2> half;
+    std::vector<vec3> emitted;
     std::vector<vec3> noisy;     // the raw beauty of a denoised frame (rgba then holds the denoised one)
     RenderStats stats;
 };
@@ -123,6 +126,7 @@ private:
         bool hit = false;
         vec3 albedo{0.0f}, normal{0.0f}, position{0.0f};
         float depth = 0.0f;
+        vec3 emitted{0.0f};  // what the camera ray sees emitted (a light, the sky), for the half-buffers
     };
     // A camera sample: the ray, the sampler positioned after the camera's dimensions, and the
     // camera basis at the sample's time.
