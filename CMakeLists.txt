@@ -80,11 +80,12 @@ orbitrace_module(imageio    DEPS orbitrace_core OpenImageIO::OpenImageIO OpenEXR
 orbitrace_module(scene      DEPS orbitrace_core orbitrace_camera orbitrace_imageio TinyGLTF::TinyGLTF)
 orbitrace_module(accel      DEPS orbitrace_scene embree)
 orbitrace_module(integrator DEPS orbitrace_accel orbitrace_camera TBB::tbb Threads::Threads)
-orbitrace_module(film       DEPS orbitrace_integrator orbitrace_imageio)
+orbitrace_module(denoise    DEPS orbitrace_integrator TBB::tbb)
+orbitrace_module(film       DEPS orbitrace_integrator orbitrace_denoise orbitrace_imageio)
 
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/renderer/cli/*.cpp)
 add_executable(orbitrace ${cli_srcs})
-target_link_libraries(orbitrace PRIVATE orbitrace_film orbitrace_scene orbitrace_camera CLI11::CLI11 nlohmann_json::nlohmann_json orbitrace_warnings)
+target_link_libraries(orbitrace PRIVATE orbitrace_film orbitrace_denoise orbitrace_scene orbitrace_camera CLI11::CLI11 nlohmann_json::nlohmann_json orbitrace_warnings)
 set_target_properties(orbitrace PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 
 if(ORBITRACE_FUZZ)

@@ -20,7 +20,7 @@ function(orbitrace_test_module module)
         ORBITRACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
         ORBITRACE_TEST_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data/models"
         ORBITRACE_BINARY="$<TARGET_FILE:orbitrace>")
-    if(module STREQUAL "cli" OR module STREQUAL "golden")
+    if(module STREQUAL "cli" OR module STREQUAL "golden" OR module STREQUAL "denoise")
         add_dependencies(test_${module} orbitrace)  # CLI and golden tests run the executable
     endif()
     if(NOT T_LABEL)
@@ -37,6 +37,7 @@ orbitrace_test_module(scene      DEPS orbitrace_scene)
 orbitrace_test_module(accel      DEPS orbitrace_accel)
 orbitrace_test_module(integrator DEPS orbitrace_film)
 orbitrace_test_module(film       DEPS orbitrace_film)
+orbitrace_test_module(denoise    DEPS orbitrace_denoise orbitrace_film)
 orbitrace_test_module(cli        DEPS orbitrace_film)
 orbitrace_test_module(golden     DEPS orbitrace_film LABEL golden)
 add_test(NAME farm.slurm_array COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/farm/slurm_test.sh $<TARGET_FILE:orbitrace> ${PROJECT_SOURCE_DIR})

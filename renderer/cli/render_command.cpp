@@ -5,6 +5,7 @@
 #include "cli/commands.h"
 #include "cli/render_setup.h"
 #include "core/error.h"
+#include "denoise/denoise.h"
 #include "film/frame_output.h"
 #include "film/frame_writer.h"
 #include "imageio/exr.h"
@@ -184,6 +185,12 @@ int trace_debug_sample(const RenderArgs& args, const RenderJob& job) {
     return kExitOk;
 }
 
+void denoise_frame(RenderOutput& out, int threads) {
+    DenoiseSettings settings;
+    settings.threads = threads;
+    denoise_render_output(out, settings);
+}
+
 int render_frames(const RenderArgs& args, Reporter& report) {
     // From the start: a signal while the scene loads stops the run before it renders, with a
     // message, instead of killing it silently.
@@ -265,6 +272,7 @@ int render_frames(const RenderArgs& args, Reporter& report) {
         auto out = std::make_shared<RenderOutput>();
         try {
             *out = renderer.render(cam, job.settings, control);
+            if (job.denoise) denoise_frame(*out, job.settings.threads);
         } catch (const std::runtime_error&) {
             if (!g_interrupted) throw;
         }

@@ -254,10 +254,13 @@ void add_render_options(CLI::App& app, RenderArgs& a) {
     app.add_flag("--film-transparent", a.film_transparent,
                  "The environment lights the scene but is not seen: background pixels are RGBA 0, and RGB is premultiplied by A");
     app.add_option("--seed", a.seed, "Sampler seed (default 0)");
+    app.add_option("--seed-mode", a.seed_mode, "per-frame (default: each frame's noise differs) or fixed (every frame the same sample pattern)");
+    app.add_flag("--denoise", a.denoise, "Denoise the beauty (the raw one is kept as the noisy.R/G/B layer)");
     app.add_option("--threads", a.threads, "Worker threads (default 0 = all cores)");
     app.add_flag("--float", a.use_float, "Write 32-bit float channels (default half)");
     app.add_option("--compression", a.compression, "EXR compression: zip (default), piz, dwaa or none");
-    app.add_option("--aov", a.aov, "First-hit AOV layers: any of albedo,normal,depth,position");
+    app.add_option("--aov", a.aov, "First-hit AOV layers: any of albedo,normal,depth,position; halves (half0/half1: "
+                   "the even and odd samples' means, for orbitrace denoise)");
     app.add_option("--shutter", a.shutter, "Motion blur: shutter length as a fraction of a frame (default 0)");
     app.add_flag("--resume{on}", a.resume,
                  "Skip frames already rendered with this very scene, path and settings (fingerprint in the "
@@ -288,6 +291,8 @@ RenderJob prepare_render(const RenderArgs& a) {
         throw input_error("--progress", "unknown mode", "auto, json or none", "'" + a.progress + "'");
     if (!a.resume.empty() && a.resume != "on" && a.resume != "strict")
         throw input_error("--resume", "unknown mode", "--resume or --resume=strict", "'" + a.resume + "'");
+    if (a.seed_mode != "per-frame" && a.seed_mode != "fixed")
+        throw input_error("--seed-mode", "unknown mode", "per-frame or fixed", "'" + a.seed_mode + "'");
     if (!a.resume.empty() && a.overwrite) throw input_error("--resume/--overwrite", "contradict each other", "at most one of them");
     if (!a.camera.empty() && a.camera != "auto")
         throw input_error("--camera", "unknown camera", "auto", "'" + a.camera + "'");
@@ -313,7 +318,7 @@ RenderJob prepare_render(const RenderArgs& a) {
         while (std::getline(ss, name, ',')) {
             const auto& known = known_aovs();
             if (std::find(known.begin(), known.end(), name) == known.end())
-                throw input_error("--aov", "unknown AOV", "a comma-separated list of albedo, normal, depth, position", "'" + name + "'");
+                throw input_error("--aov", "unknown AOV", "a comma-separated list of albedo, normal, depth, position, halves", "'" + name + "'");
             if (std::find(job.aovs.begin(), job.aovs.end(), name) == job.aovs.end()) job.aovs.push_back(name);
         }
     }
@@ -411,7 +416,8 @@ RenderJob prepare_render(const RenderArgs& a) {
 
     // Memory: the output buffers of two frames (one rendering while the last is written) and
     // the EXR copy being written. Refuse what cannot fit.
-    const double per_frame = 16.0 /*rgba*/ + (job.aovs.empty() ? 0.0 : 40.0 /*albedo, normal, position, depth*/);
+    const double per_frame = 16.0 /*rgba*/ + (job.aovs.empty() && !a.denoise ? 0.0 : 40.0 /*albedo, normal, position, depth*/) +
+                             (a.denoise ? 36.0 : 0.0) /*half-buffers, noisy*/;
     const double per_pixel = 2.0 * per_frame + 16.0 + (job.aovs.empty() ? 0.0 : 40.0) /*exr copy*/;
     const double need = double(w) * double(h) * per_pixel;
     const uint64_t have = physical_memory_bytes();
@@ -465,7 +471,10 @@ RenderJob prepare_render(const RenderArgs& a) {
     job.settings.max_depth = a.max_depth;
     job.settings.seed = a.seed;
     job.settings.threads = a.threads;
-    job.settings.aovs = !job.aovs.empty();
+    job.settings.fixed_seed = a.seed_mode == "fixed";
+    job.denoise = a.denoise;
+    job.settings.aovs = !job.aovs.empty() || a.denoise;
+    job.settings.half_buffers = a.denoise || std::find(job.aovs.begin(), job.aovs.end(), "halves") != job.aovs.end();
 
     Fingerprint& fp = job.fingerprint;
     fp.scene = ContentHash::to_hex(scene.content_hash);
@@ -500,7 +509,8 @@ RenderJob prepare_render(const RenderArgs& a) {
                   ";maxDepth=" + std::to_string(a.max_depth) + ";seed=" + std::to_string(a.seed) +
                   ";shutter=" + format_g(a.shutter) + ";yfovDeg=" + format_g(degrees(job.projection.yfov_rad)) +
                   ";fps=" + format_g(job.fps) + ";aovs=" + aov_list + ";pixelType=" + (a.use_float ? "float" : "half") +
-                  (job.compression == ExrCompression::dwaa ? ";lossy=dwaa" : "");
+                  (job.compression == ExrCompression::dwaa ? ";lossy=dwaa" : "") +
+                  (a.seed_mode == "fixed" ? ";seedMode=fixed" : "") + (a.denoise ? ";denoise=nfor1" : "");  // absent when off: older frames still resume
     return job;
 }
 
@@ -601,7 +611,7 @@ OutputState inspect_output(const RenderJob& job, int frame, std::string* why) {
         if (!f || !std::holds_alternative<int>(*f) || std::get<int>(*f) != number)
             return verdict(OutputState::invalid, "it is not frame " + std::to_string(number) + " of an orbitrace render");
         for (const std::string& a : job.aovs)
-            if (!img.find_layer(a)) return verdict(OutputState::invalid, "it has no " + a + " layer");
+            if (!img.find_layer(a == "halves" ? "half0" : a)) return verdict(OutputState::invalid, "it has no " + a + " layer");
         const std::optional<Fingerprint> before = Fingerprint::from_header(img);
         if (!before)
             return verdict(OutputState::stale, "it has no valid fingerprint (written by an older orbitrace or another program)");

@@ -49,6 +49,8 @@ struct RenderArgs {
     double env_strength = 1.0;
     bool film_transparent = false;
     uint32_t seed = 0;
+    std::string seed_mode = "per-frame";  // or "fixed": every frame the same sample pattern
+    bool denoise = false;     // denoise the beauty (denoise/denoise.h), keep the raw one as noisy.R/G/B
     int threads = 0;
     bool use_float = false;
     std::string compression = "zip";
@@ -114,6 +116,7 @@ struct RenderJob {
     int frame_offset = 0;     // a path frame f is output frame f + frame_offset (file name, header)
     std::string out_pattern;
     std::vector<std::string> aovs;
+    bool denoise = false;     // denoise_render_output on every frame (AOVs made internally)
     ExrPixelType pixel_type = ExrPixelType::half;
     ExrCompression compression = ExrCompression::zip;
     std::string scene_file;

@@ -1,6 +1,7 @@
 #include "film/frame_output.h"
 
 #include "camera/camera.h"
+#include "core/error.h"
 
 #include <algorithm>
 #include <cmath>
@@ -31,7 +32,7 @@ mat4 exr_world_to_ndc(const CameraPose& pose, const PinholeProjection& projectio
 }
 
 const std::vector<std::string>& known_aovs() {
-    static const std::vector<std::string> names = {"albedo", "normal", "depth", "position"};
+    static const std::vector<std::string> names = {"albedo", "normal", "depth", "position", "halves"};
     return names;
 }
 
@@ -72,11 +73,17 @@ ExrImage make_frame_exr(const RenderOutput& out, const FrameInfo& info, const st
     main.pixels.reserve(out.rgba.size() * 4);
     for (const vec4& p : out.rgba) main.pixels.insert(main.pixels.end(), {p.r, p.g, p.b, p.a});
     img.layers.push_back(std::move(main));
+    if (!out.noisy.empty()) img.layers.push_back(vec3_layer("noisy", out.noisy, "R", "G", "B"));
     for (const std::string& a : aovs) {
         if (a == "albedo") img.layers.push_back(vec3_layer("albedo", out.albedo, "R", "G", "B"));
         else if (a == "normal") img.layers.push_back(vec3_layer("normal", out.normal, "X", "Y", "Z"));
         else if (a == "position") img.layers.push_back(vec3_layer("position", out.position, "X", "Y", "Z"));
         else if (a == "depth") img.layers.push_back({"depth", {"Z"}, out.depth});
+        else if (a == "halves") {  // the two half-buffers, for `orbitrace denoise` later
+            img.layers.push_back(vec3_layer("half0", out.half[0], "R", "G", "B"));
+            img.layers.push_back(vec3_layer("half1", out.half[1], "R", "G", "B"));
+            img.layers.push_back(vec3_layer("emitted", out.emitted, "R", "G", "B"));
+        }
         // Geometry stays 32-bit when the beauty is half, as Cycles writes it: half has 11 bits of
         // precision, too few for positions and depths of a large scene.
         if (a == "normal" || a == "position" || a == "depth") img.layers.back().always_float = true;
@@ -108,6 +115,56 @@ ExrImage make_frame_exr(const RenderOutput& out, const FrameInfo& info, const st
         at.emplace_back("utcOffset", 0.0f);  // capDate is UTC
     }
     return img;
+}
+
+ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const DenoiseSettings& settings) {
+    const size_t n = size_t(frame.width) * size_t(frame.height);
+    auto layer = [&](const std::string& name, const char* how) -> std::vector<vec3> {
+        const ExrLayer* l = frame.find_layer(name);
+        if (!l || l->channels.size() != 3 || l->pixels.size() != n * 3)
+            throw input_error(file, "no " + (name.empty() ? std::string("main") : name) + " layer of 3 channels",
+                              std::string("a frame rendered with ") + how);
+        std::vector<vec3> v(n);
+        for (size_t i = 0; i < n; ++i) v[i] = vec3(l->pixels[i * 3], l->pixels[i * 3 + 1], l->pixels[i * 3 + 2]);
+        return v;
+    };
+    const char* how = "--aov albedo,normal,position,halves";
+    const std::vector<vec3> albedo = layer("albedo", how), normal = layer("normal", how), position = layer("position", how),
+                            half0 = layer("half0", how), half1 = layer("half1", how), emitted = layer("emitted", how);
+    const ExrLayer* main = frame.find_layer("");
+    if (!main || main->channels != std::vector<std::string>{"R", "G", "B", "A"} || main->pixels.size() != n * 4)
+        throw input_error(file, "no main R, G, B, A layer", "an orbitrace frame");
+    std::vector<float> coverage(n);
+    std::vector<vec3> noisy(n);
+    for (size_t i = 0; i < n; ++i) {
+        noisy[i] = vec3(main->pixels[i * 4], main->pixels[i * 4 + 1], main->pixels[i * 4 + 2]);
+        coverage[i] = main->pixels[i * 4 + 3];
+    }
+    if (const ExrLayer* raw = frame.find_layer("noisy"); raw && raw->pixels.size() == n * 3)
+        for (size_t i = 0; i < n; ++i) noisy[i] = vec3(raw->pixels[i * 3], raw->pixels[i * 3 + 1], raw->pixels[i * 3 + 2]);
+    DenoiseInput in;
+    in.width = frame.width;
+    in.height = frame.height;
+    in.half[0] = half0;
+    in.half[1] = half1;
+    in.albedo = albedo;
+    in.normal = normal;
+    in.position = position;
+    in.coverage = coverage;
+    in.emitted = emitted;
+    const std::vector<vec3> clean = denoise(in, settings);
+    ExrImage out = frame;
+    std::erase_if(out.layers, [](const ExrLayer& l) { return l.name == "noisy"; });
+    for (ExrLayer& l : out.layers) {
+        if (l.name.empty())
+            for (size_t i = 0; i < n; ++i)
+                for (int c = 0; c < 3; ++c) l.pixels[i * 4 + size_t(c)] = clean[i][c];
+        // read_exr does not say which layers were float in a half file: geometry stays float.
+        if (l.name == "normal" || l.name == "position" || l.name == "depth") l.always_float = true;
+    }
+    out.layers.push_back(vec3_layer("noisy", noisy, "R", "G", "B"));
+    out.attributes.emplace_back("orbitrace:denoised", std::string("nfor1"));
+    return out;
 }
 
 }  // namespace orbitrace

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "camera/camera.h"
+#include "denoise/denoise.h"
 #include "imageio/exr.h"
 #include "integrator/render.h"
 
@@ -43,5 +44,12 @@ std::string utc_capture_date();
 const std::vector<std::string>& known_aovs();
 
 ExrImage make_frame_exr(const RenderOutput& out, const FrameInfo& info, const std::vector<std::string>& aovs);
+
+// The frame denoised (`orbitrace denoise`): it needs the layers albedo, normal, position, the
+// half-buffers half0 / half1 and emitted (`--aov albedo,normal,position,halves`); main R, G, B become the
+// denoised radiance, the raw beauty is added as `noisy` (replacing one that is there: a frame is
+// always denoised from its raw beauty), everything else is kept. Throws InputError naming `file`
+// and the missing layer.
+ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const DenoiseSettings& settings = {});
 
 }  // namespace orbitrace

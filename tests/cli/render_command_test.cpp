@@ -470,7 +470,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadFlag{"--width 2000000 --height 2000000", "--width/--height: the frame would exceed memory; expected a resolution that fits in memory, found about"},
         BadFlag{"--camera-pos 1,2", "--camera-pos: wrong number of values; expected 3 comma-separated numbers x,y,z, found 2 in '1,2'"},
         BadFlag{"--camera-pos 0,0,3 --camera-quat 1,1,0,0", "--camera-quat: not a unit quaternion"},
-        BadFlag{"--aov albedo,fog", "--aov: unknown AOV; expected a comma-separated list of albedo, normal, depth, position, found 'fog'"},
+        BadFlag{"--aov albedo,fog", "--aov: unknown AOV; expected a comma-separated list of albedo, normal, depth, position, halves, found 'fog'"},
         BadFlag{"--compression lzw", "lzw"},
         BadFlag{"--env /nonexistent.hdr", "--env /nonexistent.hdr: file not found"},
         BadFlag{"--path " + kOrbitY, "several frames need a frame number in the file name"}));

@@ -1,0 +1,343 @@
+#include "denoise/denoise.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <stdexcept>
+
+namespace orbitrace {
+
+namespace {
+
+// Regression features, centred on the pixel being estimated: 1 (the estimate itself), the
+// neighbour's position relative to it (in units of the window's world size, so a plane's shading
+// gradient is one coefficient), its normal's difference and its coverage's. Albedo is not among
+// them: the radiance is divided by it before filtering.
+constexpr int kFeatures = 8;
+constexpr int kPairs = kFeatures * (kFeatures + 1) / 2;
+constexpr int kTile = 32;
+
+// The demodulation divisor: albedo plus a small floor, so black surfaces do not divide by zero
+// (remodulating multiplies by the same number, so the floor changes nothing where nothing is
+// filtered). The sky (no hit) is not demodulated.
+constexpr float kAlbedoFloor = 0.01f;
+
+struct Buffers {
+    int w = 0, h = 0;
+    std::vector<vec3> u[2];        // demodulated half-buffers
+    std::vector<vec3> divisor;     // albedo + floor (1 for the sky)
+    std::vector<float> variance;   // of one half-buffer's demodulated value, channel mean, smoothed
+    std::vector<float> footprint;  // world distance between neighbouring pixels on the surface
+    std::vector<uint8_t> hit;
+    std::vector<vec3> position, normal, albedo;  // the features, prefiltered
+    std::vector<float> coverage;
+    size_t at(int x, int y) const { return size_t(y) * w + x; }
+};
+
+float mean3(const vec3& v) { return (v.x + v.y + v.z) * (1.0f / 3.0f); }
+
+// Solves (A + ridge) x = b for a symmetric positive definite A in packed upper-triangle form,
+// by Cholesky; false when it is not positive definite.
+bool solve_normal_equations(const std::array<double, kPairs>& packed, const std::array<dvec3, kFeatures>& b,
+                            double ridge, dvec3& intercept) {
+    double a[kFeatures][kFeatures];
+    for (int i = 0, k = 0; i < kFeatures; ++i)
+        for (int j = i; j < kFeatures; ++j, ++k) a[i][j] = a[j][i] = packed[size_t(k)];
+    for (int i = 1; i < kFeatures; ++i) a[i][i] += ridge;  // not on the intercept: no bias towards 0
+    double l[kFeatures][kFeatures] = {};
+    for (int j = 0; j < kFeatures; ++j) {
+        double d = a[j][j];
+        for (int k = 0; k < j; ++k) d -= l[j][k] * l[j][k];
+        if (!(d > 1e-300)) return false;
+        l[j][j] = std::sqrt(d);
+        for (int i = j + 1; i < kFeatures; ++i) {
+            double s = a[i][j];
+            for (int k = 0; k < j; ++k) s -= l[i][k] * l[j][k];
+            l[i][j] = s / l[j][j];
+        }
+    }
+    dvec3 y[kFeatures];
+    for (int i = 0; i < kFeatures; ++i) {
+        dvec3 s = b[size_t(i)];
+        for (int k = 0; k < i; ++k) s -= l[i][k] * y[k];
+        y[i] = s / l[i][i];
+    }
+    dvec3 x[kFeatures];
+    for (int i = kFeatures - 1; i >= 0; --i) {
+        dvec3 s = y[i];
+        for (int k = i + 1; k < kFeatures; ++k) s -= l[k][i] * x[k];
+        x[i] = s / l[i][i];
+    }
+    intercept = x[0];
+    return true;
+}
+
+Buffers prepare(const DenoiseInput& in, const DenoiseSettings& st) {
+    Buffers b;
+    b.w = in.width;
+    b.h = in.height;
+    const size_t n = size_t(b.w) * b.h;
+    for (auto& u : b.u) u.resize(n);
+    b.divisor.resize(n);
+    b.variance.resize(n);
+    b.footprint.resize(n);
+    b.hit.resize(n);
+    std::vector<float> raw_variance(n);
+    for (size_t i = 0; i < n; ++i) {
+        b.hit[i] = in.coverage[i] > 0.0f;
+        b.divisor[i] = b.hit[i] ? in.albedo[i] + vec3(kAlbedoFloor) : vec3(1.0f);
+        for (int h = 0; h < 2; ++h) b.u[h][i] = in.half[h][i] / b.divisor[i];
+        const vec3 d = b.u[0][i] - b.u[1][i];
+        raw_variance[i] = 0.5f * mean3(d * d);  // E[(a - b)^2] = 2 var(half)
+    }
+    // One pixel's (a - b)^2 is a chi-square of one degree of freedom per channel: smoothed over
+    // 5x5 pixels (Rousselle 2012 smooths the sample variance the same way).
+    constexpr int r = 2;
+    for (int y = 0; y < b.h; ++y)
+        for (int x = 0; x < b.w; ++x) {
+            float s = 0.0f;
+            int count = 0;
+            for (int dy = -r; dy <= r; ++dy)
+                for (int dx = -r; dx <= r; ++dx) {
+                    const int qx = x + dx, qy = y + dy;
+                    if (qx < 0 || qy < 0 || qx >= b.w || qy >= b.h) continue;
+                    s += raw_variance[b.at(qx, qy)];
+                    ++count;
+                }
+            b.variance[b.at(x, y)] = s / float(count);
+        }
+    // The features, prefiltered: at an edge each sample sees one surface or the other, so a
+    // pixel's mean position, normal and coverage carry the noise of the mix (NFOR prefilters its
+    // features for the same reason). A box over the (2r+1)^2 neighbours of the same hit state.
+    b.position.resize(n);
+    b.normal.resize(n);
+    b.albedo.resize(n);
+    b.coverage.resize(n);
+    const int fr = std::max(0, st.feature_radius);
+    for (int y = 0; y < b.h; ++y)
+        for (int x = 0; x < b.w; ++x) {
+            const size_t i = b.at(x, y);
+            vec3 sp(0.0f), sn(0.0f), sa(0.0f);
+            float sc = 0.0f;
+            int count = 0;
+            for (int dy = -fr; dy <= fr; ++dy)
+                for (int dx = -fr; dx <= fr; ++dx) {
+                    const int qx = x + dx, qy = y + dy;
+                    if (qx < 0 || qy < 0 || qx >= b.w || qy >= b.h) continue;
+                    const size_t j = b.at(qx, qy);
+                    if (b.hit[j] != b.hit[i]) continue;
+                    sp += in.position[j];
+                    sn += in.normal[j];
+                    sa += in.albedo[j];
+                    sc += in.coverage[j];
+                    ++count;
+                }
+            b.position[i] = sp / float(count);
+            b.normal[i] = glm::length2(sn) > 0.0f ? glm::normalize(sn) : vec3(0.0f);
+            b.albedo[i] = sa / float(count);
+            b.coverage[i] = sc / float(count);
+        }
+    // A pixel's world footprint: the nearest of its four neighbours on a surface (the one across an
+    // edge is farther). Scales positions so that the regression and the plane test are per pixel.
+    for (int y = 0; y < b.h; ++y)
+        for (int x = 0; x < b.w; ++x) {
+            const size_t i = b.at(x, y);
+            float best = std::numeric_limits<float>::infinity();
+            if (b.hit[i]) {
+                const int nx[4] = {x - 1, x + 1, x, x}, ny[4] = {y, y, y - 1, y + 1};
+                for (int k = 0; k < 4; ++k) {
+                    if (nx[k] < 0 || ny[k] < 0 || nx[k] >= b.w || ny[k] >= b.h) continue;
+                    const size_t j = b.at(nx[k], ny[k]);
+                    if (b.hit[j]) best = std::min(best, glm::length(b.position[j] - b.position[i]));
+                }
+            }
+            const float floor = 1e-6f * (1.0f + glm::length(b.position[i]));
+            b.footprint[i] = std::isfinite(best) ? std::max(best, floor) : floor;
+        }
+    return b;
+}
+
+// One tile of output pixels: for every offset in the window, the NL-means weights of both
+// half-buffers (computed on the other half: cross filtering keeps the weights independent of the
+// noise they average), times the feature weights, enter each pixel's weighted least squares.
+void denoise_tile(const Buffers& b, const DenoiseSettings& st, int x0, int y0, int x1, int y1,
+                  std::vector<vec3>& out) {
+    const int tw = x1 - x0, th = y1 - y0;
+    const int R = st.window_radius, P = st.patch_radius;
+    const int ew = tw + 2 * P, eh = th + 2 * P;  // the tile grown by the patch radius
+    struct Accum {
+        std::array<double, kPairs> xtx{};
+        std::array<dvec3, kFeatures> xty{};
+        double weight = 0.0;
+    };
+    std::vector<Accum> acc[2];
+    for (auto& a : acc) a.assign(size_t(tw) * th, Accum{});
+    std::vector<float> term(size_t(ew) * eh), rows(size_t(tw) * eh), dist[2];
+    for (auto& d : dist) d.resize(size_t(tw) * th);
+    auto clamp_x = [&](int x) { return std::clamp(x, 0, b.w - 1); };
+    auto clamp_y = [&](int y) { return std::clamp(y, 0, b.h - 1); };
+    const float k2 = st.k * st.k;
+    const float patch_area = float((2 * P + 1) * (2 * P + 1));
+
+    for (int dy = -R; dy <= R; ++dy)
+        for (int dx = -R; dx <= R; ++dx) {
+            // Patch distances, one half-buffer at a time (its weights filter the other).
+            for (int h = 0; h < 2; ++h) {
+                const std::vector<vec3>& u = b.u[h];
+                for (int ey = 0; ey < eh; ++ey)
+                    for (int ex = 0; ex < ew; ++ex) {
+                        const size_t p = b.at(clamp_x(x0 + ex - P), clamp_y(y0 + ey - P));
+                        const size_t q = b.at(clamp_x(x0 + ex - P + dx), clamp_y(y0 + ey - P + dy));
+                        const float vp = b.variance[p], vq = b.variance[q];
+                        const vec3 d = u[p] - u[q];
+                        const float num = mean3(d * d) - st.alpha * (vp + std::min(vp, vq));
+                        // Clamped: the running box sums below subtract, and inf - inf would be NaN.
+                        term[size_t(ey) * ew + ex] = std::min(num / (1e-10f + k2 * (vp + vq)), 1e6f);
+                    }
+                for (int ey = 0; ey < eh; ++ey) {  // box filter: rows, then columns
+                    float s = 0.0f;
+                    for (int ex = 0; ex < 2 * P + 1; ++ex) s += term[size_t(ey) * ew + ex];
+                    for (int tx = 0; tx < tw; ++tx) {
+                        rows[size_t(ey) * tw + tx] = s;
+                        if (tx + 1 < tw) s += term[size_t(ey) * ew + tx + 2 * P + 1] - term[size_t(ey) * ew + tx];
+                    }
+                }
+                for (int tx = 0; tx < tw; ++tx) {
+                    float s = 0.0f;
+                    for (int ey = 0; ey < 2 * P + 1; ++ey) s += rows[size_t(ey) * tw + tx];
+                    for (int ty = 0; ty < th; ++ty) {
+                        dist[h][size_t(ty) * tw + tx] = s / patch_area;
+                        if (ty + 1 < th) s += rows[size_t(ty + 2 * P + 1) * tw + tx] - rows[size_t(ty) * tw + tx];
+                    }
+                }
+            }
+            // Feature weights and the regression sums.
+            for (int ty = 0; ty < th; ++ty) {
+                const int y = y0 + ty, qy = y + dy;
+                if (qy < 0 || qy >= b.h) continue;
+                for (int tx = 0; tx < tw; ++tx) {
+                    const int x = x0 + tx, qx = x + dx;
+                    if (qx < 0 || qx >= b.w) continue;
+                    const size_t p = b.at(x, y), q = b.at(qx, qy);
+                    if (b.hit[p] != b.hit[q]) continue;  // never mix the sky and a surface
+                    float feature_w = 1.0f;
+                    std::array<double, kFeatures> f{1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+                    if (b.hit[p]) {
+                        const vec3 dp = b.position[q] - b.position[p];
+                        const vec3 np = b.normal[p], nq = b.normal[q];
+                        const float fp = b.footprint[p];
+                        // Distance from either pixel's tangent plane: an edge in depth, or a crease.
+                        const float plane = std::max(std::abs(glm::dot(dp, np)), std::abs(glm::dot(dp, nq))) / (fp * st.plane_sigma);
+                        const float bend = std::max(0.0f, 1.0f - glm::dot(np, nq)) / st.normal_sigma;
+                        const vec3 da = b.albedo[q] - b.albedo[p];
+                        const float albedo = glm::dot(da, da) / (2.0f * st.albedo_sigma * st.albedo_sigma);
+                        const float dc = b.coverage[q] - b.coverage[p];
+                        const float cov = dc * dc / (2.0f * 0.1f * 0.1f);
+                        feature_w = std::exp(-(0.5f * plane * plane + bend + albedo + cov));
+                        if (feature_w < 1e-4f) continue;
+                        const float scale = 1.0f / (fp * float(R + 1));
+                        f[1] = dp.x * scale;
+                        f[2] = dp.y * scale;
+                        f[3] = dp.z * scale;
+                        f[4] = nq.x - np.x;
+                        f[5] = nq.y - np.y;
+                        f[6] = nq.z - np.z;
+                        f[7] = dc;
+                    }
+                    const size_t t = size_t(ty) * tw + tx;
+                    for (int h = 0; h < 2; ++h) {
+                        const float w = feature_w * std::exp(-std::max(0.0f, dist[1 - h][t]));
+                        if (w < 1e-4f) continue;
+                        Accum& a = acc[h][t];
+                        const dvec3 c(b.u[h][q]);
+                        for (int i = 0, k = 0; i < kFeatures; ++i) {
+                            const double wf = w * f[size_t(i)];
+                            a.xty[size_t(i)] += wf * c;
+                            for (int j = i; j < kFeatures; ++j, ++k) a.xtx[size_t(k)] += wf * f[size_t(j)];
+                        }
+                        a.weight += w;
+                    }
+                }
+            }
+        }
+
+    for (int ty = 0; ty < th; ++ty)
+        for (int tx = 0; tx < tw; ++tx) {
+            const size_t t = size_t(ty) * tw + tx, p = b.at(x0 + tx, y0 + ty);
+            dvec3 sum(0.0);
+            for (int h = 0; h < 2; ++h) {
+                const Accum& a = acc[h][t];
+                dvec3 est(b.u[h][p]);
+                // The ridge keeps features that do not vary in the window (a flat wall's normal)
+                // from making the system singular; relative to the weight, so it is scale-free.
+                if (a.weight > 0.0 && !solve_normal_equations(a.xtx, a.xty, 1e-3 * a.weight, est))
+                    est = a.xty[0] / a.weight;  // the weighted mean
+                sum += glm::max(est, dvec3(0.0));
+            }
+            out[p] = vec3(0.5 * sum) * b.divisor[p];
+        }
+}
+
+}  // namespace
+
+std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& st) {
+    const size_t n = size_t(std::max(0, in.width)) * size_t(std::max(0, in.height));
+    auto check = [&](size_t size, const char* what) {
+        if (size != n) throw std::invalid_argument(std::string("denoise: ") + what + " has the wrong pixel count");
+    };
+    check(in.half[0].size(), "half[0]");
+    check(in.half[1].size(), "half[1]");
+    check(in.albedo.size(), "albedo");
+    check(in.normal.size(), "normal");
+    check(in.position.size(), "position");
+    check(in.coverage.size(), "coverage");
+    if (!in.emitted.empty()) check(in.emitted.size(), "emitted");
+    if (st.window_radius < 0 || st.patch_radius < 0 || !(st.k > 0.0f))
+        throw std::invalid_argument("denoise: window and patch radii must be >= 0 and k > 0");
+    std::vector<vec3> out(n);
+    if (n == 0) return out;
+    const Buffers b = prepare(in, st);
+    const int tiles_x = (in.width + kTile - 1) / kTile, tiles_y = (in.height + kTile - 1) / kTile;
+    tbb::task_arena arena(st.threads > 0 ? st.threads : tbb::task_arena::automatic);
+    arena.execute([&] {
+        tbb::parallel_for(tbb::blocked_range<int>(0, tiles_x * tiles_y, 1), [&](const tbb::blocked_range<int>& r) {
+            for (int t = r.begin(); t != r.end(); ++t) {
+                const int x0 = (t % tiles_x) * kTile, y0 = (t / tiles_x) * kTile;
+                denoise_tile(b, st, x0, y0, std::min(x0 + kTile, in.width), std::min(y0 + kTile, in.height), out);
+            }
+        });
+    });
+    if (!in.emitted.empty())
+        for (size_t i = 0; i < n; ++i) out[i] += in.emitted[i];
+    return out;
+}
+
+void denoise_render_output(RenderOutput& out, const DenoiseSettings& settings) {
+    const size_t n = out.rgba.size();
+    if (out.albedo.size() != n || out.half[0].size() != n)
+        throw std::invalid_argument("denoise_render_output: the frame was rendered without AOVs or half-buffers");
+    std::vector<float> coverage(n);
+    out.noisy.resize(n);
+    for (size_t i = 0; i < n; ++i) {
+        coverage[i] = out.rgba[i].a;
+        out.noisy[i] = vec3(out.rgba[i]);
+    }
+    DenoiseInput in;
+    in.width = out.width;
+    in.height = out.height;
+    in.half[0] = out.half[0];
+    in.half[1] = out.half[1];
+    in.albedo = out.albedo;
+    in.normal = out.normal;
+    in.position = out.position;
+    in.coverage = coverage;
+    in.emitted = out.emitted;
+    const std::vector<vec3> clean = denoise(in, settings);
+    for (size_t i = 0; i < n; ++i) out.rgba[i] = vec4(clean[i], out.rgba[i].a);
+}
+
+}  // namespace orbitrace

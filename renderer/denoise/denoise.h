@@ -1,0 +1,51 @@
+// A feature-guided denoiser for path-traced frames: NFOR-style first-order regression (Bitterli et
+// al. 2016, "Nonlinearly Weighted First-order Regression for Denoising Monte Carlo Renderings") on
+// the first-hit features, with weights from NL-means on two independent half-buffers (Rousselle et
+// al. 2012/2013) cross-filtered, on radiance demodulated by the albedo. Pixels are row-major, top
+// row first, as in RenderOutput. Deterministic: each output pixel is computed by one thread from
+// the inputs alone, so the result is bit-identical for any thread count.
+#pragma once
+
+#include "core/math.h"
+#include "integrator/render.h"
+
+#include <span>
+#include <vector>
+
+namespace orbitrace {
+
+struct DenoiseSettings {
+    int window_radius = 8;     // px: neighbours within (2r+1)^2 enter each pixel's regression
+    int patch_radius = 3;      // px: NL-means compares (2r+1)^2 patches
+    float k = 0.45f;           // NL-means bandwidth, in units of the noise's standard deviation
+    float alpha = 1.0f;        // NL-means variance cancellation (Rousselle 2012)
+    float normal_sigma = 0.1f; // feature weight exp(-(1 - n.n') / sigma)
+    float plane_sigma = 1.5f;  // distance from a pixel's tangent plane, in pixel footprints
+    float albedo_sigma = 0.15f;
+    int feature_radius = 0;    // px: features box-prefiltered over (2r+1)^2; 0 = not (1 gained nothing on bench/)
+    int threads = 0;           // 0 = all cores
+};
+
+// One frame's buffers. half[0] and half[1] are two independent estimates of the reflected radiance
+// (the means of the even and odd samples, RenderOutput::half); emitted, if not empty, is what the
+// camera rays saw emitted (lights, the sky), added back unfiltered: a lamp coplanar with its
+// ceiling shares its position and normal, and only this keeps it from bleeding; albedo, normal (unit or zero) and position are first-hit
+// means over the samples that hit; coverage the fraction of samples that hit (0: the sky).
+struct DenoiseInput {
+    int width = 0;
+    int height = 0;
+    std::span<const vec3> half[2];
+    std::span<const vec3> albedo, normal, position;
+    std::span<const float> coverage;
+    std::span<const vec3> emitted;
+};
+
+// The denoised radiance, width * height. Throws std::invalid_argument on inconsistent sizes.
+std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& settings = {});
+
+// What `orbitrace render --denoise` does to a frame rendered with RenderSettings::aovs and
+// half_buffers: the raw beauty moves to out.noisy and rgba's R, G, B become the denoised radiance
+// (A, the coverage, is kept).
+void denoise_render_output(RenderOutput& out, const DenoiseSettings& settings = {});
+
+}  // namespace orbitrace

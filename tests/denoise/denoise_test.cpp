@@ -1,0 +1,286 @@
+// The denoiser (renderer/denoise): it beats raw renders at 4x the samples on the Cornell box,
+// keeps depth edges and albedo texture, is bit-identical for any thread count; and what it needs
+// from the renderer (half-buffers, --seed-mode fixed) changes nothing it should not.
+#include "cli/cli_util.h"
+#include "denoise/denoise.h"
+#include "imageio/exr.h"
+#include "integrator/render_util.h"
+
+#include <cstring>
+
+namespace orbitrace::test {
+
+namespace {
+
+// The measure: mean over pixels and channels of (x - ref)^2 / (ref^2 + 0.01).
+double rel_mse(const std::vector<vec3>& x, const std::vector<vec3>& ref) {
+    double s = 0.0;
+    for (size_t i = 0; i < x.size(); ++i)
+        for (int c = 0; c < 3; ++c) {
+            const double d = double(x[i][c]) - ref[i][c];
+            s += d * d / (double(ref[i][c]) * ref[i][c] + 0.01);
+        }
+    return s / (3.0 * double(x.size()));
+}
+
+std::vector<vec3> rgb(const RenderOutput& out) {
+    std::vector<vec3> v(out.rgba.size());
+    for (size_t i = 0; i < v.size(); ++i) v[i] = vec3(out.rgba[i]);
+    return v;
+}
+
+RenderOutput render_cornell(int spp, bool for_denoise, uint32_t seed = 0) {
+    static const Scene scene = load_quiet(source_path("scenes/cornell_box.gltf"));
+    static const Environment env = Environment::constant(vec3(0.0f));
+    static const Renderer renderer(scene, env);
+    RenderSettings s = settings(64, 64, spp);
+    s.seed = seed;
+    s.aovs = s.half_buffers = for_denoise;
+    return renderer.render(scene_camera(scene, 64, 64), s);
+}
+
+// A deterministic noise factor with mean 1: uniform in [1 - a, 1 + a].
+float noise(uint32_t i, uint32_t salt, float a) { return 1.0f + a * (2.0f * to_unit_float(hash_combine(salt, i)) - 1.0f); }
+
+// A synthetic frame seen straight on (normals towards the camera, +Z), positions one footprint
+// (0.01) apart: `depth(x, y)` and `albedo(x, y)` give the scene, `irradiance` the demodulated
+// light, and each half-buffer gets its own noise of relative amplitude `a`.
+struct SyntheticFrame {
+    int w = 48, h = 48;
+    std::vector<vec3> half[2], albedo, normal, position, truth;
+    std::vector<float> coverage;
+    template <class Depth, class Albedo, class Light>
+    SyntheticFrame(Depth depth, Albedo alb, Light irradiance, float a) {
+        const size_t n = size_t(w) * h;
+        for (auto& v : half) v.resize(n);
+        albedo.resize(n);
+        normal.assign(n, vec3(0.0f, 0.0f, 1.0f));
+        position.resize(n);
+        truth.resize(n);
+        coverage.assign(n, 1.0f);
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                const size_t i = size_t(y) * w + x;
+                const float z = depth(x, y);
+                position[i] = vec3(0.01f * x * z, -0.01f * y * z, -z);
+                albedo[i] = vec3(alb(x, y));
+                truth[i] = albedo[i] * irradiance(x, y);
+                for (int k = 0; k < 2; ++k) half[k][i] = truth[i] * noise(uint32_t(i), 17u + uint32_t(k), a);
+            }
+    }
+    DenoiseInput input() const {
+        DenoiseInput in;
+        in.width = w;
+        in.height = h;
+        in.half[0] = half[0];
+        in.half[1] = half[1];
+        in.albedo = albedo;
+        in.normal = normal;
+        in.position = position;
+        in.coverage = coverage;
+        return in;
+    }
+    std::vector<vec3> noisy() const {
+        std::vector<vec3> v(truth.size());
+        for (size_t i = 0; i < v.size(); ++i) v[i] = 0.5f * (half[0][i] + half[1][i]);
+        return v;
+    }
+};
+
+}  // namespace
+
+TEST(Denoise, CornellAt16sppBeatsRawAt64spp) {
+    // The reference: orbitrace at 4096 spp, seed 1 (another sample pattern than the frames
+    // measured), 64x64, tests/data/denoise/README.md says how it was made.
+    const ExrImage ref_img = read_exr(source_path("tests/data/denoise/cornell_64_4096spp.exr"));
+    ASSERT_EQ(ref_img.width, 64);
+    std::vector<vec3> ref(64 * 64);
+    const ExrLayer& main = ref_img.layers.at(0);
+    for (size_t i = 0; i < ref.size(); ++i) ref[i] = vec3(main.pixels[i * 4], main.pixels[i * 4 + 1], main.pixels[i * 4 + 2]);
+
+    RenderOutput low = render_cornell(16, true);
+    const double raw16 = rel_mse(rgb(low), ref);
+    denoise_render_output(low);
+    const double denoised = rel_mse(rgb(low), ref);
+    const double raw64 = rel_mse(rgb(render_cornell(64, false)), ref);
+    RecordProperty("relmse_raw16", std::to_string(raw16));
+    RecordProperty("relmse_denoised16", std::to_string(denoised));
+    RecordProperty("relmse_raw64", std::to_string(raw64));
+    std::printf("relMSE: raw 16 spp %.5f, denoised 16 spp %.5f, raw 64 spp %.5f\n", raw16, denoised, raw64);
+    EXPECT_LT(denoised, raw64);
+    // The noisy layer is the raw beauty, untouched.
+    EXPECT_DOUBLE_EQ(rel_mse(low.noisy, ref), raw16);
+}
+
+TEST(Denoise, KeepsDepthEdges) {
+    // Left half a near wall (depth 1) lit at 1, right half a far wall (depth 3) lit at 0.1, same
+    // albedo and normal: only position tells them apart. Heavy noise (+-60 %).
+    const SyntheticFrame f([](int x, int) { return x < 24 ? 1.0f : 3.0f; }, [](int, int) { return 0.5f; },
+                           [](int x, int) { return x < 24 ? 1.0f : 0.1f; }, 0.6f);
+    const std::vector<vec3> out = denoise(f.input());
+    // The columns either side of the edge keep their own side's value: a blur across would mix
+    // them (the far column would read several times its value, the near one about half). Per
+    // pixel within the residual noise; per column, averaged over 32 rows, within 10 % (the
+    // residual noise is correlated along a column: measured 1-8 %).
+    for (int x : {22, 23, 24, 25}) {
+        double mean_ratio = 0.0;
+        for (int y = 8; y < 40; ++y) {
+            const size_t i = size_t(y) * 48 + x;
+            EXPECT_NEAR(out[i].x / f.truth[i].x, 1.0, 0.35) << "pixel " << x << "," << y;
+            mean_ratio += out[i].x / f.truth[i].x / 32.0;
+        }
+        EXPECT_NEAR(mean_ratio, 1.0, 0.1) << "column " << x;
+    }
+    EXPECT_LT(rel_mse(out, f.truth), 0.1 * rel_mse(f.noisy(), f.truth));
+}
+
+TEST(Denoise, KeepsNormalCreases) {
+    // A crease: two walls at the same depth whose normals differ by 90 degrees, lit 1 and 0.2.
+    SyntheticFrame f([](int, int) { return 1.0f; }, [](int, int) { return 0.5f; },
+                     [](int x, int) { return x < 24 ? 1.0f : 0.2f; }, 0.6f);
+    for (int y = 0; y < 48; ++y)
+        for (int x = 24; x < 48; ++x) f.normal[size_t(y) * 48 + x] = vec3(1.0f, 0.0f, 0.0f);
+    const std::vector<vec3> out = denoise(f.input());
+    for (int y = 8; y < 40; ++y)
+        for (int x : {23, 24}) {
+            const size_t i = size_t(y) * 48 + x;
+            EXPECT_NEAR(out[i].x / f.truth[i].x, 1.0, 0.15) << "pixel " << x << "," << y;
+        }
+}
+
+TEST(Denoise, KeepsAlbedoTextureSharp) {
+    // A 1-pixel checker of albedo 0.1 / 0.9 under smooth light with +-60 % noise: demodulated,
+    // filtered and remodulated, every texel keeps its own brightness (a filter on the beauty
+    // alone would wash the checker out to its mean).
+    const SyntheticFrame f([](int, int) { return 1.0f; }, [](int x, int y) { return (x + y) % 2 ? 0.9f : 0.1f; },
+                           [](int x, int) { return 0.5f + 0.01f * float(x); }, 0.6f);
+    const std::vector<vec3> out = denoise(f.input());
+    double worst = 0.0, dark = 0.0, bright = 0.0;
+    for (size_t i = 0; i < out.size(); ++i) {
+        const double ratio = double(out[i].x) / f.truth[i].x;
+        worst = std::max(worst, std::abs(ratio - 1.0));
+        (f.albedo[i].x < 0.5f ? dark : bright) += ratio / (0.5 * double(out.size()));
+    }
+    EXPECT_LT(worst, 0.35);
+    // The texels keep their contrast on average (a wash-out would read dark ~5x too bright).
+    EXPECT_NEAR(dark, 1.0, 0.03);
+    EXPECT_NEAR(bright, 1.0, 0.03);
+    EXPECT_LT(rel_mse(out, f.truth), 0.1 * rel_mse(f.noisy(), f.truth));
+}
+
+TEST(Denoise, BitIdenticalForAnyThreadCount) {
+    const RenderOutput frame = render_cornell(4, true);
+    std::vector<float> coverage(frame.rgba.size());
+    for (size_t i = 0; i < coverage.size(); ++i) coverage[i] = frame.rgba[i].a;
+    DenoiseInput in;
+    in.width = in.height = 64;
+    in.half[0] = frame.half[0];
+    in.half[1] = frame.half[1];
+    in.albedo = frame.albedo;
+    in.normal = frame.normal;
+    in.position = frame.position;
+    in.coverage = coverage;
+    DenoiseSettings st;
+    st.threads = 1;
+    const std::vector<vec3> one = denoise(in, st);
+    for (int threads : {2, 3, 0}) {
+        st.threads = threads;
+        const std::vector<vec3> other = denoise(in, st);
+        EXPECT_EQ(std::memcmp(one.data(), other.data(), one.size() * sizeof(vec3)), 0) << threads << " threads";
+    }
+}
+
+TEST(Denoise, RefusesBuffersOfTheWrongSize) {
+    const SyntheticFrame f([](int, int) { return 1.0f; }, [](int, int) { return 0.5f; }, [](int, int) { return 1.0f; }, 0.1f);
+    DenoiseInput in = f.input();
+    in.albedo = in.albedo.subspan(1);
+    EXPECT_THROW(denoise(in), std::invalid_argument);
+    RenderOutput plain = render_cornell(1, false);
+    EXPECT_THROW(denoise_render_output(plain), std::invalid_argument);
+}
+
+TEST(HalfBuffers, ChangeNoPixelAndSplitTheSamples) {
+    const RenderOutput plain = render_cornell(8, false);
+    RenderOutput halves = render_cornell(8, true);
+    ASSERT_EQ(plain.rgba.size(), halves.rgba.size());
+    EXPECT_EQ(std::memcmp(plain.rgba.data(), halves.rgba.data(), plain.rgba.size() * sizeof(vec4)), 0);
+    // No sample dropped: the two halves (4 samples each) and the emission average to the beauty,
+    // and the halves differ.
+    double differ = 0.0;
+    for (size_t i = 0; i < plain.rgba.size(); ++i) {
+        const vec3 mean = 0.5f * (halves.half[0][i] + halves.half[1][i]) + halves.emitted[i];
+        EXPECT_NEAR(mean.x, plain.rgba[i].x, 1e-4f * (1.0f + plain.rgba[i].x));
+        differ += std::abs(halves.half[0][i].y - halves.half[1][i].y);
+    }
+    EXPECT_GT(differ, 0.0);
+}
+
+TEST(SeedMode, FixedGivesEveryFrameTheSamePattern) {
+    const Scene scene = load_quiet(source_path("scenes/cornell_box.gltf"));
+    const Environment env = Environment::constant(vec3(0.0f));
+    const Renderer renderer(scene, env);
+    FrameCamera cam = scene_camera(scene, 24, 24);
+    RenderSettings s = settings(24, 24, 4);
+    auto frame = [&](double f) {
+        cam.frame = f;
+        return renderer.render(cam, s).rgba;
+    };
+    const auto per_frame_0 = frame(0), per_frame_5 = frame(5);
+    EXPECT_NE(std::memcmp(per_frame_0.data(), per_frame_5.data(), per_frame_0.size() * sizeof(vec4)), 0);
+    s.fixed_seed = true;
+    const auto fixed_0 = frame(0), fixed_5 = frame(5);
+    EXPECT_EQ(std::memcmp(fixed_0.data(), fixed_5.data(), fixed_0.size() * sizeof(vec4)), 0);
+    // Frame 0 is the same in both modes: fixed is "every frame is frame 0's pattern".
+    EXPECT_EQ(std::memcmp(fixed_0.data(), per_frame_0.data(), fixed_0.size() * sizeof(vec4)), 0);
+}
+
+TEST(DenoiseCommandLine, RenderDenoiseKeepsTheRawBeautyAndAddsNoAovs) {
+    const auto dir = fresh_dir("denoise_cli");
+    const std::string scene = quoted(source_path("scenes/cornell_box.gltf"));
+    const auto r = run_orbitrace("render " + scene + " --width 32 --height 32 --spp 4 --denoise --float --quiet --out " +
+                                 quoted((dir / "d.exr").string()));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const ExrImage img = read_exr(dir / "d.exr");
+    const ExrLayer* noisy = img.find_layer("noisy");
+    ASSERT_NE(noisy, nullptr);
+    EXPECT_EQ(img.find_layer("albedo"), nullptr);  // made internally, not written
+    EXPECT_EQ(img.find_layer("half0"), nullptr);
+    // The noisy layer is exactly the render without --denoise.
+    const auto plain = run_orbitrace("render " + scene + " --width 32 --height 32 --spp 4 --float --quiet --out " +
+                                     quoted((dir / "p.exr").string()));
+    ASSERT_EQ(plain.exit_code, 0) << plain.err;
+    const ExrImage raw = read_exr(dir / "p.exr");
+    double changed = 0.0;
+    for (size_t i = 0; i < 32 * 32; ++i)
+        for (int c = 0; c < 3; ++c) {
+            EXPECT_EQ(noisy->pixels[i * 3 + size_t(c)], raw.layers[0].pixels[i * 4 + size_t(c)]);
+            changed += std::abs(img.layers[0].pixels[i * 4 + size_t(c)] - raw.layers[0].pixels[i * 4 + size_t(c)]);
+        }
+    EXPECT_GT(changed, 0.0);
+
+    // The second pass over frames rendered with the halves gives the same frame.
+    const auto seq = run_orbitrace("render " + scene + " --width 32 --height 32 --spp 4 --float --quiet "
+                                   "--aov albedo,normal,position,halves --out " + quoted((dir / "in_####.exr").string()));
+    ASSERT_EQ(seq.exit_code, 0) << seq.err;
+    const auto den = run_orbitrace("denoise " + quoted((dir / "in_####.exr").string()) + " --float -q --out " +
+                                   quoted((dir / "den_####.exr").string()));
+    ASSERT_EQ(den.exit_code, 0) << den.err;
+    const ExrImage second = read_exr(dir / "den_0000.exr");
+    for (size_t i = 0; i < 32 * 32 * 4; ++i) ASSERT_NEAR(second.layers[0].pixels[i], img.layers[0].pixels[i], 1e-5f) << i;
+    // Nothing is overwritten by accident, and a frame without the halves is refused by name.
+    const auto again = run_orbitrace("denoise " + quoted((dir / "in_####.exr").string()) + " --out " + quoted((dir / "den_####.exr").string()));
+    EXPECT_EQ(again.exit_code, 2);
+    EXPECT_NE(again.err.find("frame already exists"), std::string::npos) << again.err;
+    const auto without = run_orbitrace("denoise " + quoted((dir / "p.exr").string()) + " --out " + quoted((dir / "x.exr").string()));
+    EXPECT_EQ(without.exit_code, 2);
+    EXPECT_NE(without.err.find("p.exr: no albedo layer of 3 channels; expected a frame rendered with --aov albedo,normal,position,halves"),
+              std::string::npos) << without.err;
+}
+
+TEST(DenoiseCommandLine, SeedModeIsValidated) {
+    const auto r = run_orbitrace("render " + quoted(source_path("scenes/cornell_box.gltf")) + " --seed-mode animated --out x.exr");
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_NE(r.err.find("--seed-mode: unknown mode; expected per-frame or fixed, found 'animated'"), std::string::npos) << r.err;
+}
+
+}  // namespace orbitrace::test
