@@ -42,8 +42,10 @@ float mean3(const vec3& v) { return (v.x + v.y + v.z) * (1.0f / 3.0f); }
 
 // Solves (A + ridge) x = b for a symmetric positive definite A in packed upper-triangle form,
 // by Cholesky; false when it is not positive definite.
+using Coefficients = std::array<vec3, kFeatures>;  // per colour channel, one per feature
+
 bool solve_normal_equations(const std::array<double, kPairs>& packed, const std::array<dvec3, kFeatures>& b,
-                            double ridge, dvec3& intercept) {
+                            double ridge, Coefficients& coef) {
     double a[kFeatures][kFeatures];
     for (int i = 0, k = 0; i < kFeatures; ++i)
         for (int j = i; j < kFeatures; ++j, ++k) a[i][j] = a[j][i] = packed[size_t(k)];
@@ -72,7 +74,7 @@ bool solve_normal_equations(const std::array<double, kPairs>& packed, const std:
         for (int k = i + 1; k < kFeatures; ++k) s -= l[k][i] * x[k];
         x[i] = s / l[i][i];
     }
-    intercept = x[0];
+    for (int i = 0; i < kFeatures; ++i) coef[size_t(i)] = vec3(x[i]);
     return true;
 }
 
@@ -161,11 +163,14 @@ Buffers prepare(const DenoiseInput& in, const DenoiseSettings& st) {
     return b;
 }
 
-// One tile of output pixels: for every offset in the window, the NL-means weights of both
-// half-buffers (computed on the other half: cross filtering keeps the weights independent of the
-// noise they average), times the feature weights, enter each pixel's weighted least squares.
-void denoise_tile(const Buffers& b, const DenoiseSettings& st, int x0, int y0, int x1, int y1,
-                  std::vector<vec3>& out) {
+// One tile of pixels: for every offset in the window, the NL-means weights of both half-buffers
+// (computed on the other half: cross filtering keeps the weights independent of the noise they
+// average), times the feature weights. The first pass (predict = false) solves each pixel's
+// weighted least squares into coef; the second (NFOR's collaborative reconstruction) averages,
+// for each pixel, what the regressions of every window it lies in predict for it, with the same
+// weights: each pixel is estimated by up to (2r+1)^2 fits instead of one.
+void denoise_tile(const Buffers& b, const DenoiseSettings& st, int x0, int y0, int x1, int y1, bool predict,
+                  std::vector<Coefficients> (&coef)[2], std::vector<vec3>& out) {
     const int tw = x1 - x0, th = y1 - y0;
     const int R = st.window_radius, P = st.patch_radius;
     const int ew = tw + 2 * P, eh = th + 2 * P;  // the tile grown by the patch radius
@@ -173,6 +178,7 @@ void denoise_tile(const Buffers& b, const DenoiseSettings& st, int x0, int y0, i
         std::array<double, kPairs> xtx{};
         std::array<dvec3, kFeatures> xty{};
         double weight = 0.0;
+        dvec3 prediction{0.0};
     };
     std::vector<Accum> acc[2];
     for (auto& a : acc) a.assign(size_t(tw) * th, Accum{});
@@ -249,17 +255,32 @@ void denoise_tile(const Buffers& b, const DenoiseSettings& st, int x0, int y0, i
                         f[7] = dc;
                     }
                     const size_t t = size_t(ty) * tw + tx;
+                    // In the second pass, p's features relative to q, in q's window units: the
+                    // input of q's regression that predicts p.
+                    std::array<float, kFeatures> g{1.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
+                    if (predict && b.hit[p]) {
+                        for (int i = 1; i < kFeatures; ++i) g[size_t(i)] = -float(f[size_t(i)]);
+                        const float rescale = b.footprint[p] / b.footprint[q];  // f is in p's window units
+                        for (int i = 1; i <= 3; ++i) g[size_t(i)] *= rescale;
+                    }
                     for (int h = 0; h < 2; ++h) {
                         const float w = feature_w * std::exp(-std::max(0.0f, dist[1 - h][t]));
                         if (w < 1e-4f) continue;
                         Accum& a = acc[h][t];
+                        a.weight += w;
+                        if (predict) {
+                            const Coefficients& c = coef[h][q];
+                            vec3 v(0.0f);
+                            for (int i = 0; i < kFeatures; ++i) v += c[size_t(i)] * g[size_t(i)];
+                            a.prediction += double(w) * dvec3(v);
+                            continue;
+                        }
                         const dvec3 c(b.u[h][q]);
                         for (int i = 0, k = 0; i < kFeatures; ++i) {
                             const double wf = w * f[size_t(i)];
                             a.xty[size_t(i)] += wf * c;
                             for (int j = i; j < kFeatures; ++j, ++k) a.xtx[size_t(k)] += wf * f[size_t(j)];
                         }
-                        a.weight += w;
                     }
                 }
             }
@@ -268,17 +289,28 @@ void denoise_tile(const Buffers& b, const DenoiseSettings& st, int x0, int y0, i
     for (int ty = 0; ty < th; ++ty)
         for (int tx = 0; tx < tw; ++tx) {
             const size_t t = size_t(ty) * tw + tx, p = b.at(x0 + tx, y0 + ty);
-            dvec3 sum(0.0);
+            if (predict) {
+                dvec3 sum(0.0);
+                for (int h = 0; h < 2; ++h) {
+                    const Accum& a = acc[h][t];
+                    const dvec3 est = a.weight > 0.0 ? a.prediction / a.weight : dvec3(coef[h][p][0]);
+                    sum += glm::max(est, dvec3(0.0));
+                }
+                out[p] = vec3(0.5 * sum) * b.divisor[p];
+                continue;
+            }
             for (int h = 0; h < 2; ++h) {
                 const Accum& a = acc[h][t];
-                dvec3 est(b.u[h][p]);
+                Coefficients& c = coef[h][p];
+                c.fill(vec3(0.0f));
+                c[0] = b.u[h][p];
                 // The ridge keeps features that do not vary in the window (a flat wall's normal)
                 // from making the system singular; relative to the weight, so it is scale-free.
-                if (a.weight > 0.0 && !solve_normal_equations(a.xtx, a.xty, 1e-3 * a.weight, est))
-                    est = a.xty[0] / a.weight;  // the weighted mean
-                sum += glm::max(est, dvec3(0.0));
+                if (a.weight > 0.0 && !solve_normal_equations(a.xtx, a.xty, 1e-3 * a.weight, c)) {
+                    c.fill(vec3(0.0f));
+                    c[0] = vec3(a.xty[0] / a.weight);  // the weighted mean
+                }
             }
-            out[p] = vec3(0.5 * sum) * b.divisor[p];
         }
 }
 
@@ -303,14 +335,18 @@ std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& st) {
     const Buffers b = prepare(in, st);
     const int tiles_x = (in.width + kTile - 1) / kTile, tiles_y = (in.height + kTile - 1) / kTile;
     tbb::task_arena arena(st.threads > 0 ? st.threads : tbb::task_arena::automatic);
-    arena.execute([&] {
-        tbb::parallel_for(tbb::blocked_range<int>(0, tiles_x * tiles_y, 1), [&](const tbb::blocked_range<int>& r) {
-            for (int t = r.begin(); t != r.end(); ++t) {
-                const int x0 = (t % tiles_x) * kTile, y0 = (t / tiles_x) * kTile;
-                denoise_tile(b, st, x0, y0, std::min(x0 + kTile, in.width), std::min(y0 + kTile, in.height), out);
-            }
+    std::vector<Coefficients> coef[2];
+    for (auto& c : coef) c.resize(n);
+    for (const bool predict : {false, true})  // every fit is made before any is used
+        arena.execute([&] {
+            tbb::parallel_for(tbb::blocked_range<int>(0, tiles_x * tiles_y, 1), [&](const tbb::blocked_range<int>& r) {
+                for (int t = r.begin(); t != r.end(); ++t) {
+                    const int x0 = (t % tiles_x) * kTile, y0 = (t / tiles_x) * kTile;
+                    denoise_tile(b, st, x0, y0, std::min(x0 + kTile, in.width), std::min(y0 + kTile, in.height), predict,
+                                 coef, out);
+                }
+            });
         });
-    });
     if (!in.emitted.empty())
         for (size_t i = 0; i < n; ++i) out[i] += in.emitted[i];
     return out;
