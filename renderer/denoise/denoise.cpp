@@ -170,7 +170,7 @@ Buffers prepare(const DenoiseInput& in, const DenoiseSettings& st) {
 // for each pixel, what the regressions of every window it lies in predict for it, with the same
 // weights: each pixel is estimated by up to (2r+1)^2 fits instead of one.
 void denoise_tile(const Buffers& b, const DenoiseSettings& st, int x0, int y0, int x1, int y1, bool predict,
-                  std::vector<Coefficients> (&coef)[2], std::vector<vec3>& out) {
+                  std::vector<Coefficients> (&coef)[2], std::vector<vec3> (&out)[2]) {
     const int tw = x1 - x0, th = y1 - y0;
     const int R = st.window_radius, P = st.patch_radius;
     const int ew = tw + 2 * P, eh = th + 2 * P;  // the tile grown by the patch radius
@@ -290,13 +290,11 @@ void denoise_tile(const Buffers& b, const DenoiseSettings& st, int x0, int y0, i
         for (int tx = 0; tx < tw; ++tx) {
             const size_t t = size_t(ty) * tw + tx, p = b.at(x0 + tx, y0 + ty);
             if (predict) {
-                dvec3 sum(0.0);
                 for (int h = 0; h < 2; ++h) {
                     const Accum& a = acc[h][t];
                     const dvec3 est = a.weight > 0.0 ? a.prediction / a.weight : dvec3(coef[h][p][0]);
-                    sum += glm::max(est, dvec3(0.0));
+                    out[h][p] = vec3(glm::max(est, dvec3(0.0)));  // demodulated
                 }
-                out[p] = vec3(0.5 * sum) * b.divisor[p];
                 continue;
             }
             for (int h = 0; h < 2; ++h) {
@@ -335,18 +333,53 @@ std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& st) {
     const Buffers b = prepare(in, st);
     const int tiles_x = (in.width + kTile - 1) / kTile, tiles_y = (in.height + kTile - 1) / kTile;
     tbb::task_arena arena(st.threads > 0 ? st.threads : tbb::task_arena::automatic);
+    // Two bandwidths, and per pixel the one whose filtered halves agree better with the other
+    // half's raw values (the half filtered is independent of the raw half it is compared with, so
+    // E[(F_a - u_b)^2] = MSE(F_a) + var(u_b), and var(u_b) is the same for both candidates), the
+    // comparison smoothed over 7x7 pixels: a simple form of NFOR's per-pixel selection.
+    const float ks[2] = {st.k, st.k_wide};
+    const int candidates = st.k_wide > 0.0f ? 2 : 1;
+    std::vector<vec3> filtered[2][2];
     std::vector<Coefficients> coef[2];
     for (auto& c : coef) c.resize(n);
-    for (const bool predict : {false, true})  // every fit is made before any is used
-        arena.execute([&] {
-            tbb::parallel_for(tbb::blocked_range<int>(0, tiles_x * tiles_y, 1), [&](const tbb::blocked_range<int>& r) {
-                for (int t = r.begin(); t != r.end(); ++t) {
-                    const int x0 = (t % tiles_x) * kTile, y0 = (t / tiles_x) * kTile;
-                    denoise_tile(b, st, x0, y0, std::min(x0 + kTile, in.width), std::min(y0 + kTile, in.height), predict,
-                                 coef, out);
-                }
+    for (int c = 0; c < candidates; ++c) {
+        DenoiseSettings sc = st;
+        sc.k = ks[c];
+        for (auto& f : filtered[c]) f.resize(n);
+        for (const bool predict : {false, true})  // every fit is made before any is used
+            arena.execute([&] {
+                tbb::parallel_for(tbb::blocked_range<int>(0, tiles_x * tiles_y, 1), [&](const tbb::blocked_range<int>& r) {
+                    for (int t = r.begin(); t != r.end(); ++t) {
+                        const int x0 = (t % tiles_x) * kTile, y0 = (t / tiles_x) * kTile;
+                        denoise_tile(b, sc, x0, y0, std::min(x0 + kTile, in.width), std::min(y0 + kTile, in.height),
+                                     predict, coef, filtered[c]);
+                    }
+                });
             });
-        });
+    }
+    std::vector<float> score(n, 0.0f);  // candidate 1's squared disagreement minus candidate 0's
+    if (candidates == 2)
+        for (size_t i = 0; i < n; ++i) {
+            float e[2];
+            for (int c = 0; c < 2; ++c) {
+                const vec3 d0 = filtered[c][0][i] - b.u[1][i], d1 = filtered[c][1][i] - b.u[0][i];
+                e[c] = mean3(d0 * d0 + d1 * d1);
+            }
+            score[i] = e[1] - e[0];
+        }
+    constexpr int sr = 3;
+    for (int y = 0; y < in.height; ++y)
+        for (int x = 0; x < in.width; ++x) {
+            float s = 0.0f;
+            for (int dy = -sr; dy <= sr; ++dy)
+                for (int dx = -sr; dx <= sr; ++dx) {
+                    const int qx = std::clamp(x + dx, 0, in.width - 1), qy = std::clamp(y + dy, 0, in.height - 1);
+                    s += score[b.at(qx, qy)];
+                }
+            const size_t i = b.at(x, y);
+            const int c = candidates == 2 && s < 0.0f ? 1 : 0;
+            out[i] = 0.5f * (filtered[c][0][i] + filtered[c][1][i]) * b.divisor[i];
+        }
     if (!in.emitted.empty())
         for (size_t i = 0; i < n; ++i) out[i] += in.emitted[i];
     return out;

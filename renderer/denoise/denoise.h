@@ -18,6 +18,7 @@ struct DenoiseSettings {
     int window_radius = 8;     // px: neighbours within (2r+1)^2 enter each pixel's regression
     int patch_radius = 3;      // px: NL-means compares (2r+1)^2 patches
     float k = 0.45f;           // NL-means bandwidth, in units of the noise's standard deviation
+    float k_wide = 0.8f;       // a second, wider bandwidth chosen per pixel where it does better (0 = none)
     float alpha = 1.0f;        // NL-means variance cancellation (Rousselle 2012)
     float normal_sigma = 0.1f; // feature weight exp(-(1 - n.n') / sigma)
     float plane_sigma = 1.5f;  // distance from a pixel's tangent plane, in pixel footprints
