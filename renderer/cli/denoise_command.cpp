@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <string>
 
@@ -23,6 +24,7 @@ struct DenoiseArgs {
     std::string pattern;  // input frames, rendered with --aov albedo,normal,position,halves
     std::string out;      // output pattern
     std::string frames;   // "A-B[:STEP]" items of the input's frame numbers; default: every frame found
+    int temporal = 0;     // also frames f-R ... f+R, reprojected
     int threads = 0;
     bool use_float = false;
     bool overwrite = false;
@@ -65,10 +67,22 @@ int run_denoise(const DenoiseArgs& a) {
     }
     DenoiseSettings settings;
     settings.threads = a.threads;
+    if (a.temporal < 0 || a.temporal > 16) throw input_error("--temporal", "out of range", "0 to 16 frames", std::to_string(a.temporal));
+    // Neighbours come from every frame of the pattern on disk, selected or not.
+    const std::vector<SequenceFrame> all = a.temporal && has_frame_field(a.pattern) ? find_sequence_frames(a.pattern) : frames;
+    std::map<int, ExrImage> cache;  // the frames of the window, read once
     for (const SequenceFrame& f : frames) {
         const fs::path out = has_frame_field(a.out) ? fs::path(frame_filename(a.out, f.frame)) : fs::path(a.out);
         if (!out.parent_path().empty()) fs::create_directories(out.parent_path());
-        const ExrImage clean = denoise_frame_exr(read_exr(f.file), f.file.string(), settings);
+        std::erase_if(cache, [&](const auto& e) { return e.first < f.frame - a.temporal; });
+        std::vector<const ExrImage*> neighbours;
+        for (const SequenceFrame& g : all) {
+            if (g.frame < f.frame - a.temporal || g.frame > f.frame + a.temporal) continue;
+            if (!cache.count(g.frame)) cache.emplace(g.frame, read_exr(g.file));
+            if (g.frame != f.frame) neighbours.push_back(&cache.at(g.frame));
+        }
+        if (!cache.count(f.frame)) cache.emplace(f.frame, read_exr(f.file));
+        const ExrImage clean = denoise_frame_exr(cache.at(f.frame), f.file.string(), settings, neighbours);
         write_exr(out, clean, a.use_float ? ExrPixelType::float32 : ExrPixelType::half, ExrCompression::zip);
         if (!a.quiet) std::fprintf(stderr, "frame %d: %s -> %s\n", f.frame, f.file.c_str(), out.c_str());
     }
@@ -83,6 +97,7 @@ void add_denoise_command(CLI::App& app, CommandList& commands) {
     sub->add_option("frames", args->pattern, "Input frames, e.g. 'in/frame_####.exr'")->required();
     sub->add_option("--out", args->out, "Output frames, e.g. 'den/frame_####.exr'")->required();
     sub->add_option("--frames", args->frames, "Frame numbers to denoise: K, A-B, A-B:STEP or a comma-separated list (default: all found)");
+    sub->add_option("--temporal", args->temporal, "Also use frames f-R ... f+R, reprojected through worldToNDC and the position AOV (default 0)");
     sub->add_option("--threads", args->threads, "Worker threads (default 0 = all cores)");
     sub->add_flag("--float", args->use_float, "Write 32-bit float channels (default half; geometry layers are always float)");
     sub->add_flag("--overwrite", args->overwrite, "Replace output frames that exist");

@@ -117,7 +117,29 @@ ExrImage make_frame_exr(const RenderOutput& out, const FrameInfo& info, const st
     return img;
 }
 
-ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const DenoiseSettings& settings) {
+namespace {
+
+std::vector<vec3> vec3_pixels(const ExrImage& frame, const std::string& name, const std::string& file, const char* how) {
+    const size_t n = size_t(frame.width) * size_t(frame.height);
+    const ExrLayer* l = frame.find_layer(name);
+    if (!l || l->channels.size() != 3 || l->pixels.size() != n * 3)
+        throw input_error(file, "no " + (name.empty() ? std::string("main") : name) + " layer of 3 channels",
+                          std::string("a frame rendered with ") + how);
+    std::vector<vec3> v(n);
+    for (size_t i = 0; i < n; ++i) v[i] = vec3(l->pixels[i * 3], l->pixels[i * 3 + 1], l->pixels[i * 3 + 2]);
+    return v;
+}
+
+template <class T>
+const T* attribute(const ExrImage& image, const char* name) {
+    const ExrAttributeValue* v = image.find_attribute(name);
+    return v && std::holds_alternative<T>(*v) ? &std::get<T>(*v) : nullptr;
+}
+
+}  // namespace
+
+ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const DenoiseSettings& settings,
+                           const std::vector<const ExrImage*>& neighbours) {
     const size_t n = size_t(frame.width) * size_t(frame.height);
     auto layer = [&](const std::string& name, const char* how) -> std::vector<vec3> {
         const ExrLayer* l = frame.find_layer(name);
@@ -129,8 +151,9 @@ ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const
         return v;
     };
     const char* how = "--aov albedo,normal,position,halves";
-    const std::vector<vec3> albedo = layer("albedo", how), normal = layer("normal", how), position = layer("position", how),
-                            half0 = layer("half0", how), half1 = layer("half1", how), emitted = layer("emitted", how);
+    const std::vector<vec3> albedo = layer("albedo", how), normal = layer("normal", how), position = layer("position", how);
+    std::vector<vec3> emitted = layer("emitted", how);
+    std::vector<vec3> half0 = layer("half0", how), half1 = layer("half1", how);
     const ExrLayer* main = frame.find_layer("");
     if (!main || main->channels != std::vector<std::string>{"R", "G", "B", "A"} || main->pixels.size() != n * 4)
         throw input_error(file, "no main R, G, B, A layer", "an orbitrace frame");
@@ -139,6 +162,43 @@ ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const
     for (size_t i = 0; i < n; ++i) {
         noisy[i] = vec3(main->pixels[i * 4], main->pixels[i * 4 + 1], main->pixels[i * 4 + 2]);
         coverage[i] = main->pixels[i * 4 + 3];
+    }
+    if (!neighbours.empty()) {
+        const vec3* eye = attribute<vec3>(frame, "orbitrace:cameraPosition");
+        if (!eye) throw input_error(file, "no orbitrace:cameraPosition attribute", "an orbitrace frame (for --temporal)");
+        std::vector<vec3> sum[3] = {half0, half1, emitted};
+        std::vector<float> count(n, 1.0f);
+        for (const ExrImage* g : neighbours) {
+            const mat4* ndc = attribute<mat4>(*g, "worldToNDC");
+            if (!ndc || g->width != frame.width || g->height != frame.height)
+                throw input_error(file, "a neighbouring frame has another size or no worldToNDC", "frames of one sequence");
+            const std::vector<vec3> gp = vec3_pixels(*g, "position", file, how), gn = vec3_pixels(*g, "normal", file, how),
+                                    g0 = vec3_pixels(*g, "half0", file, how), g1 = vec3_pixels(*g, "half1", file, how),
+                                    ge = vec3_pixels(*g, "emitted", file, how);
+            const ExrLayer* gmain = g->find_layer("");
+            for (int y = 0; y < frame.height; ++y)
+                for (int x = 0; x < frame.width; ++x) {
+                    const size_t i = size_t(y) * frame.width + x;
+                    if (!(coverage[i] > 0.0f)) continue;  // the sky is emission only
+                    const vec4 c = *ndc * vec4(position[i], 1.0f);
+                    if (!(c.w > 0.0f)) continue;
+                    const int gx = int(std::floor(c.x / c.w * float(frame.width))), gy = int(std::floor(c.y / c.w * float(frame.height)));
+                    if (gx < 0 || gy < 0 || gx >= frame.width || gy >= frame.height) continue;
+                    const size_t j = size_t(gy) * frame.width + gx;
+                    if (!gmain || !(gmain->pixels[j * 4 + 3] > 0.0f)) continue;
+                    const float tolerance = 0.01f * glm::length(position[i] - *eye);
+                    if (glm::length(gp[j] - position[i]) > tolerance || glm::dot(gn[j], normal[i]) < 0.9f) continue;  // disoccluded
+                    sum[0][i] += g0[j];
+                    sum[1][i] += g1[j];
+                    sum[2][i] += ge[j];  // a lamp's anti-aliased edge flickers too
+                    count[i] += 1.0f;
+                }
+        }
+        for (size_t i = 0; i < n; ++i) {
+            half0[i] = sum[0][i] / count[i];
+            half1[i] = sum[1][i] / count[i];
+            emitted[i] = sum[2][i] / count[i];
+        }
     }
     if (const ExrLayer* raw = frame.find_layer("noisy"); raw && raw->pixels.size() == n * 3)
         for (size_t i = 0; i < n; ++i) noisy[i] = vec3(raw->pixels[i * 3], raw->pixels[i * 3 + 1], raw->pixels[i * 3 + 2]);
@@ -163,7 +223,7 @@ ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const
         if (l.name == "normal" || l.name == "position" || l.name == "depth") l.always_float = true;
     }
     out.layers.push_back(vec3_layer("noisy", noisy, "R", "G", "B"));
-    out.attributes.emplace_back("orbitrace:denoised", std::string("nfor1"));
+    out.attributes.emplace_back("orbitrace:denoised", std::string("nfor1") + (neighbours.empty() ? "" : " temporal=" + std::to_string(neighbours.size())));
     return out;
 }
 

@@ -50,6 +50,14 @@ ExrImage make_frame_exr(const RenderOutput& out, const FrameInfo& info, const st
 // denoised radiance, the raw beauty is added as `noisy` (replacing one that is there: a frame is
 // always denoised from its raw beauty), everything else is kept. Throws InputError naming `file`
 // and the missing layer.
-ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const DenoiseSettings& settings = {});
+//
+// With `neighbours` (other frames of the sequence, e.g. f-R ... f+R, each with the same layers and
+// OpenEXR's worldToNDC), each pixel's half-buffers first average in what the neighbours saw at the
+// same world point: its position projected through a neighbour's worldToNDC, kept only where that
+// neighbour's pixel there has the same position (within 1 % of the distance to the camera) and
+// normal (cos > 0.9), so disocclusions are rejected. Each half with the same half of the
+// neighbours: the two stay independent for the denoiser.
+ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const DenoiseSettings& settings = {},
+                           const std::vector<const ExrImage*>& neighbours = {});
 
 }  // namespace orbitrace

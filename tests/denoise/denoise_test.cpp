@@ -4,7 +4,10 @@
 #include "cli/cli_util.h"
 #include "denoise/denoise.h"
 #include "imageio/exr.h"
+#include "film/frame_output.h"
 #include "integrator/render_util.h"
+
+#include <fstream>
 
 #include <cstring>
 
@@ -281,6 +284,43 @@ TEST(DenoiseCommandLine, SeedModeIsValidated) {
     const auto r = run_orbitrace("render " + quoted(source_path("scenes/cornell_box.gltf")) + " --seed-mode animated --out x.exr");
     EXPECT_EQ(r.exit_code, 2);
     EXPECT_NE(r.err.find("--seed-mode: unknown mode; expected per-frame or fixed, found 'animated'"), std::string::npos) << r.err;
+}
+
+TEST(DenoiseCommandLine, TemporalStopsAStaticHoldFlickeringAndRejectsDisocclusions) {
+    const auto dir = fresh_dir("denoise_temporal");
+    {  // a still camera: the Cornell box's own
+        std::ofstream path(dir / "hold.json");
+        path << R"({ "frames": 5, "fps": 24, "camera": { "position": [0.278, 0.273, -0.8], "orientation_xyzw": [0, 1, 0, 0], "yfov_deg": 39.3 } })";
+    }
+    const std::string in = quoted((dir / "in_####.exr").string());
+    const auto r = run_orbitrace("render " + quoted(source_path("scenes/cornell_box.gltf")) + " --path " + quoted((dir / "hold.json").string()) +
+                                 " --width 32 --height 32 --spp 4 --float --quiet --aov albedo,normal,position,halves --out " + in);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    for (const char* t : {"0", "2"}) {
+        const auto d = run_orbitrace("denoise " + in + " -q --float --temporal " + t + " --out " + quoted((dir / ("t" + std::string(t) + "_####.exr")).string()));
+        ASSERT_EQ(d.exit_code, 0) << d.err;
+    }
+    // Frame-to-frame change of the beauty (frames 2 and 3): the noise is keyed on the frame.
+    auto change = [&](const std::string& prefix) {
+        const ExrImage a = read_exr(dir / (prefix + "_0002.exr")), b = read_exr(dir / (prefix + "_0003.exr"));
+        double s = 0.0;
+        for (size_t i = 0; i < 32 * 32; ++i)
+            for (int c = 0; c < 3; ++c) s += std::abs(a.layers[0].pixels[i * 4 + size_t(c)] - b.layers[0].pixels[i * 4 + size_t(c)]);
+        return s;
+    };
+    const double raw = change("in"), spatial = change("t0"), temporal = change("t2");
+    std::printf("frame-to-frame change: raw %.3f, denoised %.3f, denoised --temporal 2 %.3f\n", raw, spatial, temporal);
+    EXPECT_LT(temporal, 0.5 * spatial);
+
+    // A neighbour that saw other points (its positions moved by 1 m: everything disoccluded)
+    // changes nothing.
+    const ExrImage frame = read_exr(dir / "in_0002.exr");
+    ExrImage other = read_exr(dir / "in_0003.exr");
+    for (ExrLayer& l : other.layers)
+        if (l.name == "position")
+            for (float& v : l.pixels) v += 1.0f;
+    const ExrImage alone = denoise_frame_exr(frame, "in_0002.exr"), with = denoise_frame_exr(frame, "in_0002.exr", {}, {&other});
+    EXPECT_EQ(alone.layers[0].pixels, with.layers[0].pixels);
 }
 
 }  // namespace orbitrace::test
