@@ -13,9 +13,13 @@
 #                    (--min-time 0.1 --repetitions 1 for a quick look, about a minute)
 #   --filter RE    only the benchmarks matching RE (the table shows what ran)
 #   --out DIR      write latest.md / latest.json there instead of bench/results
+#   --denoise      also runs build/orbitrace_denoise_bench (the denoiser's relMSE table and ms per
+#                  megapixel, issue 17) and appends its table; its 4096-spp references are made once
+#                  into bench/refs/ (gitignored), several minutes the first time
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cycles=${ORBITRACE_BENCH_CYCLES:-0}
+denoise=0
 min_time=0.5
 repetitions=3
 filter=.
@@ -23,11 +27,12 @@ out=bench/results
 while [ $# -gt 0 ]; do
     case $1 in
         --cycles) cycles=1 ;;
+        --denoise) denoise=1 ;;
         --min-time) min_time=$2; shift ;;
         --repetitions) repetitions=$2; shift ;;
         --filter) filter=$2; shift ;;
         --out) out=$2; shift ;;
-        -h|--help) sed -n '2,15p' "$0"; exit 0 ;;
+        -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
         *) echo "run_all.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
     esac
     shift
@@ -36,6 +41,7 @@ done
 [ -f build/build.ninja ] || [ -f build/Makefile ] || cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release
 targets=(--target orbitrace_bench)
 [ "$cycles" = 1 ] && targets+=(--target orbitrace)
+[ "$denoise" = 1 ] && targets+=(--target orbitrace_denoise_bench)
 cmake --build build -j2 "${targets[@]}"
 
 mkdir -p "$out"
@@ -65,6 +71,9 @@ fi
 
 python3 bench/results_table.py "$tmp/results.json" --load-before "$load_before" --load-after "$load_after" \
     --commit "$commit" "${cycles_args[@]}" >"$tmp/latest.md"
+if [ "$denoise" = 1 ]; then
+    { echo; echo "### Denoiser (build/orbitrace_denoise_bench)"; echo; build/orbitrace_denoise_bench; } >>"$tmp/latest.md"
+fi
 cp "$tmp/results.json" "$out/latest.json"
 cp "$tmp/latest.md" "$out/latest.md"
 echo
