@@ -39,10 +39,13 @@ void add_render_options(CLI::App& app, RenderArgs& a) {
     app.add_flag("--film-transparent", a.film_transparent,
                  "The environment lights the scene but is not seen: background pixels are RGBA 0, and RGB is premultiplied by A");
     app.add_option("--seed", a.seed, "Sampler seed (default 0)");
+    app.add_option("--seed-mode", a.seed_mode, "per-frame (default: each frame's noise differs) or fixed (every frame the same sample pattern)");
+    app.add_flag("--denoise", a.denoise, "Denoise the beauty (the raw one is kept as the noisy.R/G/B layer)");
     app.add_option("--threads", a.threads, "Worker threads (default 0 = all cores)");
     app.add_flag("--float", a.use_float, "Write 32-bit float channels (default half)");
     app.add_option("--compression", a.compression, "EXR compression: zip (default), piz, dwaa or none");
-    app.add_option("--aov", a.aov, "First-hit AOV layers: any of albedo,normal,depth,position");
+    app.add_option("--aov", a.aov, "First-hit AOV layers: any of albedo,normal,depth,position; halves (half0/half1: "
+                   "the even and odd samples' means, for orbitrace denoise)");
     app.add_option("--shutter", a.shutter, "Motion blur: shutter length as a fraction of a frame (default 0)");
     app.add_flag("--resume{on}", a.resume,
                  "Skip frames already rendered with this very scene, path and settings (fingerprint in the "
@@ -84,6 +87,8 @@ SequenceSpec sequence_spec(const RenderArgs& a) {
         throw input_error("--progress", "unknown mode", "auto, json or none", "'" + a.progress + "'");
     if (!a.resume.empty() && a.resume != "on" && a.resume != "strict")
         throw input_error("--resume", "unknown mode", "--resume or --resume=strict", "'" + a.resume + "'");
+    if (a.seed_mode != "per-frame" && a.seed_mode != "fixed")
+        throw input_error("--seed-mode", "unknown mode", "per-frame or fixed", "'" + a.seed_mode + "'");
     if (!a.resume.empty() && a.overwrite) throw input_error("--resume/--overwrite", "contradict each other", "at most one of them");
     if (!a.camera.empty() && a.camera != "auto")
         throw input_error("--camera", "unknown camera", "auto", "'" + a.camera + "'");
@@ -138,6 +143,8 @@ SequenceSpec sequence_spec(const RenderArgs& a) {
     s.spp = a.spp;
     s.max_depth = a.max_depth;
     s.seed = a.seed;
+    s.fixed_seed = a.seed_mode == "fixed";
+    s.denoise = a.denoise;
     s.threads = a.threads;
     s.shutter = a.shutter;
     s.pixel_type = a.use_float ? ExrPixelType::float32 : ExrPixelType::half;

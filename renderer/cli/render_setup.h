@@ -39,6 +39,8 @@ struct RenderArgs {
     double env_strength = 1.0;
     bool film_transparent = false;
     uint32_t seed = 0;
+    std::string seed_mode = "per-frame";  // or "fixed": every frame the same sample pattern
+    bool denoise = false;     // denoise the beauty (denoise/denoise.h), keep the raw one as noisy.R/G/B
     int threads = 0;
     bool use_float = false;
     std::string compression = "zip";

@@ -133,7 +133,7 @@ void check_settings(const SequenceSpec& s) {
     for (const std::string& name : s.aovs) {
         const auto& known = known_aovs();
         if (std::find(known.begin(), known.end(), name) == known.end())
-            throw input_error("--aov", "unknown AOV", "a comma-separated list of albedo, normal, depth, position", "'" + name + "'");
+            throw input_error("--aov", "unknown AOV", "a comma-separated list of albedo, normal, depth, position, halves", "'" + name + "'");
     }
     const EnvironmentSpec& env = s.environment;
     if (!std::isfinite(env.rotate_deg) || std::abs(env.rotate_deg) > 1e6)
@@ -160,7 +160,8 @@ std::string fingerprint_settings(const SequenceSpec& s, const SequenceJob& job) 
            ";shutter=" + format_number(s.shutter) + ";yfovDeg=" + format_number(degrees(job.projection.yfov_rad)) +
            ";fps=" + format_number(job.fps) + ";aovs=" + aov_list +
            ";pixelType=" + (s.pixel_type == ExrPixelType::float32 ? "float" : "half") +
-           (job.compression == ExrCompression::dwaa ? ";lossy=dwaa" : "");
+           (job.compression == ExrCompression::dwaa ? ";lossy=dwaa" : "") +
+           (s.fixed_seed ? ";seedMode=fixed" : "") + (s.denoise ? ";denoise=nfor1" : "");  // absent when off: older frames still resume
 }
 
 std::string fingerprint_camera(const SequenceSpec& s, const SequenceJob& job, const Scene& scene) {
@@ -385,7 +386,8 @@ SequenceJob prepare_sequence(const SequenceSpec& s, const WarningSink& warn) {
 
     // Memory: the output buffers of two frames (one rendering while the last is written) and
     // the EXR copy being written. Refuse what cannot fit.
-    const double per_frame = 16.0 /*rgba*/ + (job.aovs.empty() ? 0.0 : 40.0 /*albedo, normal, position, depth*/);
+    const double per_frame = 16.0 /*rgba*/ + (job.aovs.empty() && !s.denoise ? 0.0 : 40.0 /*albedo, normal, position, depth*/) +
+                             (s.denoise ? 36.0 : 0.0) /*half-buffers, noisy*/;
     const double per_pixel = 2.0 * per_frame + 16.0 + (job.aovs.empty() ? 0.0 : 40.0) /*exr copy*/;
     const double need = double(w) * double(h) * per_pixel;
     const uint64_t have = physical_memory_bytes();
@@ -435,7 +437,10 @@ SequenceJob prepare_sequence(const SequenceSpec& s, const WarningSink& warn) {
     job.settings.max_depth = s.max_depth;
     job.settings.seed = s.seed;
     job.settings.threads = s.threads;
-    job.settings.aovs = !job.aovs.empty();
+    job.settings.fixed_seed = s.fixed_seed;
+    job.denoise = s.denoise;
+    job.settings.aovs = !job.aovs.empty() || s.denoise;
+    job.settings.half_buffers = s.denoise || std::find(job.aovs.begin(), job.aovs.end(), "halves") != job.aovs.end();
 
     Fingerprint& fp = job.fingerprint;
     fp.scene = ContentHash::to_hex(scene.content_hash);

@@ -3,6 +3,7 @@
 #include "sequence/sequence.h"
 
 #include "core/error.h"
+#include "denoise/denoise.h"
 #include "film/frame_writer.h"
 #include "imageio/sequence.h"
 
@@ -59,7 +60,7 @@ OutputState inspect_output(const SequenceJob& job, int frame, std::string* why) 
         if (!f || !std::holds_alternative<int>(*f) || std::get<int>(*f) != number)
             return verdict(OutputState::invalid, "it is not frame " + std::to_string(number) + " of an orbitrace render");
         for (const std::string& a : job.aovs)
-            if (!img.find_layer(a)) return verdict(OutputState::invalid, "it has no " + a + " layer");
+            if (!img.find_layer(a == "halves" ? "half0" : a)) return verdict(OutputState::invalid, "it has no " + a + " layer");
         const std::optional<Fingerprint> before = Fingerprint::from_header(img);
         if (!before)
             return verdict(OutputState::stale, "it has no valid fingerprint (written by an older orbitrace or another program)");
@@ -73,9 +74,20 @@ OutputState inspect_output(const SequenceJob& job, int frame, std::string* why) 
     }
 }
 
+namespace {
+
+void denoise_frame(RenderOutput& out, int threads) {
+    DenoiseSettings settings;
+    settings.threads = threads;
+    denoise_render_output(out, settings);
+}
+
+}  // namespace
+
 ExrImage render_frame_image(const SequenceJob& job, const Renderer& renderer, int frame, RenderStats* stats) {
     const FrameCamera cam = job.camera_for(frame);
-    const RenderOutput out = renderer.render(cam, job.settings);
+    RenderOutput out = renderer.render(cam, job.settings);
+    if (job.denoise) denoise_frame(out, job.settings.threads);
     if (stats) *stats = out.stats;
     FrameInfo info = job.frame_info(frame, cam);
     info.capture_date.clear();  // timeless: the same job gives the same bytes (render time is 0 too)
@@ -162,6 +174,7 @@ SequenceResult render_sequence(const SequenceJob& job, ExistingFrames existing, 
         auto out = std::make_shared<RenderOutput>();
         try {
             *out = renderer.render(cam, job.settings, control);
+            if (job.denoise) denoise_frame(*out, job.settings.threads);
         } catch (const RenderCancelled&) {
         }
         if (cancelled()) {

@@ -98,11 +98,13 @@ struct SequenceSpec {
     int spp = 16;
     int max_depth = 8;
     uint32_t seed = 0;
+    bool fixed_seed = false;            // every frame the same sample pattern (--seed-mode fixed)
+    bool denoise = false;               // denoise the beauty, keep the raw one as noisy.R/G/B (--denoise)
     int threads = 0;                    // 0 = all cores
     double shutter = 0.0;               // motion blur, a fraction of a frame
     ExrPixelType pixel_type = ExrPixelType::half;
     ExrCompression compression = ExrCompression::zip;
-    std::vector<std::string> aovs;      // any of albedo, normal, depth, position
+    std::vector<std::string> aovs;      // any of albedo, normal, depth, position, halves
     std::string command_line;           // recorded as orbitrace:commandLine when not empty
     bool create_output_folder = true;   // false: prepare_sequence only checks that it can be created
 };
@@ -142,6 +144,7 @@ struct SequenceJob {
     int frame_offset = 0;     // a path frame f is output frame f + frame_offset (file name, header)
     std::string out_pattern;
     std::vector<std::string> aovs;
+    bool denoise = false;     // denoise_render_output on every frame (AOVs made internally)
     ExrPixelType pixel_type = ExrPixelType::half;
     ExrCompression compression = ExrCompression::zip;
     std::string scene_file;
