@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets with clang (ASan + UBSan) and runs each for a bounded time
-# (default 60 s) on seed corpora made from the shipped scenes and paths, the fuzz regressions and
+# (default 60 s; the EXR reader and the golden manifest parser half of it) on seed corpora made from the shipped scenes and paths, the fuzz regressions and
 # the third-party models of tests/data/models, with the dictionaries of glTF and camera-path
 # tokens in fuzz/.
 # Exits non-zero on any finding; the crashing input is left in build-fuzz/findings/.
@@ -9,20 +9,29 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-60}
-bash tools/sanitizer_build.sh fuzz_camera_path fuzz_gltf
+bash tools/sanitizer_build.sh fuzz_camera_path fuzz_gltf fuzz_exr fuzz_golden_manifest
 rm -rf build-fuzz/corpus build-fuzz/findings
-mkdir -p build-fuzz/corpus/camera_path build-fuzz/corpus/gltf build-fuzz/findings
+mkdir -p build-fuzz/corpus/camera_path build-fuzz/corpus/gltf build-fuzz/corpus/exr build-fuzz/corpus/golden_manifest build-fuzz/findings
 cp camera_paths/*.json build-fuzz/corpus/camera_path/
 for f in camera_paths/any_model/*.json; do cp "$f" "build-fuzz/corpus/camera_path/any_model_$(basename "$f")"; done
 cp scenes/test/plane_*.gltf scenes/cornell_box.gltf scenes/furnace_box.gltf build-fuzz/corpus/gltf/
 cp tests/fuzz_regressions/*.gltf build-fuzz/corpus/gltf/
 find tests/data/models -name '*.gltf' -size -200k -exec cp {} build-fuzz/corpus/gltf/ \;
+# Frames as orbitrace writes them (the golden references, the Cycles references) and a manifest.
+find tests/golden tests/data -name '*.exr' -size -64k -exec cp {} build-fuzz/corpus/exr/ \;
+cp tests/golden/golden.json build-fuzz/corpus/golden_manifest/
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 export LSAN_OPTIONS=suppressions=$PWD/fuzz/lsan.supp  # third-party leaks, by function name
-for target in camera_path gltf; do
-    echo "fuzz_$target: ${seconds} s"
-    build-fuzz/fuzz/fuzz_$target build-fuzz/corpus/$target -max_total_time="$seconds" -max_len=65536 \
-        -dict=fuzz/$target.dict -seed="${ORBITRACE_FUZZ_SEED:-1}" -timeout=10 -rss_limit_mb=4096 -artifact_prefix=build-fuzz/findings/$target- -print_final_stats=1 \
+# The two parsers of files from strangers get the full time; the EXR reader and the manifest
+# parser half of it each.
+for target in camera_path gltf exr golden_manifest; do
+    t=$seconds
+    case $target in exr|golden_manifest) t=$(( (seconds + 1) / 2 )) ;; esac
+    dict=()
+    [ -f "fuzz/$target.dict" ] && dict=(-dict="fuzz/$target.dict")
+    echo "fuzz_$target: ${t} s"
+    build-fuzz/fuzz/fuzz_$target build-fuzz/corpus/$target -max_total_time="$t" -max_len=65536 \
+        "${dict[@]}" -seed="${ORBITRACE_FUZZ_SEED:-1}" -timeout=10 -rss_limit_mb=4096 -artifact_prefix=build-fuzz/findings/$target- -print_final_stats=1 \
         2>build-fuzz/fuzz_$target.log || { tail -40 build-fuzz/fuzz_$target.log; echo "fuzz_$target found a bug: build-fuzz/findings/"; exit 1; }
     grep -E "stat::number_of_executed_units|stat::peak_rss_mb" build-fuzz/fuzz_$target.log || true
 done

@@ -24,7 +24,7 @@ if [ "${ORBITRACE_QUICK:-0}" != 1 ]; then
     for t in "${asan_tests[@]}"; do for s in 0 1; do echo "$t $s"; done; done |
         ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
         xargs -P "$jobs" -L 1 sh -c 'GTEST_TOTAL_SHARDS=2 GTEST_SHARD_INDEX=$1 "build-fuzz/tests/$0" --gtest_brief=1 \
-            >"build-fuzz/asan-logs/$0.$1.log" 2>&1 && echo "$0 shard $1/2: $(grep -o "[0-9]* tests\? from.*ran.*" "build-fuzz/asan-logs/$0.$1.log")" ||
+            >"build-fuzz/asan-logs/$0.$1.log" 2>&1 && echo "$0 shard $1/2: $(grep -o "[0-9]* tests\? from.*ran.*" "build-fuzz/asan-logs/$0.$1.log" | tail -1)" ||
             { cat "build-fuzz/asan-logs/$0.$1.log"; echo "$0 shard $1/2 FAILED under ASan/UBSan"; exit 255; }'
     echo "== fuzzers"
     bash tools/run_fuzzers.sh "${ORBITRACE_FUZZ_SECONDS:-60}"

@@ -56,8 +56,17 @@ int main(int argc, char** argv) {
     } catch (const orbitrace::InputError& e) {
         std::fprintf(stderr, "orbitrace: error: %s\n", e.what());
         return kExitInputError;
+    } catch (const std::bad_alloc&) {
+        // Limits refuse what input makes too large before the work; what still does not fit
+        // is a resource failure, like a full disk. Frames are written atomically: nothing partial.
+        std::fprintf(stderr, "orbitrace: error: out of memory: this needs more memory than the process may use "
+                             "(physical memory, ulimit -v, the cgroup's memory.max); no partial file was written\n");
+        return kExitRenderError;
     } catch (const std::exception& e) {
-        std::fprintf(stderr, "orbitrace: render failed: %s\n", e.what());
+        std::string command = "render";
+        for (const Command& c : commands)
+            if (c.app->parsed()) command = c.app->get_name();
+        std::fprintf(stderr, "orbitrace: %s failed: %s\n", command.c_str(), e.what());
         return kExitRenderError;
     }
     return kExitInputError;

@@ -113,7 +113,13 @@ Image tonemap_srgb(const Image& linear, double exposure_ev) {
 Image resize_to_width(const Image& image, int width) {
     if (width <= 0) throw std::invalid_argument("resize_to_width: width must be positive");
     if (width == image.width) return image;
-    const int height = std::max(1, int(std::lround(double(image.height) * width / image.width)));
+    // A very tall frame (1 x 16384) would become a thumbnail millions of pixels high: no side of
+    // the result exceeds 16384 (the decoder's own limit), the aspect is kept and the width shrinks.
+    constexpr double kMaxSide = 16384.0;
+    const double h = double(image.height) * width / image.width;
+    if (h > kMaxSide) width = std::max(1, int(std::lround(kMaxSide * image.width / image.height)));
+    const int height = std::clamp(int(std::lround(std::min(h, kMaxSide))), 1, int(kMaxSide));
+    if (width == image.width && height == image.height) return image;
     const OIIO::ROI roi(0, width, 0, height, 0, 1, 0, image.channels);
     const OIIO::ImageBuf resized = OIIO::ImageBufAlgo::resize(wrap(image), "", 0.0f, roi);
     if (resized.has_error()) throw std::runtime_error("resize_to_width: " + resized.geterror());

@@ -23,6 +23,7 @@ Image tonemap_srgb(const Image& linear, double exposure_ev);
 
 // Filtered resize to `width` keeping the aspect ratio (height at least 1). Resize linear values,
 // before tone mapping, so that averaging is physically right.
+// Keeps the aspect; no side of the result exceeds 16384 px (a very tall frame gets a narrower thumbnail).
 Image resize_to_width(const Image& image, int width);
 
 struct ContactSheetCell {

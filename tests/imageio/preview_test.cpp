@@ -122,5 +122,18 @@ TEST(ReadPreviewFrame, ExrMainLayerAndGreyPng) {
     EXPECT_THROW(read_preview_frame(dir / "missing.exr"), InputError);
 }
 
+// A 1 x 16384 frame scaled to a 4096-wide thumbnail would be 67 M pixels high (issue 21): the
+// thumbnail keeps the aspect within the 16384 px side limit instead.
+TEST(ResizeToWidth, TallFramesStayWithinTheSideLimit) {
+    const Image tall{1, 16384, 3, std::vector<float>(16384 * 3, 0.5f)};
+    const Image t = resize_to_width(tall, 4096);
+    EXPECT_EQ(t.height, 16384);
+    EXPECT_EQ(t.width, 1);
+    const Image wide{64, 32, 3, std::vector<float>(64 * 32 * 3, 0.5f)};
+    const Image w = resize_to_width(wide, 16);
+    EXPECT_EQ(w.width, 16);
+    EXPECT_EQ(w.height, 8);
+}
+
 }  // namespace
 }  // namespace orbitrace
