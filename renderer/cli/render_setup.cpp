@@ -40,6 +40,12 @@ void add_render_options(CLI::App& app, RenderArgs& a) {
                  "The environment lights the scene but is not seen: background pixels are RGBA 0, and RGB is premultiplied by A");
     app.add_option("--seed", a.seed, "Sampler seed (default 0)");
     app.add_option("--seed-mode", a.seed_mode, "per-frame (default: each frame's noise differs) or fixed (every frame the same sample pattern)");
+    app.add_option("--noise-threshold", a.noise_threshold,
+                   "Adaptive sampling: stop sampling a pixel when its relative error is below T (e.g. 0.01); --spp is "
+                   "then the most a pixel takes; writes an spp layer and orbitrace:sppMean");
+    app.add_option("--min-spp", a.min_spp, "Adaptive sampling: samples every pixel takes first (default max(4, spp/64))");
+    app.add_option("--time-limit", a.time_limit_s,
+                   "Stop each frame's adaptive passes after S seconds (the image is then that of the samples reached)");
     app.add_flag("--denoise", a.denoise, "Denoise the beauty (the raw one is kept as the noisy.R/G/B layer)");
     app.add_option("--threads", a.threads, "Worker threads (default 0 = all cores)");
     app.add_flag("--float", a.use_float, "Write 32-bit float channels (default half)");
@@ -145,6 +151,9 @@ SequenceSpec sequence_spec(const RenderArgs& a) {
     s.seed = a.seed;
     s.fixed_seed = a.seed_mode == "fixed";
     s.denoise = a.denoise;
+    s.noise_threshold = a.noise_threshold;
+    s.min_spp = a.min_spp;
+    s.time_limit_s = a.time_limit_s;
     s.threads = a.threads;
     s.shutter = a.shutter;
     s.pixel_type = a.use_float ? ExrPixelType::float32 : ExrPixelType::half;

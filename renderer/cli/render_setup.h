@@ -40,6 +40,9 @@ struct RenderArgs {
     bool film_transparent = false;
     uint32_t seed = 0;
     std::string seed_mode = "per-frame";  // or "fixed": every frame the same sample pattern
+    double noise_threshold = 0.0;  // adaptive sampling
+    int min_spp = 0;
+    double time_limit_s = 0.0;
     bool denoise = false;     // denoise the beauty (denoise/denoise.h), keep the raw one as noisy.R/G/B
     int threads = 0;
     bool use_float = false;

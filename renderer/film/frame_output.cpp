@@ -74,6 +74,10 @@ ExrImage make_frame_exr(const RenderOutput& out, const FrameInfo& info, const st
     for (const vec4& p : out.rgba) main.pixels.insert(main.pixels.end(), {p.r, p.g, p.b, p.a});
     img.layers.push_back(std::move(main));
     if (!out.noisy.empty()) img.layers.push_back(vec3_layer("noisy", out.noisy, "R", "G", "B"));
+    if (!out.spp.empty()) {  // adaptive sampling: the samples each pixel took
+        img.layers.push_back({"spp", {"Y"}, out.spp});
+        img.layers.back().always_float = true;  // counts beyond 2048 are not exact in half
+    }
     for (const std::string& a : aovs) {
         if (a == "albedo") img.layers.push_back(vec3_layer("albedo", out.albedo, "R", "G", "B"));
         else if (a == "normal") img.layers.push_back(vec3_layer("normal", out.normal, "X", "Y", "Z"));
@@ -94,6 +98,7 @@ ExrImage make_frame_exr(const RenderOutput& out, const FrameInfo& info, const st
     at.emplace_back("orbitrace:frame", info.frame);
     at.emplace_back("orbitrace:fps", info.fps);
     at.emplace_back("orbitrace:spp", info.spp);
+    at.emplace_back("orbitrace:sppMean", out.stats.spp_mean > 0.0 ? out.stats.spp_mean : double(info.spp));
     at.emplace_back("orbitrace:seed", int(info.seed));
     at.emplace_back("orbitrace:maxDepth", info.max_depth);
     at.emplace_back("orbitrace:shutter", info.shutter);

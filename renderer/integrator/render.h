@@ -36,6 +36,13 @@ struct RenderSettings {
                              // (16 px was 2-3 % slower on 64x64 frames with 2 threads)
     bool fixed_seed = false; // every frame gets frame 0's sample pattern (Blender without "animated seed")
     bool half_buffers = false;  // also fill RenderOutput::half (the denoiser's variance estimate)
+    // Adaptive sampling: with noise_threshold > 0, spp is the most a pixel gets; every pixel
+    // takes min_spp (0: max(4, spp / 64)), then passes double the samples of the pixels whose
+    // relative error (render.cpp, adaptive_active) is above the threshold. time_limit_s > 0 stops
+    // between passes once the frame has taken that long.
+    double noise_threshold = 0.0;
+    int min_spp = 0;
+    double time_limit_s = 0.0;
 };
 
 // The sampler key's frame: the frame's own number, or 0 for every frame with fixed_seed.
@@ -57,6 +64,7 @@ struct RenderStats {
     uint64_t shadow_rays = 0;    // all occlusion queries
     uint64_t nonfinite_samples = 0;  // NaN/Inf samples, dropped
     int first_nonfinite_x = -1, first_nonfinite_y = -1, first_nonfinite_sample = -1;
+    double spp_mean = 0.0;       // camera samples per pixel, on average (below spp with adaptive sampling)
     double seconds = 0.0;
 };
 
@@ -75,6 +83,7 @@ struct RenderOutput {
     // rgb = (half[0] + half[1]) / 2 + emitted, up to rounding and when both halves count alike.
     std::array<std::vector<vec3>, 2> half;
     std::vector<vec3> emitted;
+    std::vector<float> spp;      // adaptive sampling: the samples each pixel took; empty otherwise
     std::vector<vec3> noisy;     // the raw beauty of a denoised frame (rgba then holds the denoised one)
     RenderStats stats;
 };

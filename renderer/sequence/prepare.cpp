@@ -135,6 +135,15 @@ void check_settings(const SequenceSpec& s) {
         if (std::find(known.begin(), known.end(), name) == known.end())
             throw input_error("--aov", "unknown AOV", "a comma-separated list of albedo, normal, depth, position, halves", "'" + name + "'");
     }
+    if (!(s.noise_threshold >= 0.0 && s.noise_threshold <= 1.0))
+        throw input_error("--noise-threshold", "out of range", "a relative error in (0, 1], e.g. 0.01 (0: off)",
+                          std::to_string(s.noise_threshold));
+    if (s.min_spp < 0 || s.min_spp > s.spp)
+        throw input_error("--min-spp", "out of range", "0 <= N <= --spp " + std::to_string(s.spp), std::to_string(s.min_spp));
+    if (s.min_spp > 0 && s.noise_threshold == 0.0 && s.time_limit_s == 0.0)
+        throw input_error("--min-spp", "given without --noise-threshold", "--noise-threshold T as well");
+    if (!(s.time_limit_s >= 0.0 && s.time_limit_s <= 1e7))
+        throw input_error("--time-limit", "out of range", "seconds per frame, 0 < S <= 1e7", std::to_string(s.time_limit_s));
     const EnvironmentSpec& env = s.environment;
     if (!std::isfinite(env.rotate_deg) || std::abs(env.rotate_deg) > 1e6)
         throw input_error("--env-rotate", "out of range", "finite degrees", std::to_string(env.rotate_deg));
@@ -161,7 +170,9 @@ std::string fingerprint_settings(const SequenceSpec& s, const SequenceJob& job) 
            ";fps=" + format_number(job.fps) + ";aovs=" + aov_list +
            ";pixelType=" + (s.pixel_type == ExrPixelType::float32 ? "float" : "half") +
            (job.compression == ExrCompression::dwaa ? ";lossy=dwaa" : "") +
-           (s.fixed_seed ? ";seedMode=fixed" : "") + (s.denoise ? ";denoise=nfor1" : "");  // absent when off: older frames still resume
+           (s.fixed_seed ? ";seedMode=fixed" : "") + (s.denoise ? ";denoise=nfor1" : "") +
+           (s.noise_threshold > 0.0 ? ";noiseThreshold=" + format_number(s.noise_threshold) + ";minSpp=" + std::to_string(s.min_spp) : "") +
+           (s.time_limit_s > 0.0 ? ";timeLimit=" + format_number(s.time_limit_s) : "");  // absent when off: older frames still resume
 }
 
 std::string fingerprint_camera(const SequenceSpec& s, const SequenceJob& job, const Scene& scene) {
@@ -220,8 +231,9 @@ CameraPath orbit_camera_path(const Scene& scene, const OrbitCamera& orbit, doubl
     if (colon != std::string::npos) {
         const std::string d = spec.substr(colon + 1);
         const auto [ptr, ec] = std::from_chars(d.data(), d.data() + d.size(), deg);
-        if (ec != std::errc() || ptr != d.data() + d.size() || !(deg > 0.0 && deg <= 360.0))
-            throw input_error("--orbit", "bad degrees per frame", expected, "'" + spec + "'");
+        // At most 2^24 frames (as a path file), so the frame count is a number an int holds.
+        if (ec != std::errc() || ptr != d.data() + d.size() || !(deg >= 360.0 / 16777216.0 && deg <= 360.0))
+            throw input_error("--orbit", "bad degrees per frame", expected + " (at most 2^24 frames)", "'" + spec + "'");
     }
     std::vector<dvec3> axes;  // applied in this order each frame
     if (axis_text == "x") axes = {dvec3(1, 0, 0)};
@@ -282,7 +294,11 @@ CameraPath gltf_camera_path(std::shared_ptr<const Scene> scene, const GltfAnimat
     const auto [t0, t1] = scene->node_animation_span(node);
     if (t1 <= t0) warn(flag + ": node '" + scene->nodes[node].name + "' is not animated; every frame is the same");
     const double fps = animation.fps;
-    const int frames = std::max(1, int(std::floor((t1 - t0) * fps + 1e-9)) + 1);
+    const double span_frames = std::floor((t1 - t0) * fps + 1e-9);  // key times are finite floats, the product may not fit an int
+    if (!(span_frames < 16777216.0))
+        throw input_error(flag, "the animation is too long", "at most 2^24 frames at --fps " + format_number(fps),
+                          format_number(t1 - t0) + " s");
+    const int frames = std::max(1, int(span_frames) + 1);
     const double start = t0;
     return CameraPath::from_function(
         frames, fps, [scene, node, start, fps](double frame) { return pose_from_matrix(scene->node_world_at(node, start + frame / fps)); },
@@ -387,7 +403,8 @@ SequenceJob prepare_sequence(const SequenceSpec& s, const WarningSink& warn) {
     // Memory: the output buffers of two frames (one rendering while the last is written) and
     // the EXR copy being written. Refuse what cannot fit.
     const double per_frame = 16.0 /*rgba*/ + (job.aovs.empty() && !s.denoise ? 0.0 : 40.0 /*albedo, normal, position, depth*/) +
-                             (s.denoise ? 36.0 : 0.0) /*half-buffers, noisy*/;
+                             (s.denoise ? 36.0 : 0.0) /*half-buffers, noisy*/ +
+                             (s.noise_threshold > 0.0 || s.time_limit_s > 0.0 ? 200.0 : 0.0) /*adaptive sums, spp*/;
     const double per_pixel = 2.0 * per_frame + 16.0 + (job.aovs.empty() ? 0.0 : 40.0) /*exr copy*/;
     const double need = double(w) * double(h) * per_pixel;
     const uint64_t have = physical_memory_bytes();
@@ -438,6 +455,10 @@ SequenceJob prepare_sequence(const SequenceSpec& s, const WarningSink& warn) {
     job.settings.seed = s.seed;
     job.settings.threads = s.threads;
     job.settings.fixed_seed = s.fixed_seed;
+    // A time limit alone: adaptive passes where only pixels without any noise (black, flat) stop early.
+    job.settings.noise_threshold = s.noise_threshold > 0.0 ? s.noise_threshold : s.time_limit_s > 0.0 ? 1e-300 : 0.0;
+    job.settings.min_spp = s.min_spp;
+    job.settings.time_limit_s = s.time_limit_s;
     job.denoise = s.denoise;
     job.settings.aovs = !job.aovs.empty() || s.denoise;
     job.settings.half_buffers = s.denoise || std::find(job.aovs.begin(), job.aovs.end(), "halves") != job.aovs.end();

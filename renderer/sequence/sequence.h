@@ -100,6 +100,9 @@ struct SequenceSpec {
     uint32_t seed = 0;
     bool fixed_seed = false;            // every frame the same sample pattern (--seed-mode fixed)
     bool denoise = false;               // denoise the beauty, keep the raw one as noisy.R/G/B (--denoise)
+    double noise_threshold = 0.0;       // adaptive sampling: spp is then the most a pixel takes (--noise-threshold)
+    int min_spp = 0;                    // adaptive sampling's first pass (0: max(4, spp / 64)) (--min-spp)
+    double time_limit_s = 0.0;          // stop a frame's adaptive passes after this long (--time-limit)
     int threads = 0;                    // 0 = all cores
     double shutter = 0.0;               // motion blur, a fraction of a frame
     ExrPixelType pixel_type = ExrPixelType::half;

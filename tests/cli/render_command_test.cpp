@@ -67,6 +67,31 @@ TEST(RenderCommand, SequenceNamesAndFrameRanges) {
     EXPECT_EQ(std::get<int>(*read_exr(dir / "f007.exr").find_attribute("orbitrace:frame")), 7);
 }
 
+// --noise-threshold (issue 17): an spp layer and orbitrace:sppMean, a fingerprint that tells it
+// from a uniform render, --dry-run that names what is in the way, and the flags' checks.
+TEST(RenderCommand, AdaptiveSamplingWritesItsSamplesAndIsInTheFingerprint) {
+    const fs::path dir = fresh_dir("adaptive");
+    const std::string base = "render " + kBlog + " --spp 32 --width 32 --height 24 --quiet --out " + quoted((dir / "a.exr").string());
+    const ProcessResult r = run_orbitrace(base + " --noise-threshold 0.02");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const ExrImage img = read_exr(dir / "a.exr");
+    const ExrLayer* spp = img.find_layer("spp");
+    ASSERT_TRUE(spp);
+    const double mean = std::get<double>(*img.find_attribute("orbitrace:sppMean"));
+    EXPECT_GT(mean, 0.0);
+    EXPECT_LT(mean, 32.0);  // the black sky stops at the first pass
+    const ProcessResult uniform = run_orbitrace(base + " --resume=strict --dry-run");
+    EXPECT_EQ(uniform.exit_code, 2) << uniform.out;  // a uniform render's fingerprint differs
+    EXPECT_NE(uniform.out.find("in the way"), std::string::npos) << uniform.out;
+    EXPECT_EQ(run_orbitrace(base + " --noise-threshold 0.02 --resume --dry-run").out.find("keep (complete)") != std::string::npos, true);
+    const ProcessResult bad = run_orbitrace(base + " --overwrite --min-spp 8");
+    EXPECT_EQ(bad.exit_code, 2);
+    EXPECT_NE(bad.err.find("--min-spp: given without --noise-threshold"), std::string::npos) << bad.err;
+    const ProcessResult too_many = run_orbitrace(base + " --overwrite --noise-threshold 0.01 --min-spp 64");
+    EXPECT_EQ(too_many.exit_code, 2);
+    EXPECT_NE(too_many.err.find("--min-spp"), std::string::npos) << too_many.err;
+}
+
 TEST(RenderCommand, TwoShardsGiveTheSameFilesAsOneRun) {
     const fs::path one = fresh_dir("shard_one"), two = fresh_dir("shard_two");
     const std::string common = "render " + kBlog + " --path " + kOrbitY + " --frames 0-5 --spp 2 --width 24 --height 18 --quiet --out ";
