@@ -21,7 +21,9 @@ void add_render_options(CLI::App& app, RenderArgs& a) {
     app.add_option("--frames", a.frames, "Frames of the path to render: K, A-B or A-B:STEP (inclusive), or a comma-separated list of those (1-3,5,7-20:4)");
     app.add_option("--shard", a.shard, "K/N: render only frames f with f mod N == K (for farms)");
     app.add_option("--camera-pos", a.camera_pos, "Camera position x,y,z (world, metres)");
-    app.add_option("--camera-quat", a.camera_quat, "Camera-to-world orientation w,x,y,z (glTF convention)");
+    app.add_option("--camera-rotation", a.camera_rotation,
+                   "Camera-to-world orientation as a unit quaternion x,y,z,w (glTF's order, as a path file's \"rotation\")");
+    app.add_option("--camera-quat", a.camera_quat, "Deprecated: the orientation as w,x,y,z; use --camera-rotation x,y,z,w");
     app.add_option("--camera", a.camera, "auto: frame the scene's bounds, ignoring the file's own camera");
     app.add_option("--orbit", a.orbit,
                    "A turntable of the scene's bounds: AXIS[:DEG_PER_FRAME], AXIS x, y, z, xy or AX,AY,AZ "
@@ -100,8 +102,11 @@ SequenceSpec sequence_spec(const RenderArgs& a) {
         throw input_error("--camera", "unknown camera", "auto", "'" + a.camera + "'");
     if (a.orbit_elevation_deg != 20.0 && a.orbit.empty())
         throw input_error("--orbit-elevation", "given without --orbit", "--orbit AXIS as well");
-    if (!a.camera_quat.empty() && a.camera_pos.empty())
-        throw input_error("--camera-quat", "given without --camera-pos", "--camera-pos x,y,z as well");
+    if (!a.camera_quat.empty() && !a.camera_rotation.empty())
+        throw input_error("--camera-quat/--camera-rotation", "both given", "--camera-rotation x,y,z,w alone");
+    const std::string rotation_flag = a.camera_quat.empty() ? "--camera-rotation" : "--camera-quat";
+    if ((!a.camera_quat.empty() || !a.camera_rotation.empty()) && a.camera_pos.empty())
+        throw input_error(rotation_flag, "given without --camera-pos", "--camera-pos x,y,z as well");
     if (!a.path.empty() && !a.camera_pos.empty())
         throw input_error("--camera-pos", "given together with --path", "either a path or a fixed camera pose");
     const int sources = !a.camera_pos.empty() + !a.path.empty() + !a.orbit.empty() + !a.camera.empty();
@@ -117,9 +122,15 @@ SequenceSpec sequence_spec(const RenderArgs& a) {
         FixedCamera fixed;
         const auto p = parse_number_list("--camera-pos", a.camera_pos, 3, "x,y,z");
         fixed.position = dvec3(p[0], p[1], p[2]);
-        if (!a.camera_quat.empty()) {
+        if (!a.camera_rotation.empty()) {
+            const auto q = parse_number_list("--camera-rotation", a.camera_rotation, 4, "x,y,z,w");
+            fixed.orientation = quat_from_xyzw({q[0], q[1], q[2], q[3]});  // the one tested glTF -> glm conversion
+        } else if (!a.camera_quat.empty()) {
             const auto q = parse_number_list("--camera-quat", a.camera_quat, 4, "w,x,y,z");
             fixed.orientation = dquat(q[0], q[1], q[2], q[3]);
+            a.warn("--camera-quat w,x,y,z is deprecated and goes in the next release: use --camera-rotation " +
+                   format_number(q[1]) + "," + format_number(q[2]) + "," + format_number(q[3]) + "," + format_number(q[0]) +
+                   " (x,y,z,w: glTF's order, as camera-path files)");
         }
         s.camera = fixed;
     } else if (is_gltf_path(a.path)) {

@@ -25,7 +25,8 @@ struct RenderArgs {
     int frame_offset = 0;     // output frame number = path frame + offset
     std::string shard;        // "K/N"
     std::string camera_pos;   // "x,y,z"
-    std::string camera_quat;  // "w,x,y,z"
+    std::string camera_rotation;  // "x,y,z,w": glTF's order, as camera-path files write "rotation"
+    std::string camera_quat;  // "w,x,y,z": deprecated (one release, with a warning) for --camera-rotation
     std::string camera;       // "auto": frame the scene's bounds, ignoring the file's camera
     std::string orbit;        // "AXIS[:DEG_PER_FRAME]": a turntable around the scene's bounds
     double orbit_elevation_deg = 20.0;

@@ -362,7 +362,7 @@ SequenceJob prepare_sequence(const SequenceSpec& s, const WarningSink& warn) {
             const dquat& q = *fixed->orientation;
             const double len = std::sqrt(glm::dot(q, q));
             if (!std::isfinite(len) || std::abs(len - 1.0) > 1e-3)
-                throw input_error("--camera-quat", "not a unit quaternion", "|q| = 1 within 1e-3", "|q| = " + std::to_string(len));
+                throw input_error("--camera-rotation", "not a unit quaternion", "|q| = 1 within 1e-3", "|q| = " + std::to_string(len));
             job.fixed_pose.orientation = glm::normalize(q);
         } else {
             const dvec3 c(scene.bounds.empty() ? vec3(0.0f) : scene.bounds.centre());

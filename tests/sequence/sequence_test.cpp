@@ -63,7 +63,7 @@ TEST(PrepareSequence, ErrorsNameTheFlagThatSetsTheField) {
         {"--orbit-elevation", [](SequenceSpec& s) { s.camera = OrbitCamera{"y", 95.0, 24.0}; }},
         {"--orbit", [](SequenceSpec& s) { s.camera = OrbitCamera{"w:3", 20.0, 24.0}; }},
         {"--orbit", [](SequenceSpec& s) { s.camera = OrbitCamera{"y:1e-300", 20.0, 24.0}; }},  // 3.6e302 frames
-        {"--camera-quat", [](SequenceSpec& s) { s.camera = FixedCamera{dvec3(0, 0, 3), dquat(2.0, 0.0, 0.0, 0.0)}; }},
+        {"--camera-rotation", [](SequenceSpec& s) { s.camera = FixedCamera{dvec3(0, 0, 3), dquat(2.0, 0.0, 0.0, 0.0)}; }},
         {"--fps", [](SequenceSpec& s) { s.camera = GltfAnimationCamera{"", 0.0}; }},
     };
     for (const Case& c : cases) {
