@@ -21,7 +21,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         done += size_t(n);
     }
     try {
-        const orbitrace::ExrImage image = orbitrace::read_exr("/proc/self/fd/" + std::to_string(fd));
+        // 2^26 values (256 MiB as float): headers claiming more are refused before allocation,
+        // so the fuzzer explores the decoder, not the allocator.
+        const orbitrace::ExrImage image = orbitrace::read_exr("/proc/self/fd/" + std::to_string(fd), int64_t(1) << 26);
         for (const orbitrace::ExrLayer& layer : image.layers)
             if (layer.pixels.size() != size_t(image.width) * size_t(image.height) * layer.channels.size()) std::abort();
     } catch (const std::exception&) {

@@ -371,7 +371,7 @@ void write_exr(const std::filesystem::path& file, const ExrImage& image, ExrPixe
     temp.commit();
 }
 
-ExrImage read_exr(const std::filesystem::path& file) {
+ExrImage read_exr(const std::filesystem::path& file, int64_t max_values) {
     const std::string where = file.string();
     std::error_code ec;
     if (!std::filesystem::is_regular_file(file, ec))
@@ -382,8 +382,17 @@ ExrImage read_exr(const std::filesystem::path& file) {
         const Imf::Header& header = in.header();
         const Imath::Box2i dw = header.dataWindow();
         ExrImage image;
-        image.width = dw.max.x - dw.min.x + 1;
-        image.height = dw.max.y - dw.min.y + 1;
+        const int64_t w = int64_t(dw.max.x) - int64_t(dw.min.x) + 1, h = int64_t(dw.max.y) - int64_t(dw.min.y) + 1;
+        if (w < 1 || h < 1 || w > 65536 || h > 65536)
+            throw input_error(where, "data window out of range", "1 to 65536 pixels a side",
+                              std::to_string(w) + " x " + std::to_string(h));
+        int64_t channel_count = 0;
+        for (auto it = header.channels().begin(); it != header.channels().end(); ++it) ++channel_count;
+        if (w * h * channel_count > max_values)
+            throw input_error(where, "image too large to read", "at most " + std::to_string(max_values) + " channel values",
+                              std::to_string(w) + " x " + std::to_string(h) + " x " + std::to_string(channel_count) + " channels");
+        image.width = int(w);
+        image.height = int(h);
 
         // Layer name -> its channels; std::map sorts layers by name, putting "" first.
         std::map<std::string, std::vector<std::string>> grouped;

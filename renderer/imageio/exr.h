@@ -72,8 +72,11 @@ std::vector<std::filesystem::path> remove_abandoned_temp_files(const std::filesy
 // at the last '.', and each layer's channels ordered R, G, B, A, then the rest alphabetically.
 // Attributes other than the required header ones are returned if their type is one of
 // ExrAttributeValue's (M44d and V3d are narrowed to float); other types are skipped.
-// Throws InputError naming the file.
-ExrImage read_exr(const std::filesystem::path& file);
+// Throws InputError naming the file, also before any pixel is read when the header claims more
+// than `max_values` channel values (width x height x channels; the default, 2^31, is 8 GiB as
+// float) or a side beyond 65536: a 1 KB file must not make the reader allocate gigabytes.
+inline constexpr int64_t kMaxExrValues = int64_t(1) << 31;
+ExrImage read_exr(const std::filesystem::path& file, int64_t max_values = kMaxExrValues);
 
 // "none", "zip", "piz" or "dwaa"; InputError otherwise.
 ExrCompression parse_exr_compression(const std::string& name);

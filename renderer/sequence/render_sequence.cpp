@@ -54,7 +54,9 @@ OutputState inspect_output(const SequenceJob& job, int frame, std::string* why) 
         return state;
     };
     try {
-        const ExrImage img = read_exr(file);
+        // Not more than a frame of this job can hold (every layer orbitrace writes is < 32
+        // channels): a file in the way that claims more is refused before it is read.
+        const ExrImage img = read_exr(file, int64_t(job.settings.width) * job.settings.height * 32);
         const auto* f = img.find_attribute("orbitrace:frame");
         const int number = job.output_number(frame);
         if (!f || !std::holds_alternative<int>(*f) || std::get<int>(*f) != number)

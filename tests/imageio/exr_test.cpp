@@ -69,6 +69,23 @@ TEST(Exr, Float32RoundTripIsExactWithLayersInOrder) {
     EXPECT_THAT(test::list_dir(dir.path()), ElementsAre("f.exr"));  // no temp file left
 }
 
+// A header that claims more pixels than the reader is allowed is refused before any pixel buffer
+// is allocated (issue 21: --resume reads whatever file is at a frame's output path).
+TEST(Exr, HeadersClaimingMoreThanTheLimitAreRefusedBeforeReading) {
+    ScratchDir dir;
+    const ExrImage frame = make_frame();  // 7 x 5, several layers
+    write_exr(dir / "f.exr", frame, ExrPixelType::half, ExrCompression::zip);
+    size_t values = 0;
+    for (const ExrLayer& l : frame.layers) values += l.pixels.size();
+    EXPECT_NO_THROW(read_exr(dir / "f.exr", int64_t(values)));
+    try {
+        read_exr(dir / "f.exr", int64_t(values) - 1);
+        FAIL() << "read beyond the limit";
+    } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("image too large to read"), std::string::npos) << e.what();
+    }
+}
+
 TEST(Exr, HalfRoundTripIsWithinHalfPrecision) {
     ScratchDir dir;
     const ExrImage frame = make_frame(1e-3f, 6e4f);  // normal half range
