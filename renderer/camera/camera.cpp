@@ -118,10 +118,18 @@ dvec3 PinholeProjection::direction_camera(double px, double py) const {
     // Pixel -> normalised device coordinates in [-1, 1] (y flipped: pixel rows grow downwards),
     // scaled onto the image plane at z = -1 whose half height is tan(yfov / 2).
     assert(width > 0 && height > 0);
+    if (orthographic()) return dvec3(0.0, 0.0, -1.0);
     const double tan_half = std::tan(0.5 * yfov_rad);
     const double x_ndc = 2.0 * px / double(width) - 1.0;
     const double y_ndc = 1.0 - 2.0 * py / double(height);
     return glm::normalize(dvec3(x_ndc * tan_half * aspect(), y_ndc * tan_half, -1.0));
+}
+
+dvec3 PinholeProjection::origin_camera(double px, double py) const {
+    if (!orthographic()) return dvec3(0.0);
+    const double x_ndc = 2.0 * px / double(width) - 1.0;
+    const double y_ndc = 1.0 - 2.0 * py / double(height);
+    return dvec3(x_ndc * ortho_ymag * aspect(), y_ndc * ortho_ymag, 0.0);
 }
 
 std::optional<dvec2> PinholeProjection::project(const CameraPose& pose,
@@ -130,6 +138,10 @@ std::optional<dvec2> PinholeProjection::project(const CameraPose& pose,
     // by the depth -z to reach the plane z = -1, then undo the NDC mapping.
     const dvec3 c = glm::conjugate(pose.orientation) * (world_point - pose.position);
     if (!(c.z < 0.0)) return std::nullopt;
+    if (orthographic()) {
+        const double x_ndc = c.x / (ortho_ymag * aspect()), y_ndc = c.y / ortho_ymag;
+        return dvec2(0.5 * (x_ndc + 1.0) * double(width), 0.5 * (1.0 - y_ndc) * double(height));
+    }
     const double tan_half = std::tan(0.5 * yfov_rad);
     const double x_ndc = (c.x / -c.z) / (tan_half * aspect());
     const double y_ndc = (c.y / -c.z) / tan_half;

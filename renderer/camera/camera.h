@@ -58,10 +58,18 @@ struct PinholeProjection {
     double yfov_rad = radians(40.0);  // full vertical field of view
     int width = 640;                  // image width in pixels
     int height = 480;                 // image height in pixels
+    // > 0: an orthographic camera (a glTF camera of type "orthographic"): half the view's height
+    // in metres (glTF's ymag; the half width is ymag x aspect). yfov_rad is then unused.
+    double ortho_ymag = 0.0;
 
     double aspect() const { return double(width) / double(height); }
-    // Camera-space direction (unit, z < 0) through continuous pixel coordinate (px, py).
+    bool orthographic() const { return ortho_ymag > 0.0; }
+    // Camera-space direction (unit, z < 0) through continuous pixel coordinate (px, py); for an
+    // orthographic camera always (0, 0, -1).
     dvec3 direction_camera(double px, double py) const;
+    // Camera-space origin of that ray: the camera's position (0, 0, 0), or for an orthographic
+    // camera the point (px, py) of its view rectangle in the plane z = 0.
+    dvec3 origin_camera(double px, double py) const;
     // World point -> continuous pixel coordinate; nullopt when behind the camera (z >= 0).
     std::optional<dvec2> project(const CameraPose& pose, const dvec3& world_point) const;
 };

@@ -22,6 +22,16 @@ mat4 exr_world_to_ndc(const CameraPose& pose, const PinholeProjection& projectio
     const double t = std::tan(0.5 * projection.yfov_rad);
     const double a = projection.aspect();
     dmat4 ndc(0.0);  // glm: ndc[column][row]
+    if (projection.orthographic()) {  // ndc_x = 1/2 + x / (2 xmag), ndc_y = 1/2 - y / (2 ymag), w = 1
+        const double ym = projection.ortho_ymag;
+        ndc[0][0] = 1.0 / (2.0 * ym * a);
+        ndc[1][1] = -1.0 / (2.0 * ym);
+        ndc[3][0] = 0.5;
+        ndc[3][1] = 0.5;
+        ndc[2][2] = 1.0;  // z' = z (depth along the view direction)
+        ndc[3][3] = 1.0;
+        return mat4(ndc * dmat4(exr_world_to_camera(pose)));
+    }
     ndc[0][0] = 1.0 / (2.0 * t * a);
     ndc[1][1] = -1.0 / (2.0 * t);
     ndc[2][0] = 0.5;

@@ -110,6 +110,13 @@ private:
 // once per pose (in double): direction(px, py) = normalize(corner + px * du + py * dv).
 Renderer::CameraBasis make_basis(const CameraPose& pose, const PinholeProjection& proj) {
     const dmat3 r = glm::mat3_cast(pose.orientation);
+    if (proj.orthographic()) {  // the view rectangle, in metres, in the camera's plane
+        const double half_h = proj.ortho_ymag, half_w = half_h * proj.aspect();
+        const dvec3 du = r[0] * (2.0 * half_w / double(proj.width));
+        const dvec3 dv = r[1] * (-2.0 * half_h / double(proj.height));
+        const dvec3 corner = -r[0] * half_w + r[1] * half_h;
+        return {vec3(pose.position), vec3(corner), vec3(du), vec3(dv), -r[2], pose.position, true};
+    }
     const double tan_half = std::tan(0.5 * proj.yfov_rad), half_w = tan_half * proj.aspect();
     const dvec3 du = r[0] * (2.0 * half_w / double(proj.width));
     const dvec3 dv = r[1] * (-2.0 * tan_half / double(proj.height));
@@ -223,7 +230,8 @@ void Renderer::camera_samples(const FrameCamera& cam, const CameraBasis& frame_b
             cs.basis = &moving[j];
         }
         const CameraBasis& b = *cs.basis;
-        cs.ray = Ray{b.origin, glm::normalize(b.corner + (float(x) + jx[j]) * b.du + (float(y) + jy[j]) * b.dv)};
+        const vec3 on_plane = b.corner + (float(x) + jx[j]) * b.du + (float(y) + jy[j]) * b.dv;
+        cs.ray = b.orthographic ? Ray{b.origin + on_plane, vec3(b.forward_d)} : Ray{b.origin, glm::normalize(on_plane)};
     }
 }
 

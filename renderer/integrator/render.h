@@ -110,7 +110,10 @@ struct RenderControl {
 class Renderer {
 public:
     // The scene and environment must outlive the renderer.
+    // Both are kept by reference and must outlive the Renderer (a temporary is refused).
     Renderer(const Scene& scene, const Environment& environment);
+    Renderer(const Scene&&, const Environment&) = delete;
+    Renderer(const Scene&, const Environment&&) = delete;
     ~Renderer();
 
     const AccelStats& accel_stats() const { return m_accel_stats; }
@@ -125,9 +128,12 @@ public:
 
     // Camera pose and projection as the float basis the per-sample code uses: the world-space
     // direction through continuous pixel (px, py) is normalize(corner + px * du + py * dv).
+    // Perspective: ray direction = corner + x du + y dv from origin. Orthographic: ray origin =
+    // origin + corner + x du + y dv, direction forward.
     struct CameraBasis {
         vec3 origin, corner, du, dv;
         dvec3 forward_d, origin_d;
+        bool orthographic = false;
     };
 
 private:

@@ -1,6 +1,6 @@
 // The glTF node forest: rest transforms, the default scene's hierarchy walked depth first (every
 // index checked, cycles and nodes claimed twice refused), and what the nodes carry: mesh
-// placements, perspective cameras and KHR_lights_punctual lights.
+// placements, perspective and orthographic cameras and KHR_lights_punctual lights.
 #include "scene/gltf_internal.h"
 
 #include "camera/camera.h"
@@ -174,7 +174,7 @@ std::vector<Placement> read_nodes(Context& ctx, Scene& scene) {
             if (size_t(node.camera) >= model.cameras.size())
                 ctx.fail(idx("nodes", ni) + "/camera", "camera index out of range", "0.." + std::to_string(int(model.cameras.size()) - 1), std::to_string(node.camera));
             const tinygltf::Camera& gc = model.cameras[node.camera];
-            if (gc.type == "perspective") {
+            if (gc.type == "perspective" || gc.type == "orthographic") {
                 SceneCamera cam;
                 cam.name = !gc.name.empty() ? gc.name : !node.name.empty() ? node.name : "camera " + std::to_string(node.camera);
                 try {
@@ -188,18 +188,34 @@ std::vector<Placement> read_nodes(Context& ctx, Scene& scene) {
                                  number_text(cam.pose.position[k]));
                 cam.node = ni;
                 scene.nodes[ni].camera = int32_t(scene.cameras.size());
-                if (!(gc.perspective.yfov > 0.0 && gc.perspective.yfov < kPiD))
-                    ctx.fail(idx("cameras", node.camera) + "/perspective/yfov", "field of view out of range", "0 < yfov < pi", std::to_string(gc.perspective.yfov));
-                cam.yfov_rad = gc.perspective.yfov;
-                // The image's missing side is derived from the aspect ratio: 1e-12 would ask for
-                // a frame 1.6e13 pixels high. No camera is more than 1000:1.
-                if (gc.perspective.aspectRatio != 0.0 && !(gc.perspective.aspectRatio >= 1e-3 && gc.perspective.aspectRatio <= 1e3))
-                    ctx.fail(idx("cameras", node.camera) + "/perspective/aspectRatio", "aspect ratio out of range",
-                             "0.001 <= aspectRatio <= 1000", number_text(gc.perspective.aspectRatio));
-                if (gc.perspective.aspectRatio > 0.0) cam.aspect = gc.perspective.aspectRatio;
+                if (gc.type == "orthographic") {
+                    // xmag and ymag are half the view's width and height in metres; glTF says they
+                    // MUST NOT be 0 and SHOULD NOT be negative: the magnitude is used.
+                    const std::string where = idx("cameras", node.camera) + "/orthographic";
+                    const double xmag = std::abs(gc.orthographic.xmag), ymag = std::abs(gc.orthographic.ymag);
+                    if (!(xmag > 0.0 && xmag <= kMaxCoordinate))
+                        ctx.fail(where + "/xmag", "magnification out of range", "0 < |xmag| <= 1e15", number_text(gc.orthographic.xmag));
+                    if (!(ymag > 0.0 && ymag <= kMaxCoordinate))
+                        ctx.fail(where + "/ymag", "magnification out of range", "0 < |ymag| <= 1e15", number_text(gc.orthographic.ymag));
+                    if (!(xmag / ymag >= 1e-3 && xmag / ymag <= 1e3))
+                        ctx.fail(where, "aspect ratio out of range", "0.001 <= xmag / ymag <= 1000", number_text(xmag / ymag));
+                    cam.ortho_ymag = ymag;
+                    cam.aspect = xmag / ymag;
+                } else {
+                    if (!(gc.perspective.yfov > 0.0 && gc.perspective.yfov < kPiD))
+                        ctx.fail(idx("cameras", node.camera) + "/perspective/yfov", "field of view out of range", "0 < yfov < pi",
+                                 std::to_string(gc.perspective.yfov));
+                    cam.yfov_rad = gc.perspective.yfov;
+                    // The image's missing side is derived from the aspect ratio: 1e-12 would ask for
+                    // a frame 1.6e13 pixels high. No camera is more than 1000:1.
+                    if (gc.perspective.aspectRatio != 0.0 && !(gc.perspective.aspectRatio >= 1e-3 && gc.perspective.aspectRatio <= 1e3))
+                        ctx.fail(idx("cameras", node.camera) + "/perspective/aspectRatio", "aspect ratio out of range",
+                                 "0.001 <= aspectRatio <= 1000", number_text(gc.perspective.aspectRatio));
+                    if (gc.perspective.aspectRatio > 0.0) cam.aspect = gc.perspective.aspectRatio;
+                }
                 scene.cameras.push_back(cam);
             } else {
-                ctx.warn_once("camera type '" + gc.type + "' is not supported (only perspective); camera " +
+                ctx.warn_once("camera type '" + gc.type + "' is not supported (only perspective and orthographic); camera " +
                               std::to_string(node.camera) + " ignored");
             }
         }

@@ -169,6 +169,7 @@ struct SceneCamera {
     CameraPose pose;
     double yfov_rad = radians(40.0);
     std::optional<double> aspect;
+    double ortho_ymag = 0.0;  // > 0: orthographic (glTF ymag, half the view height in metres)
 };
 
 struct Scene {

@@ -168,6 +168,7 @@ std::string fingerprint_settings(const SequenceSpec& s, const SequenceJob& job) 
            ";spp=" + std::to_string(s.spp) + ";maxDepth=" + std::to_string(s.max_depth) + ";seed=" + std::to_string(s.seed) +
            ";shutter=" + format_number(s.shutter) + ";yfovDeg=" + format_number(degrees(job.projection.yfov_rad)) +
            ";fps=" + format_number(job.fps) + ";aovs=" + aov_list +
+           (job.projection.orthographic() ? ";orthoYmag=" + format_number(job.projection.ortho_ymag) : "") +
            ";pixelType=" + (s.pixel_type == ExrPixelType::float32 ? "float" : "half") +
            (job.compression == ExrCompression::dwaa ? ";lossy=dwaa" : "") +
            (s.fixed_seed ? ";seedMode=fixed" : "") + (s.denoise ? ";denoise=nfor1" : "") +
@@ -380,7 +381,12 @@ SequenceJob prepare_sequence(const SequenceSpec& s, const WarningSink& warn) {
         job.fixed_pose = scene.cameras.front().pose;
         if (!yfov) yfov = scene.cameras.front().yfov_rad;
         aspect = scene.cameras.front().aspect;
-        job.camera_description = "glTF camera '" + scene.cameras.front().name + "'";
+        job.projection.ortho_ymag = scene.cameras.front().ortho_ymag;
+        job.camera_description = (job.projection.orthographic() ? "orthographic glTF camera '" : "glTF camera '") +
+                                 scene.cameras.front().name + "'";
+        if (job.projection.orthographic() && s.yfov_deg > 0.0)
+            warn("--yfov-deg: the scene's camera is orthographic (ymag " + format_number(job.projection.ortho_ymag) +
+                 " m); the field of view does not apply");
     }
     job.projection.yfov_rad = yfov.value_or(radians(40.0));
 

@@ -4,6 +4,8 @@
 // chi-square test over (cos theta, phi) bins, and eval() is reciprocal.
 #include "integrator/bsdf.h"
 
+#include "integrator/chi2.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -211,29 +213,12 @@ TEST(Bsdf, SampledDirectionsFollowPdfByChiSquare) {
             }
             EXPECT_NEAR(integral, double(succeeded) / n, 5e-3) << where << ": pdf() does not integrate to the sampled mass";
             EXPECT_LE(integral, 1.0 + 5e-3) << where;
-            double chi2 = 0.0, pooled_o = 0.0, pooled_e = 0.0;
-            int dof = -1;
-            for (size_t i = 0; i < observed.size(); ++i) {
-                const double e = expected[i] * n;
-                if (e == 0.0) {
-                    ASSERT_EQ(observed[i], 0.0) << where << ": samples where pdf() is 0, bin " << i;
-                } else if (e < 5.0) {
-                    pooled_o += observed[i];
-                    pooled_e += e;
-                } else {
-                    chi2 += (observed[i] - e) * (observed[i] - e) / e;
-                    ++dof;
-                }
-            }
-            if (pooled_e > 0.0) {
-                chi2 += (pooled_o - pooled_e) * (pooled_o - pooled_e) / pooled_e;
-                ++dof;
-            }
-            ASSERT_GT(dof, 50) << where;
-            // Wilson-Hilferty: (chi2 / k)^(1/3) is nearly normal with mean 1 - 2/(9k), variance 2/(9k).
-            const double k = dof, z = (std::cbrt(chi2 / k) - (1.0 - 2.0 / (9.0 * k))) / std::sqrt(2.0 / (9.0 * k));
-            const double p = 0.5 * std::erfc(z / std::sqrt(2.0));
-            EXPECT_GT(p, significance) << where << ": chi2 " << chi2 << " with " << dof << " degrees of freedom";
+            std::vector<double> expected_counts(expected.size());
+            for (size_t i = 0; i < expected.size(); ++i) expected_counts[i] = expected[i] * n;
+            const test::ChiSquare t = test::chi_square(observed, expected_counts);
+            ASSERT_EQ(t.impossible_bin, -1) << where << ": samples where pdf() is 0, bin " << t.impossible_bin;
+            ASSERT_GT(t.dof, 50) << where;
+            EXPECT_GT(t.p, significance) << where << ": chi2 " << t.chi2 << " with " << t.dof << " degrees of freedom";
         }
     }
 }
