@@ -8,6 +8,7 @@
 // seed 0, so a frame's samples are not a prefix of the reference's.
 #include "camera/camera.h"
 #include "denoise/denoise.h"
+#include "imageio/diff.h"
 #include "imageio/exr.h"
 #include "integrator/render.h"
 #include "scene/gltf_loader.h"
@@ -30,14 +31,15 @@ struct BenchScene {
     bool own_camera;  // the file's camera, else one framing the bounds from the front-right-above
 };
 
+// The measure, (x - ref)^2 / (ref^2 + 0.01), as `orbitrace diff` computes it.
 double rel_mse(const std::vector<vec3>& x, const std::vector<vec3>& ref) {
-    double s = 0.0;
-    for (size_t i = 0; i < x.size(); ++i)
-        for (int c = 0; c < 3; ++c) {
-            const double d = double(x[i][c]) - ref[i][c];
-            s += d * d / (double(ref[i][c]) * ref[i][c] + 0.01);
-        }
-    return s / (3.0 * double(x.size()));
+    auto image = [](const std::vector<vec3>& v) {
+        Image im{int(v.size()), 1, 3, {}};
+        im.pixels.reserve(v.size() * 3);
+        for (const vec3& p : v) im.pixels.insert(im.pixels.end(), {p.x, p.y, p.z});
+        return im;
+    };
+    return compare_images(image(x), image(ref), 0.0).relmse;
 }
 
 std::vector<vec3> rgb(const RenderOutput& out) {

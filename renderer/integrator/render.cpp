@@ -604,12 +604,9 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
                 continue;  // dropped: the pixel is the mean of its finite samples
             }
             p.sum += dvec3(l);
-            if (adaptive) {
-                const double lum = luminance(l);
-                if ((s & 1) == 0) {
-                    p.lum_even += lum;
-                    ++p.even;
-                }
+            if (adaptive && (s & 1) == 0) {
+                p.lum_even += luminance(l);
+                ++p.even;
             }
             ++p.valid;
             if (st.half_buffers) {

@@ -177,9 +177,8 @@ std::string fingerprint_settings(const SequenceSpec& s, const SequenceJob& job) 
 }
 
 std::string fingerprint_camera(const SequenceSpec& s, const SequenceJob& job, const Scene& scene) {
-    if (const auto* fixed = std::get_if<FixedCamera>(&s.camera)) {
+    if (std::holds_alternative<FixedCamera>(s.camera)) {
         const CameraPose& p = job.fixed_pose;
-        (void)fixed;
         return "pose " + format_number(p.position.x) + "," + format_number(p.position.y) + "," + format_number(p.position.z) + " " +
                format_number(p.orientation.w) + "," + format_number(p.orientation.x) + "," + format_number(p.orientation.y) + "," +
                format_number(p.orientation.z);

@@ -15,22 +15,7 @@ namespace orbitrace::test {
 
 namespace {
 
-// The measure: mean over pixels and channels of (x - ref)^2 / (ref^2 + 0.01).
-double rel_mse(const std::vector<vec3>& x, const std::vector<vec3>& ref) {
-    double s = 0.0;
-    for (size_t i = 0; i < x.size(); ++i)
-        for (int c = 0; c < 3; ++c) {
-            const double d = double(x[i][c]) - ref[i][c];
-            s += d * d / (double(ref[i][c]) * ref[i][c] + 0.01);
-        }
-    return s / (3.0 * double(x.size()));
-}
-
-std::vector<vec3> rgb(const RenderOutput& out) {
-    std::vector<vec3> v(out.rgba.size());
-    for (size_t i = 0; i < v.size(); ++i) v[i] = vec3(out.rgba[i]);
-    return v;
-}
+std::vector<vec3> rgb(const RenderOutput& out) { return test::rgb_of(out); }
 
 RenderOutput render_cornell(int spp, bool for_denoise, uint32_t seed = 0) {
     static const Scene scene = load_quiet(source_path("scenes/cornell_box.gltf"));

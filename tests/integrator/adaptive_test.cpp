@@ -13,16 +13,6 @@ namespace {
 
 using namespace test;
 
-double rel_mse(const RenderOutput& x, const RenderOutput& ref) {
-    double sum = 0.0;
-    for (size_t i = 0; i < x.rgba.size(); ++i)
-        for (int c = 0; c < 3; ++c) {
-            const double d = double(x.rgba[i][c]) - double(ref.rgba[i][c]);
-            sum += d * d / (double(ref.rgba[i][c]) * double(ref.rgba[i][c]) + 0.01);
-        }
-    return sum / double(3 * x.rgba.size());
-}
-
 struct Blog {
     Scene scene = load_quiet(source_path("scenes/blog_scene.gltf"));  // under a black sky
     Environment env = Environment::constant(vec3(0.0f));
@@ -62,7 +52,7 @@ TEST(AdaptiveSampling, StopsEarlyOnTheBlackSkyAndBeatsUniformSamplingAtItsMeanSp
     RenderSettings ref_settings = settings(64, 48, 1024);
     ref_settings.seed = 99;  // independent noise
     const RenderOutput ref = blog().renderer.render(blog().cam, ref_settings);
-    const double e_adaptive = rel_mse(adaptive, ref), e_uniform = rel_mse(same_budget, ref);
+    const double e_adaptive = rel_mse(rgb_of(adaptive), rgb_of(ref)), e_uniform = rel_mse(rgb_of(same_budget), rgb_of(ref));
     RecordProperty("relmse_adaptive", std::to_string(e_adaptive));
     RecordProperty("relmse_uniform", std::to_string(e_uniform));
     EXPECT_LT(e_adaptive, 0.9 * e_uniform) << "mean spp " << adaptive.stats.spp_mean;
