@@ -82,17 +82,18 @@ function(orbitrace_module name)
     endif()
 endfunction()
 
-orbitrace_module(core       DEPS glm::glm)
-orbitrace_module(camera     DEPS orbitrace_core nlohmann_json::nlohmann_json)
+orbitrace_module(core       DEPS glm::glm nlohmann_json::nlohmann_json)
+orbitrace_module(camera     DEPS orbitrace_core)
 orbitrace_module(imageio    DEPS orbitrace_core OpenImageIO::OpenImageIO OpenEXR::OpenEXR)
 orbitrace_module(scene      DEPS orbitrace_core orbitrace_camera orbitrace_imageio TinyGLTF::TinyGLTF TBB::tbb draco::draco meshoptimizer::meshoptimizer)
 orbitrace_module(accel      DEPS orbitrace_scene embree)
 orbitrace_module(integrator DEPS orbitrace_accel orbitrace_camera TBB::tbb Threads::Threads)
 orbitrace_module(denoise    DEPS orbitrace_integrator TBB::tbb)
-orbitrace_module(film       DEPS orbitrace_integrator orbitrace_denoise orbitrace_imageio)
-orbitrace_module(sequence   DEPS orbitrace_film orbitrace_denoise orbitrace_scene orbitrace_camera)
+orbitrace_module(output     DEPS orbitrace_integrator orbitrace_denoise orbitrace_imageio)
+orbitrace_module(sequence   DEPS orbitrace_output orbitrace_denoise orbitrace_scene orbitrace_camera)
+orbitrace_module(golden     DEPS orbitrace_sequence orbitrace_imageio)
 
-set(ORBITRACE_MODULES core camera imageio scene accel integrator denoise film sequence)
+set(ORBITRACE_MODULES core camera imageio scene accel integrator denoise output sequence golden)
 
 # The whole library as one target, orbitrace::orbitrace (examples/library uses it installed).
 add_library(orbitrace_library INTERFACE)
@@ -111,7 +112,7 @@ if(NOT ORBITRACE_GIT_COMMIT)
     set(ORBITRACE_GIT_COMMIT unknown)
 endif()
 target_compile_definitions(orbitrace PRIVATE ORBITRACE_GIT_COMMIT="${ORBITRACE_GIT_COMMIT}")
-target_link_libraries(orbitrace PRIVATE orbitrace_sequence orbitrace_film orbitrace_denoise orbitrace_scene orbitrace_camera CLI11::CLI11 nlohmann_json::nlohmann_json orbitrace_warnings)
+target_link_libraries(orbitrace PRIVATE orbitrace_golden orbitrace_sequence orbitrace_output orbitrace_denoise orbitrace_scene orbitrace_camera CLI11::CLI11 nlohmann_json::nlohmann_json orbitrace_warnings)
 set_target_properties(orbitrace PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 
 # cmake --install: bin/orbitrace, the libraries, the headers under include/orbitrace/, the CMake

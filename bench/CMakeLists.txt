@@ -12,6 +12,6 @@ set_target_properties(texture_lookup_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY $
 
 # The denoiser's relMSE table and cost (issue 17); a plain program: its references are renders.
 add_executable(orbitrace_denoise_bench denoise_bench.cpp)
-target_link_libraries(orbitrace_denoise_bench PRIVATE orbitrace_denoise orbitrace_film orbitrace_warnings)
+target_link_libraries(orbitrace_denoise_bench PRIVATE orbitrace_denoise orbitrace_output orbitrace_warnings)
 target_compile_definitions(orbitrace_denoise_bench PRIVATE ORBITRACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_target_properties(orbitrace_denoise_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -26,8 +26,8 @@
 // Benchmark's time base. bench/results_table.py turns the JSON into the README's table.
 #include "camera/camera_path.h"
 #include "core/sampling.h"
-#include "film/frame_output.h"
-#include "film/frame_writer.h"
+#include "output/frame_output.h"
+#include "output/frame_writer.h"
 #include "imageio/exr.h"
 #include "integrator/render.h"
 #include "scene/gltf_loader.h"

@@ -2,7 +2,7 @@
 // Any input must either parse into cases with the fields check and update rely on, or be
 // rejected with an InputError; nothing else may escape.
 #include "core/error.h"
-#include "film/golden.h"
+#include "golden/golden.h"
 
 #include <cstdint>
 #include <cstdlib>

@@ -11,7 +11,7 @@ packages=(
     libdraco-dev libmeshoptimizer-dev  # KHR_draco_mesh_compression, EXT_meshopt_compression (scene module)
     libembree-dev         # BVH build and traversal (accel module)
     libopenimageio-dev openimageio-tools  # image I/O, diffs, idiff/oiiotool
-    libopenexr-dev libimath-dev           # EXR attributes (film module)
+    libopenexr-dev libimath-dev           # EXR files (imageio module)
     openexr               # exrheader: inspect what lands in EXR headers (README, "EXR frame layout")
     libtbb-dev            # parallel tiles
     nlohmann-json3-dev    # camera-path and manifest JSON

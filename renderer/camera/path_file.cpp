@@ -3,7 +3,7 @@
 // what was found. Degrees become radians here and nowhere else.
 #include "camera/camera_path.h"
 
-#include "camera/json_input.h"
+#include "core/json_input.h"
 #include "core/error.h"
 
 #include <nlohmann/json.hpp>

@@ -4,7 +4,7 @@
 #include "camera/frame_range.h"
 #include "cli/commands.h"
 #include "core/error.h"
-#include "film/frame_output.h"
+#include "output/frame_output.h"
 #include "imageio/exr.h"
 #include "imageio/sequence.h"
 

@@ -3,7 +3,7 @@
 // its errors are translated into InputErrors that name the place in the file.
 #include "scene/gltf_internal.h"
 
-#include "camera/json_input.h"
+#include "core/json_input.h"
 
 #include <fcntl.h>
 #include <sys/stat.h>

@@ -4,7 +4,7 @@
 
 #include "core/error.h"
 #include "denoise/denoise.h"
-#include "film/frame_writer.h"
+#include "output/frame_writer.h"
 #include "imageio/sequence.h"
 
 #include <chrono>

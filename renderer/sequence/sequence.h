@@ -15,7 +15,7 @@
 #pragma once
 
 #include "camera/camera_path.h"
-#include "film/frame_output.h"
+#include "output/frame_output.h"
 #include "imageio/exr.h"
 #include "integrator/lights.h"
 #include "integrator/render.h"

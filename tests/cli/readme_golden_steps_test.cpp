@@ -3,7 +3,7 @@
 // bash -e in a fresh folder holding a copy of scenes/ and build/orbitrace (this build's binary),
 // as a new user would from the top of a checkout. A step the README promises and orbitrace no
 // longer does fails here.
-#include "film/golden.h"
+#include "golden/golden.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

@@ -4,7 +4,7 @@
 #include "cli/cli_util.h"
 #include "denoise/denoise.h"
 #include "imageio/exr.h"
-#include "film/frame_output.h"
+#include "output/frame_output.h"
 #include "integrator/render_util.h"
 
 #include <fstream>

@@ -4,7 +4,7 @@
 // the manifest parser and the verdict are tested in-process.
 #include "camera/camera.h"
 #include "core/error.h"
-#include "film/golden.h"
+#include "golden/golden.h"
 #include "scene/gltf_loader.h"
 #include "cli/cli_util.h"
 

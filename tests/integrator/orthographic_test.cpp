@@ -1,6 +1,6 @@
 // Orthographic glTF cameras (issue 15): parallel rays, so an object covers the same part of the
 // frame at any distance, and depth is measured along the view direction.
-#include "film/frame_output.h"
+#include "output/frame_output.h"
 #include "integrator/render.h"
 #include "integrator/render_util.h"
 #include "scene/gltf_loader.h"

@@ -1,4 +1,4 @@
-#include "camera/json_input.h"
+#include "core/json_input.h"
 
 #include <algorithm>
 #include <cmath>

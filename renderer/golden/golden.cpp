@@ -1,6 +1,6 @@
-#include "film/golden.h"
+#include "golden/golden.h"
 
-#include "camera/json_input.h"
+#include "core/json_input.h"
 #include "core/error.h"
 #include "imageio/preview.h"
 

@@ -1,4 +1,4 @@
-#include "film/golden_report.h"
+#include "golden/golden_report.h"
 
 #include "core/error.h"
 

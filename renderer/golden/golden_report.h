@@ -3,7 +3,7 @@
 // expected, actual and false-colour diff images side by side.
 #pragma once
 
-#include "film/golden.h"
+#include "golden/golden.h"
 
 #include <filesystem>
 #include <string>

@@ -1,4 +1,4 @@
-#include "film/frame_writer.h"
+#include "output/frame_writer.h"
 
 #include <pthread.h>
 

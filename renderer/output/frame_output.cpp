@@ -1,4 +1,4 @@
-#include "film/frame_output.h"
+#include "output/frame_output.h"
 
 #include "camera/camera.h"
 #include "core/error.h"

@@ -1,6 +1,6 @@
 // The background frame writer: frames land complete and in order, at most one write is in
 // flight, and a failed write is reported by the next submit() or by finish().
-#include "film/frame_writer.h"
+#include "output/frame_writer.h"
 
 #include "scratch.h"
 
