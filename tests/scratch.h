@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <atomic>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -55,5 +57,25 @@ inline std::filesystem::path scratch_dir(const std::string& name, bool whole_pro
     scratch_cleaner().add(d, !whole_program && ::testing::UnitTest::GetInstance()->current_test_info() != nullptr);
     return d;
 }
+
+// A scratch_dir of its own for each object, named after the running test and a counter, under
+// the same policy: removed once the test passes, kept for inspection when it fails.
+class ScratchDir {
+public:
+    ScratchDir() {
+        static std::atomic<int> counter{0};
+        const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+        std::string test = info ? std::string(info->test_suite_name()) + "." + info->name() : std::string("test");
+        std::replace(test.begin(), test.end(), '/', '_');  // parameterised tests: Suite/Name.Test/0
+        m_path = scratch_dir(test + "_" + std::to_string(counter++));
+    }
+    ScratchDir(const ScratchDir&) = delete;
+    ScratchDir& operator=(const ScratchDir&) = delete;
+    const std::filesystem::path& path() const { return m_path; }
+    std::filesystem::path operator/(const std::string& name) const { return m_path / name; }
+
+private:
+    std::filesystem::path m_path;
+};
 
 }  // namespace orbitrace::test

@@ -3,6 +3,7 @@
 #include "camera/camera.h"
 
 #include "core/error.h"
+#include "core/numbers.h"
 
 #include <cassert>
 #include <algorithm>
@@ -20,6 +21,24 @@ dquat quat_from_xyzw(const std::array<double, 4>& xyzw) {
     return dquat(xyzw[3], xyzw[0], xyzw[1], xyzw[2]);
 }
 std::array<double, 4> xyzw_from_quat(const dquat& q) { return {q.x, q.y, q.z, q.w}; }
+
+bool is_unit_quaternion(const dquat& q, double tolerance) {
+    return std::abs(std::sqrt(glm::dot(q, q)) - 1.0) <= tolerance;
+}
+
+std::string unit_quaternion_expected(double tolerance) {
+    return "a norm within " + format_number(tolerance, 9) + " of 1";
+}
+
+std::string quaternion_norm_found(const dquat& q) {
+    return "norm " + format_number(std::sqrt(glm::dot(q, q)), 9);
+}
+
+dquat checked_unit_quaternion(const dquat& q, const std::string& where, double tolerance) {
+    if (!is_unit_quaternion(q, tolerance))
+        throw input_error(where, kNotUnitQuaternion, unit_quaternion_expected(tolerance), quaternion_norm_found(q));
+    return glm::normalize(q);
+}
 
 dquat axis_angle(const dvec3& axis, double angle_rad) {
     // q = (cos(θ/2), sin(θ/2) n): the sandwich q p q* applies q twice, once from each side, so
@@ -151,6 +170,11 @@ std::optional<dvec2> PinholeProjection::project(const CameraPose& pose,
 double fit_distance(double radius, double yfov_rad, double aspect) {
     const double half = 0.5 * std::min(yfov_rad, 2.0 * std::atan(std::tan(0.5 * yfov_rad) * aspect));
     return 1.1 * radius / std::sin(half);
+}
+
+CameraPose framing_pose(const dvec3& centre, double radius, double yfov_rad, double aspect) {
+    const dvec3 eye = centre + fit_distance(radius, yfov_rad, aspect) * glm::normalize(dvec3(0.5, 0.35, 1.0));
+    return {eye, look_at(eye, centre, dvec3(0.0, 1.0, 0.0))};
 }
 
 }  // namespace orbitrace

@@ -10,6 +10,7 @@
 #include "core/math.h"
 
 #include <array>
+#include <string>
 #include <optional>
 
 namespace orbitrace {
@@ -29,6 +30,19 @@ enum class SpinFrame { local, world };
 dquat quat_from_xyzw(const std::array<double, 4>& xyzw);
 std::array<double, 4> xyzw_from_quat(const dquat& q);
 
+// Every quaternion a user gives (path files, golden manifests, glTF nodes and animation keys,
+// --camera-rotation) is accepted when its norm is within a tolerance of 1, then normalised:
+// 1e-3 accepts quaternions printed with ~4 digits, and catches [x, y, z, w] typed as degrees or
+// Euler angles, which are nowhere near unit length. One check, one wording:
+// "<where>: quaternion is not unit length; expected a norm within 0.001 of 1, found norm 1.1".
+inline constexpr double kUnitQuaternionTolerance = 1e-3;
+inline constexpr const char* kNotUnitQuaternion = "quaternion is not unit length";
+bool is_unit_quaternion(const dquat& q, double tolerance = kUnitQuaternionTolerance);  // false for NaN
+std::string unit_quaternion_expected(double tolerance = kUnitQuaternionTolerance);     // "a norm within 0.001 of 1"
+std::string quaternion_norm_found(const dquat& q);                                      // "norm 1.1"
+// normalize(q), or InputError naming `where` as above.
+dquat checked_unit_quaternion(const dquat& q, const std::string& where, double tolerance = kUnitQuaternionTolerance);
+
 // Unit quaternion for a rotation of `angle_rad` about `axis` (normalised here; must be non-zero).
 dquat axis_angle(const dvec3& axis, double angle_rad);
 
@@ -47,6 +61,10 @@ dquat look_at(const dvec3& eye, const dvec3& target, const dvec3& up);
 // The distance at which a sphere of radius r fits a pinhole frame with a 10 % margin: a sphere at
 // distance d fills a cone of half-angle asin(r / d), which must fit the narrower half field of view.
 double fit_distance(double radius, double yfov_rad, double aspect);
+
+// The camera `render` uses when it is given none: the sphere (centre, radius) framed from the
+// front-right-above, along (0.5, 0.35, 1) (glTF models face +Z), at fit_distance, +Y up.
+CameraPose framing_pose(const dvec3& centre, double radius, double yfov_rad, double aspect);
 
 // Pose from a glTF camera node's world matrix; scale (and any reflection) is removed.
 CameraPose pose_from_matrix(const dmat4& world_from_camera);

@@ -5,6 +5,7 @@
 
 #include "core/json_input.h"
 #include "core/error.h"
+#include "core/numbers.h"
 
 #include <nlohmann/json.hpp>
 
@@ -20,13 +21,6 @@ namespace orbitrace {
 namespace {
 
 using namespace json_input;
-
-
-std::string format_number(double x) {
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "%.9g", x);
-    return buf;
-}
 
 // The offending value as it appears in the file (roughly), shortened for one-line messages.
 
@@ -54,14 +48,7 @@ dquat read_quat_xyzw(const Node& n) {
     if (!n.value.is_array() || n.value.size() != 4) throw n.error("wrong type", expected);
     std::array<double, 4> xyzw{};
     for (size_t i = 0; i < 4; ++i) xyzw[i] = read_number(n.element(i));
-    const dquat q = quat_from_xyzw(xyzw);
-    const double norm = glm::length(q);
-    // 1e-3 accepts quaternions printed with ~4 digits, and catches [x, y, z, w] typed as
-    // degrees or Euler angles, which are nowhere near unit length.
-    if (std::abs(norm - 1.0) > 1e-3)
-        throw input_error(n.where(), "quaternion is not unit length", "a norm within 1e-3 of 1",
-                          "norm " + format_number(norm));
-    return glm::normalize(q);
+    return checked_unit_quaternion(quat_from_xyzw(xyzw), n.where());
 }
 
 std::string read_string(const Node& n, std::initializer_list<const char*> options) {
@@ -236,7 +223,7 @@ CameraPath parse_camera_path(const std::string& json_text, const std::string& fi
         k.frame = read_number(frame, "a number");
         if (i > 0 && !(k.frame > keys.back().frame))
             throw frame.error("keyframe frames must strictly increase",
-                              "a frame > " + format_number(keys.back().frame));
+                              "a frame > " + format_number(keys.back().frame, 9));
         k.pose = read_pose(key, {"frame", "position", "look_at", "up", "orientation_xyzw"});
         keys.push_back(k);
     }

@@ -2,6 +2,8 @@
 // the function that runs it; main() parses once, runs the chosen one and maps errors to exit codes.
 #pragma once
 
+#include "core/shell.h"
+
 #include <CLI/CLI.hpp>
 
 #include <functional>
@@ -28,8 +30,7 @@ using CommandList = std::vector<Command>;
 // The command line this process was started with, each argument shell-quoted where needed
 // (main sets it; frames record it as orbitrace:commandLine).
 std::string& command_line();
-// `arg` as one shell word: unchanged if it needs no quoting, else in single quotes.
-std::string shell_quoted(const std::string& arg);
+using orbitrace::shell_quoted;  // core/shell.h
 
 void add_path_command(CLI::App& app, CommandList& commands);
 void add_frames_command(CLI::App& app, CommandList& commands);

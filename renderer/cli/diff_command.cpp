@@ -3,6 +3,7 @@
 // the beauty); exit 0 pass, 1 fail, 2 unreadable or mismatched.
 #include "cli/commands.h"
 #include "core/error.h"
+#include "core/numbers.h"
 #include "imageio/diff.h"
 #include "imageio/flip.h"
 #include "imageio/image.h"
@@ -99,11 +100,7 @@ bool is_colour(const std::vector<std::string>& names) {
     return true;
 }
 
-std::string num(double v) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.6g", v);
-    return buf;
-}
+std::string num(double v) { return format_number(v, 6); }
 
 double metric_value(const DiffStats& s, const std::string& metric) {
     if (metric == "relmse") return s.relmse;

@@ -1,7 +1,9 @@
 #include "golden/golden.h"
 
+#include "camera/camera.h"
 #include "core/json_input.h"
 #include "core/error.h"
+#include "core/numbers.h"
 #include "imageio/preview.h"
 
 #include <nlohmann/json.hpp>
@@ -56,12 +58,6 @@ fs::path read_file_name(const Node& n, const fs::path& base, const std::string& 
     return p;
 }
 
-std::string format_number(double x) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.9g", x);
-    return buf;
-}
-
 GoldenNoise read_noise(const Node& n, size_t frames) {
     if (!n.value.is_object()) throw n.error("wrong type", "an object with seeds, margin, value and percent_over");
     check_keys(n, {"seeds", "margin", "value", "percent_over"});
@@ -77,9 +73,9 @@ GoldenNoise read_noise(const Node& n, size_t frames) {
     return noise;
 }
 
-GoldenCase read_case(const Node& n, const fs::path& base) {
+GoldenCase read_case(const Node& n, const fs::path& base, std::vector<std::string>& warnings) {
     if (!n.value.is_object()) throw n.error("wrong type", "an object describing one golden case");
-    check_keys(n, {"name", "description", "scene", "path", "frames", "camera_pos", "camera_quat_wxyz", "yfov_deg",
+    check_keys(n, {"name", "description", "scene", "path", "frames", "camera_pos", "camera_rotation", "camera_quat_wxyz", "yfov_deg",
                    "width", "height", "spp", "seed", "max_depth", "env", "metric", "downsample", "threshold",
                    "pixel_threshold", "fail_percent", "noise"});
     GoldenCase c;
@@ -114,15 +110,21 @@ GoldenCase read_case(const Node& n, const fs::path& base) {
         const auto p = read_numbers(n.child("camera_pos"), 3, "an array of 3 numbers [x, y, z]");
         c.camera_pos = dvec3(p[0], p[1], p[2]);
     }
-    if (n.has("camera_quat_wxyz")) {
-        const Node q = n.child("camera_quat_wxyz");
+    // camera_rotation is [x, y, z, w], the order of glTF, path files and --camera-rotation.
+    // camera_quat_wxyz, the older [w, x, y, z] key, is read for one more release with a warning.
+    if (n.has("camera_rotation") && n.has("camera_quat_wxyz"))
+        throw input_error(n.where("camera_quat_wxyz"), "given together with \"camera_rotation\"", "\"camera_rotation\" alone");
+    if (n.has("camera_rotation") || n.has("camera_quat_wxyz")) {
+        const bool old_key = n.has("camera_quat_wxyz");
+        const Node q = n.child(old_key ? "camera_quat_wxyz" : "camera_rotation");
         if (!c.camera_pos) throw input_error(q.where(), "given without \"camera_pos\"", "\"camera_pos\" as well");
-        const auto v = read_numbers(q, 4, "an array of 4 numbers [w, x, y, z]");
-        const dquat quat(v[0], v[1], v[2], v[3]);
-        const double len = std::sqrt(glm::dot(quat, quat));
-        if (std::abs(len - 1.0) > 1e-3)
-            throw input_error(q.where(), "quaternion is not unit length", "a norm within 1e-3 of 1", "norm " + format_number(len));
-        c.camera_quat = glm::normalize(quat);
+        const auto v = read_numbers(q, 4, old_key ? "an array of 4 numbers [w, x, y, z]" : "an array of 4 numbers [x, y, z, w]");
+        const dquat quat = old_key ? dquat(v[0], v[1], v[2], v[3]) : quat_from_xyzw({v[0], v[1], v[2], v[3]});
+        c.camera_quat = checked_unit_quaternion(quat, q.where());
+        if (old_key)
+            warnings.push_back(q.where() + ": \"camera_quat_wxyz\" [w, x, y, z] is deprecated; write \"camera_rotation\": [" +
+                               format_number(v[1], 9) + ", " + format_number(v[2], 9) + ", " + format_number(v[3], 9) + ", " +
+                               format_number(v[0], 9) + "] ([x, y, z, w], as path files and --camera-rotation)");
     }
     if (n.has("yfov_deg")) {
         const Node y = n.child("yfov_deg");
@@ -145,7 +147,7 @@ GoldenCase read_case(const Node& n, const fs::path& base) {
                                                               : read_numbers(e, 3, expected);
             for (size_t i = 0; i < v.size(); ++i) {
                 if (v[i] < 0.0) throw e.error("negative radiance", expected);
-                c.env += (i ? "," : "") + format_number(v[i]);
+                c.env += (i ? "," : "") + format_number(v[i], 9);
             }
         }
     }
@@ -210,7 +212,7 @@ GoldenManifest parse_golden_manifest(const std::string& text, const fs::path& fi
     if (!cases.value.is_array() || cases.value.empty()) throw cases.error("wrong type", "a non-empty array of golden cases");
     std::set<std::string> names;
     for (size_t i = 0; i < cases.value.size(); ++i) {
-        m.cases.push_back(read_case(cases.element(i), m.dir));
+        m.cases.push_back(read_case(cases.element(i), m.dir, m.warnings));
         if (!names.insert(m.cases.back().name).second)
             throw cases.element(i).child("name").error("duplicate case name", "a name used by one case only");
     }

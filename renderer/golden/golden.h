@@ -53,7 +53,7 @@ struct GoldenCase {
     std::filesystem::path path;           // camera-path JSON, resolved; empty: fixed camera
     std::vector<int> frames{0};           // frames of the path (just {0} without one)
     std::optional<dvec3> camera_pos;      // fixed camera; neither it nor path: the glTF camera
-    std::optional<dquat> camera_quat;     // camera-to-world; default looks at the scene centre
+    std::optional<dquat> camera_quat;     // camera-to-world (camera_rotation); default looks at the scene centre
     double yfov_deg = 0.0;                // 0 = from the path / glTF camera / 40 deg
     int width = 0;
     int height = 0;
@@ -70,6 +70,7 @@ struct GoldenManifest {
     std::filesystem::path dir;            // where the references are
     std::string description;
     std::vector<GoldenCase> cases;
+    std::vector<std::string> warnings;    // deprecated keys, each naming its place
 };
 
 // `location` is a manifest file or a folder holding golden.json. Throws InputError naming the

@@ -3,6 +3,8 @@
 // helpers every stage of the loader uses for its messages.
 #include "scene/gltf_internal.h"
 
+#include "core/numbers.h"
+
 #include <algorithm>
 #include <cfloat>
 #include <cmath>
@@ -27,11 +29,7 @@ int number_as_int(const tinygltf::Value& v) {
 
 bool fits_float(double x) { return std::abs(x) <= double(FLT_MAX); }
 
-std::string number_text(double x) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.6g", x);
-    return buf;
-}
+std::string number_text(double x) { return format_number(x, 6); }
 
 std::string describe_value(const tinygltf::Value& v) {
     return v.IsNumber() ? std::to_string(v.GetNumberAsDouble()) : std::string("a non-number");

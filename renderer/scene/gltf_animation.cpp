@@ -55,10 +55,10 @@ void read_animations(Context& ctx, Scene& scene) {
                 dvec4 val(0.0);
                 for (int k = 0; k < components; ++k) val[k] = raw[v * components + k];
                 const bool is_key_value = per_key == 1 || v % 3 == 1;  // CUBICSPLINE: in-tangent, value, out-tangent
-                if (ch.target == AnimationChannel::Target::rotation && is_key_value &&
-                    !(std::abs(glm::length(val) - 1.0) <= unit_tolerance))
-                    ctx.fail(swhere + "/output", "rotation key " + std::to_string(v / per_key) + " is not a unit quaternion",
-                             "|q| = 1 (within " + number_text(unit_tolerance) + ")", "|q| = " + number_text(glm::length(val)));
+                const dquat key = quat_from_xyzw({val.x, val.y, val.z, val.w});
+                if (ch.target == AnimationChannel::Target::rotation && is_key_value && !is_unit_quaternion(key, unit_tolerance))
+                    ctx.fail(swhere + "/output", "rotation key " + std::to_string(v / per_key) + ": " + kNotUnitQuaternion,
+                             unit_quaternion_expected(unit_tolerance), quaternion_norm_found(key));
                 // Rotations stay in file order (x, y, z, w) until they are turned into dquat.
                 ch.values.push_back(val);
             }

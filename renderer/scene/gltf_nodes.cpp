@@ -40,10 +40,7 @@ dmat4 local_matrix(const Context& ctx, const tinygltf::Node& node, size_t node_i
         t[3] = dvec4(node.translation[0], node.translation[1], node.translation[2], 1.0);
     if (!node.rotation.empty()) {
         const dquat q = quat_from_xyzw({node.rotation[0], node.rotation[1], node.rotation[2], node.rotation[3]});
-        const double len = std::sqrt(glm::dot(q, q));
-        if (std::abs(len - 1.0) > 1e-3)
-            ctx.fail(where + "/rotation", "rotation quaternion is not unit length", "|q| = 1 (within 1e-3)",
-                     "|q| = " + std::to_string(len));
+        if (!is_unit_quaternion(q)) ctx.fail(where + "/rotation", kNotUnitQuaternion, unit_quaternion_expected(), quaternion_norm_found(q));
         r = dmat4(glm::mat3_cast(glm::normalize(q)));
     }
     if (!node.scale.empty()) s = glm::scale(dmat4(1.0), dvec3(node.scale[0], node.scale[1], node.scale[2]));

@@ -58,13 +58,10 @@ Environment make_environment(const EnvironmentSpec::Source& source) {
     return Environment::equirect(img.width, img.height, img.channels, img.pixels);
 }
 
-// A camera that frames the scene's bounds from the front-right-above (glTF models face +Z).
-CameraPose framing_pose(const Scene& scene, double yfov_rad, double aspect) {
+// camera/'s framing pose of the scene's bounds (of a unit cube about the origin when empty).
+CameraPose scene_framing_pose(const Scene& scene, double yfov_rad, double aspect) {
     const Bounds b = scene.bounds.empty() ? Bounds{vec3(-1.0f), vec3(1.0f)} : scene.bounds;
-    const dvec3 centre(b.centre());
-    const double r = std::max(double(b.radius()), 1e-3);
-    const dvec3 eye = centre + fit_distance(r, yfov_rad, aspect) * glm::normalize(dvec3(0.5, 0.35, 1.0));
-    return {eye, look_at(eye, centre, dvec3(0.0, 1.0, 0.0))};
+    return framing_pose(dvec3(b.centre()), std::max(double(b.radius()), 1e-3), yfov_rad, aspect);
 }
 
 // Creates and removes a probe file: access(2) says yes to root even on read-only mounts.
@@ -359,11 +356,7 @@ SequenceJob prepare_sequence(const SequenceSpec& s, const WarningSink& warn) {
     if (fixed) {
         job.fixed_pose.position = fixed->position;
         if (fixed->orientation) {
-            const dquat& q = *fixed->orientation;
-            const double len = std::sqrt(glm::dot(q, q));
-            if (!std::isfinite(len) || std::abs(len - 1.0) > 1e-3)
-                throw input_error("--camera-rotation", "not a unit quaternion", "|q| = 1 within 1e-3", "|q| = " + std::to_string(len));
-            job.fixed_pose.orientation = glm::normalize(q);
+            job.fixed_pose.orientation = checked_unit_quaternion(*fixed->orientation, "--camera-rotation");
         } else {
             const dvec3 c(scene.bounds.empty() ? vec3(0.0f) : scene.bounds.centre());
             job.fixed_pose.orientation = look_at(job.fixed_pose.position, c, dvec3(0.0, 1.0, 0.0));
@@ -401,7 +394,7 @@ SequenceJob prepare_sequence(const SequenceSpec& s, const WarningSink& warn) {
         job.path = orbit_camera_path(scene, *orbit, job.projection.yfov_rad, job.projection.aspect());
         job.fps = orbit->fps;
     } else if (!fixed && !job.path && !use_scene_camera) {
-        job.fixed_pose = framing_pose(scene, job.projection.yfov_rad, job.projection.aspect());
+        job.fixed_pose = scene_framing_pose(scene, job.projection.yfov_rad, job.projection.aspect());
         job.camera_description = "a camera framing the scene bounds";
     }
 

@@ -178,7 +178,7 @@ TEST(PathFile, ZeroLengthAxes) {
 TEST(PathFile, Quaternions) {
     EXPECT_EQ(error_of(with_camera(R"("position": [0,0,3], "orientation_xyzw": [0,0,0,1.1])")),
               "blog.json:/camera/orientation_xyzw: quaternion is not unit length; expected a norm "
-              "within 1e-3 of 1, found norm 1.1");
+              "within 0.001 of 1, found norm 1.1");
     EXPECT_EQ(error_of(with_camera(R"("position": [0,0,3], "orientation_xyzw": [0,0,1])")),
               "blog.json:/camera/orientation_xyzw: wrong type; expected an array of 4 numbers "
               "[x, y, z, w], found [0,0,1]");

@@ -17,6 +17,22 @@ PinholeProjection make_projection() {
     return p;
 }
 
+TEST(Projection, FramingPoseSeesTheWholeSphereFromFrontRightAbove) {
+    const dvec3 centre(1.0, -2.0, 0.5);
+    const double radius = 3.0, yfov = radians(40.0), aspect = 4.0 / 3.0;
+    const CameraPose pose = framing_pose(centre, radius, yfov, aspect);
+    const dvec3 to_camera = pose.position - centre;
+    EXPECT_NEAR(glm::length(to_camera), fit_distance(radius, yfov, aspect), 1e-9);
+    EXPECT_GT(to_camera.x, 0.0);  // right
+    EXPECT_GT(to_camera.y, 0.0);  // above
+    EXPECT_GT(to_camera.z, 0.0);  // in front (+Z)
+    EXPECT_LT(vector_angle(pose.forward(), -to_camera), 1e-9);  // looks at the centre
+    EXPECT_GT(pose.up().y, 0.0);
+    EXPECT_NEAR(pose.right().y, 0.0, 1e-12);  // no roll
+    // The sphere fits the narrower (vertical) half field of view, with the 10 % margin.
+    EXPECT_LT(std::asin(radius / glm::length(to_camera)), 0.5 * yfov);
+}
+
 TEST(Projection, CentrePixelRayIsForward) {
     const PinholeProjection p = make_projection();
     EXPECT_VEC_NEAR(p.direction_camera(32.0, 24.0), dvec3(0, 0, -1), 1e-15);

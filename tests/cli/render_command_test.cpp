@@ -494,7 +494,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadFlag{"--path " + kOrbitY + " --shard 2/2", "--shard: malformed shard; expected K/N with 0 <= K < N, found '2/2'"},
         BadFlag{"--width 2000000 --height 2000000", "--width/--height: the frame would exceed memory; expected a resolution that fits in memory, found about"},
         BadFlag{"--camera-pos 1,2", "--camera-pos: wrong number of values; expected 3 comma-separated numbers x,y,z, found 2 in '1,2'"},
-        BadFlag{"--camera-pos 0,0,3 --camera-rotation 1,0,0,1", "--camera-rotation: not a unit quaternion"},
+        BadFlag{"--camera-pos 0,0,3 --camera-rotation 1,0,0,1", "--camera-rotation: quaternion is not unit length"},
         BadFlag{"--camera-pos 0,0,3 --camera-rotation 0,0,0,1 --camera-quat 1,0,0,0", "--camera-quat/--camera-rotation: both given"},
         BadFlag{"--aov albedo,fog", "--aov: unknown AOV; expected a comma-separated list of albedo, normal, depth, position, halves, found 'fog'"},
         BadFlag{"--compression lzw", "lzw"},

@@ -126,6 +126,27 @@ TEST(GoldenManifest, ResolvesFilesAgainstTheManifestFolder) {
     EXPECT_EQ(m.cases[0].thresholds.fail_percent, 100.0);
 }
 
+TEST(GoldenManifest, CameraRotationIsXyzwAsEverywhereAndTheOldWxyzKeyWarns) {
+    // A 90-degree turn about +Y: (x, y, z, w) = (0, s, 0, s).
+    const double s = std::sqrt(0.5);
+    const std::string pos = ", \"camera_pos\": [0, 1, 3]";
+    const GoldenManifest now = parse("{\"cases\": [{" + kCornell + pos + ", \"camera_rotation\": [0, 0.70710678, 0, 0.70710678]}]}");
+    ASSERT_TRUE(now.cases[0].camera_quat);
+    EXPECT_NEAR(now.cases[0].camera_quat->w, s, 1e-12);
+    EXPECT_NEAR(now.cases[0].camera_quat->y, s, 1e-12);
+    EXPECT_TRUE(now.warnings.empty());
+    const GoldenManifest old = parse("{\"cases\": [{" + kCornell + pos + ", \"camera_quat_wxyz\": [0.70710678, 0, 0.70710678, 0]}]}");
+    ASSERT_TRUE(old.cases[0].camera_quat);
+    EXPECT_NEAR(glm::dot(*old.cases[0].camera_quat, *now.cases[0].camera_quat), 1.0, 1e-12);
+    ASSERT_EQ(old.warnings.size(), 1u);
+    EXPECT_THAT(old.warnings[0], HasSubstr(kFile + ":/cases/0/camera_quat_wxyz: \"camera_quat_wxyz\" [w, x, y, z] is deprecated; "
+                                           "write \"camera_rotation\": [0, 0.70710678, 0, 0.70710678]"));
+    EXPECT_THAT(error_of("{\"cases\": [{" + kCornell + pos + ", \"camera_rotation\": [0, 0, 0, 1], \"camera_quat_wxyz\": [1, 0, 0, 0]}]}"),
+                HasSubstr(kFile + ":/cases/0/camera_quat_wxyz: given together with \"camera_rotation\""));
+    EXPECT_THAT(error_of("{\"cases\": [{" + kCornell + pos + ", \"camera_rotation\": [1, 0, 0, 1]}]}"),
+                HasSubstr(kFile + ":/cases/0/camera_rotation: quaternion is not unit length; expected a norm within 0.001 of 1, found norm 1.41421"));
+}
+
 TEST(GoldenManifest, UnknownKeysAreErrorsNamingTheJsonPointer) {
     EXPECT_THAT(error_of("{\"cases\": [{" + kCornell + ", \"treshold\": 1}]}"),
                 HasSubstr(kFile + ":/cases/0/treshold: unknown key; expected one of name, description, scene"));
@@ -305,7 +326,7 @@ TEST(CameraOffByOneDegree, CornellBoxFailsAndWritesArtifacts) {
         make_single_case("cornell_box", dir, [&](json& c) {
             const CameraPose pose = rotate_on_self(scene.cameras.front().pose, dvec3(0, 1, 0), radians(deg), SpinFrame::local);
             c["camera_pos"] = {pose.position.x, pose.position.y, pose.position.z};
-            c["camera_quat_wxyz"] = {pose.orientation.w, pose.orientation.x, pose.orientation.y, pose.orientation.z};
+            c["camera_rotation"] = {pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w};
             c["yfov_deg"] = scene.cameras.front().yfov_rad * 180.0 / 3.14159265358979323846;
         });
         const ProcessResult r = run_orbitrace("golden check " + quoted(dir.string()) + " --out-dir " + quoted(out.string()));

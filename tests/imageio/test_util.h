@@ -1,6 +1,8 @@
-// Helpers for the imageio tests: a scratch folder removed at the end of each test and a way to
-// write small images with OIIO directly (independently of the code under test).
+// Helpers for the imageio tests: scratch folders (scratch.h) and a way to write small images with
+// OIIO directly (independently of the code under test).
 #pragma once
+
+#include "scratch.h"
 
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
@@ -15,33 +17,6 @@
 #include <vector>
 
 namespace orbitrace::test {
-
-class ScratchDir {
-public:
-    ScratchDir() {
-        static std::atomic<int> counter{0};
-        const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-        const std::string test = info ? std::string(info->test_suite_name()) + "." + info->name()
-                                      : std::string("test");
-        m_path = std::filesystem::temp_directory_path() /
-                 ("orbitrace-" + test + "-" + std::to_string(::getpid()) + "-" +
-                  std::to_string(counter++));
-        std::filesystem::remove_all(m_path);
-        std::filesystem::create_directories(m_path);
-    }
-    ~ScratchDir() {
-        std::error_code ignored;
-        std::filesystem::permissions(m_path, std::filesystem::perms::owner_all, ignored);
-        std::filesystem::remove_all(m_path, ignored);
-    }
-    ScratchDir(const ScratchDir&) = delete;
-    ScratchDir& operator=(const ScratchDir&) = delete;
-    const std::filesystem::path& path() const { return m_path; }
-    std::filesystem::path operator/(const std::string& name) const { return m_path / name; }
-
-private:
-    std::filesystem::path m_path;
-};
 
 // Writes `pixels` (converted from float to `format` by OIIO) as whatever the extension says.
 inline void write_with_oiio(const std::filesystem::path& file, int width, int height,

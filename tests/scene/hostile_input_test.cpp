@@ -290,8 +290,8 @@ TEST(HostileNumbers, ValuesBeyondFloatAndTheSceneExtentAreRefused) {
 TEST(HostileNumbers, RotationKeysMustBeUnitQuaternions) {
     // A zero quaternion normalises to NaN: the camera riding the node rendered NaN, exit 0.
     EXPECT_EQ(error_after_file("animation_rotation_zero_quat.gltf"),
-              "/animations/0/samplers/0/output: rotation key 0 is not a unit quaternion; expected |q| = 1 (within "
-              "0.001), found |q| = 0");
+              "/animations/0/samplers/0/output: rotation key 0: quaternion is not unit length; expected a norm "
+              "within 0.001 of 1, found norm 0");
 }
 
 TEST(HostileNumbers, WorldCoordinatesAreLimitedAfterTheHierarchy) {
