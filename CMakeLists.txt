@@ -84,7 +84,7 @@ endfunction()
 
 orbitrace_module(core       DEPS glm::glm nlohmann_json::nlohmann_json)
 orbitrace_module(camera     DEPS orbitrace_core)
-orbitrace_module(imageio    DEPS orbitrace_core OpenImageIO::OpenImageIO OpenEXR::OpenEXR)
+orbitrace_module(imageio    DEPS orbitrace_core OpenEXR::OpenEXR ${CMAKE_DL_LIBS})
 orbitrace_module(scene      DEPS orbitrace_core orbitrace_camera orbitrace_imageio TinyGLTF::TinyGLTF TBB::tbb draco::draco meshoptimizer::meshoptimizer)
 orbitrace_module(accel      DEPS orbitrace_scene embree)
 orbitrace_module(integrator DEPS orbitrace_accel orbitrace_camera TBB::tbb Threads::Threads)
@@ -92,6 +92,22 @@ orbitrace_module(denoise    DEPS orbitrace_integrator TBB::tbb)
 orbitrace_module(output     DEPS orbitrace_integrator orbitrace_denoise orbitrace_imageio)
 orbitrace_module(sequence   DEPS orbitrace_output orbitrace_denoise orbitrace_scene orbitrace_camera)
 orbitrace_module(golden     DEPS orbitrace_sequence orbitrace_imageio)
+
+# OpenImageIO lives in a plugin, liborbitrace_oiio.so, that the imageio module dlopens on first
+# use (renderer/imageio/oiio_plugin.h): Debian's OpenImageIO pulls in ~260 shared libraries, whose
+# loading cost every command half a second (issue 23). Built beside build/orbitrace, installed in
+# lib/orbitrace/; the executable finds it relative to itself, test programs at its build-tree path,
+# programs of one's own through the run path orbitraceConfig.cmake gives them.
+add_library(orbitrace_oiio MODULE ${PROJECT_SOURCE_DIR}/renderer/imageio/oiio/oiio_plugin.cpp)
+target_link_libraries(orbitrace_oiio PRIVATE orbitrace_options OpenImageIO::OpenImageIO orbitrace_warnings)
+set_target_properties(orbitrace_oiio PROPERTIES PREFIX lib OUTPUT_NAME orbitrace_oiio
+                      LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}
+                      CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+file(RELATIVE_PATH ORBITRACE_PLUGIN_FROM_BIN ${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR}
+     ${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_LIBDIR}/orbitrace)
+set_source_files_properties(${PROJECT_SOURCE_DIR}/renderer/imageio/oiio_plugin.cpp PROPERTIES COMPILE_DEFINITIONS
+    "ORBITRACE_OIIO_PLUGIN_NAME=\"$<TARGET_FILE_NAME:orbitrace_oiio>\";ORBITRACE_OIIO_PLUGIN_INSTALL_DIR=\"${ORBITRACE_PLUGIN_FROM_BIN}\";ORBITRACE_OIIO_PLUGIN_BUILD_PATH=\"$<TARGET_FILE:orbitrace_oiio>\"")
+add_dependencies(orbitrace_imageio orbitrace_oiio)  # whatever links imageio gets the plugin built
 
 set(ORBITRACE_MODULES core camera imageio scene accel integrator denoise output sequence golden)
 
@@ -120,13 +136,14 @@ set_target_properties(orbitrace PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BI
 include(CMakePackageConfigHelpers)
 set(ORBITRACE_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/orbitrace)
 install(TARGETS orbitrace RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS orbitrace_oiio LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/orbitrace)
 set(installed_libs orbitrace_library orbitrace_options orbitrace_warnings)
 foreach(m ${ORBITRACE_MODULES})
     list(APPEND installed_libs orbitrace_${m})
 endforeach()
 install(TARGETS ${installed_libs} EXPORT orbitraceTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(EXPORT orbitraceTargets NAMESPACE orbitrace:: DESTINATION ${ORBITRACE_CMAKE_DIR})
-install(DIRECTORY renderer/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/orbitrace FILES_MATCHING PATTERN "*.h" PATTERN "cli" EXCLUDE)
+install(DIRECTORY renderer/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/orbitrace FILES_MATCHING PATTERN "*.h" PATTERN "cli" EXCLUDE PATTERN "oiio" EXCLUDE)
 configure_package_config_file(cmake/orbitraceConfig.cmake.in ${PROJECT_BINARY_DIR}/orbitraceConfig.cmake
                               INSTALL_DESTINATION ${ORBITRACE_CMAKE_DIR})
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/orbitraceConfigVersion.cmake COMPATIBILITY SameMinorVersion)

@@ -13,7 +13,7 @@ prefix="$tmp/prefix"
 cmake --install "$build" --prefix "$prefix" >/dev/null
 for f in bin/orbitrace include/orbitrace/sequence/sequence.h include/orbitrace/core/error.h \
          lib/cmake/orbitrace/orbitraceConfig.cmake lib/cmake/orbitrace/orbitraceConfigVersion.cmake \
-         lib/liborbitrace_sequence.a share/orbitrace/scenes/blog_scene.gltf share/orbitrace/camera_paths/blog_orbit_y.json; do
+         lib/liborbitrace_sequence.a lib/orbitrace/liborbitrace_oiio.so share/orbitrace/scenes/blog_scene.gltf share/orbitrace/camera_paths/blog_orbit_y.json; do
     [ -e "$prefix/$f" ] || { echo "install_test: $f was not installed" >&2; exit 1; }
 done
 if [ -e "$prefix/include/orbitrace/cli" ]; then echo "install_test: the CLI's private headers were installed" >&2; exit 1; fi
@@ -34,4 +34,15 @@ for f in 0000 0001 0002; do
     "$prefix/bin/orbitrace" diff "$tmp/lib/frame_$f.exr" "$tmp/cli/frame_$f.exr" --threshold 0 >"$tmp/diff.log" ||
         { cat "$tmp/diff.log"; echo "install_test: frame $f of the library example differs from the CLI's" >&2; exit 1; }
 done
-echo "install_test: installed, built examples/library against it, 3 frames equal the CLI's"
+# OpenImageIO is a plugin loaded on first use (issue 23): neither program links it, and the
+# library example, decoding a textured scene, loads the installed plugin through the run path
+# orbitraceConfig.cmake gave it (not the build tree's).
+for exe in "$prefix/bin/orbitrace" "$tmp/example/render_three_frames"; do
+    if ldd "$exe" | grep -q OpenImageIO; then echo "install_test: $exe links OpenImageIO" >&2; exit 1; fi
+done
+LD_DEBUG=libs "$tmp/example/render_three_frames" "$src/tests/data/models/AnimatedCube/AnimatedCube.gltf" \
+    "$share/camera_paths/blog_orbit_y.json" "$tmp/textured" >"$tmp/textured.log" 2>&1 ||
+    { cat "$tmp/textured.log"; echo "install_test: the library example cannot render a textured scene" >&2; exit 1; }
+grep -q "calling init: $prefix/lib/orbitrace/liborbitrace_oiio.so" "$tmp/textured.log" ||
+    { grep liborbitrace_oiio "$tmp/textured.log" >&2; echo "install_test: the library example did not load the installed plugin" >&2; exit 1; }
+echo "install_test: installed, built examples/library against it, 3 frames equal the CLI's, plugin found"

@@ -2,8 +2,7 @@
 
 #include "core/error.h"
 
-#include <OpenImageIO/imagebuf.h>
-#include <OpenImageIO/imagebufalgo.h>
+#include "imageio/oiio_plugin.h"
 
 #include <algorithm>
 #include <cctype>
@@ -12,12 +11,6 @@
 
 namespace orbitrace {
 namespace {
-
-// Wraps the pixels without copying; OIIO only reads them here.
-OIIO::ImageBuf wrap(const Image& image) {
-    const OIIO::ImageSpec spec(image.width, image.height, image.channels, OIIO::TypeDesc::FLOAT);
-    return OIIO::ImageBuf(spec, const_cast<float*>(image.pixels.data()));
-}
 
 void check_same_shape(const Image& a, const Image& b) {
     if (a.width != b.width || a.height != b.height || a.channels != b.channels ||
@@ -155,19 +148,7 @@ Image extract_channels(const ExrImage& image, const std::vector<std::string>& na
 void write_diff_png(const std::filesystem::path& file, const Image& a, const Image& b,
                     double scale) {
     check_same_shape(a, b);
-    namespace IBA = OIIO::ImageBufAlgo;
-    const OIIO::ImageBuf error = IBA::maxchan(IBA::absdiff(wrap(a), wrap(b)));
-    if (scale <= 0) {
-        const auto s = IBA::computePixelStats(error);
-        scale = s.max.empty() ? 0.0 : s.max[0];
-    }
-    // All-equal images give an all-black map rather than a division by zero.
-    const float inv_scale = scale > 0 && std::isfinite(scale) ? float(1.0 / scale) : 0.0f;
-    OIIO::ImageBuf normalised = IBA::clamp(IBA::mul(error, inv_scale), 0.0f, 1.0f);
-    const OIIO::ImageBuf ramp = IBA::color_map(normalised, 0, "inferno");
-    if (ramp.has_error()) throw std::runtime_error("write_diff_png: " + ramp.geterror());
-    if (!ramp.write(file.string(), OIIO::TypeDesc::UINT8))
-        throw input_error(file.string(), "cannot write diff image: " + ramp.geterror());
+    oiio_call(oiio_plugin().write_diff_png, file, a, b, scale);
 }
 
 }  // namespace orbitrace

@@ -1,5 +1,6 @@
-// Image files through OpenImageIO (the only module that includes it): reading textures and
-// environment maps, writing and reading multi-layer OpenEXR frames atomically.
+// Image files through OpenImageIO, loaded on first use from the liborbitrace_oiio.so plugin
+// (imageio/oiio_plugin.h): reading textures and environment maps. EXR frames are read and
+// written through OpenEXR (imageio/exr.h).
 // Pixels are float, row-major, top row first, channels interleaved. No colour conversion is done
 // here: callers decide what the numbers mean (sRGB textures are linearised by the scene module).
 #pragma once

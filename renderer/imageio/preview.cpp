@@ -2,10 +2,7 @@
 
 #include "core/error.h"
 #include "imageio/exr.h"
-
-#include <OpenImageIO/imagebuf.h>
-#include <OpenImageIO/imagebufalgo.h>
-#include <OpenImageIO/imageio.h>
+#include "imageio/oiio_plugin.h"
 
 #include <algorithm>
 #include <cmath>
@@ -14,11 +11,6 @@
 
 namespace orbitrace {
 namespace {
-
-OIIO::ImageBuf wrap(const Image& image) {
-    const OIIO::ImageSpec spec(image.width, image.height, image.channels, OIIO::TypeDesc::FLOAT);
-    return OIIO::ImageBuf(spec, const_cast<float*>(image.pixels.data()));
-}
 
 // Picks the channels `indices` of every pixel of an interleaved buffer.
 Image select_channels(int width, int height, int stride, const std::vector<float>& pixels,
@@ -120,11 +112,8 @@ Image resize_to_width(const Image& image, int width) {
     if (h > kMaxSide) width = std::max(1, int(std::lround(kMaxSide * image.width / image.height)));
     const int height = std::clamp(int(std::lround(std::min(h, kMaxSide))), 1, int(kMaxSide));
     if (width == image.width && height == image.height) return image;
-    const OIIO::ROI roi(0, width, 0, height, 0, 1, 0, image.channels);
-    const OIIO::ImageBuf resized = OIIO::ImageBufAlgo::resize(wrap(image), "", 0.0f, roi);
-    if (resized.has_error()) throw std::runtime_error("resize_to_width: " + resized.geterror());
-    Image out{width, height, image.channels, std::vector<float>(size_t(width) * height * image.channels)};
-    resized.get_pixels(roi, OIIO::TypeDesc::FLOAT, out.pixels.data());
+    Image out;
+    oiio_call(oiio_plugin().resize, image, width, height, out);
     return out;
 }
 
@@ -164,58 +153,39 @@ Image make_contact_sheet(const std::vector<ContactSheetCell>& cells, const Conta
 }
 
 void write_png(const std::filesystem::path& file, const Image& display) {
-    OIIO::ImageBuf buf = wrap(display);
-    buf.specmod().attribute("oiio:ColorSpace", "sRGB");
-    if (!buf.write(file.string(), OIIO::TypeDesc::UINT8))
-        throw input_error(file.string(), "cannot write PNG: " + buf.geterror());
+    oiio_call(oiio_plugin().write_png, file, display);
 }
 
+// The writer itself is the plugin's; this side checks the calls' arguments.
 struct GifWriter::Impl {
-    std::filesystem::path file;
-    std::unique_ptr<OIIO::ImageOutput> out;
-    OIIO::ImageSpec spec;
+    void* gif = nullptr;
+    int width = 0, height = 0;
     int frame_count = 0;
     int written = 0;
-    bool closed = false;
-
-    [[noreturn]] void fail(const std::string& what) {
-        const std::string why = out ? out->geterror() : OIIO::geterror();
-        throw input_error(file.string(), what + (why.empty() ? "" : ": " + why));
-    }
 };
 
 GifWriter::GifWriter(const std::filesystem::path& file, int width, int height, int frame_count,
                      double fps)
     : m_impl(std::make_unique<Impl>()) {
     Impl& g = *m_impl;
-    g.file = file;
+    g.width = width;
+    g.height = height;
     g.frame_count = frame_count;
     if (width <= 0 || height <= 0 || frame_count <= 0 || !(fps > 0))
         throw std::invalid_argument("GifWriter: empty animation or bad frame rate");
-    g.out = OIIO::ImageOutput::create("gif");
-    if (!g.out) g.fail("cannot create a GIF writer");
-    g.spec = OIIO::ImageSpec(width, height, 3, OIIO::TypeDesc::UINT8);
-    // OIIO turns FramesPerSecond (a rational) into the per-frame delay in centiseconds.
-    const int rate[2] = {int(std::lround(fps * 100.0)), 100};
-    g.spec.attribute("FramesPerSecond", OIIO::TypeRational, rate);
-    g.spec.attribute("oiio:LoopCount", 0);  // loop forever
-    const std::vector<OIIO::ImageSpec> specs(size_t(frame_count), g.spec);
-    if (!g.out->open(file.string(), frame_count, specs.data())) g.fail("cannot write GIF");
+    g.gif = oiio_call(oiio_plugin().gif_open, file, width, height, frame_count, fps);
 }
 
 GifWriter::~GifWriter() {
-    if (m_impl && m_impl->out && !m_impl->closed) m_impl->out->close();
+    if (m_impl && m_impl->gif) oiio_plugin().gif_destroy(m_impl->gif);
 }
 
 void GifWriter::add_frame(const Image& display) {
     Impl& g = *m_impl;
-    if (display.width != g.spec.width || display.height != g.spec.height || display.channels != 3 ||
+    if (display.width != g.width || display.height != g.height || display.channels != 3 ||
         g.written >= g.frame_count)
         throw std::invalid_argument("GifWriter::add_frame: wrong frame size or too many frames");
-    if (g.written > 0 && !g.out->open(g.file.string(), g.spec, OIIO::ImageOutput::AppendSubimage))
-        g.fail("cannot append a GIF frame");
-    if (!g.out->write_image(OIIO::TypeDesc::FLOAT, display.pixels.data()))
-        g.fail("cannot write a GIF frame");
+    oiio_call(oiio_plugin().gif_add_frame, g.gif, display);
     ++g.written;
 }
 
@@ -224,8 +194,7 @@ void GifWriter::close() {
     if (g.written != g.frame_count)
         throw std::invalid_argument("GifWriter::close: " + std::to_string(g.written) + " of " +
                                     std::to_string(g.frame_count) + " frames written");
-    g.closed = true;
-    if (!g.out->close()) g.fail("cannot finish GIF");
+    oiio_call(oiio_plugin().gif_close, g.gif);
 }
 
 }  // namespace orbitrace

@@ -5,6 +5,7 @@
 
 #include "core/hash.h"
 #include "imageio/image.h"
+#include "imageio/oiio_plugin.h"
 #include "imageio/texture_image.h"
 #include "scene/gltf_material_extensions.h"
 #include "scene/texture.h"
@@ -13,6 +14,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 
 namespace orbitrace::gltf_detail {
 
@@ -56,6 +58,7 @@ void decode_images(const Context& ctx, ImageCache& cache) {
         uint64_t hash = 0;
         TextureImage image;
         std::string failure, refusal;
+        std::exception_ptr plugin_missing;
     };
     std::vector<Job> jobs;
     for (auto& [i, e] : cache.encoded) jobs.push_back({i, e.first, e.second});
@@ -69,12 +72,16 @@ void decode_images(const Context& ctx, ImageCache& cache) {
         try {
             j.image = read_texture_memory(j.bytes, j.name);
             if (j.image.rgba8) j.image.rgba8 = make_tiled_rgba8(j.image.rgba8.get(), j.image.width, j.image.height);
+        } catch (const OiioPluginError&) {
+            j.plugin_missing = std::current_exception();  // not the image's fault: the load fails
         } catch (const ImageTooLarge& e) {
             j.refusal = e.what();
         } catch (const std::exception& e) {
             j.failure = e.what();
         }
     });
+    for (const Job& j : jobs)
+        if (j.plugin_missing) std::rethrow_exception(j.plugin_missing);
     for (Job& j : jobs) {
         cache.content[j.index] = j.hash;
         if (!j.refusal.empty()) {

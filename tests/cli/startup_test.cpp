@@ -1,0 +1,69 @@
+// Start-up without OpenImageIO (issue 23): the executable does not link it, commands that need no
+// codec beyond EXR run without the liborbitrace_oiio.so plugin, the ones that need it fail
+// naming the paths tried.
+#include <gtest/gtest.h>
+
+#include "cli_util.h"
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+namespace orbitrace::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kBlog = quoted(kSourceDir + "/scenes/blog_scene.gltf");  // no textures
+const std::string kTextured = quoted(std::string(ORBITRACE_TEST_MODELS_DIR) + "/AnimatedCube/AnimatedCube.gltf");
+const std::string kSmall = " --camera auto --env studio --width 24 --height 18 --spp 4 --seed 0 -q";
+const std::string kNoPlugin = "ORBITRACE_OIIO_PLUGIN=/nonexistent/liborbitrace_oiio.so ";
+
+ProcessResult run_without_plugin(const std::string& args, const fs::path& dir = {}) {
+    return run_command(kNoPlugin + quoted(ORBITRACE_BINARY) + " " + args, dir);
+}
+
+TEST(Startup, ExecutableDoesNotLinkOpenImageIO) {
+    const ProcessResult r = run_command("ldd " + quoted(ORBITRACE_BINARY));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_NE(r.out.find("libOpenEXR"), std::string::npos) << r.out;  // the listing is real
+    EXPECT_EQ(r.out.find("OpenImageIO"), std::string::npos) << r.out;
+}
+
+TEST(Startup, ExrOnlyCommandsRunWithoutThePlugin) {
+    const fs::path dir = fresh_dir("startup_no_plugin");
+    EXPECT_EQ(run_without_plugin("--help").exit_code, 0);
+    const ProcessResult path = run_without_plugin("path " + quoted(kSourceDir + "/camera_paths/blog_orbit_y.json"));
+    EXPECT_EQ(path.exit_code, 0) << path.err;
+    EXPECT_NE(path.out.find("frame"), std::string::npos);
+    const ProcessResult render = run_without_plugin("render " + kBlog + kSmall + " --out a.exr", dir);
+    ASSERT_EQ(render.exit_code, 0) << render.err;
+    const ProcessResult same = run_without_plugin("render " + kBlog + kSmall + " --out b.exr", dir);
+    ASSERT_EQ(same.exit_code, 0) << same.err;
+    const ProcessResult diff = run_without_plugin("diff a.exr b.exr --threshold 0", dir);
+    EXPECT_EQ(diff.exit_code, 0) << diff.out << diff.err;
+}
+
+TEST(Startup, CommandsThatNeedThePluginNameThePathsTried) {
+    const fs::path dir = fresh_dir("startup_plugin_missing");
+    const ProcessResult render = run_without_plugin("render " + kTextured + kSmall + " --out t.exr", dir);
+    EXPECT_NE(render.exit_code, 0);
+    EXPECT_NE(render.err.find("/nonexistent/liborbitrace_oiio.so: cannot open shared object file"), std::string::npos) << render.err;
+    EXPECT_NE(render.err.find("ORBITRACE_OIIO_PLUGIN"), std::string::npos) << render.err;
+    EXPECT_FALSE(fs::exists(dir / "t.exr"));
+
+    ASSERT_EQ(run_orbitrace("render " + kBlog + kSmall + " --out f_0001.exr", dir).exit_code, 0);
+    const ProcessResult preview = run_without_plugin("preview 'f_####.exr' --contact-sheet s.png", dir);
+    EXPECT_NE(preview.exit_code, 0);
+    EXPECT_NE(preview.err.find("liborbitrace_oiio.so"), std::string::npos) << preview.err;
+
+    // A file that is not a shared library is named with the loader's reason.
+    std::ofstream(dir / "broken.so") << "not a shared library";
+    const ProcessResult broken = run_command("ORBITRACE_OIIO_PLUGIN=" + quoted((dir / "broken.so").string()) + " " +
+                                             quoted(ORBITRACE_BINARY) + " render " + kTextured + kSmall + " --out t.exr", dir);
+    EXPECT_NE(broken.exit_code, 0);
+    EXPECT_NE(broken.err.find((dir / "broken.so").string() + ": "), std::string::npos) << broken.err;
+}
+
+}  // namespace
+}  // namespace orbitrace::test
