@@ -25,6 +25,11 @@ struct Command {
 };
 using CommandList = std::vector<Command>;
 
+// The decoded-texture cache folder (scene/texture_cache.h) for render and golden: `flag` (the
+// --cache-dir value) if given, else $ORBITRACE_CACHE_DIR, else none; "none" turns it off. Opt-in,
+// so that a render writes nowhere but its outputs unless asked to.
+std::string texture_cache_dir(const std::string& flag);
+
 // The command line this process was started with, each argument shell-quoted where needed
 // (main sets it; frames record it as orbitrace:commandLine).
 std::string& command_line();

@@ -64,6 +64,7 @@ SequenceSpec sequence_spec_for(const GoldenManifest& m, const GoldenCase& c, con
     s.environment.source = parse_environment_source(c.env, m.file.string() + ": case '" + c.name + "': env");
     s.seed = a.seed.value_or(c.seed);
     s.threads = a.threads;
+    s.cache_dir = texture_cache_dir({});  // $ORBITRACE_CACHE_DIR: cases reuse decoded textures
     return s;
 }
 

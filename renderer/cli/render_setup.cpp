@@ -5,9 +5,16 @@
 #include "core/error.h"
 #include "core/numbers.h"
 
+#include <cstdlib>
 #include <sstream>
 
 namespace orbitrace::cli {
+
+std::string texture_cache_dir(const std::string& flag) {
+    const char* env = std::getenv("ORBITRACE_CACHE_DIR");
+    const std::string dir = !flag.empty() ? flag : env ? env : "";
+    return dir == "none" ? std::string() : dir;
+}
 
 void add_render_options(CLI::App& app, RenderArgs& a) {
     app.add_option("scene", a.scene, "glTF 2.0 scene (.gltf or .glb)")->required();
@@ -64,6 +71,9 @@ void add_render_options(CLI::App& app, RenderArgs& a) {
                    "auto (default: a bar on a terminal, else a line per 10% of each frame), json (one JSON "
                    "object a line on stdout: start, frame_start, progress, frame_done, warning, done), none");
     app.add_flag("--allow-outside-uris", a.allow_outside_uris, "Let the scene's buffer and image URIs name files outside its folder (trusted files only)");
+    app.add_option("--cache-dir", a.cache_dir,
+                   "Keep decoded textures in this folder and map them in later renders instead of decoding "
+                   "(default: $ORBITRACE_CACHE_DIR, else none; 'none' turns it off)");
     app.add_option("--variant", a.variant, "Render the materials of this KHR_materials_variants variant (orbitrace info lists them)");
     app.add_flag("--dry-run", a.dry_run,
                  "Check every flag and file and load the scene, then print the frames and files the render would "
@@ -118,6 +128,7 @@ SequenceSpec sequence_spec(const RenderArgs& a) {
     s.scene = a.scene;
     s.allow_outside_uris = a.allow_outside_uris;
     s.variant = a.variant;
+    if (!a.dry_run) s.cache_dir = texture_cache_dir(a.cache_dir);  // --dry-run creates nothing
     if (!a.camera_pos.empty()) {
         FixedCamera fixed;
         const auto p = parse_number_list("--camera-pos", a.camera_pos, 3, "x,y,z");

@@ -56,6 +56,7 @@ struct RenderArgs {
     std::string progress = "auto";  // "auto" (bar on a terminal, lines otherwise), "json", "none"
     bool allow_outside_uris = false;  // buffer / image URIs outside the scene's folder
     std::string variant;  // --variant: a KHR_materials_variants name
+    std::string cache_dir;  // --cache-dir (else $ORBITRACE_CACHE_DIR; empty: no cache)
     WarningSink warn = print_warning;  // not a flag: the loader's and the job's warnings
     bool dry_run = false;     // check everything, render nothing: print the frames and files
     std::string debug_pixel;  // "x,y" with --sample: trace one sample and print it

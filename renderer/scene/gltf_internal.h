@@ -93,6 +93,7 @@ struct ImageCache {
     std::map<int, std::pair<std::vector<uint8_t>, std::string>> encoded;
     std::vector<int> in_buffer_views;                 // decoded after loading, once their ranges are checked
     std::optional<std::pair<int, std::string>> refused;  // the lowest-numbered image over the size limits
+    std::filesystem::path texture_cache_dir;  // LoadOptions::texture_cache_dir
 };
 
 // Reads a whole regular file; false (with the reason in *why) for anything else.

@@ -72,6 +72,7 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
     using namespace gltf_detail;
     tinygltf::Model model;
     ImageCache images;
+    images.texture_cache_dir = options.texture_cache_dir;
     const std::string warn = parse_gltf(bytes, base_dir, fname, options, model, images);
     Context ctx{model, fname, options.warn ? options.warn : [](const std::string& m) {
         std::fprintf(stderr, "orbitrace: warning: %s\n", m.c_str());

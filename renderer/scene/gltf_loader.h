@@ -22,6 +22,9 @@ struct LoadOptions {
     // KHR_materials_variants: the variant whose materials the primitives take ("" = each
     // primitive's default material). A name the file does not list is an InputError naming them.
     std::string variant;
+    // A folder for the texture cache (scene/texture_cache.h): decoded textures are mapped from it
+    // when cached and stored in it when not. Empty: no cache, every image is decoded.
+    std::filesystem::path texture_cache_dir;
 };
 
 // Throws InputError naming the file and the problem for anything malformed.

@@ -9,6 +9,7 @@
 #include "imageio/texture_image.h"
 #include "scene/gltf_material_extensions.h"
 #include "scene/texture.h"
+#include "scene/texture_cache.h"
 
 #include <tbb/parallel_for.h>
 
@@ -57,7 +58,7 @@ void decode_images(const Context& ctx, ImageCache& cache) {
         std::string name;
         uint64_t hash = 0;
         TextureImage image;
-        std::string failure, refusal;
+        std::string failure, refusal, cache_warning;
         std::exception_ptr plugin_missing;
     };
     std::vector<Job> jobs;
@@ -66,12 +67,23 @@ void decode_images(const Context& ctx, ImageCache& cache) {
         const int view = ctx.model.images[i].bufferView;
         jobs.push_back({i, view_bytes(ctx, view, idx("images", i) + "/bufferView"), "image " + std::to_string(i)});
     }
+    // With a texture cache, an image decoded by an earlier process is mapped instead (a miss,
+    // including a corrupt entry, decodes and stores it again; a failure to store only warns).
+    const std::filesystem::path& cache_dir = cache.texture_cache_dir;
     tbb::parallel_for(size_t(0), jobs.size(), [&](size_t k) {
         Job& j = jobs[k];
         j.hash = ContentHash().add(j.bytes).value();
+        const TextureCacheKey key{j.hash, j.bytes.size()};
         try {
+            if (!cache_dir.empty())
+                if (std::optional<TextureImage> cached = texture_cache_load(cache_dir, key)) {
+                    j.image = std::move(*cached);
+                    return;
+                }
             j.image = read_texture_memory(j.bytes, j.name);
             if (j.image.rgba8) j.image.rgba8 = make_tiled_rgba8(j.image.rgba8.get(), j.image.width, j.image.height);
+            if (!cache_dir.empty() && !texture_cache_store(cache_dir, key, j.image, &j.cache_warning))
+                j.cache_warning = "texture cache not written (" + j.cache_warning + ")";
         } catch (const OiioPluginError&) {
             j.plugin_missing = std::current_exception();  // not the image's fault: the load fails
         } catch (const ImageTooLarge& e) {
@@ -82,7 +94,9 @@ void decode_images(const Context& ctx, ImageCache& cache) {
     });
     for (const Job& j : jobs)
         if (j.plugin_missing) std::rethrow_exception(j.plugin_missing);
+    std::string cache_warning;  // the first only: a read-only cache folder fails for every image
     for (Job& j : jobs) {
+        if (cache_warning.empty()) cache_warning = j.cache_warning;
         cache.content[j.index] = j.hash;
         if (!j.refusal.empty()) {
             if (!cache.refused || j.index < cache.refused->first) cache.refused.emplace(j.index, j.refusal);
@@ -92,6 +106,7 @@ void decode_images(const Context& ctx, ImageCache& cache) {
             cache.decoded[j.index] = std::move(j.image);
         }
     }
+    if (!cache_warning.empty()) ctx.warn(ctx.file + ": " + cache_warning);
     cache.encoded.clear();
 }
 

@@ -1,6 +1,7 @@
 // Start-up without OpenImageIO (issue 23): the executable does not link it, commands that need no
 // codec beyond EXR run without the liborbitrace_oiio.so plugin, the ones that need it fail
-// naming the paths tried.
+// naming the paths tried, and the decoded-texture cache gives the very pixels a decode gives,
+// with concurrent processes sharing one cache folder.
 #include <gtest/gtest.h>
 
 #include "cli_util.h"
@@ -63,6 +64,32 @@ TEST(Startup, CommandsThatNeedThePluginNameThePathsTried) {
                                              quoted(ORBITRACE_BINARY) + " render " + kTextured + kSmall + " --out t.exr", dir);
     EXPECT_NE(broken.exit_code, 0);
     EXPECT_NE(broken.err.find((dir / "broken.so").string() + ": "), std::string::npos) << broken.err;
+}
+
+TEST(Startup, TextureCacheHitsGiveTheSamePixelsAndProcessesShareIt) {
+    const fs::path dir = fresh_dir("startup_texture_cache");
+    ASSERT_EQ(run_orbitrace("render " + kTextured + kSmall + " --out plain.exr", dir).exit_code, 0);
+    // Two processes fill one empty cache at once, then two read it (one with the plugin gone:
+    // a hit decodes nothing).
+    const std::string cached = quoted(ORBITRACE_BINARY) + " render " + kTextured + kSmall + " --cache-dir cache";
+    const ProcessResult both =
+        run_command("(" + cached + " --out w1.exr & a=$!; " + cached + " --out w2.exr & b=$!; wait $a && wait $b)", dir);
+    ASSERT_EQ(both.exit_code, 0) << both.err;
+    EXPECT_EQ(both.err.find("cache"), std::string::npos) << both.err;
+    ASSERT_EQ(run_command(cached + " --out hit.exr", dir).exit_code, 0);
+    const ProcessResult hit = run_command("ORBITRACE_CACHE_DIR=cache " + kNoPlugin + quoted(ORBITRACE_BINARY) +
+                                          " render " + kTextured + kSmall + " --out hit_env.exr", dir);
+    ASSERT_EQ(hit.exit_code, 0) << hit.err;
+    for (const char* f : {"w1.exr", "w2.exr", "hit.exr", "hit_env.exr"}) {
+        const ProcessResult d = run_orbitrace(std::string("diff ") + f + " plain.exr --threshold 0", dir);
+        EXPECT_EQ(d.exit_code, 0) << f << "\n" << d.out << d.err;
+    }
+    size_t entries = 0;
+    for (const auto& e : fs::directory_iterator(dir / "cache" / "textures")) {
+        EXPECT_EQ(e.path().extension(), ".tex") << e.path();  // no temporary file left
+        ++entries;
+    }
+    EXPECT_EQ(entries, 2u);
 }
 
 }  // namespace

@@ -1,0 +1,212 @@
+#include "scene/texture_cache.h"
+
+#include "core/hash.h"
+#include "imageio/image.h"
+
+#include <tbb/parallel_for.h>
+
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstddef>
+#include <cstring>
+#include <vector>
+
+namespace orbitrace {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr char kMagic[8] = {'O', 'R', 'B', 'T', 'E', 'X', 'C', '1'};
+constexpr uint32_t kKindRgba8Tiled = 1, kKindRgba32f = 2;
+constexpr size_t kHeaderBytes = 128;  // the pixels start here (a multiple of 16: float-aligned)
+
+// The file's first bytes, native little-endian x86-64 layout (a cache is local to a machine; a
+// file from another layout fails the magic / hash checks and is rebuilt).
+struct Header {
+    char magic[8];
+    uint64_t format_hash;   // ContentHash of kTextureCacheFormat
+    uint64_t content_hash;  // the key
+    uint64_t content_size;
+    int32_t width, height, source_channels;
+    uint32_t kind;
+    uint64_t payload_bytes;
+    uint64_t payload_hash;  // payload_hash() of the pixels
+    uint64_t header_hash;   // ContentHash of every byte above
+};
+static_assert(sizeof(Header) == 72 && offsetof(Header, header_hash) == 64 && sizeof(Header) <= kHeaderBytes);
+
+uint64_t format_hash() { return ContentHash().add(std::string_view(kTextureCacheFormat)).value(); }
+
+uint64_t header_hash(const Header& h) {
+    return ContentHash().add(std::span(reinterpret_cast<const uint8_t*>(&h), offsetof(Header, header_hash))).value();
+}
+
+// Hashes 1 MiB chunks in parallel, then the chunks' hashes in order: the same value for any
+// thread count, and a 100 MB entry verified in tens of milliseconds.
+uint64_t payload_hash(const uint8_t* data, size_t size) {
+    constexpr size_t kChunk = size_t(1) << 20;
+    std::vector<uint64_t> chunks((size + kChunk - 1) / kChunk);
+    tbb::parallel_for(size_t(0), chunks.size(), [&](size_t i) {
+        const size_t begin = i * kChunk;
+        chunks[i] = ContentHash().add(std::span(data + begin, std::min(kChunk, size - begin))).value();
+    });
+    ContentHash all;
+    all.add(uint64_t(size));
+    for (uint64_t c : chunks) all.add(c);
+    return all.value();
+}
+
+// Bytes of pixels an image of this shape and kind holds (0 for an impossible shape).
+uint64_t expected_payload(int64_t width, int64_t height, uint32_t kind) {
+    if (width <= 0 || height <= 0 || width > kMaxImageSide || height > kMaxImageSide) return 0;
+    if (kind == kKindRgba8Tiled) return uint64_t((width + 3) / 4) * uint64_t((height + 3) / 4) * 64;
+    if (kind == kKindRgba32f) return uint64_t(width) * uint64_t(height) * 16;
+    return 0;
+}
+
+bool fail(std::string* why, const std::string& what) {
+    if (why) *why = what;
+    return false;
+}
+
+class Fd {
+public:
+    explicit Fd(int fd) : m_fd(fd) {}
+    ~Fd() {
+        if (m_fd >= 0) ::close(m_fd);
+    }
+    Fd(const Fd&) = delete;
+    Fd& operator=(const Fd&) = delete;
+    int get() const { return m_fd; }
+    int release() { return std::exchange(m_fd, -1); }
+
+private:
+    int m_fd;
+};
+
+bool write_all(int fd, const void* data, size_t size) {
+    const auto* p = static_cast<const uint8_t*>(data);
+    while (size > 0) {
+        const ssize_t n = ::write(fd, p, size);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) return false;
+        p += n;
+        size -= size_t(n);
+    }
+    return true;
+}
+
+}  // namespace
+
+fs::path texture_cache_file(const fs::path& dir, const TextureCacheKey& key) {
+    const uint64_t name = ContentHash().add(key.content_hash).add(key.content_size).add(format_hash()).value();
+    return dir / "textures" / (ContentHash::to_hex(name) + ".tex");
+}
+
+std::optional<TextureImage> texture_cache_load(const fs::path& dir, const TextureCacheKey& key, std::string* why) {
+    const fs::path file = texture_cache_file(dir, key);
+    Fd fd(::open(file.c_str(), O_RDONLY | O_CLOEXEC));
+    if (fd.get() < 0) {
+        if (why) *why = errno == ENOENT ? "not cached" : std::strerror(errno);
+        return std::nullopt;
+    }
+    struct stat st{};
+    Header h{};
+    if (::fstat(fd.get(), &st) != 0 || uint64_t(st.st_size) < kHeaderBytes ||
+        ::pread(fd.get(), &h, sizeof h, 0) != ssize_t(sizeof h)) {
+        fail(why, "truncated header");
+        return std::nullopt;
+    }
+    if (std::memcmp(h.magic, kMagic, sizeof kMagic) != 0 || h.header_hash != header_hash(h) ||
+        h.format_hash != format_hash()) {
+        fail(why, "not a cache entry of this format (magic, header hash or format differ)");
+        return std::nullopt;
+    }
+    if (h.content_hash != key.content_hash || h.content_size != key.content_size) {
+        fail(why, "entry of another image");
+        return std::nullopt;
+    }
+    const uint64_t payload = expected_payload(h.width, h.height, h.kind);
+    if (payload == 0 || h.payload_bytes != payload || uint64_t(st.st_size) != kHeaderBytes + payload ||
+        h.source_channels <= 0) {
+        fail(why, "size does not match the header (truncated or extended)");
+        return std::nullopt;
+    }
+    const size_t length = size_t(st.st_size);
+    void* map = ::mmap(nullptr, length, PROT_READ, MAP_PRIVATE, fd.get(), 0);
+    if (map == MAP_FAILED) {
+        fail(why, std::string("mmap: ") + std::strerror(errno));
+        return std::nullopt;
+    }
+    // Entries are replaced by rename, never rewritten in place, so these pages stay this file's.
+    std::shared_ptr<void> mapping(map, [length](void* p) { ::munmap(p, length); });
+    auto* pixels = static_cast<uint8_t*>(map) + kHeaderBytes;
+    if (payload_hash(pixels, payload) != h.payload_hash) {
+        fail(why, "pixels do not match the header's hash (corrupt)");
+        return std::nullopt;
+    }
+    TextureImage image{h.width, h.height, h.source_channels, {}, {}};
+    // Read-only pages behind non-const pointers: decode_images' consumers (scene/texture.h) only
+    // ever read through shared_ptr<const ...>.
+    if (h.kind == kKindRgba8Tiled)
+        image.rgba8 = std::shared_ptr<uint8_t[]>(mapping, pixels);
+    else
+        image.rgba32f = std::shared_ptr<float[]>(mapping, reinterpret_cast<float*>(pixels));
+    return image;
+}
+
+bool texture_cache_store(const fs::path& dir, const TextureCacheKey& key, const TextureImage& image, std::string* why) {
+    const uint32_t kind = image.rgba8 ? kKindRgba8Tiled : image.rgba32f ? kKindRgba32f : 0;
+    const uint64_t payload = expected_payload(image.width, image.height, kind);
+    if (payload == 0) return fail(why, "nothing to store");
+    const auto* pixels = kind == kKindRgba8Tiled ? image.rgba8.get() : reinterpret_cast<const uint8_t*>(image.rgba32f.get());
+
+    Header h{};
+    std::memcpy(h.magic, kMagic, sizeof kMagic);
+    h.format_hash = format_hash();
+    h.content_hash = key.content_hash;
+    h.content_size = key.content_size;
+    h.width = image.width;
+    h.height = image.height;
+    h.source_channels = image.source_channels;
+    h.kind = kind;
+    h.payload_bytes = payload;
+    h.payload_hash = payload_hash(pixels, payload);
+    h.header_hash = header_hash(h);
+    uint8_t header[kHeaderBytes] = {};
+    std::memcpy(header, &h, sizeof h);
+
+    const fs::path file = texture_cache_file(dir, key);
+    std::error_code ec;
+    fs::create_directories(file.parent_path(), ec);
+    if (ec) return fail(why, file.parent_path().string() + ": " + ec.message());
+    // A name no other writer uses (process and call), in the same folder so that rename is atomic.
+    static std::atomic<uint64_t> counter{0};
+    std::string temp_name = file.string();
+    temp_name += ".tmp.";
+    temp_name += std::to_string(::getpid());
+    temp_name += '.';
+    temp_name += std::to_string(counter++);
+    const fs::path temp = temp_name;
+    Fd fd(::open(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644));
+    if (fd.get() < 0) return fail(why, temp.string() + ": " + std::strerror(errno));
+    const bool written = write_all(fd.get(), header, sizeof header) && write_all(fd.get(), pixels, payload);
+    const int write_errno = errno;
+    if (!written || ::close(fd.release()) != 0) {
+        fs::remove(temp, ec);
+        return fail(why, temp.string() + ": " + std::strerror(written ? errno : write_errno));
+    }
+    if (::rename(temp.c_str(), file.c_str()) != 0) {
+        const int err = errno;
+        fs::remove(temp, ec);
+        return fail(why, file.string() + ": " + std::strerror(err));
+    }
+    return true;
+}
+
+}  // namespace orbitrace

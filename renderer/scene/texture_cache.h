@@ -1,0 +1,46 @@
+// A content-addressed cache of decoded textures (issue 23: a frame rendered as its own process,
+// a farm task or a golden case, paid the whole texture decode every time). An entry is the
+// TextureImage decode_images makes from one encoded image (tiled 8-bit RGBA or float RGBA), keyed
+// by the hash and size of the encoded bytes and kTextureCacheFormat; later processes mmap it
+// instead of decoding (the pages are shared between concurrent renders of the same scene).
+//
+// Safe for concurrent readers and writers without locks: an entry is written to a private
+// temporary file in the cache folder and renamed over the final name, so a reader sees a whole
+// old file or a whole new one; two writers of one key write the same bytes. A truncated, corrupt
+// or foreign file is detected (magic, format, key, sizes and a hash of the pixels in its header)
+// and reported as a miss, after which the caller decodes and stores the entry again.
+#pragma once
+
+#include "imageio/texture_image.h"
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+
+namespace orbitrace {
+
+// Changes whenever the decoded layout or the decode settings change (OIIO's unassociated-alpha
+// reading, make_tiled_rgba8's 4 x 4 blocks, the RGBA expansion of texture_image.h): part of the
+// key, so an older orbitrace's entries are never read.
+inline constexpr const char* kTextureCacheFormat = "orbitrace texture cache 1: oiio unassociated alpha, rgba8 tiled 4x4, rgba32f rows";
+
+struct TextureCacheKey {
+    uint64_t content_hash = 0;  // ContentHash of the encoded image bytes
+    uint64_t content_size = 0;  // their length
+};
+
+// The entry's file: <dir>/textures/<16 hex digits>.tex (the hex is a hash of key and format).
+std::filesystem::path texture_cache_file(const std::filesystem::path& dir, const TextureCacheKey& key);
+
+// The cached decode, mapped read-only, or nullopt on a miss (no file, or one that fails any
+// check; `why`, if given, says which). Never throws for what is in the file.
+std::optional<TextureImage> texture_cache_load(const std::filesystem::path& dir, const TextureCacheKey& key,
+                                               std::string* why = nullptr);
+
+// Writes the entry atomically (creating the folders). False with the reason in *why when it
+// cannot (read-only or full disk): the cache is an optimisation, never a failure of the render.
+bool texture_cache_store(const std::filesystem::path& dir, const TextureCacheKey& key,
+                         const TextureImage& image, std::string* why = nullptr);
+
+}  // namespace orbitrace
