@@ -1,5 +1,7 @@
 #include "integrator/lights.h"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <memory>
@@ -69,13 +71,16 @@ Environment Environment::equirect(int width, int height, int channels, const std
 
 Environment Environment::studio(int width, int height) {
     std::vector<float> pixels(size_t(width) * height * 3);
-    for (int y = 0; y < height; ++y)
+    // Rows in parallel (each texel is its own formula: the same map for any thread count); built
+    // for every --env studio render, it was a tenth of an 8 x 8 render's start-up.
+    tbb::parallel_for(0, height, [&](int y) {
         for (int x = 0; x < width; ++x) {
             float sin_theta = 0.0f;
             const vec3 d = uv_to_direction({(x + 0.5f) / float(width), (y + 0.5f) / float(height)}, &sin_theta);
             const vec3 c = studio_radiance(d);
             for (int k = 0; k < 3; ++k) pixels[(size_t(y) * width + x) * 3 + k] = c[k];
         }
+    });
     return equirect(width, height, 3, pixels);
 }
 
@@ -89,21 +94,24 @@ vec3 Environment::studio_radiance(const vec3& d) {
     return vec3(key_l + sky + ground);
 }
 
-Environment Environment::rotated(float radians_y) const {
-    Environment e = *this;
+Environment Environment::rotated(float radians_y) const& { return Environment(*this).rotated(radians_y); }
+
+Environment Environment::rotated(float radians_y) && {
     const float c = std::cos(radians_y), s = std::sin(radians_y);
-    e.m_cos = m_cos * c - m_sin * s;  // angles add
-    e.m_sin = m_sin * c + m_cos * s;
-    return e;
+    const float cos0 = m_cos, sin0 = m_sin;
+    m_cos = cos0 * c - sin0 * s;  // angles add
+    m_sin = sin0 * c + cos0 * s;
+    return std::move(*this);
 }
 
-Environment Environment::scaled(float strength) const {
-    Environment e = *this;
-    e.m_constant *= strength;
-    for (vec3& t : e.m_texels) t *= strength;
-    e.m_average *= strength;
-    e.m_black = m_black || strength <= 0.0f;
-    return e;
+Environment Environment::scaled(float strength) const& { return Environment(*this).scaled(strength); }
+
+Environment Environment::scaled(float strength) && {
+    m_constant *= strength;
+    for (vec3& t : m_texels) t *= strength;
+    m_average *= strength;
+    m_black = m_black || strength <= 0.0f;
+    return std::move(*this);
 }
 
 vec3 Environment::eval(const vec3& world_dir) const {

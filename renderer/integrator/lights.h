@@ -33,9 +33,12 @@ public:
     static vec3 studio_radiance(const vec3& d);
 
     // The same environment turned by `radians` about world +Y (a direction d reads the map at
-    // R_y(-radians) d), and with its radiance times `strength` (>= 0).
-    Environment rotated(float radians) const;
-    Environment scaled(float strength) const;
+    // R_y(-radians) d), and with its radiance times `strength` (>= 0). On a temporary they
+    // change it in place: a 1024 x 512 map and its sampling tables are not copied (start-up).
+    Environment rotated(float radians) const&;
+    Environment rotated(float radians) &&;
+    Environment scaled(float strength) const&;
+    Environment scaled(float strength) &&;
 
     bool is_black() const { return m_black; }
     bool is_constant() const { return m_texels.empty(); }
