@@ -44,6 +44,7 @@ Options options_of(const GoldenArgs& a) {
     o.cases = a.cases;
     o.seed = a.seed;
     o.threads = a.threads;
+    o.cache_dir = texture_cache_dir({});  // $ORBITRACE_CACHE_DIR: cases reuse decoded textures
     return o;
 }
 

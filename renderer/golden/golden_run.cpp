@@ -83,7 +83,7 @@ fs::path golden_reference_dir(const GoldenManifest& m, const GoldenOptions& opti
     return options.references;
 }
 
-SequenceSpec golden_sequence_spec(const GoldenManifest& m, const GoldenCase& c, std::optional<uint32_t> seed, int threads) {
+SequenceSpec golden_sequence_spec(const GoldenManifest& m, const GoldenCase& c, const GoldenOptions& options) {
     SequenceSpec s;
     s.scene = c.scene;
     if (c.camera_pos) s.camera = FixedCamera{*c.camera_pos, c.camera_quat};
@@ -94,14 +94,15 @@ SequenceSpec golden_sequence_spec(const GoldenManifest& m, const GoldenCase& c, 
     s.height = c.height;
     s.max_depth = c.max_depth;
     s.environment.source = parse_environment_source(c.env, m.file.string() + ": case '" + c.name + "': env");
-    s.seed = seed.value_or(c.seed);
-    s.threads = threads;
+    s.seed = options.seed.value_or(c.seed);
+    s.threads = options.threads;
+    s.cache_dir = options.cache_dir;
     return s;
 }
 
 void render_golden_case(const GoldenManifest& m, const GoldenCase& c, const GoldenOptions& options,
                         const GoldenFrameSink& on_frame) {
-    SequenceJob job = prepare_sequence(golden_sequence_spec(m, c, options.seed, options.threads), [](const std::string&) {});
+    SequenceJob job = prepare_sequence(golden_sequence_spec(m, c, options), [](const std::string&) {});
     if (job.path) {
         for (int f : c.frames)
             if (f >= job.path->frame_count())

@@ -26,6 +26,7 @@ struct GoldenOptions {
     std::vector<std::string> cases;    // only these cases (empty: all); an unknown name is an InputError
     std::optional<uint32_t> seed;      // replaces every case's seed (noise measurement, seed tolerance)
     int threads = 0;                   // 0 = all cores
+    std::filesystem::path cache_dir;   // decoded textures reused across processes (SequenceSpec::cache_dir); empty: none
 };
 
 // The cases `names` selects (all when empty), in manifest order. InputError for a name the
@@ -36,7 +37,7 @@ std::vector<const GoldenCase*> select_golden_cases(const GoldenManifest& m, cons
 std::filesystem::path golden_reference_dir(const GoldenManifest& m, const GoldenOptions& options);
 
 // The case as a sequence with no output: a golden frame is made in memory.
-SequenceSpec golden_sequence_spec(const GoldenManifest& m, const GoldenCase& c, std::optional<uint32_t> seed, int threads);
+SequenceSpec golden_sequence_spec(const GoldenManifest& m, const GoldenCase& c, const GoldenOptions& options);
 
 // Renders each of the case's frames in order and hands it over as a complete EXR frame (camera
 // attributes included; no render time or date, so references are byte-stable) with its render
