@@ -87,13 +87,14 @@ orbitrace_module(camera     DEPS orbitrace_core)
 orbitrace_module(imageio    DEPS orbitrace_core OpenImageIO::OpenImageIO OpenEXR::OpenEXR)
 orbitrace_module(scene      DEPS orbitrace_core orbitrace_camera orbitrace_imageio TinyGLTF::TinyGLTF TBB::tbb draco::draco meshoptimizer::meshoptimizer)
 orbitrace_module(accel      DEPS orbitrace_scene embree)
-orbitrace_module(integrator DEPS orbitrace_accel orbitrace_camera TBB::tbb Threads::Threads)
+orbitrace_module(film       DEPS orbitrace_core)
+orbitrace_module(integrator DEPS orbitrace_film orbitrace_accel orbitrace_camera TBB::tbb Threads::Threads)
 orbitrace_module(denoise    DEPS orbitrace_integrator TBB::tbb)
 orbitrace_module(output     DEPS orbitrace_integrator orbitrace_denoise orbitrace_imageio)
 orbitrace_module(sequence   DEPS orbitrace_output orbitrace_denoise orbitrace_scene orbitrace_camera)
 orbitrace_module(golden     DEPS orbitrace_sequence orbitrace_imageio)
 
-set(ORBITRACE_MODULES core camera imageio scene accel integrator denoise output sequence golden)
+set(ORBITRACE_MODULES core camera imageio scene accel film integrator denoise output sequence golden)
 
 # The whole library as one target, orbitrace::orbitrace (examples/library uses it installed).
 add_library(orbitrace_library INTERFACE)

@@ -26,56 +26,6 @@ namespace orbitrace {
 
 namespace {
 
-// What a pixel's samples add up to (sums in double, in sample order).
-struct PixelAccum {
-    dvec3 sum{0.0}, half_sum[2] = {dvec3(0.0), dvec3(0.0)}, emitted_sum{0.0};
-    dvec3 albedo{0.0}, normal{0.0}, position{0.0};
-    double depth = 0.0;
-    double lum_even = 0.0;  // sum of the even-numbered samples' luminances, and their count
-    int even = 0;
-    int half_valid[2] = {0, 0};
-    int valid = 0, hits = 0;
-    int samples = 0;      // samples taken (adaptive sampling; finite or not)
-};
-
-// Adaptive sampling's stopping rule: which pixels the next pass samples. A firefly makes the
-// difference below large, so it asks for more samples, never fewer. Decisions read only pixel
-// sums: the same for any thread count.
-std::vector<uint8_t> adaptive_active(const std::vector<PixelAccum>& acc, int width, int height, double threshold) {
-    // Per pixel: the difference between the mean of all samples and of the even-numbered ones
-    // (the sampler is stratified, so this tracks the real error better than the iid variance),
-    // relative to sqrt(mean^2 + 0.01); then averaged over the 3x3 neighbourhood (one pixel's
-    // difference is itself noisy); the pixel stays active while that average is above the
-    // threshold, so a pixel whose own first samples were lucky keeps sampling with its neighbours.
-    std::vector<float> err(acc.size(), 0.0f);
-    std::vector<uint8_t> active(acc.size(), 0);
-    for (size_t i = 0; i < acc.size(); ++i) {
-        const PixelAccum& p = acc[i];
-        if (p.valid < 2 || p.even < 1) {
-            err[i] = p.samples > 0 && p.valid < p.samples ? 1e30f : 0.0f;  // non-finite samples: keep sampling
-            continue;
-        }
-        const double n = double(p.valid);
-        const double mean = double(luminance(vec3(p.sum / n)));
-        const double half = p.lum_even / double(p.even);
-        err[i] = float(std::abs(mean - half) / std::sqrt(mean * mean + 0.01));
-    }
-    for (int y = 0; y < height; ++y)
-        for (int x = 0; x < width; ++x) {
-            double sum = 0.0;
-            int count = 0;
-            for (int dy = -1; dy <= 1; ++dy)
-                for (int dx = -1; dx <= 1; ++dx) {
-                    const int xx = x + dx, yy = y + dy;
-                    if (xx < 0 || yy < 0 || xx >= width || yy >= height) continue;
-                    sum += err[size_t(yy) * width + xx];
-                    ++count;
-                }
-            active[size_t(y) * width + x] = sum / count > threshold;
-        }
-    return active;
-}
-
 // Uniform [0,1) from a hash: stochastic alpha on shadow rays, where no sampler dimension is free.
 float hash_to_unit(uint32_t h) { return to_unit_float(hash_u32(h)); }
 
@@ -532,39 +482,20 @@ void Renderer::trace_group(std::span<CameraSample> cams, const RenderSettings& s
 
 RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, const RenderControl& control) const {
     const auto start = std::chrono::steady_clock::now();
-    RenderOutput out;
-    out.width = st.width;
-    out.height = st.height;
-    const size_t n = size_t(st.width) * st.height;
-    out.rgba.assign(n, vec4(0.0f));
-    if (st.aovs) {
-        out.albedo.assign(n, vec3(0.0f));
-        out.normal.assign(n, vec3(0.0f));
-        out.position.assign(n, vec3(0.0f));
-        out.depth.assign(n, std::numeric_limits<float>::infinity());
-    }
-    if (st.half_buffers) {
-        for (auto& h : out.half) h.assign(n, vec3(0.0f));
-        out.emitted.assign(n, vec3(0.0f));
-    }
+    // Adaptive sampling (noise_threshold > 0): passes over the frame, each doubling the samples
+    // of the pixels whose estimated error is still above the threshold (Film::pixels_above_noise).
+    const bool adaptive = st.noise_threshold > 0.0 && st.spp > 1;
+    Film film({.width = st.width, .height = st.height, .aovs = st.aovs, .half_buffers = st.half_buffers, .adaptive = adaptive});
     const CameraBasis basis = make_basis(cam.path ? cam.path->pose_at(cam.frame) : cam.pose, cam.projection);
     const int ts = std::max(1, st.tile_size);
     const int tiles_x = (st.width + ts - 1) / ts, tiles_y = (st.height + ts - 1) / ts;
     const int tiles = tiles_x * tiles_y;
     std::atomic<int> done{0};
-    std::atomic<uint64_t> closest{0}, shadow{0}, nonfinite{0};
-    std::mutex first_bad_mutex;
-    RenderStats& stats = out.stats;
+    std::atomic<uint64_t> closest{0}, shadow{0};
     std::atomic<bool> cancelled{false};
-    // Adaptive sampling (noise_threshold > 0): passes over the frame, each doubling the samples
-    // of the pixels whose estimated error is still above the threshold (see adaptive_active).
-    const bool adaptive = st.noise_threshold > 0.0 && st.spp > 1;
-    std::vector<PixelAccum> acc(adaptive ? n : 0);
     std::vector<uint8_t> active;  // empty: every pixel
     int pass_end = st.spp;
 
-    // One pixel's samples [s0, s1) added to its accumulator, in sample order (so a pixel
-    // sampled in several adaptive passes sums exactly what one pass would). False: cancelled.
     struct Scratch {  // per tile, reused for each of its pixels
         std::array<CameraSample, kGroup> cams;
         std::array<CameraBasis, kGroup> moving_bases;
@@ -572,9 +503,12 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
         std::array<vec3, kGroup> group_radiance;
         std::array<FirstHit, kGroup> group_first;
     };
-    auto sample_pixel = [&](int x, int y, int s0, int s1, PixelAccum& p, Scratch& w, TraceCounters& c, uint64_t& bad) {
+    // One pixel's samples [its samples so far, s1) added to the tile, in sample order (so a pixel
+    // sampled in several adaptive passes sums exactly what one pass would). False: cancelled.
+    auto sample_pixel = [&](int x, int y, int s1, FilmTile& tile, Scratch& w, TraceCounters& c) {
         auto& [cams, moving_bases, seeds, group_radiance, group_first] = w;
         seeds.reset(Sampler::pixel_key(uint32_t(x), uint32_t(y), sample_pattern_frame(st, cam.frame), st.seed));
+        const int s0 = tile.samples(x, y);
         for (int s = s0; s < s1; ++s) {
             const int k = (s - s0) % kGroup;
             if (k == 0) {  // the next group of this pixel's samples
@@ -588,68 +522,19 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
                 for (int j = 0; j < count; ++j) group_first[j] = FirstHit{};
                 trace_group({cams.data(), size_t(count)}, st, c, group_radiance, group_first, seeds);
             }
-            const vec3 l = group_radiance[k];
-            const FirstHit& fh = group_first[k];
-            if (!all_finite(l)) {
-                if (bad++ == 0) {
-                    std::lock_guard lock(first_bad_mutex);
-                    const bool earlier = stats.first_nonfinite_y < 0 || y < stats.first_nonfinite_y ||
-                                         (y == stats.first_nonfinite_y && x < stats.first_nonfinite_x);
-                    if (earlier) {
-                        stats.first_nonfinite_x = x;
-                        stats.first_nonfinite_y = y;
-                        stats.first_nonfinite_sample = s;
-                    }
-                }
-                continue;  // dropped: the pixel is the mean of its finite samples
-            }
-            p.sum += dvec3(l);
-            if (adaptive && (s & 1) == 0) {
-                p.lum_even += luminance(l);
-                ++p.even;
-            }
-            ++p.valid;
-            if (st.half_buffers) {
-                p.half_sum[s & 1] += dvec3(l - fh.emitted);
-                p.emitted_sum += dvec3(fh.emitted);
-                ++p.half_valid[s & 1];
-            }
-            if (fh.hit) {
-                ++p.hits;
-                p.albedo += dvec3(fh.albedo);
-                p.normal += dvec3(fh.normal);
-                p.position += dvec3(fh.position);
-                p.depth += fh.depth;
-            }
+            tile.add_sample(x, y, s, group_radiance[k], group_first[k]);
         }
         return true;
     };
-    auto resolve_pixel = [&](size_t i, const PixelAccum& p) {
-        const vec3 mean = p.valid ? vec3(p.sum / double(p.valid)) : vec3(0.0f);
-        out.rgba[i] = vec4(mean, p.valid ? float(p.hits) / float(p.valid) : 0.0f);
-        if (st.half_buffers && p.valid) {
-            out.emitted[i] = vec3(p.emitted_sum / double(p.valid));
-            for (int h = 0; h < 2; ++h) {  // one sample per pixel: both halves are that sample
-                const int k = p.half_valid[h] ? h : 1 - h;
-                out.half[h][i] = vec3(p.half_sum[k] / double(p.half_valid[k]));
-            }
-        }
-        if (st.aovs && p.hits) {
-            out.albedo[i] = vec3(p.albedo / double(p.hits));
-            out.normal[i] = glm::length2(p.normal) > 0.0 ? vec3(glm::normalize(p.normal)) : vec3(0.0f);
-            out.position[i] = vec3(p.position / double(p.hits));
-            out.depth[i] = float(p.depth / double(p.hits));
-        }
-    };
 
-    auto render_tile = [&](int tile) {
+    auto render_tile = [&](int tile_index) {
         if (control.cancel && control.cancel->load(std::memory_order_relaxed)) {
             cancelled = true;
             return;
         }
         const DenormalsAreZero ftz;
-        const int x0 = (tile % tiles_x) * ts, y0 = (tile / tiles_x) * ts;
-        const int x1 = std::min(x0 + ts, st.width), y1 = std::min(y0 + ts, st.height);
+        const int x0 = (tile_index % tiles_x) * ts, y0 = (tile_index / tiles_x) * ts;
+        FilmTile tile = film.make_tile(x0, y0, x0 + ts, y0 + ts);
         TraceCounters c;
         std::vector<Ray> log_camera, log_closest, log_shadow;
         if (control.ray_log) {
@@ -657,24 +542,14 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
             c.log_closest = &log_closest;
             c.log_shadow = &log_shadow;
         }
-        uint64_t bad = 0;
         Scratch scratch;
-        for (int y = y0; y < y1; ++y)
-            for (int x = x0; x < x1; ++x) {
-                const size_t i = size_t(y) * st.width + x;
-                if (adaptive) {
-                    if (!active.empty() && !active[i]) continue;
-                    PixelAccum& p = acc[i];
-                    const int s1 = std::min(pass_end, st.spp);
-                    if (!sample_pixel(x, y, p.samples, s1, p, scratch, c, bad)) return;
-                    p.samples = s1;
-                    resolve_pixel(i, p);
-                } else {
-                    PixelAccum p;
-                    if (!sample_pixel(x, y, 0, st.spp, p, scratch, c, bad)) return;
-                    resolve_pixel(i, p);
-                }
+        const int s1 = std::min(pass_end, st.spp);
+        for (int y = tile.y0(); y < tile.y1(); ++y)
+            for (int x = tile.x0(); x < tile.x1(); ++x) {
+                if (!active.empty() && !active[size_t(y) * st.width + x]) continue;
+                if (!sample_pixel(x, y, s1, tile, scratch, c)) return;
             }
+        film.merge(tile);
         closest += c.closest;
         shadow += c.shadow;
         if (control.ray_log) {
@@ -685,7 +560,6 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
             append(control.ray_log->shadow, log_shadow);
         }
         if (control.rays_traced) *control.rays_traced += c.closest + c.shadow;
-        nonfinite += bad;
         const int d = ++done;
         if (control.on_tile) control.on_tile(d, tiles);
     };
@@ -713,27 +587,19 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
             if (st.time_limit_s > 0.0 &&
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() >= st.time_limit_s)
                 break;
-            active = adaptive_active(acc, st.width, st.height, st.noise_threshold);
+            active = film.pixels_above_noise(st.noise_threshold);
             if (std::find(active.begin(), active.end(), uint8_t(1)) == active.end()) break;
             taken = std::min(st.spp, taken * 2);
             pass_end = taken;
             run_pass();
         }
-        out.spp.resize(n);
-        uint64_t total = 0;
-        for (size_t i = 0; i < n; ++i) {
-            out.spp[i] = float(acc[i].samples);
-            total += uint64_t(acc[i].samples);
-        }
-        stats.camera_rays = total;
     }
     if (cancelled) throw RenderCancelled();
 
-    if (!adaptive) stats.camera_rays = uint64_t(n) * uint64_t(st.spp);
-    stats.spp_mean = n ? double(stats.camera_rays) / double(n) : 0.0;
+    RenderOutput out = film.develop();
+    RenderStats& stats = out.stats;
     stats.closest_rays = closest;
     stats.shadow_rays = shadow;
-    stats.nonfinite_samples = nonfinite;
     stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return out;
 }

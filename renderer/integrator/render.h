@@ -7,6 +7,8 @@
 #include "camera/camera.h"
 #include "camera/camera_path.h"
 #include "core/sampler.h"
+#include "film/film.h"
+#include "film/render_output.h"
 #include "integrator/lights.h"
 #include "scene/scene.h"
 
@@ -38,7 +40,7 @@ struct RenderSettings {
     bool half_buffers = false;  // also fill RenderOutput::half (the denoiser's variance estimate)
     // Adaptive sampling: with noise_threshold > 0, spp is the most a pixel gets; every pixel
     // takes min_spp (0: max(4, spp / 64)), then passes double the samples of the pixels whose
-    // relative error (render.cpp, adaptive_active) is above the threshold. time_limit_s > 0 stops
+    // relative error (Film::pixels_above_noise) is above the threshold. time_limit_s > 0 stops
     // between passes once the frame has taken that long.
     double noise_threshold = 0.0;
     int min_spp = 0;
@@ -56,36 +58,6 @@ struct FrameCamera {
     const CameraPath* path = nullptr;
     double frame = 0.0;
     double shutter = 0.0;            // fraction of a frame
-};
-
-struct RenderStats {
-    uint64_t camera_rays = 0;
-    uint64_t closest_rays = 0;   // all closest-hit queries (camera + bounces + alpha skips)
-    uint64_t shadow_rays = 0;    // all occlusion queries
-    uint64_t nonfinite_samples = 0;  // NaN/Inf samples, dropped
-    int first_nonfinite_x = -1, first_nonfinite_y = -1, first_nonfinite_sample = -1;
-    double spp_mean = 0.0;       // camera samples per pixel, on average (below spp with adaptive sampling)
-    double seconds = 0.0;
-};
-
-struct RenderOutput {
-    int width = 0;
-    int height = 0;
-    std::vector<vec4> rgba;      // linear radiance; A = fraction of camera samples that hit geometry
-    std::vector<vec3> albedo;    // first-hit AOVs (pixel means over samples that hit); empty unless requested
-    std::vector<vec3> normal;    // world-space shading normal
-    std::vector<vec3> position;  // world-space position
-    std::vector<float> depth;    // camera-space distance along -Z; +inf where nothing was hit
-    // With RenderSettings::half_buffers: the mean reflected radiance (the sample's radiance minus
-    // what its camera ray saw emitted) of the even-numbered samples (half[0]) and of the odd ones
-    // (half[1]), two independent estimates whose difference measures the noise; and the mean over
-    // all samples of what the camera rays saw emitted (lights, the sky), which needs no denoising:
-    // rgb = (half[0] + half[1]) / 2 + emitted, up to rounding and when both halves count alike.
-    std::array<std::vector<vec3>, 2> half;
-    std::vector<vec3> emitted;
-    std::vector<float> spp;      // adaptive sampling: the samples each pixel took; empty otherwise
-    std::vector<vec3> noisy;     // the raw beauty of a denoised frame (rgba then holds the denoised one)
-    RenderStats stats;
 };
 
 // Every ray a render traced, for replaying the integrator's exact ray mix against raw Embree
@@ -142,12 +114,6 @@ private:
         std::vector<Ray>* log_camera = nullptr;  // set when the render records its rays
         std::vector<Ray>* log_closest = nullptr;
         std::vector<Ray>* log_shadow = nullptr;
-    };
-    struct FirstHit {
-        bool hit = false;
-        vec3 albedo{0.0f}, normal{0.0f}, position{0.0f};
-        float depth = 0.0f;
-        vec3 emitted{0.0f};  // what the camera ray sees emitted (a light, the sky), for the half-buffers
     };
     // A camera sample: the ray, the sampler positioned after the camera's dimensions, and the
     // camera basis at the sample's time.
