@@ -2,6 +2,7 @@
 // keeps depth edges and albedo texture, is bit-identical for any thread count; and what it needs
 // from the renderer (half-buffers, --seed-mode fixed) changes nothing it should not.
 #include "cli/cli_util.h"
+#include "core/sampler.h"
 #include "denoise/denoise.h"
 #include "imageio/exr.h"
 #include "output/frame_output.h"
