@@ -43,6 +43,12 @@ float folded_pdf(const Bsdf& bsdf, const Frame& frame, const vec3& wo_local, con
     return bsdf.pdf(wo_local, frame.to_local(mirror_below(wi, ng)));
 }
 
+// The bounce's numbers and light sample in shade's two modes (own: what DrawPerPath drew here).
+const BounceSamples& bounce_numbers(const DrawnForGroup& group, const BounceSamples&) { return group.numbers; }
+const BounceSamples& bounce_numbers(const DrawPerPath&, const BounceSamples& own) { return own; }
+const LightPick& light_pick(const DrawnForGroup& group, const LightPick&) { return group.light; }
+const LightPick& light_pick(const DrawPerPath&, const LightPick& own) { return own; }
+
 }  // namespace
 
 CameraBasis make_basis(const CameraPose& pose, const PinholeProjection& proj) {
@@ -149,9 +155,10 @@ void PathTracer::camera_samples(const FrameCamera& cam, const CameraBasis& frame
     }
 }
 
+template <class Numbers>
 bool PathTracer::shade(PathState& path, int bounce, bool found, const Hit& hit, const SurfaceHit& s,
-                     const CameraBasis& basis, const RenderSettings& st, FirstHit* first, ShadowQuery& shadow,
-                     const BounceSamples* drawn, const LightPick* light) const {
+                       const CameraBasis& basis, const RenderSettings& st, FirstHit& first, ShadowQuery& shadow,
+                       const Numbers& numbers) const {
     shadow.wanted = false;
     const Ray& ray = path.ray;
     vec3& radiance = path.radiance;
@@ -162,7 +169,7 @@ bool PathTracer::shade(PathState& path, int bounce, bool found, const Hit& hit, 
             const vec3 le = m_env.eval(ray.direction);
             const float w = prev_pdf > 0.0f ? power_heuristic(prev_pdf, m_lights.pdf_environment(ray.direction)) : 1.0f;
             radiance += beta * le * w;
-            if (first && bounce == 0) first->emitted = le;
+            if (bounce == 0) first.emitted = le;
         }
         return false;
     }
@@ -181,15 +188,15 @@ bool PathTracer::shade(PathState& path, int bounce, bool found, const Hit& hit, 
         float w = 1.0f;
         if (prev_pdf > 0.0f) w = power_heuristic(prev_pdf, m_lights.pdf_emissive(hit, path.prev_p, s));
         radiance += beta * sp.emission * w;
-        if (first && bounce == 0) first->emitted = sp.emission;
+        if (bounce == 0) first.emitted = sp.emission;
     }
     const auto write_first = [&](const vec3& albedo) {
-        first->hit = true;  // the coverage (alpha) is always needed, the rest with AOVs only
+        first.hit = true;  // the coverage (alpha) is always needed, the rest with AOVs only
         if (st.aovs) {
-            first->albedo = albedo;
-            first->normal = ns;
-            first->position = s.p;
-            first->depth = float(glm::dot(dvec3(s.p) - basis.origin_d, basis.forward_d));
+            first.albedo = albedo;
+            first.normal = ns;
+            first.position = s.p;
+            first.depth = float(glm::dot(dvec3(s.p) - basis.origin_d, basis.forward_d));
         }
     };
     if (mat.layered) {
@@ -212,22 +219,22 @@ bool PathTracer::shade(PathState& path, int bounce, bool found, const Hit& hit, 
         p.sheen_color = lp.sheen_color;
         p.sheen_roughness = lp.sheen_roughness;
         const LayeredBsdf bsdf(sp.base_color, sp.metallic, sp.roughness, mat.ior, sp.specular, sp.specular_color, p);
-        if (first && bounce == 0) write_first(bsdf.albedo());
+        if (bounce == 0) write_first(bsdf.albedo());
         if (bounce == st.max_depth + 1) return false;
-        return scatter(path, bounce, s, mat, ng, ns, wo, bsdf, bsdf.transmits(), p.thin, st, shadow, drawn, light);
+        return scatter(path, bounce, s, mat, ng, ns, wo, bsdf, bsdf.transmits(), p.thin, st, shadow, numbers);
     }
     const GltfBsdf bsdf(sp.base_color, sp.metallic, sp.roughness, mat.ior, sp.specular, sp.specular_color);
-    if (first && bounce == 0) write_first(bsdf.albedo());
+    if (bounce == 0) write_first(bsdf.albedo());
     if (bounce == st.max_depth + 1) return false;
-    return scatter(path, bounce, s, mat, ng, ns, wo, bsdf, false, true, st, shadow, drawn, light);
+    return scatter(path, bounce, s, mat, ng, ns, wo, bsdf, false, true, st, shadow, numbers);
 }
 
 // Next-event estimation and the next ray, for either BSDF. A transmitting BSDF (transmits) may
 // send both the shadow ray and the path through the surface, to the side opposite ng.
-template <class Bsdf>
+template <class Bsdf, class Numbers>
 bool PathTracer::scatter(PathState& path, int bounce, const SurfaceHit& s, const Material& mat, const vec3& ng, vec3 ns,
-                       const vec3& wo, const Bsdf& bsdf, bool transmits_here, bool thin_here, const RenderSettings& st,
-                       ShadowQuery& shadow, const BounceSamples* drawn, const LightPick* light) const {
+                         const vec3& wo, const Bsdf& bsdf, bool transmits_here, bool thin_here, const RenderSettings& st,
+                         ShadowQuery& shadow, const Numbers& numbers) const {
     // GltfBsdf reflects only: its instantiation compiles the transmission code away.
     constexpr bool kLayered = std::is_same_v<Bsdf, LayeredBsdf>;
     const bool transmits = kLayered && transmits_here;
@@ -247,9 +254,11 @@ bool PathTracer::scatter(PathState& path, int bounce, const SurfaceHit& s, const
 
     // The group's numbers and light sample when it drew them, else drawn here (read in place:
     // copying them costs more than the reads).
+    constexpr bool kDrawnForGroup = std::is_same_v<Numbers, DrawnForGroup>;
+    static_assert(kDrawnForGroup || std::is_same_v<Numbers, DrawPerPath>);
     BounceSamples own_numbers;
-    if (!drawn) own_numbers = BounceSamples::draw(path.sampler, roulette_after(bounce, st));
-    const BounceSamples& u = drawn ? *drawn : own_numbers;
+    if constexpr (!kDrawnForGroup) own_numbers = BounceSamples::draw(path.sampler, roulette_after(bounce, st));
+    const BounceSamples& u = bounce_numbers(numbers, own_numbers);
 
     // What a ray crossing the surface travels through next (a thin wall changes nothing).
     const bool cross_absorbing = thin ? path.absorbing : s.front_face && max_component(mat.sigma_a()) > 0.0f;
@@ -257,9 +266,10 @@ bool PathTracer::scatter(PathState& path, int bounce, const SurfaceHit& s, const
 
     // Next-event estimation.
     LightPick own_pick;
-    if (!light && !m_lights.empty())
-        own_pick.found = m_lights.sample(s.p, u.light_choice, vec2(u.light[0], u.light[1]), own_pick.sample);
-    const LightPick& pick = light ? *light : own_pick;
+    if constexpr (!kDrawnForGroup)
+        if (!m_lights.empty())
+            own_pick.found = m_lights.sample(s.p, u.light_choice, vec2(u.light[0], u.light[1]), own_pick.sample);
+    const LightPick& pick = light_pick(numbers, own_pick);
     const LightSample& ls = pick.sample;
     const float light_side = pick.found ? glm::dot(ls.wi, ng) : 0.0f;
     if (pick.found && (light_side > 0.0f || (transmits && light_side < 0.0f))) {
@@ -321,12 +331,13 @@ bool PathTracer::scatter(PathState& path, int bounce, const SurfaceHit& s, const
 
 vec3 PathTracer::trace_path(const CameraSample& cs, const RenderSettings& st, TraceCounters& c) const {
     PathState path(cs);
+    FirstHit first;  // not kept: the film records the batched tracer's
     for (int bounce = 0;; ++bounce) {
         Hit hit;
         SurfaceHit s;
         const bool found = next_surface(path.ray, path.sampler, hit, s, c);
         ShadowQuery q;
-        const bool more = shade(path, bounce, found, hit, s, *cs.basis, st, nullptr, q, nullptr, nullptr);
+        const bool more = shade(path, bounce, found, hit, s, *cs.basis, st, first, q, DrawPerPath{});
         if (q.wanted && visible(q.ray, path.sample, q.p, c)) path.radiance += q.contribution;
         if (!more) break;
     }
@@ -409,18 +420,23 @@ void PathTracer::trace_group(std::span<CameraSample> cams, const RenderSettings&
             }
         }
         // Then next-event estimation's light samples, when the bounce's numbers are known up front.
-        const bool batch_light = batch_draw && !m_lights.empty();
-        if (batch_light)
+        if (batch_draw) {
+            const bool any_light = !m_lights.empty();
             for (size_t k = 0; k < n_alive; ++k)
-                lights[k].found = stopped[k] && m_lights.sample(surfaces[k].p, drawn[k].light_choice,
-                                                       vec2(drawn[k].light[0], drawn[k].light[1]), lights[k].sample);
+                lights[k].found = any_light && stopped[k] &&
+                                  m_lights.sample(surfaces[k].p, drawn[k].light_choice,
+                                                  vec2(drawn[k].light[0], drawn[k].light[1]), lights[k].sample);
+        }
         size_t n_next = 0, n_shadow = 0;
         ShadowQuery q;  // shade sets every field it reads: not constructed again for each path
         for (size_t k = 0; k < n_alive; ++k) {
             const uint16_t j = alive[k];
             PathState& path = paths[j];
-            const bool more = shade(path, bounce, stopped[k], hits[k], surfaces[k], *cams[j].basis, st, &first[j], q,
-                                    batch_draw ? &drawn[k] : nullptr, batch_light ? &lights[k] : nullptr);
+            const bool more =
+                batch_draw ? shade(path, bounce, stopped[k], hits[k], surfaces[k], *cams[j].basis, st, first[j], q,
+                                   DrawnForGroup{drawn[k], lights[k]})
+                           : shade(path, bounce, stopped[k], hits[k], surfaces[k], *cams[j].basis, st, first[j], q,
+                                   DrawPerPath{});
             if (q.wanted) {
                 if (m_has_alpha) {  // stochastic opacity walks the segment one hit at a time
                     if (visible(q.ray, path.sample, q.p, c)) path.radiance += q.contribution;

@@ -116,6 +116,18 @@ struct LightPick {
     LightSample sample;
 };
 
+// Where a bounce's sampler numbers (BounceSamples) and its light sample come from, the typed
+// mode of PathTracer::shade. The same numbers either way, so both give the same path.
+// DrawPerPath: drawn from the path's own sampler as the path goes (one path at a time, and a
+// group whose alpha skips put its paths' samplers out of step).
+struct DrawPerPath {};
+// DrawnForGroup: drawn for all of a group's paths at once (draw_bounce_samples, in SIMD) and the
+// light sample taken with them before shading.
+struct DrawnForGroup {
+    const BounceSamples& numbers;
+    const LightPick& light;  // found = false when the scene has no lights
+};
+
 class PathTracer {
 public:
     // Everything is kept by reference and must outlive the tracer.
@@ -136,20 +148,20 @@ public:
                      std::span<vec3> radiance, std::span<FirstHit> first, PixelSeeds& seeds) const;
 
 private:
-    // Shades where the path's ray stopped (found = false: it escaped): emission, the first-hit
-    // AOVs, an NEE query in `shadow` (the caller traces it), then the next ray. Returns false
-    // when the path ends; a query made on the way must still be traced. The bounce's sampler
-    // numbers are `drawn` (from draw_bounce_samples) or, when null, drawn from the path's sampler;
-    // the light sample is `light` (taken with drawn's numbers) or, when null, taken here.
+    // Shades where the path's ray stopped (found = false: it escaped): emission, at bounce 0 the
+    // sample's first hit in `first`, an NEE query in `shadow` (the caller traces it), then the
+    // next ray. Returns false when the path ends; a query made on the way must still be traced.
+    // `numbers` says where the bounce's sampler numbers and light sample come from: DrawPerPath
+    // or DrawnForGroup.
+    template <class Numbers>
     bool shade(PathState& p, int bounce, bool found, const Hit& hit, const SurfaceHit& s, const CameraBasis& basis,
-               const RenderSettings& settings, FirstHit* first, ShadowQuery& shadow, const BounceSamples* drawn,
-               const LightPick* light) const;
+               const RenderSettings& settings, FirstHit& first, ShadowQuery& shadow, const Numbers& numbers) const;
     // shade's second half for either BSDF (GltfBsdf, or LayeredBsdf for Material::layered):
     // next-event estimation and the next ray.
-    template <class Bsdf>
+    template <class Bsdf, class Numbers>
     bool scatter(PathState& p, int bounce, const SurfaceHit& s, const Material& mat, const vec3& ng, vec3 ns,
                  const vec3& wo, const Bsdf& bsdf, bool transmits, bool thin, const RenderSettings& settings,
-                 ShadowQuery& shadow, const BounceSamples* drawn, const LightPick* light) const;
+                 ShadowQuery& shadow, const Numbers& numbers) const;
     // BounceSamples::draw for the paths `alive` (all at the same sampler dimension), in SIMD.
     static void draw_bounce_samples(std::span<PathState> paths, std::span<const uint16_t> alive, bool with_rr,
                                     PixelSeeds& seeds, std::span<BounceSamples> out);
