@@ -7,7 +7,7 @@
 //   Memory/<scene>/threads:T  peak resident memory of building a Renderer and rendering one frame
 //   Build/<scene>             Embree BVH build alone (make_embree_accelerator)
 //   Frame/<scene>/threads:T   one frame rendered, then the rays that frame traced (recorded once
-//                             through RenderControl::ray_log) replayed through raw Embree with
+//                             by a Renderer over accel/RecordingAccelerator) replayed through raw Embree with
 //                             the same thread count: rtcIntersect1 for camera and bounce rays,
 //                             rtcOccluded1 for shadow rays. Render and replay alternate in every
 //                             iteration, so the ratio is measured side by side. Time = the render;
@@ -24,6 +24,7 @@
 //                             `orbitrace render --path` does, against the same frames rendered alone.
 // Rates are plain counters (count / seconds, computed here), so they do not depend on Google
 // Benchmark's time base. bench/results_table.py turns the JSON into the README's table.
+#include "accel/recording_accelerator.h"
 #include "camera/camera_path.h"
 #include "core/sampling.h"
 #include "output/frame_output.h"
@@ -212,13 +213,15 @@ const Renderer& renderer_of(BenchScene& b) {
     return *b.renderer;
 }
 
-// Recorded single-threaded, so tiles (and their rays) come in a fixed order.
+// Recorded single-threaded, so tiles (and their rays) come in a fixed order: a second Renderer
+// whose queries go through a RecordingAccelerator around the first one's Embree BVH.
 const RayLog& ray_log_of(BenchScene& b) {
     if (!b.log) {
-        b.log = std::make_unique<RayLog>();
-        RenderControl control;
-        control.ray_log = b.log.get();
-        b.log_stats = renderer_of(b).render(b.camera, b.settings(1), control).stats;
+        auto recorder = std::make_unique<RecordingAccelerator>(renderer_of(b).accelerator());
+        RecordingAccelerator& rec = *recorder;
+        const Renderer recording(*b.scene, b.env, std::move(recorder));
+        b.log_stats = recording.render(b.camera, b.settings(1)).stats;
+        b.log = std::make_unique<RayLog>(rec.take_log());
     }
     return *b.log;
 }

@@ -82,7 +82,6 @@ bool PathTracer::next_surface(Ray& ray, Sampler& sampler, Hit& hit, SurfaceHit& 
             hit = known->hit;
         } else {
             ++c.closest;
-            if (c.log_closest) c.log_closest->push_back(ray);
             if (!m_accel.intersect(ray, hit)) return false;
         }
         make_surface_hit(m_scene, hit, ray, s);
@@ -102,14 +101,12 @@ bool PathTracer::next_surface(Ray& ray, Sampler& sampler, Hit& hit, SurfaceHit& 
 bool PathTracer::visible(Ray ray, uint32_t sample, const vec3& p, TraceCounters& c) const {
     if (!m_has_alpha) {
         ++c.shadow;
-        if (c.log_shadow) c.log_shadow->push_back(ray);
         return !m_accel.occluded(ray);
     }
     const uint32_t noise = hash_combine(sample, float_bits(p.x) ^ float_bits(p.z));
     for (int skips = 0; skips < 256; ++skips) {
         Hit hit;
         ++c.closest;
-        if (c.log_closest) c.log_closest->push_back(ray);
         if (!m_accel.intersect(ray, hit)) return true;
         const SurfaceHit s = make_surface_hit(m_scene, hit, ray);
         const Material& m = m_scene.materials[s.material];
@@ -393,7 +390,6 @@ void PathTracer::trace_group(std::span<CameraSample> cams, const RenderSettings&
         m_accel.intersect_coherent({rays.data() + base, count}, {hits.data() + base, count}, {found.data() + base, count});
     }
     c.closest += n;
-    if (c.log_camera) c.log_camera->insert(c.log_camera->end(), rays.begin(), rays.begin() + n);
 
     size_t n_alive = n;
     for (int bounce = 0; n_alive > 0; ++bounce) {
@@ -401,7 +397,6 @@ void PathTracer::trace_group(std::span<CameraSample> cams, const RenderSettings&
             for (size_t k = 0; k < n_alive; ++k) rays[k] = paths[alive[k]].ray;
             m_accel.intersect_many({rays.data(), n_alive}, {hits.data(), n_alive}, {found.data(), n_alive});
             c.closest += n_alive;
-            if (c.log_closest) c.log_closest->insert(c.log_closest->end(), rays.begin(), rays.begin() + n_alive);
         }
         // Without alpha nothing draws between bounces, so every path is at the same sampler
         // dimension: the bounce's numbers are drawn for all of them at once, in SIMD.
@@ -452,7 +447,6 @@ void PathTracer::trace_group(std::span<CameraSample> cams, const RenderSettings&
         if (n_shadow) {
             m_accel.occluded_many({shadow_rays.data(), n_shadow}, {blocked.data(), n_shadow});
             c.shadow += n_shadow;
-            if (c.log_shadow) c.log_shadow->insert(c.log_shadow->end(), shadow_rays.begin(), shadow_rays.begin() + n_shadow);
             for (size_t i = 0; i < n_shadow; ++i)
                 if (!blocked[i]) paths[shadow_path[i]].radiance += shadow_add[i];
         }

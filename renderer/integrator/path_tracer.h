@@ -35,12 +35,9 @@ struct CameraBasis {
 // once per pose (in double).
 CameraBasis make_basis(const CameraPose& pose, const PinholeProjection& proj);
 
-// Rays a tile traced.
+// Rays a tile traced (RenderStats; bench/ checks them against accel/RecordingAccelerator's log).
 struct TraceCounters {
     uint64_t closest = 0, shadow = 0;
-    std::vector<Ray>* log_camera = nullptr;  // set when the render records its rays
-    std::vector<Ray>* log_closest = nullptr;
-    std::vector<Ray>* log_shadow = nullptr;
 };
 
 // A camera sample: the ray, the sampler positioned after the camera's dimensions, and the

@@ -50,8 +50,11 @@ uint32_t sample_pattern_frame(const RenderSettings& st, double frame) {
 }
 
 Renderer::Renderer(const Scene& scene, const Environment& environment)
-    : m_scene(scene), m_env(environment) {
-    m_accel = make_embree_accelerator(scene, &m_accel_stats);
+    : Renderer(scene, environment, nullptr) {}
+
+Renderer::Renderer(const Scene& scene, const Environment& environment, std::unique_ptr<Accelerator> accel)
+    : m_scene(scene), m_env(environment), m_accel(std::move(accel)) {
+    if (!m_accel) m_accel = make_embree_accelerator(scene, &m_accel_stats);
     m_lights = std::make_unique<LightSampler>(scene, &environment);
     m_tracer = std::make_unique<detail::PathTracer>(scene, environment, *m_accel, *m_lights);
 }
@@ -114,12 +117,6 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
         const int x0 = (tile_index % tiles_x) * ts, y0 = (tile_index / tiles_x) * ts;
         FilmTile tile = film.make_tile(x0, y0, x0 + ts, y0 + ts);
         TraceCounters c;
-        std::vector<Ray> log_camera, log_closest, log_shadow;
-        if (control.ray_log) {
-            c.log_camera = &log_camera;
-            c.log_closest = &log_closest;
-            c.log_shadow = &log_shadow;
-        }
         Scratch scratch;
         const int s1 = std::min(pass_end, st.spp);
         for (int y = tile.y0(); y < tile.y1(); ++y)
@@ -130,13 +127,6 @@ RenderOutput Renderer::render(const FrameCamera& cam, const RenderSettings& st, 
         film.merge(tile);
         closest += c.closest;
         shadow += c.shadow;
-        if (control.ray_log) {
-            std::lock_guard lock(control.ray_log->mutex);
-            auto append = [](std::vector<Ray>& to, const std::vector<Ray>& from) { to.insert(to.end(), from.begin(), from.end()); };
-            append(control.ray_log->camera, log_camera);
-            append(control.ray_log->closest, log_closest);
-            append(control.ray_log->shadow, log_shadow);
-        }
         if (control.rays_traced) *control.rays_traced += c.closest + c.shadow;
         const int d = ++done;
         if (control.on_tile) control.on_tile(d, tiles);

@@ -15,7 +15,6 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
-#include <mutex>
 #include <stdexcept>
 #include <vector>
 
@@ -61,13 +60,6 @@ struct FrameCamera {
     double shutter = 0.0;            // fraction of a frame
 };
 
-// Every ray a render traced, for replaying the integrator's exact ray mix against raw Embree
-// (bench/). Tiles append in completion order.
-struct RayLog {
-    std::mutex mutex;
-    std::vector<Ray> camera, closest, shadow;  // closest = bounce and alpha-skip rays
-};
-
 // Thrown by Renderer::render when RenderControl::cancel became true: nothing of the frame is kept.
 struct RenderCancelled : std::runtime_error {
     RenderCancelled() : std::runtime_error("render cancelled") {}
@@ -77,7 +69,6 @@ struct RenderControl {
     std::function<void(int done, int total)> on_tile;  // called from worker threads
     const std::atomic<bool>* cancel = nullptr;          // checked between tiles
     std::atomic<uint64_t>* rays_traced = nullptr;       // if set, rays of finished tiles are added (progress)
-    RayLog* ray_log = nullptr;                          // if set, every ray traced is recorded (slow)
 };
 
 class Renderer {
@@ -87,6 +78,12 @@ public:
     Renderer(const Scene& scene, const Environment& environment);
     Renderer(const Scene&&, const Environment&) = delete;
     Renderer(const Scene&, const Environment&&) = delete;
+    // With an accelerator of the caller's over the same scene instead of building Embree's (null:
+    // build it), e.g. accel/RecordingAccelerator wrapping another renderer's (bench/).
+    // accel_stats() is then empty.
+    Renderer(const Scene& scene, const Environment& environment, std::unique_ptr<Accelerator> accel);
+    Renderer(const Scene&&, const Environment&, std::unique_ptr<Accelerator>) = delete;
+    Renderer(const Scene&, const Environment&&, std::unique_ptr<Accelerator>) = delete;
     ~Renderer();
 
     const AccelStats& accel_stats() const { return m_accel_stats; }
