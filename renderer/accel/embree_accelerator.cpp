@@ -12,6 +12,8 @@
 #include <mutex>
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace orbitrace {
 
@@ -30,6 +32,40 @@ void on_embree_error(void* user, RTCError code, const char* str) {
     if (sink->message.empty())
         sink->message = "Embree error " + std::to_string(int(code)) + ": " + (str ? str : "(no message)");
 }
+
+// One reference to an Embree object (Embree counts them): released when the handle goes, so a
+// build that throws half-way leaves nothing behind. Handing an object to another (attaching a
+// geometry, instancing a scene) makes Embree take its own reference; the handle's is still
+// released here.
+template <class Handle, void (*Release)(Handle)>
+class EmbreeRef {
+public:
+    EmbreeRef() = default;
+    explicit EmbreeRef(Handle h) : m_handle(h) {}
+    ~EmbreeRef() { reset(); }
+    EmbreeRef(EmbreeRef&& other) noexcept : m_handle(std::exchange(other.m_handle, nullptr)) {}
+    EmbreeRef& operator=(EmbreeRef&& other) noexcept {
+        if (this != &other) {
+            reset();
+            m_handle = std::exchange(other.m_handle, nullptr);
+        }
+        return *this;
+    }
+    EmbreeRef(const EmbreeRef&) = delete;
+    EmbreeRef& operator=(const EmbreeRef&) = delete;
+
+    Handle get() const { return m_handle; }
+    explicit operator bool() const { return m_handle != nullptr; }
+
+private:
+    void reset() {
+        if (m_handle) Release(std::exchange(m_handle, nullptr));
+    }
+    Handle m_handle = nullptr;
+};
+using DeviceRef = EmbreeRef<RTCDevice, rtcReleaseDevice>;
+using SceneRef = EmbreeRef<RTCScene, rtcReleaseScene>;
+using GeometryRef = EmbreeRef<RTCGeometry, rtcReleaseGeometry>;
 
 // Build quality, chosen on the recorded rays of bench/ (replayed, and whole frames):
 // - A scene of separate objects, none of which holds half the triangles: LOW, which for a
@@ -63,44 +99,44 @@ public:
         const auto start = std::chrono::steady_clock::now();
         // ORBITRACE_EMBREE_CONFIG passes Embree's own device configuration string through (e.g.
         // "verbose=1" or "isa=avx2"), for experiments; unset is Embree's default.
-        m_device = rtcNewDevice(std::getenv("ORBITRACE_EMBREE_CONFIG"));
+        m_device = DeviceRef(rtcNewDevice(std::getenv("ORBITRACE_EMBREE_CONFIG")));
         if (!m_device) throw std::runtime_error("Embree: cannot create a device (error " +
                                                 std::to_string(int(rtcGetDeviceError(nullptr))) + ")");
-        rtcSetDeviceErrorFunction(m_device, on_embree_error, &m_errors);
-        m_scene = rtcNewScene(m_device);
-        rtcSetSceneBuildQuality(m_scene, scene_build_quality(scene));
+        rtcSetDeviceErrorFunction(m_device.get(), on_embree_error, &m_errors);
+        m_scene = SceneRef(rtcNewScene(m_device.get()));
+        check("creating the scene");
+        rtcSetSceneBuildQuality(m_scene.get(), scene_build_quality(scene));
 
-        std::vector<RTCScene> child(scene.meshes.size(), nullptr);
+        // Meshes placed several times: one child scene each, released at the end of the build
+        // (the instances keep them alive) or when it throws.
+        std::vector<SceneRef> child(scene.meshes.size());
         size_t instanced = 0;
         for (size_t i = 0; i < scene.instances.size(); ++i) {
             const Instance& inst = scene.instances[i];
             const Mesh& mesh = scene.meshes[inst.mesh];
             if (inst.identity) {
-                RTCGeometry g = make_triangles(mesh);
-                rtcAttachGeometryByID(m_scene, g, unsigned(i));
-                rtcReleaseGeometry(g);  // the scene holds its own reference
+                const GeometryRef g = make_triangles(mesh);
+                rtcAttachGeometryByID(m_scene.get(), g.get(), unsigned(i));
                 continue;
             }
             if (!child[inst.mesh]) {
-                child[inst.mesh] = rtcNewScene(m_device);
-                rtcSetSceneBuildQuality(child[inst.mesh], kMeshBuildQuality);
-                RTCGeometry g = make_triangles(mesh);
-                rtcAttachGeometryByID(child[inst.mesh], g, 0);
-                rtcReleaseGeometry(g);
-                rtcCommitScene(child[inst.mesh]);
+                child[inst.mesh] = SceneRef(rtcNewScene(m_device.get()));
+                check("creating an instanced mesh's scene");
+                rtcSetSceneBuildQuality(child[inst.mesh].get(), kMeshBuildQuality);
+                const GeometryRef g = make_triangles(mesh);
+                rtcAttachGeometryByID(child[inst.mesh].get(), g.get(), 0);
+                rtcCommitScene(child[inst.mesh].get());
                 check("committing an instanced mesh");
                 ++instanced;
             }
-            RTCGeometry g = rtcNewGeometry(m_device, RTC_GEOMETRY_TYPE_INSTANCE);
-            rtcSetGeometryInstancedScene(g, child[inst.mesh]);
-            rtcSetGeometryTransform(g, 0, RTC_FORMAT_FLOAT4X4_COLUMN_MAJOR, &inst.world_from_object[0][0]);
-            rtcCommitGeometry(g);
-            rtcAttachGeometryByID(m_scene, g, unsigned(i));
-            rtcReleaseGeometry(g);
+            const GeometryRef g(rtcNewGeometry(m_device.get(), RTC_GEOMETRY_TYPE_INSTANCE));
+            check("creating an instance");
+            rtcSetGeometryInstancedScene(g.get(), child[inst.mesh].get());
+            rtcSetGeometryTransform(g.get(), 0, RTC_FORMAT_FLOAT4X4_COLUMN_MAJOR, &inst.world_from_object[0][0]);
+            rtcCommitGeometry(g.get());
+            rtcAttachGeometryByID(m_scene.get(), g.get(), unsigned(i));
         }
-        rtcCommitScene(m_scene);
-        for (RTCScene c : child)
-            if (c) rtcReleaseScene(c);  // instances keep them alive
+        rtcCommitScene(m_scene.get());
         check("building the BVH");
         if (stats) {
             stats->build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -110,10 +146,6 @@ public:
         }
     }
 
-    ~EmbreeAccelerator() override {
-        if (m_scene) rtcReleaseScene(m_scene);
-        if (m_device) rtcReleaseDevice(m_device);
-    }
     EmbreeAccelerator(const EmbreeAccelerator&) = delete;
     EmbreeAccelerator& operator=(const EmbreeAccelerator&) = delete;
 
@@ -121,7 +153,7 @@ public:
         RTCIntersectContext ctx = context(RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT);
         RTCRayHit rh;
         fill_ray_hit(ray, rh);
-        rtcIntersect1(m_scene, &ctx, &rh);
+        rtcIntersect1(m_scene.get(), &ctx, &rh);
         return read_hit(rh, hit);
     }
 
@@ -129,7 +161,7 @@ public:
         RTCIntersectContext ctx = context(RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT);
         RTCRay r;
         fill_ray(ray, r);
-        rtcOccluded1(m_scene, &ctx, &r);
+        rtcOccluded1(m_scene.get(), &ctx, &r);
         return r.tfar < 0.0f;  // Embree sets tfar = -inf on a hit
     }
 
@@ -153,7 +185,7 @@ public:
                 rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
                 rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
             }
-            rtcIntersect16(valid, m_scene, &ctx, &rh);
+            rtcIntersect16(valid, m_scene.get(), &ctx, &rh);
             for (size_t k = 0; k < n; ++k) {
                 found[base + k] = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
                 if (!found[base + k]) continue;
@@ -173,7 +205,7 @@ public:
         for (size_t base = 0; base < rays.size(); base += kStreamChunk) {
             const size_t n = std::min(kStreamChunk, rays.size() - base);
             for (size_t k = 0; k < n; ++k) fill_ray_hit(rays[base + k], chunk[k]);
-            rtcIntersect1M(m_scene, &ctx, chunk, unsigned(n), sizeof(RTCRayHit));
+            rtcIntersect1M(m_scene.get(), &ctx, chunk, unsigned(n), sizeof(RTCRayHit));
             for (size_t k = 0; k < n; ++k) found[base + k] = read_hit(chunk[k], hits[base + k]);
         }
     }
@@ -184,7 +216,7 @@ public:
         for (size_t base = 0; base < rays.size(); base += kStreamChunk) {
             const size_t n = std::min(kStreamChunk, rays.size() - base);
             for (size_t k = 0; k < n; ++k) fill_ray(rays[base + k], chunk[k]);
-            rtcOccluded1M(m_scene, &ctx, chunk, unsigned(n), sizeof(RTCRay));
+            rtcOccluded1M(m_scene.get(), &ctx, chunk, unsigned(n), sizeof(RTCRay));
             for (size_t k = 0; k < n; ++k) blocked[base + k] = chunk[k].tfar < 0.0f;
         }
     }
@@ -223,17 +255,18 @@ private:
         r.flags = 0;
     }
 
-    RTCGeometry make_triangles(const Mesh& mesh) {
-        RTCGeometry g = rtcNewGeometry(m_device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    GeometryRef make_triangles(const Mesh& mesh) {
+        GeometryRef g(rtcNewGeometry(m_device.get(), RTC_GEOMETRY_TYPE_TRIANGLE));
+        check("creating a triangle mesh");
         // New (Embree-owned) buffers: Embree pads them for its 16-byte vertex loads.
-        auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+        auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g.get(), RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
                                                               3 * sizeof(float), mesh.positions.size()));
-        auto* idx = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+        auto* idx = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(g.get(), RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
                                                                    3 * sizeof(uint32_t), mesh.triangle_count()));
         check("allocating geometry buffers");
         std::memcpy(v, mesh.positions.data(), mesh.positions.size() * sizeof(vec3));
         std::memcpy(idx, mesh.indices.data(), mesh.indices.size() * sizeof(uint32_t));
-        rtcCommitGeometry(g);
+        rtcCommitGeometry(g.get());
         return g;
     }
 
@@ -242,9 +275,11 @@ private:
         if (!m_errors.message.empty()) throw std::runtime_error(std::string("Embree failed while ") + what + ": " + m_errors.message);
     }
 
+    // In this order: the scene is released before the device, and the error sink the device
+    // reports to outlives both.
     ErrorSink m_errors;
-    RTCDevice m_device = nullptr;
-    RTCScene m_scene = nullptr;
+    DeviceRef m_device;
+    SceneRef m_scene;
 };
 
 }  // namespace
