@@ -73,14 +73,14 @@ struct RenderControl {
 
 class Renderer {
 public:
-    // The scene and environment must outlive the renderer.
-    // Both are kept by reference and must outlive the Renderer (a temporary is refused).
+    // The scene and environment are kept by reference and must outlive the Renderer (a
+    // temporary is refused).
     Renderer(const Scene& scene, const Environment& environment);
     Renderer(const Scene&&, const Environment&) = delete;
     Renderer(const Scene&, const Environment&&) = delete;
-    // With an accelerator of the caller's over the same scene instead of building Embree's (null:
-    // build it), e.g. accel/RecordingAccelerator wrapping another renderer's (bench/).
-    // accel_stats() is then empty.
+    // With the caller's accelerator over the same scene instead of building Embree's, e.g. an
+    // accel/RecordingAccelerator around another renderer's (bench/); accel_stats() is then empty.
+    // A null accel builds Embree's, as the constructor above.
     Renderer(const Scene& scene, const Environment& environment, std::unique_ptr<Accelerator> accel);
     Renderer(const Scene&&, const Environment&, std::unique_ptr<Accelerator>) = delete;
     Renderer(const Scene&, const Environment&&, std::unique_ptr<Accelerator>) = delete;
