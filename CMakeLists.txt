@@ -87,7 +87,8 @@ orbitrace_module(camera     DEPS orbitrace_core)
 orbitrace_module(imageio    DEPS orbitrace_core OpenEXR::OpenEXR ${CMAKE_DL_LIBS})
 orbitrace_module(scene      DEPS orbitrace_core orbitrace_camera orbitrace_imageio TinyGLTF::TinyGLTF TBB::tbb draco::draco meshoptimizer::meshoptimizer)
 orbitrace_module(accel      DEPS orbitrace_scene embree)
-orbitrace_module(integrator DEPS orbitrace_accel orbitrace_camera TBB::tbb Threads::Threads)
+orbitrace_module(film       DEPS orbitrace_core)
+orbitrace_module(integrator DEPS orbitrace_film orbitrace_accel orbitrace_camera TBB::tbb Threads::Threads)
 orbitrace_module(denoise    DEPS orbitrace_integrator TBB::tbb)
 orbitrace_module(output     DEPS orbitrace_integrator orbitrace_denoise orbitrace_imageio)
 orbitrace_module(sequence   DEPS orbitrace_output orbitrace_denoise orbitrace_scene orbitrace_camera)
@@ -109,7 +110,7 @@ set_source_files_properties(${PROJECT_SOURCE_DIR}/renderer/imageio/oiio_plugin.c
     "ORBITRACE_OIIO_PLUGIN_NAME=\"$<TARGET_FILE_NAME:orbitrace_oiio>\";ORBITRACE_OIIO_PLUGIN_INSTALL_DIR=\"${ORBITRACE_PLUGIN_FROM_BIN}\";ORBITRACE_OIIO_PLUGIN_BUILD_PATH=\"$<TARGET_FILE:orbitrace_oiio>\"")
 add_dependencies(orbitrace_imageio orbitrace_oiio)  # whatever links imageio gets the plugin built
 
-set(ORBITRACE_MODULES core camera imageio scene accel integrator denoise output sequence golden)
+set(ORBITRACE_MODULES core camera imageio scene accel film integrator denoise output sequence golden)
 
 # The whole library as one target, orbitrace::orbitrace (examples/library uses it installed).
 add_library(orbitrace_library INTERFACE)

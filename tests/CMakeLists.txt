@@ -35,6 +35,7 @@ orbitrace_test_module(camera     DEPS orbitrace_camera)
 orbitrace_test_module(imageio    DEPS orbitrace_imageio OpenImageIO::OpenImageIO)  # test images written by OIIO directly
 orbitrace_test_module(scene      DEPS orbitrace_scene)
 orbitrace_test_module(accel      DEPS orbitrace_accel)
+orbitrace_test_module(film       DEPS orbitrace_film)
 orbitrace_test_module(integrator DEPS orbitrace_output)
 orbitrace_test_module(output     DEPS orbitrace_output)
 orbitrace_test_module(sequence   DEPS orbitrace_sequence)
