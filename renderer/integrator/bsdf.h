@@ -15,12 +15,22 @@
 // (tests/integrator/bsdf_test.cpp). The coupling is reciprocal, keeps the specular lobe exactly
 // as glTF defines it, and makes a white dielectric reflect exactly 1 at every angle and roughness
 // (up to the table's interpolation error, <= 3e-3).
+//
+// KHR_materials_iridescence (integrator/iridescence.h) replaces the Fresnel of both the
+// dielectric and the metal by mix(F, F_film(VdotH), iridescence), as the extension says. The
+// spec's rgb_mix weights the diffuse lobe by 1 - max(F_film), which creates energy for the
+// reason above; here the diffuse coupling keeps its form with E(mu) the albedo of a Schlick
+// Fresnel that bounds the film's from above, F0 the smallest that does at 32 angles
+// (iridescence_bound below) and F90 = 1: any bound E' >= E keeps E + base (1 - E') <= 1, and
+// the film's reflectance oscillates with angle, so no Schlick table gives its albedo exactly.
+// Materials without the extension take exactly the code they took before.
 #pragma once
 
 #include "core/math.h"
 #include "core/sampling.h"
 #include "integrator/ggx.h"
 #include "integrator/ggx_albedo.h"
+#include "integrator/iridescence.h"
 
 #include <algorithm>
 
@@ -35,19 +45,28 @@ struct BsdfSample {
 class GltfBsdf {
 public:
     // roughness is glTF's perceptual roughness.
-    GltfBsdf(vec3 base_color, float metallic, float roughness, float ior, float specular, vec3 specular_color)
+    GltfBsdf(vec3 base_color, float metallic, float roughness, float ior, float specular, vec3 specular_color,
+             const Iridescence& film = {})
         : m_base(base_color), m_metallic(metallic), m_ggx(ggx_alpha(roughness)) {
         const float r = (ior - 1.0f) / (ior + 1.0f);
         m_f0_dielectric = glm::min(vec3(r * r) * specular_color, vec3(1.0f)) * specular;
         m_f90_dielectric = specular;
+        m_f0_albedo = m_f0_dielectric;
+        m_f90_albedo = m_f90_dielectric;
+        if (film.active()) {
+            m_film = film;
+            m_iridescent = true;
+            m_f0_albedo = iridescence_bound();
+            m_f90_albedo = 1.0f;
+        }
         // No specular layer at all (KHR_materials_specular factor 0, not metallic): pure Lambert,
         // evaluated without the GGX terms that would be multiplied by zero.
-        m_lambert = metallic <= 0.0f && specular <= 0.0f;
+        m_lambert = metallic <= 0.0f && specular <= 0.0f && !film.active();
         if (!m_lambert) {
             m_albedo = ggx_albedo::row(roughness);
             // The diffuse lobe's normalisation base / (pi (1 - E_avg)), per channel; 0 when the
             // specular layer reflects everything and leaves the diffuse lobe nothing.
-            const vec3 e_avg = m_f0_dielectric * m_albedo.avg.a + (vec3(m_f90_dielectric) - m_f0_dielectric) * m_albedo.avg.b;
+            const vec3 e_avg = m_f0_albedo * m_albedo.avg.a + (vec3(m_f90_albedo) - m_f0_albedo) * m_albedo.avg.b;
             const vec3 rest = vec3(1.0f) - e_avg;
             for (int c = 0; c < 3; ++c) m_diffuse[c] = rest[c] > 1e-6f ? m_base[c] * kInvPi / rest[c] : 0.0f;
         }
@@ -60,8 +79,12 @@ public:
         const float voh = std::max(glm::dot(wo, h), 0.0f);
         const float spec = m_ggx.brdf(wo, wi, h);
         const float s5 = schlick_weight(voh);
-        const vec3 f_dielectric = m_f0_dielectric + (vec3(m_f90_dielectric) - m_f0_dielectric) * s5;
-        const vec3 f_metal = m_base + (vec3(1.0f) - m_base) * s5;
+        vec3 f_dielectric = m_f0_dielectric + (vec3(m_f90_dielectric) - m_f0_dielectric) * s5;
+        vec3 f_metal = m_base + (vec3(1.0f) - m_base) * s5;
+        if (m_iridescent) {
+            if (m_metallic < 1.0f) f_dielectric = dielectric_film_fresnel(voh);
+            if (m_metallic > 0.0f) f_metal = glm::mix(f_metal, thin_film::fresnel(m_film.ior, m_base, m_film.thickness_nm, voh), m_film.factor);
+        }
         if (m_metallic >= 1.0f) return f_metal * spec;  // what the mix below gives, without the table
         const vec3 diffuse = m_diffuse * (vec3(1.0f) - dielectric_albedo(wo.z)) * (vec3(1.0f) - dielectric_albedo(wi.z));
         const vec3 dielectric = diffuse + f_dielectric * spec;
@@ -114,16 +137,36 @@ private:
         const vec3 h = glm::normalize(wo + wi);
         return ps * m_ggx.pdf_reflected(wo, h) + (1.0f - ps) * pdf_cosine_hemisphere(wi.z);
     }
-    // E(mu) of the dielectric's specular layer, per channel.
+    // E(mu) of the dielectric's specular layer, per channel (with a film, of its bound).
     vec3 dielectric_albedo(float mu) const {
         const ggx_albedo::Entry e = ggx_albedo::at(m_albedo, mu);
-        return m_f0_dielectric * e.a + (vec3(m_f90_dielectric) - m_f0_dielectric) * e.b;
+        return m_f0_albedo * e.a + (vec3(m_f90_albedo) - m_f0_albedo) * e.b;
+    }
+    // The dielectric's Fresnel with the film: mix(specular x Schlick, F_film over the
+    // dielectric's F0 x specular, factor), the extension's iridescent_dielectric_layer.
+    vec3 dielectric_film_fresnel(float voh) const {
+        const vec3 plain = m_f0_dielectric + (vec3(m_f90_dielectric) - m_f0_dielectric) * schlick_weight(voh);
+        return glm::mix(plain, thin_film::fresnel(m_film.ior, m_f0_dielectric, m_film.thickness_nm, voh), m_film.factor);
+    }
+    // The smallest F0 per channel whose Schlick curve (F90 = 1) lies on or above the film's
+    // dielectric Fresnel at 32 cosines from 1 to 0.03, plus 0.01 for what lies between them
+    // (tests/integrator/iridescence_test.cpp checks the bound at 2000 angles, and the furnace).
+    vec3 iridescence_bound() const {
+        vec3 f0 = m_f0_dielectric;
+        constexpr int n = 32;
+        for (int k = 0; k < n; ++k) {
+            const float c = 1.0f - 0.97f * float(k) / float(n - 1);
+            const float s5 = schlick_weight(c);
+            const vec3 f = dielectric_film_fresnel(c);
+            f0 = glm::max(f0, (f - vec3(s5)) / (1.0f - s5));
+        }
+        return glm::min(f0 + vec3(0.01f), vec3(1.0f));
     }
     // Probability of sampling the specular lobe: its share of the reflected energy at this view
     // angle (the lobes' directional albedos), so a pure Lambert material never samples GGX.
     float specular_probability(float cos_o) const {
         const ggx_albedo::Entry e = ggx_albedo::at(m_albedo, cos_o);
-        const vec3 e_dielectric = m_f0_dielectric * e.a + (vec3(m_f90_dielectric) - m_f0_dielectric) * e.b;
+        const vec3 e_dielectric = m_f0_albedo * e.a + (vec3(m_f90_albedo) - m_f0_albedo) * e.b;
         const vec3 e_metal = m_base * e.a + (vec3(1.0f) - m_base) * e.b;
         const float spec = (1.0f - m_metallic) * luminance(e_dielectric) + m_metallic * luminance(e_metal);
         const float diff = (1.0f - m_metallic) * luminance(m_base * (vec3(1.0f) - e_dielectric));
@@ -137,6 +180,11 @@ private:
     Ggx m_ggx;
     vec3 m_f0_dielectric{0.04f};
     float m_f90_dielectric = 1.0f;
+    // The Fresnel the diffuse coupling and lobe choice use: the dielectric's, or with a film its bound.
+    vec3 m_f0_albedo{0.04f};
+    float m_f90_albedo = 1.0f;
+    Iridescence m_film;
+    bool m_iridescent = false;
     vec3 m_diffuse{0.0f};  // base / (pi (1 - E_avg)): the coupled diffuse lobe's constant
     ggx_albedo::Row m_albedo{};
     bool m_lambert = false;

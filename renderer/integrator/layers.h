@@ -238,6 +238,7 @@ struct LayerParams {
     vec3 coat_normal{0.0f, 0.0f, 1.0f};  // in the base's local frame
     vec3 sheen_color{0.0f};
     float sheen_roughness = 0.0f;
+    Iridescence iridescence;  // KHR_materials_iridescence's film on the base (bsdf.h); not on the transmission lobe
 };
 
 class LayeredBsdf {
@@ -248,7 +249,8 @@ public:
         : m_w_base(metallic + (1.0f - metallic) * (1.0f - p.transmission)),
           m_w_trans((1.0f - metallic) * p.transmission),
           // The base without transmission, reweighted: w_base GltfBsdf(m') = (1 - m)(1 - T) f_dielectric + m f_metal.
-          m_base(base_color, m_w_base > 0.0f ? metallic / m_w_base : 1.0f, roughness, ior, specular, specular_color),
+          m_base(base_color, m_w_base > 0.0f ? metallic / m_w_base : 1.0f, roughness, ior, specular, specular_color,
+                 p.iridescence),
           m_trans(roughness, p.eta, p.thin, base_color),
           m_coat(ggx_alpha(p.clearcoat_roughness)),
           m_coat_frame(Frame::from_normal(p.coat_normal)),

@@ -297,12 +297,14 @@ bool Renderer::shade(PathState& path, int bounce, bool found, const Hit& hit, co
         }
         p.sheen_color = lp.sheen_color;
         p.sheen_roughness = lp.sheen_roughness;
+        p.iridescence = {sp.iridescence, mat.iridescence_ior, sp.iridescence_thickness};
         const LayeredBsdf bsdf(sp.base_color, sp.metallic, sp.roughness, mat.ior, sp.specular, sp.specular_color, p);
         if (first && bounce == 0) write_first(bsdf.albedo());
         if (bounce == st.max_depth + 1) return false;
         return scatter(path, bounce, s, mat, ng, ns, wo, bsdf, bsdf.transmits(), p.thin, st, shadow, drawn, light);
     }
-    const GltfBsdf bsdf(sp.base_color, sp.metallic, sp.roughness, mat.ior, sp.specular, sp.specular_color);
+    const GltfBsdf bsdf(sp.base_color, sp.metallic, sp.roughness, mat.ior, sp.specular, sp.specular_color,
+                        {sp.iridescence, mat.iridescence_ior, sp.iridescence_thickness});
     if (first && bounce == 0) write_first(bsdf.albedo());
     if (bounce == st.max_depth + 1) return false;
     return scatter(path, bounce, s, mat, ng, ns, wo, bsdf, false, true, st, shadow, drawn, light);

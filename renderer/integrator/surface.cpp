@@ -115,6 +115,15 @@ ShadingPoint eval_textured_material(const Scene& scene, const SurfaceHit& s) {
     if (m.specular_color_texture.valid()) sp.specular_color *= vec3(sample_texture(scene, m.specular_color_texture, s));
     sp.emission = eval_emission(scene, m, s);
     sp.normal = mapped_normal(scene, m.normal_texture, m.normal_scale, s);
+    // KHR_materials_iridescence: strength x texture R; thickness mix(min, max, texture G), else the maximum.
+    sp.iridescence = m.iridescence;
+    sp.iridescence_thickness = m.iridescence_thickness_max;
+    if (m.iridescence > 0.0f) {
+        if (m.iridescence_texture.valid()) sp.iridescence *= sample_texture(scene, m.iridescence_texture, s).r;
+        if (m.iridescence_thickness_texture.valid())
+            sp.iridescence_thickness = glm::mix(m.iridescence_thickness_min, m.iridescence_thickness_max,
+                                                sample_texture(scene, m.iridescence_thickness_texture, s).g);
+    }
     return sp;
 }
 

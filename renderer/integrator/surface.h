@@ -27,6 +27,8 @@ struct ShadingPoint {
     vec3 specular_color{1.0f};
     vec3 emission{0.0f};  // radiance emitted from the front side (both sides if double-sided)
     vec3 normal{0.0f, 0.0f, 1.0f};  // shading normal after normal mapping, front side
+    float iridescence = 0.0f;       // KHR_materials_iridescence, textures applied
+    float iridescence_thickness = 0.0f;  // nm
 };
 
 // The lobes of KHR_materials_transmission, _volume, _clearcoat and _sheen at a point, textures
@@ -60,7 +62,8 @@ LayerPoint eval_layers(const Scene& scene, const Material& m, const SurfaceHit& 
 inline ShadingPoint eval_material(const Scene& scene, const SurfaceHit& s) {
     const Material& m = scene.materials[s.material];
     if (m.base_color_texture.valid() || m.metallic_roughness_texture.valid() || m.emissive_texture.valid() ||
-        m.normal_texture.valid() || m.specular_texture.valid() || m.specular_color_texture.valid() || m.vertex_color)
+        m.normal_texture.valid() || m.specular_texture.valid() || m.specular_color_texture.valid() || m.vertex_color ||
+        m.iridescence_texture.valid() || m.iridescence_thickness_texture.valid())
         return eval_textured_material(scene, s);
     ShadingPoint sp;
     sp.base_color = glm::clamp(vec3(m.base_color), vec3(0.0f), vec3(1.0f));
@@ -71,6 +74,8 @@ inline ShadingPoint eval_material(const Scene& scene, const SurfaceHit& s) {
     sp.specular_color = m.specular_color;
     sp.emission = m.emissive;
     sp.normal = s.ns;
+    sp.iridescence = m.iridescence;
+    sp.iridescence_thickness = m.iridescence_thickness_max;
     return sp;
 }
 

@@ -6,7 +6,7 @@ namespace orbitrace {
 
 bool is_layer_extension(const std::string& name) {
     return name == "KHR_materials_transmission" || name == "KHR_materials_volume" ||
-           name == "KHR_materials_clearcoat" || name == "KHR_materials_sheen";
+           name == "KHR_materials_clearcoat" || name == "KHR_materials_sheen" || name == "KHR_materials_iridescence";
 }
 
 bool read_material_extension(const std::string& name, const tinygltf::Value& ext, const std::string& where,
@@ -38,6 +38,15 @@ bool read_material_extension(const std::string& name, const tinygltf::Value& ext
         m.sheen_roughness = std::clamp(ctx.number(ext, "sheenRoughnessFactor", 0.0, where), 0.0f, 1.0f);
         m.sheen_roughness_texture = ctx.texture(ext, "sheenRoughnessTexture", false, where);
         m.layered |= max_component(m.sheen_color) > 0.0f;
+    } else if (name == "KHR_materials_iridescence") {
+        // Thicknesses in nm; a film thinner than 0 means nothing: clamped to 0 (no film).
+        m.iridescence = std::clamp(ctx.number(ext, "iridescenceFactor", 0.0, where), 0.0f, 1.0f);
+        m.iridescence_texture = ctx.texture(ext, "iridescenceTexture", false, where);
+        m.iridescence_ior = ctx.number(ext, "iridescenceIor", 1.3, where);
+        if (!(m.iridescence_ior >= 1.0f)) ctx.fail(where + "/iridescenceIor", "film index below 1", "a number >= 1", m.iridescence_ior);
+        m.iridescence_thickness_min = std::max(ctx.number(ext, "iridescenceThicknessMinimum", 100.0, where), 0.0f);
+        m.iridescence_thickness_max = std::max(ctx.number(ext, "iridescenceThicknessMaximum", 400.0, where), 0.0f);
+        m.iridescence_thickness_texture = ctx.texture(ext, "iridescenceThicknessTexture", false, where);
     } else {
         return false;
     }

@@ -1,5 +1,5 @@
 // The glTF material extensions that add BSDF lobes (KHR_materials_transmission, _volume,
-// _clearcoat, _sheen): their JSON read into Material's fields. Kept apart from gltf_loader.cpp,
+// _clearcoat, _sheen) or change the base's Fresnel (_iridescence): their JSON read into Material's fields. Kept apart from gltf_loader.cpp,
 // which owns the core material and hands over its checked readers in a MaterialContext.
 #pragma once
 
@@ -22,6 +22,8 @@ struct MaterialContext {
     std::function<TextureRef(const tinygltf::Value& obj, const char* key, bool srgb, const std::string& where)> texture;
     // obj[key] as a normalTextureInfo: the texture, and its scale (1 when absent) in *scale.
     std::function<TextureRef(const tinygltf::Value& obj, const char* key, float* scale, const std::string& where)> normal_texture;
+    // Fails with an InputError at `where` (a JSON pointer): what is wrong, what was expected, the value found.
+    std::function<void(const std::string& where, const std::string& what, const std::string& expected, double found)> fail;
 };
 
 // The extension names read_material_extension understands.

@@ -156,6 +156,7 @@ public:
             m.specular = 0.0f;
             m.normal_texture = {};
             m.layered = false;  // nor transmits, nor has a coat or sheen
+            m.iridescence = 0.0f;  // nor a film (the extension excludes unlit)
         }
         return m;
     }
@@ -174,6 +175,9 @@ private:
         c.normal_texture = [this](const tinygltf::Value& o, const char* k, float* scale, const std::string& w) {
             if (o.Has(k)) *scale = number(o.Get(k), "scale", 1.0, w + "/" + k);
             return value_texture(o, k, false, w);
+        };
+        c.fail = [this](const std::string& w, const std::string& what, const std::string& expected, double found) {
+            m_ctx.fail(w, what, expected, number_text(found));
         };
         return c;
     }

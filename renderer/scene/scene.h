@@ -84,6 +84,14 @@ struct Material {
     TextureRef sheen_color_texture;   // RGB, sRGB
     float sheen_roughness = 0.0f;
     TextureRef sheen_roughness_texture;  // A
+    // KHR_materials_iridescence: a thin film on the base's Fresnel (integrator/iridescence.h).
+    // Not a lobe: the base shades with it in GltfBsdf, layered or not.
+    float iridescence = 0.0f;                 // iridescenceFactor; 0 = no film
+    TextureRef iridescence_texture;           // R
+    float iridescence_ior = 1.3f;
+    float iridescence_thickness_min = 100.0f;  // nm
+    float iridescence_thickness_max = 400.0f;  // nm; the thickness without a texture
+    TextureRef iridescence_thickness_texture;  // G: mix(min, max, g)
     // Any of the lobes above is present (the integrator then shades with integrator/layers.h;
     // materials without them take exactly the path they took before).
     bool layered = false;

@@ -96,6 +96,27 @@ TEST(MaterialExtensions, ClearcoatAndSheen) {
     EXPECT_TRUE(m.sheen_roughness_texture.valid());
 }
 
+TEST(MaterialExtensions, Iridescence) {
+    std::vector<std::string> w;
+    const Material m = load_material(triangle_with("film.gltf", R"({
+        "KHR_materials_iridescence": {"iridescenceFactor": 0.8, "iridescenceTexture": {"index": 0}, "iridescenceIor": 1.6,
+                                      "iridescenceThicknessMinimum": 200, "iridescenceThicknessMaximum": 700,
+                                      "iridescenceThicknessTexture": {"index": 0}}})"), &w);
+    EXPECT_FALSE(m.layered);  // a film on the base's Fresnel, not a lobe
+    EXPECT_FLOAT_EQ(m.iridescence, 0.8f);
+    EXPECT_FLOAT_EQ(m.iridescence_ior, 1.6f);
+    EXPECT_FLOAT_EQ(m.iridescence_thickness_min, 200.0f);
+    EXPECT_FLOAT_EQ(m.iridescence_thickness_max, 700.0f);
+    EXPECT_TRUE(m.iridescence_texture.valid());
+    EXPECT_TRUE(m.iridescence_thickness_texture.valid());
+    for (const std::string& s : w) EXPECT_THAT(s, ::testing::Not(::testing::HasSubstr("not supported"))) << s;
+    const Material d = load_material(triangle_with("film_defaults.gltf", R"({"KHR_materials_iridescence": {}})"));
+    EXPECT_EQ(d.iridescence, 0.0f);  // the extension's defaults: no effect
+    EXPECT_FLOAT_EQ(d.iridescence_ior, 1.3f);
+    EXPECT_FLOAT_EQ(d.iridescence_thickness_min, 100.0f);
+    EXPECT_FLOAT_EQ(d.iridescence_thickness_max, 400.0f);
+}
+
 TEST(MaterialExtensions, ErrorsNameTheFileAndThePlace) {
     const auto message = [](const std::string& name, const std::string& ext) {
         try {
@@ -111,6 +132,8 @@ TEST(MaterialExtensions, ErrorsNameTheFileAndThePlace) {
                 ::testing::HasSubstr("/materials/0/extensions/KHR_materials_transmission/transmissionFactor: wrong value"));
     EXPECT_THAT(message("bad_texture.gltf", R"({"KHR_materials_clearcoat": {"clearcoatFactor": 1, "clearcoatNormalTexture": {"index": 5}}})"),
                 ::testing::HasSubstr("/materials/0/extensions/KHR_materials_clearcoat/clearcoatNormalTexture/index: texture index out of range"));
+    EXPECT_THAT(message("bad_film.gltf", R"({"KHR_materials_iridescence": {"iridescenceFactor": 1, "iridescenceIor": 0.5}})"),
+                ::testing::HasSubstr("bad_film.gltf:/materials/0/extensions/KHR_materials_iridescence/iridescenceIor: film index below 1"));
 }
 
 }  // namespace
