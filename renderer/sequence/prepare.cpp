@@ -265,7 +265,8 @@ CameraPath orbit_camera_path(const Scene& scene, const OrbitCamera& orbit, doubl
 // The scene's own animation, played on the first camera's node or on the named node (a camera
 // node or any other, to ride along with it), sampled at frame / fps from the first key time on.
 // Parents' animations apply too.
-CameraPath gltf_camera_path(std::shared_ptr<const Scene> scene, const GltfAnimationCamera& animation, const WarningSink& warn) {
+CameraPath gltf_camera_path(std::shared_ptr<const Scene> scene, const GltfAnimationCamera& animation, const WarningSink& warn,
+                            int32_t* node_out) {
     const std::string flag = "--path " + gltf_path_text(animation);
     int32_t node = -1;
     if (!animation.node.empty()) {
@@ -289,6 +290,7 @@ CameraPath gltf_camera_path(std::shared_ptr<const Scene> scene, const GltfAnimat
                               "a scene with a camera, or gltf:NODE to follow a named node");
         node = scene->cameras.front().node;
     }
+    if (node_out) *node_out = node;
     std::optional<double> yfov;
     if (scene->nodes[node].camera >= 0) yfov = scene->cameras[scene->nodes[node].camera].yfov_rad;
     const auto [t0, t1] = scene->node_animation_span(node);
@@ -334,8 +336,9 @@ SequenceJob prepare_sequence(const SequenceSpec& s, const WarningSink& warn) {
     load_options.variant = s.variant;
     job.scene = std::make_shared<const Scene>(load_gltf(s.scene, load_options));
     const Scene& scene = *job.scene;
+    int32_t animated_node = -1;  // --path gltf: the node it follows
     if (animation) {
-        job.path = gltf_camera_path(job.scene, *animation, warn);
+        job.path = gltf_camera_path(job.scene, *animation, warn, &animated_node);
         job.fps = animation->fps;
     }
     if (job.path && job.path->scene_relative()) {  // "pivot": "bounds_center" / "distance": "fit"
@@ -374,6 +377,19 @@ SequenceJob prepare_sequence(const SequenceSpec& s, const WarningSink& warn) {
     } else if (job.path) {
         if (!yfov) yfov = job.path->yfov_rad();
         job.camera_description = path_file ? "camera path " + path_file->file.string() : "--path " + gltf_path_text(*animation);
+        // --path gltf on an orthographic camera's node keeps its projection (view rectangle and
+        // aspect) as rendering that camera does; the animation moves it.
+        if (animation) {
+            const int32_t cam = animated_node >= 0 ? scene.nodes[size_t(animated_node)].camera : -1;
+            if (cam >= 0 && scene.cameras[size_t(cam)].ortho_ymag > 0.0) {
+                job.projection.ortho_ymag = scene.cameras[size_t(cam)].ortho_ymag;
+                aspect = scene.cameras[size_t(cam)].aspect;
+                job.camera_description += " (orthographic)";
+                if (s.yfov_deg > 0.0)
+                    warn("--yfov-deg: the animated camera is orthographic (ymag " + format_number(job.projection.ortho_ymag) +
+                         " m); the field of view does not apply");
+            }
+        }
     } else if (orbit) {
         job.camera_description = "--orbit " + orbit->orbit + " around the scene's bounds";
     } else if (use_scene_camera) {

@@ -222,8 +222,8 @@ ExrImage render_frame_image(const SequenceJob& job, const Renderer& renderer, in
 // margin) for the field of view and aspect; round(360 / DEG) frames (a seamless loop when DEG
 // divides 360). AXIS xy turns DEG about +Y, then DEG about +X, each frame (as blog_orbit_xy.json).
 CameraPath orbit_camera_path(const Scene& scene, const OrbitCamera& orbit, double yfov_rad, double aspect);
-// The scene's animation on a node, frame f at time t0 + f / fps.
+// The scene's animation on a node, frame f at time t0 + f / fps; *node_out (if given) is the node it follows.
 CameraPath gltf_camera_path(std::shared_ptr<const Scene> scene, const GltfAnimationCamera& animation,
-                            const WarningSink& warn = print_warning);
+                            const WarningSink& warn = print_warning, int32_t* node_out = nullptr);
 
 }  // namespace orbitrace

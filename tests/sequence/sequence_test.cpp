@@ -10,6 +10,7 @@
 
 #include <atomic>
 #include <filesystem>
+#include <fstream>
 #include <string>
 
 namespace orbitrace {
@@ -183,6 +184,65 @@ TEST(RenderSequence, InMemoryFrameEqualsTheWrittenOne) {
     ASSERT_EQ(a->pixels.size(), b->pixels.size());
     for (size_t i = 0; i < a->pixels.size(); ++i) ASSERT_EQ(a->pixels[i], b->pixels[i]) << i;
     EXPECT_FALSE(memory.find_attribute("capDate"));  // timeless
+}
+
+// --path gltf on an orthographic camera's node keeps the camera's projection: the animation's
+// first frame (the camera at its rest pose) is pixel for pixel the still render of that camera,
+// and the view rectangle's aspect (xmag / ymag = 2) sets the height. It rendered in perspective.
+TEST(PrepareSequence, GltfAnimationOfAnOrthographicCameraStaysOrthographic) {
+    const fs::path dir = test::scratch_dir("seq_ortho_path");
+    // A triangle (0,0,0) (1,0,0) (0,1,0); the camera at z = 10, xmag 1, ymag 0.5, moving 2 m along
+    // +X in 1 s (buffer 1: times 0, 1; translations (0,0,10), (2,0,10)).
+    const std::string json = R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0, 1]}],
+      "nodes": [{"mesh": 0, "translation": [-0.5, -0.25, 0]}, {"camera": 0, "translation": [0, 0, 10], "name": "cam"}],
+      "cameras": [{"type": "orthographic", "orthographic": {"xmag": 1, "ymag": 0.5, "znear": 0.01, "zfar": 100}}],
+      "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+      "animations": [{"channels": [{"sampler": 0, "target": {"node": 1, "path": "translation"}}],
+                      "samplers": [{"input": 2, "output": 3}]}],
+      "buffers": [{"byteLength": 44, "uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAAAAABAAIAAAA="},
+                  {"byteLength": 32, "uri": "data:application/octet-stream;base64,AAAAAAAAgD8AAAAAAAAAAAAAIEEAAABAAAAAAAAAIEE="}],
+      "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 36}, {"buffer": 0, "byteOffset": 36, "byteLength": 6},
+                      {"buffer": 1, "byteOffset": 0, "byteLength": 8}, {"buffer": 1, "byteOffset": 8, "byteLength": 24}],
+      "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]},
+                    {"bufferView": 1, "componentType": 5123, "count": 3, "type": "SCALAR"},
+                    {"bufferView": 2, "componentType": 5126, "count": 2, "type": "SCALAR", "min": [0], "max": [1]},
+                    {"bufferView": 3, "componentType": 5126, "count": 2, "type": "VEC3"}]})";
+    const fs::path scene = dir / "ortho_anim.gltf";
+    std::ofstream(scene) << json;
+    SequenceSpec s;
+    s.scene = scene;
+    s.width = 32;
+    s.spp = 4;
+    s.pixel_type = ExrPixelType::float32;
+    s.environment.source = vec3(1.0f);
+    s.output = (dir / "still.exr").string();
+    s.camera = SceneFileCamera{};
+    const SequenceJob still = prepare_sequence(s, kQuiet);
+    ASSERT_TRUE(still.projection.orthographic());
+
+    s.camera = GltfAnimationCamera{"", 24.0};
+    s.output = (dir / "anim_####.exr").string();
+    const SequenceJob anim = prepare_sequence(s, kQuiet);
+    ASSERT_TRUE(anim.path);
+    EXPECT_EQ(anim.path->frame_count(), 25);
+    EXPECT_TRUE(anim.projection.orthographic());
+    EXPECT_EQ(anim.projection.ortho_ymag, 0.5);
+    EXPECT_EQ(anim.projection.height, 16);  // 32 / (xmag / ymag)
+    EXPECT_NE(anim.fingerprint.settings.find("orthoYmag=0.5"), std::string::npos) << anim.fingerprint.settings;
+
+    const Renderer renderer(*still.scene, still.environment);
+    const ExrImage a = render_frame_image(still, renderer, 0);
+    const ExrImage b = render_frame_image(anim, renderer, 0);
+    ASSERT_EQ(a.width, b.width);
+    ASSERT_EQ(a.height, b.height);
+    const ExrLayer* la = a.find_layer("");
+    const ExrLayer* lb = b.find_layer("");
+    ASSERT_TRUE(la && lb);
+    ASSERT_EQ(la->pixels.size(), lb->pixels.size());
+    for (size_t i = 0; i < la->pixels.size(); ++i) ASSERT_EQ(la->pixels[i], lb->pixels[i]) << i;
+    // A node without a camera (here the mesh's) keeps rendering in perspective.
+    s.camera = GltfAnimationCamera{"0", 24.0};
+    EXPECT_FALSE(prepare_sequence(s, kQuiet).projection.orthographic());
 }
 
 }  // namespace
