@@ -1,5 +1,7 @@
 #include "integrator/surface.h"
 
+#include "scene/spec_gloss.h"
+
 namespace orbitrace {
 
 namespace {
@@ -106,6 +108,20 @@ ShadingPoint eval_textured_material(const Scene& scene, const SurfaceHit& s) {
         const vec4 mr = sample_texture(scene, m.metallic_roughness_texture, s);
         sp.roughness *= mr.g;
         sp.metallic *= mr.b;
+    }
+    if (m.spec_gloss) {
+        // KHR_materials_pbrSpecularGlossiness with textures: converted here (scene/spec_gloss.h).
+        vec3 specular = m.spec_gloss_specular;
+        float glossiness = m.spec_gloss_glossiness;
+        if (m.spec_gloss_texture.valid()) {
+            const vec4 t = sample_texture(scene, m.spec_gloss_texture, s);
+            specular *= vec3(t);
+            glossiness *= t.a;
+        }
+        const MetalRoughness mr = spec_gloss_to_metal_rough(glm::clamp(vec3(base), vec3(0.0f), vec3(1.0f)), specular, glossiness);
+        sp.base_color = mr.base_color;
+        sp.metallic = mr.metallic;
+        sp.roughness = mr.roughness;
     }
     // KHR_materials_specular: the strength in specularTexture's alpha, the F0 colour in
     // specularColorTexture's RGB (sRGB, linearised at load).

@@ -63,7 +63,7 @@ inline ShadingPoint eval_material(const Scene& scene, const SurfaceHit& s) {
     const Material& m = scene.materials[s.material];
     if (m.base_color_texture.valid() || m.metallic_roughness_texture.valid() || m.emissive_texture.valid() ||
         m.normal_texture.valid() || m.specular_texture.valid() || m.specular_color_texture.valid() || m.vertex_color ||
-        m.iridescence_texture.valid() || m.iridescence_thickness_texture.valid())
+        m.iridescence_texture.valid() || m.iridescence_thickness_texture.valid() || m.spec_gloss)
         return eval_textured_material(scene, s);
     ShadingPoint sp;
     sp.base_color = glm::clamp(vec3(m.base_color), vec3(0.0f), vec3(1.0f));

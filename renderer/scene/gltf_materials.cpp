@@ -7,6 +7,7 @@
 #include "imageio/image.h"
 #include "imageio/texture_image.h"
 #include "scene/gltf_material_extensions.h"
+#include "scene/spec_gloss.h"
 #include "scene/texture.h"
 
 #include <tbb/parallel_for.h>
@@ -182,40 +183,27 @@ private:
         return c;
     }
 
-    // KHR_materials_pbrSpecularGlossiness converted to metallic-roughness as Khronos's conversion
-    // (the extension's "specular-glossiness to metallic-roughness" appendix) does: metallic
-    // solved from the perceived brightness of the diffuse and specular factors, the base colour
-    // blended between what the diffuse and what the specular imply, roughness = 1 - glossiness.
-    // Approximate: this is a per-material conversion of the factors; diffuseTexture becomes the
-    // base colour texture (exact for dielectric results, metallic 0), and specularGlossinessTexture,
-    // which would need a per-texel conversion, is ignored with a warning.
+    // KHR_materials_pbrSpecularGlossiness (scene/spec_gloss.h): without textures the factors are
+    // converted here; with a diffuseTexture or a specularGlossinessTexture the factors are kept
+    // and the shading code converts factors x texels at each point (Material::spec_gloss).
     void spec_gloss_to_metal_rough(const tinygltf::Value& ext, const std::string& where, Material& m) {
         const vec4 diffuse = ext.Has("diffuseFactor") ? value_vec(ext.Get("diffuseFactor"), 4, where + "/diffuseFactor") : vec4(1.0f);
         const vec3 specular = ext.Has("specularFactor") ? vec3(value_vec(ext.Get("specularFactor"), 3, where + "/specularFactor")) : vec3(1.0f);
         const float glossiness = number(ext, "glossinessFactor", 1.0, where);
-        constexpr float kDielectric = 0.04f, kEps = 1e-6f;
-        auto brightness = [](vec3 c) { return std::sqrt(0.299f * c.r * c.r + 0.587f * c.g * c.g + 0.114f * c.b * c.b); };
-        const float one_minus_spec = 1.0f - std::max({specular.r, specular.g, specular.b});
-        const float d = brightness(vec3(diffuse)), sp = brightness(specular);
-        float metallic = 0.0f;
-        if (sp >= kDielectric) {
-            const float a = kDielectric, b = d * one_minus_spec / (1.0f - kDielectric) + sp - 2.0f * kDielectric, c = kDielectric - sp;
-            metallic = std::clamp((-b + std::sqrt(std::max(b * b - 4.0f * a * c, 0.0f))) / (2.0f * a), 0.0f, 1.0f);
-        }
-        const vec3 from_diffuse = vec3(diffuse) * (one_minus_spec / (1.0f - kDielectric) / std::max(1.0f - metallic, kEps));
-        const vec3 from_specular = (specular - vec3(kDielectric * (1.0f - metallic))) * (1.0f / std::max(metallic, kEps));
-        m.base_color = vec4(glm::clamp(glm::mix(from_diffuse, from_specular, metallic * metallic), 0.0f, 1.0f), diffuse.a);
-        m.metallic = metallic;
-        m.roughness = std::clamp(1.0f - glossiness, 0.0f, 1.0f);
+        const MetalRoughness mr = orbitrace::spec_gloss_to_metal_rough(vec3(diffuse), specular, glossiness);
+        m.base_color = vec4(mr.base_color, diffuse.a);
+        m.metallic = mr.metallic;
+        m.roughness = mr.roughness;
         m.metallic_roughness_texture = {};
         m.base_color_texture = value_texture(ext, "diffuseTexture", true, where);
-        if (m.base_color_texture.valid() && vec3(diffuse) != vec3(0.0f)) {
-            // The texture multiplies the diffuse colour: keep the factor's conversion as a per-channel scale.
-            const vec3 scale = glm::clamp(vec3(m.base_color) / glm::max(vec3(diffuse), vec3(kEps)), 0.0f, 1e3f);
-            m.base_color = vec4(scale, diffuse.a);
+        // RGB specular (sRGB), A glossiness (linear).
+        m.spec_gloss_texture = value_texture(ext, "specularGlossinessTexture", true, where);
+        if (m.base_color_texture.valid() || m.spec_gloss_texture.valid()) {
+            m.spec_gloss = true;
+            m.base_color = diffuse;  // the diffuse colour, times the texture and COLOR_0 where shaded
+            m.spec_gloss_specular = specular;
+            m.spec_gloss_glossiness = glossiness;
         }
-        if (ext.Has("specularGlossinessTexture"))
-            m_ctx.warn_once("KHR_materials_pbrSpecularGlossiness: specularGlossinessTexture is ignored, the factors alone are converted (" + where + ")");
     }
 
     vec4 vec_from(const std::vector<double>& v, size_t n, const std::string& where, vec4 fallback) {

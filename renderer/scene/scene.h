@@ -84,6 +84,13 @@ struct Material {
     TextureRef sheen_color_texture;   // RGB, sRGB
     float sheen_roughness = 0.0f;
     TextureRef sheen_roughness_texture;  // A
+    // KHR_materials_pbrSpecularGlossiness with a texture (scene/spec_gloss.h): base_color holds
+    // the diffuse factor (base_color_texture the diffuseTexture), and shading converts diffuse x
+    // texture x COLOR_0, these factors x spec_gloss_texture to metallic-roughness at each point.
+    bool spec_gloss = false;
+    vec3 spec_gloss_specular{1.0f};   // specularFactor
+    float spec_gloss_glossiness = 1.0f;  // glossinessFactor
+    TextureRef spec_gloss_texture;    // specularGlossinessTexture: RGB specular (sRGB), A glossiness
     // KHR_materials_iridescence: a thin film on the base's Fresnel (integrator/iridescence.h).
     // Not a lobe: the base shades with it in GltfBsdf, layered or not.
     float iridescence = 0.0f;                 // iridescenceFactor; 0 = no film
