@@ -24,6 +24,13 @@
 // (iridescence_bound below) and F90 = 1: any bound E' >= E keeps E + base (1 - E') <= 1, and
 // the film's reflectance oscillates with angle, so no Schlick table gives its albedo exactly.
 // Materials without the extension take exactly the code they took before.
+//
+// KHR_materials_anisotropy makes the specular lobe anisotropic GGX (ggx.h AnisoGgx): alpha
+// mix(alpha, 1, strength^2) along the given direction, alpha across it, sampled by anisotropic
+// visible normals. The diffuse coupling keeps the isotropic table at the material's roughness:
+// the lobe along the rougher direction reflects less than that (GGX's single-scattering albedo
+// falls with roughness), so the table's E bounds it and nothing is created (the furnace test
+// in tests/integrator/anisotropy_test.cpp); the loss is the specular energy the wider lobe lacks.
 #pragma once
 
 #include "core/math.h"
@@ -36,6 +43,14 @@
 
 namespace orbitrace {
 
+// KHR_materials_anisotropy at a shading point: strength (factor x texture B) and the direction
+// of increased roughness in the local shading frame (unit xy; the integrator projects it).
+struct Anisotropy {
+    float strength = 0.0f;
+    vec2 direction{1.0f, 0.0f};
+    bool active() const { return strength > 0.0f; }
+};
+
 struct BsdfSample {
     vec3 wi{0.0f};
     vec3 weight{0.0f};  // f * cos / pdf
@@ -46,8 +61,10 @@ class GltfBsdf {
 public:
     // roughness is glTF's perceptual roughness.
     GltfBsdf(vec3 base_color, float metallic, float roughness, float ior, float specular, vec3 specular_color,
-             const Iridescence& film = {})
-        : m_base(base_color), m_metallic(metallic), m_ggx(ggx_alpha(roughness)) {
+             const Iridescence& film = {}, const Anisotropy& aniso = {})
+        : m_base(base_color), m_metallic(metallic), m_ggx(ggx_alpha(roughness)),
+          m_aggx(aniso_alpha(roughness, aniso.strength), ggx_alpha(roughness)), m_dir(aniso.direction) {
+        m_aniso = aniso.active();
         const float r = (ior - 1.0f) / (ior + 1.0f);
         m_f0_dielectric = glm::min(vec3(r * r) * specular_color, vec3(1.0f)) * specular;
         m_f90_dielectric = specular;
@@ -77,7 +94,7 @@ public:
         if (m_lambert) return m_base * kInvPi;
         const vec3 h = glm::normalize(wo + wi);
         const float voh = std::max(glm::dot(wo, h), 0.0f);
-        const float spec = m_ggx.brdf(wo, wi, h);
+        const float spec = m_aniso ? m_aggx.brdf(to_aniso(wo), to_aniso(wi), to_aniso(h)) : m_ggx.brdf(wo, wi, h);
         const float s5 = schlick_weight(voh);
         vec3 f_dielectric = m_f0_dielectric + (vec3(m_f90_dielectric) - m_f0_dielectric) * s5;
         vec3 f_metal = m_base + (vec3(1.0f) - m_base) * s5;
@@ -112,7 +129,7 @@ public:
         const float ps = specular_probability(wo.z);
         vec3 wi;
         if (u_lobe < ps) {
-            const vec3 h = m_ggx.sample_visible_normal(wo, u);
+            const vec3 h = m_aniso ? from_aniso(m_aggx.sample_visible_normal(to_aniso(wo), u)) : m_ggx.sample_visible_normal(wo, u);
             wi = glm::reflect(-wo, h);
             if (wi.z <= 0.0f) return false;
         } else {
@@ -135,8 +152,18 @@ private:
     // pdf() for a specular-lobe probability ps already computed at wo.
     float pdf_mixture(float ps, const vec3& wo, const vec3& wi) const {
         const vec3 h = glm::normalize(wo + wi);
-        return ps * m_ggx.pdf_reflected(wo, h) + (1.0f - ps) * pdf_cosine_hemisphere(wi.z);
+        const float spec = m_aniso ? m_aggx.pdf_reflected(to_aniso(wo), to_aniso(h)) : m_ggx.pdf_reflected(wo, h);
+        return ps * spec + (1.0f - ps) * pdf_cosine_hemisphere(wi.z);
     }
+    // KHR_materials_anisotropy: the direction of increased roughness has alpha
+    // mix(alpha, 1, strength^2), the one across it alpha (the extension's formulas).
+    static float aniso_alpha(float roughness, float strength) {
+        const float a = ggx_alpha(roughness);
+        return a + (1.0f - a) * (strength * strength);
+    }
+    // Local directions in the frame whose x axis is the anisotropy direction, and back.
+    vec3 to_aniso(const vec3& w) const { return {w.x * m_dir.x + w.y * m_dir.y, w.y * m_dir.x - w.x * m_dir.y, w.z}; }
+    vec3 from_aniso(const vec3& w) const { return {w.x * m_dir.x - w.y * m_dir.y, w.x * m_dir.y + w.y * m_dir.x, w.z}; }
     // E(mu) of the dielectric's specular layer, per channel (with a film, of its bound).
     vec3 dielectric_albedo(float mu) const {
         const ggx_albedo::Entry e = ggx_albedo::at(m_albedo, mu);
@@ -178,6 +205,9 @@ private:
     vec3 m_base;
     float m_metallic;
     Ggx m_ggx;
+    AnisoGgx m_aggx;
+    vec2 m_dir;
+    bool m_aniso = false;
     vec3 m_f0_dielectric{0.04f};
     float m_f90_dielectric = 1.0f;
     // The Fresnel the diffuse coupling and lobe choice use: the dielectric's, or with a film its bound.

@@ -58,6 +58,50 @@ private:
     float m_alpha2;
 };
 
+// Anisotropic GGX (KHR_materials_anisotropy): roughness alpha_x along the local x axis, alpha_y
+// along y, height-correlated Smith masking-shadowing, sampled by visible normals (the same
+// stretch as Ggx with the two alphas). Isotropic materials use Ggx, unchanged.
+class AnisoGgx {
+public:
+    AnisoGgx(float alpha_x, float alpha_y) : m_ax(alpha_x), m_ay(alpha_y) {}
+
+    float d(const vec3& h) const {
+        if (h.z <= 0.0f) return 0.0f;
+        const float x = h.x / m_ax, y = h.y / m_ay;
+        const float s = x * x + y * y + h.z * h.z;
+        return 1.0f / (kPi * m_ax * m_ay * s * s);
+    }
+    float lambda(const vec3& w) const {
+        const float z2 = std::max(w.z * w.z, 1e-12f);
+        const float t2 = (m_ax * m_ax * w.x * w.x + m_ay * m_ay * w.y * w.y) / z2;
+        return 0.5f * (std::sqrt(1.0f + t2) - 1.0f);
+    }
+    float g1(const vec3& w) const { return 1.0f / (1.0f + lambda(w)); }
+    float g2(const vec3& wo, const vec3& wi) const { return 1.0f / (1.0f + lambda(wo) + lambda(wi)); }
+    float brdf(const vec3& wo, const vec3& wi, const vec3& h) const { return d(h) * g2(wo, wi) / (4.0f * wo.z * wi.z); }
+    float pdf_reflected(const vec3& wo, const vec3& h) const {
+        if (h.z <= 0.0f || glm::dot(wo, h) <= 0.0f) return 0.0f;
+        return g1(wo) * d(h) / (4.0f * wo.z);
+    }
+    vec3 sample_visible_normal(const vec3& wo, vec2 u) const {
+        const vec3 vh = glm::normalize(vec3(m_ax * wo.x, m_ay * wo.y, wo.z));
+        const float len2 = vh.x * vh.x + vh.y * vh.y;
+        const vec3 t1 = len2 > 0.0f ? vec3(-vh.y, vh.x, 0.0f) / std::sqrt(len2) : vec3(1.0f, 0.0f, 0.0f);
+        const vec3 t2 = glm::cross(vh, t1);
+        const float r = std::sqrt(u.x);
+        const float phi = 2.0f * kPi * u.y;
+        const float p1 = r * std::cos(phi);
+        float p2 = r * std::sin(phi);
+        const float s = 0.5f * (1.0f + vh.z);
+        p2 = (1.0f - s) * std::sqrt(std::max(0.0f, 1.0f - p1 * p1)) + s * p2;
+        const vec3 nh = p1 * t1 + p2 * t2 + std::sqrt(std::max(0.0f, 1.0f - p1 * p1 - p2 * p2)) * vh;
+        return glm::normalize(vec3(m_ax * nh.x, m_ay * nh.y, std::max(1e-6f, nh.z)));
+    }
+
+private:
+    float m_ax, m_ay;
+};
+
 inline float schlick_weight(float c) {
     const float m = std::clamp(1.0f - c, 0.0f, 1.0f);
     const float m2 = m * m;

@@ -239,6 +239,7 @@ struct LayerParams {
     vec3 sheen_color{0.0f};
     float sheen_roughness = 0.0f;
     Iridescence iridescence;  // KHR_materials_iridescence's film on the base (bsdf.h); not on the transmission lobe
+    Anisotropy anisotropy;    // KHR_materials_anisotropy on the base's specular lobe (bsdf.h); not on transmission
 };
 
 class LayeredBsdf {
@@ -250,7 +251,7 @@ public:
           m_w_trans((1.0f - metallic) * p.transmission),
           // The base without transmission, reweighted: w_base GltfBsdf(m') = (1 - m)(1 - T) f_dielectric + m f_metal.
           m_base(base_color, m_w_base > 0.0f ? metallic / m_w_base : 1.0f, roughness, ior, specular, specular_color,
-                 p.iridescence),
+                 p.iridescence, p.anisotropy),
           m_trans(roughness, p.eta, p.thin, base_color),
           m_coat(ggx_alpha(p.clearcoat_roughness)),
           m_coat_frame(Frame::from_normal(p.coat_normal)),

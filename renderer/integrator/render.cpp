@@ -26,6 +26,17 @@ namespace orbitrace {
 
 namespace {
 
+// KHR_materials_anisotropy's direction in the local frame scatter() shades in (the normal bent
+// as there); none without a direction in the surface's plane.
+Anisotropy local_anisotropy(const ShadingPoint& sp, const Material& mat, const vec3& ng, const vec3& ns, const vec3& wo) {
+    if (!(sp.anisotropy > 0.0f)) return {};
+    const Frame frame = Frame::from_normal(mat.normal_texture.valid() ? ensure_valid_reflection(ng, wo, ns) : ns);
+    const vec3 d = frame.to_local(sp.anisotropy_direction);
+    const vec2 xy(d.x, d.y);
+    if (!(glm::length2(xy) > 1e-12f)) return {};
+    return {sp.anisotropy, glm::normalize(xy)};
+}
+
 // What a pixel's samples add up to (sums in double, in sample order).
 struct PixelAccum {
     dvec3 sum{0.0}, half_sum[2] = {dvec3(0.0), dvec3(0.0)}, emitted_sum{0.0};
@@ -298,13 +309,15 @@ bool Renderer::shade(PathState& path, int bounce, bool found, const Hit& hit, co
         p.sheen_color = lp.sheen_color;
         p.sheen_roughness = lp.sheen_roughness;
         p.iridescence = {sp.iridescence, mat.iridescence_ior, sp.iridescence_thickness};
+        p.anisotropy = local_anisotropy(sp, mat, ng, ns, wo);
         const LayeredBsdf bsdf(sp.base_color, sp.metallic, sp.roughness, mat.ior, sp.specular, sp.specular_color, p);
         if (first && bounce == 0) write_first(bsdf.albedo());
         if (bounce == st.max_depth + 1) return false;
         return scatter(path, bounce, s, mat, ng, ns, wo, bsdf, bsdf.transmits(), p.thin, st, shadow, drawn, light);
     }
     const GltfBsdf bsdf(sp.base_color, sp.metallic, sp.roughness, mat.ior, sp.specular, sp.specular_color,
-                        {sp.iridescence, mat.iridescence_ior, sp.iridescence_thickness});
+                        {sp.iridescence, mat.iridescence_ior, sp.iridescence_thickness},
+                        local_anisotropy(sp, mat, ng, ns, wo));
     if (first && bounce == 0) write_first(bsdf.albedo());
     if (bounce == st.max_depth + 1) return false;
     return scatter(path, bounce, s, mat, ng, ns, wo, bsdf, false, true, st, shadow, drawn, light);

@@ -109,6 +109,29 @@ ShadingPoint eval_textured_material(const Scene& scene, const SurfaceHit& s) {
         sp.roughness *= mr.g;
         sp.metallic *= mr.b;
     }
+    if (m.anisotropy > 0.0f && s.tangent != vec4(0.0f)) {
+        // KHR_materials_anisotropy: the direction (cos, sin of the rotation), or the texture's RG
+        // in [-1, 1] rotated by it; the strength x texture B; in the tangent frame about the
+        // shading normal.
+        const float c = std::cos(m.anisotropy_rotation), si = std::sin(m.anisotropy_rotation);
+        vec2 dir(c, si);
+        float strength = m.anisotropy;
+        if (m.anisotropy_texture.valid()) {
+            const vec4 t = sample_texture(scene, m.anisotropy_texture, s);
+            vec2 d = vec2(t) * 2.0f - 1.0f;
+            d = glm::length2(d) > 1e-12f ? glm::normalize(d) : vec2(1.0f, 0.0f);
+            dir = vec2(c * d.x - si * d.y, si * d.x + c * d.y);
+            strength *= t.b;
+        }
+        const vec3 n = sp.normal;
+        const vec3 t_raw = vec3(s.tangent) - n * glm::dot(n, vec3(s.tangent));
+        if (glm::length2(t_raw) > 1e-12f && strength > 0.0f) {
+            const vec3 t = glm::normalize(t_raw);
+            const vec3 b = glm::cross(n, t) * (s.tangent.w < 0.0f ? -1.0f : 1.0f);
+            sp.anisotropy = std::min(strength, 1.0f);
+            sp.anisotropy_direction = glm::normalize(dir.x * t + dir.y * b);
+        }
+    }
     if (m.spec_gloss) {
         // KHR_materials_pbrSpecularGlossiness with textures: converted here (scene/spec_gloss.h).
         vec3 specular = m.spec_gloss_specular;

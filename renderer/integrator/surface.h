@@ -29,6 +29,8 @@ struct ShadingPoint {
     vec3 normal{0.0f, 0.0f, 1.0f};  // shading normal after normal mapping, front side
     float iridescence = 0.0f;       // KHR_materials_iridescence, textures applied
     float iridescence_thickness = 0.0f;  // nm
+    float anisotropy = 0.0f;             // KHR_materials_anisotropy strength, textures applied; 0 without tangents
+    vec3 anisotropy_direction{0.0f};     // world, in the plane of `normal`
 };
 
 // The lobes of KHR_materials_transmission, _volume, _clearcoat and _sheen at a point, textures
@@ -63,7 +65,8 @@ inline ShadingPoint eval_material(const Scene& scene, const SurfaceHit& s) {
     const Material& m = scene.materials[s.material];
     if (m.base_color_texture.valid() || m.metallic_roughness_texture.valid() || m.emissive_texture.valid() ||
         m.normal_texture.valid() || m.specular_texture.valid() || m.specular_color_texture.valid() || m.vertex_color ||
-        m.iridescence_texture.valid() || m.iridescence_thickness_texture.valid() || m.spec_gloss)
+        m.iridescence_texture.valid() || m.iridescence_thickness_texture.valid() || m.spec_gloss ||
+        m.anisotropy > 0.0f)
         return eval_textured_material(scene, s);
     ShadingPoint sp;
     sp.base_color = glm::clamp(vec3(m.base_color), vec3(0.0f), vec3(1.0f));

@@ -28,7 +28,7 @@ const std::set<std::string> kSupportedExtensions = {
     "KHR_mesh_quantization", "KHR_draco_mesh_compression", "EXT_meshopt_compression",
     "KHR_materials_variants", "EXT_texture_webp", "KHR_materials_pbrSpecularGlossiness",
     "KHR_materials_transmission", "KHR_materials_volume", "KHR_materials_clearcoat", "KHR_materials_sheen",
-    "KHR_materials_iridescence",
+    "KHR_materials_iridescence", "KHR_materials_anisotropy",
 };
 
 }  // namespace

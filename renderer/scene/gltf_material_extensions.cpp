@@ -6,7 +6,8 @@ namespace orbitrace {
 
 bool is_layer_extension(const std::string& name) {
     return name == "KHR_materials_transmission" || name == "KHR_materials_volume" ||
-           name == "KHR_materials_clearcoat" || name == "KHR_materials_sheen" || name == "KHR_materials_iridescence";
+           name == "KHR_materials_clearcoat" || name == "KHR_materials_sheen" || name == "KHR_materials_iridescence" ||
+           name == "KHR_materials_anisotropy";
 }
 
 bool read_material_extension(const std::string& name, const tinygltf::Value& ext, const std::string& where,
@@ -38,6 +39,10 @@ bool read_material_extension(const std::string& name, const tinygltf::Value& ext
         m.sheen_roughness = std::clamp(ctx.number(ext, "sheenRoughnessFactor", 0.0, where), 0.0f, 1.0f);
         m.sheen_roughness_texture = ctx.texture(ext, "sheenRoughnessTexture", false, where);
         m.layered |= max_component(m.sheen_color) > 0.0f;
+    } else if (name == "KHR_materials_anisotropy") {
+        m.anisotropy = std::clamp(ctx.number(ext, "anisotropyStrength", 0.0, where), 0.0f, 1.0f);
+        m.anisotropy_rotation = ctx.number(ext, "anisotropyRotation", 0.0, where);
+        m.anisotropy_texture = ctx.texture(ext, "anisotropyTexture", false, where);
     } else if (name == "KHR_materials_iridescence") {
         // Thicknesses in nm; a film thinner than 0 means nothing: clamped to 0 (no film).
         m.iridescence = std::clamp(ctx.number(ext, "iridescenceFactor", 0.0, where), 0.0f, 1.0f);

@@ -430,8 +430,16 @@ MaterialTables read_materials(Context& ctx, ImageCache& images, Scene& scene) {
             scene.materials.push_back(std::move(colored));
         }
     t.normal_uv_set.assign(scene.materials.size(), -1);
-    for (size_t i = 0; i < scene.materials.size(); ++i)
-        if (scene.materials[i].normal_texture.valid()) t.normal_uv_set[i] = int8_t(scene.materials[i].normal_texture.texcoord);
+    for (size_t i = 0; i < scene.materials.size(); ++i) {
+        const Material& m = scene.materials[i];
+        if (m.normal_texture.valid()) {
+            t.normal_uv_set[i] = int8_t(m.normal_texture.texcoord);
+        } else if (m.anisotropy > 0.0f) {
+            // KHR_materials_anisotropy needs tangents: without TANGENT (and a normal map) they are
+            // generated from the anisotropy texture's UV set, else TEXCOORD_0.
+            t.normal_uv_set[i] = int8_t(m.anisotropy_texture.valid() ? m.anisotropy_texture.texcoord : 0);
+        }
+    }
     return t;
 }
 

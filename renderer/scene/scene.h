@@ -84,6 +84,11 @@ struct Material {
     TextureRef sheen_color_texture;   // RGB, sRGB
     float sheen_roughness = 0.0f;
     TextureRef sheen_roughness_texture;  // A
+    // KHR_materials_anisotropy: the base's specular lobe, anisotropic GGX along a direction in the
+    // tangent frame (integrator/bsdf.h).
+    float anisotropy = 0.0f;            // anisotropyStrength; 0 = isotropic
+    float anisotropy_rotation = 0.0f;   // radians, counter-clockwise from the tangent
+    TextureRef anisotropy_texture;      // RG direction in [-1, 1] (linear), B strength
     // KHR_materials_pbrSpecularGlossiness with a texture (scene/spec_gloss.h): base_color holds
     // the diffuse factor (base_color_texture the diffuseTexture), and shading converts diffuse x
     // texture x COLOR_0, these factors x spec_gloss_texture to metallic-roughness at each point.

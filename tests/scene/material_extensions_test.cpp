@@ -117,6 +117,15 @@ TEST(MaterialExtensions, Iridescence) {
     EXPECT_FLOAT_EQ(d.iridescence_thickness_max, 400.0f);
 }
 
+TEST(MaterialExtensions, Anisotropy) {
+    const Material m = load_material(triangle_with("aniso.gltf", R"({
+        "KHR_materials_anisotropy": {"anisotropyStrength": 0.6, "anisotropyRotation": 1.57, "anisotropyTexture": {"index": 0}}})"));
+    EXPECT_FLOAT_EQ(m.anisotropy, 0.6f);
+    EXPECT_FLOAT_EQ(m.anisotropy_rotation, 1.57f);
+    EXPECT_TRUE(m.anisotropy_texture.valid());
+    EXPECT_EQ(load_material(triangle_with("aniso_defaults.gltf", R"({"KHR_materials_anisotropy": {}})")).anisotropy, 0.0f);
+}
+
 TEST(MaterialExtensions, ErrorsNameTheFileAndThePlace) {
     const auto message = [](const std::string& name, const std::string& ext) {
         try {
