@@ -4,6 +4,7 @@
 // (energy never created), reciprocal, and sampled as pdf() says (chi-square, as bsdf_test.cpp).
 #include "integrator/bsdf.h"
 #include "integrator/iridescence.h"
+#include "integrator/layers.h"
 
 #include "integrator/chi2.h"
 
@@ -226,6 +227,48 @@ TEST(Iridescence, WhiteFurnaceNeverCreatesEnergy) {
             }
         }
         std::printf("\n");
+    }
+}
+
+// The film under the other lobes (LayeredBsdf passes it to its base): coat, sheen and half
+// transmission over a filmed white base, and anisotropy with it, never reflect or transmit more
+// than they receive, per channel.
+TEST(Iridescence, UnderTheLayersNoEnergyIsCreated) {
+    constexpr int n = 1 << 15;
+    uint32_t seed = 900;
+    for (float t : {150.0f, 450.0f}) {
+        for (int variant = 0; variant < 2; ++variant) {
+            LayerParams p;
+            p.transmission = 0.5f;
+            p.thin = variant == 0;
+            p.eta = 1.5f;
+            p.clearcoat = 0.6f;
+            p.clearcoat_roughness = 0.2f;
+            p.sheen_color = vec3(0.5f);
+            p.sheen_roughness = 0.5f;
+            p.iridescence = {1.0f, 1.4f, t};
+            if (variant == 1) p.anisotropy = {0.8f, glm::normalize(vec2(1.0f, 2.0f))};
+            const LayeredBsdf b(vec3(1.0f), 0.3f, 0.3f, 1.5f, 1.0f, vec3(1.0f), p);
+            for (float cos_o : {0.1f, 0.5f, 1.0f}) {
+                const vec3 wo = view_at(cos_o);
+                std::mt19937 rng(seed++);
+                std::uniform_real_distribution<float> u01(0.0f, 1.0f);
+                dvec3 sum(0.0), sum2(0.0);
+                for (int i = 0; i < n; ++i) {
+                    const float u_lobe = u01(rng);
+                    const vec2 u(u01(rng), u01(rng));
+                    BsdfSample s;
+                    if (!b.sample(wo, u_lobe, u, sample_cosine_hemisphere(u), s)) continue;
+                    sum += dvec3(s.weight);
+                    sum2 += dvec3(s.weight) * dvec3(s.weight);
+                }
+                for (int ch = 0; ch < 3; ++ch) {
+                    const double m = sum[ch] / n, sigma = std::sqrt(std::max(0.0, sum2[ch] / n - m * m) / n);
+                    EXPECT_LE(m, 1.0 + 5.0 * sigma + 3e-3) << "thickness " << t << " variant " << variant << " cos_o " << cos_o << " channel " << ch;
+                    EXPECT_GT(m, 0.3) << "implausibly dark";
+                }
+            }
+        }
     }
 }
 
