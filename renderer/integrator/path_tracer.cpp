@@ -16,6 +16,17 @@ namespace orbitrace::detail {
 
 namespace {
 
+// KHR_materials_anisotropy's direction in the local frame scatter() shades in (the normal bent
+// as there); none without a direction in the surface's plane.
+Anisotropy local_anisotropy(const ShadingPoint& sp, const Material& mat, const vec3& ng, const vec3& ns, const vec3& wo) {
+    if (!(sp.anisotropy > 0.0f)) return {};
+    const Frame frame = Frame::from_normal(mat.normal_texture.valid() ? ensure_valid_reflection(ng, wo, ns) : ns);
+    const vec3 d = frame.to_local(sp.anisotropy_direction);
+    const vec2 xy(d.x, d.y);
+    if (!(glm::length2(xy) > 1e-12f)) return {};
+    return {sp.anisotropy, glm::normalize(xy)};
+}
+
 // Uniform [0,1) from a hash: stochastic alpha on shadow rays, where no sampler dimension is free.
 float hash_to_unit(uint32_t h) { return to_unit_float(hash_u32(h)); }
 
@@ -215,12 +226,16 @@ bool PathTracer::shade(PathState& path, int bounce, bool found, const Hit& hit, 
         }
         p.sheen_color = lp.sheen_color;
         p.sheen_roughness = lp.sheen_roughness;
+        p.iridescence = {sp.iridescence, mat.iridescence_ior, sp.iridescence_thickness};
+        p.anisotropy = local_anisotropy(sp, mat, ng, ns, wo);
         const LayeredBsdf bsdf(sp.base_color, sp.metallic, sp.roughness, mat.ior, sp.specular, sp.specular_color, p);
         if (bounce == 0) write_first(bsdf.albedo());
         if (bounce == st.max_depth + 1) return false;
         return scatter(path, bounce, s, mat, ng, ns, wo, bsdf, bsdf.transmits(), p.thin, st, shadow, numbers);
     }
-    const GltfBsdf bsdf(sp.base_color, sp.metallic, sp.roughness, mat.ior, sp.specular, sp.specular_color);
+    const GltfBsdf bsdf(sp.base_color, sp.metallic, sp.roughness, mat.ior, sp.specular, sp.specular_color,
+                        {sp.iridescence, mat.iridescence_ior, sp.iridescence_thickness},
+                        local_anisotropy(sp, mat, ng, ns, wo));
     if (bounce == 0) write_first(bsdf.albedo());
     if (bounce == st.max_depth + 1) return false;
     return scatter(path, bounce, s, mat, ng, ns, wo, bsdf, false, true, st, shadow, numbers);

@@ -1,5 +1,7 @@
 #include "integrator/surface.h"
 
+#include "scene/spec_gloss.h"
+
 namespace orbitrace {
 
 namespace {
@@ -107,6 +109,43 @@ ShadingPoint eval_textured_material(const Scene& scene, const SurfaceHit& s) {
         sp.roughness *= mr.g;
         sp.metallic *= mr.b;
     }
+    if (m.anisotropy > 0.0f && s.tangent != vec4(0.0f)) {
+        // KHR_materials_anisotropy: the direction (cos, sin of the rotation), or the texture's RG
+        // in [-1, 1] rotated by it; the strength x texture B; in the tangent frame about the
+        // shading normal.
+        const float c = std::cos(m.anisotropy_rotation), si = std::sin(m.anisotropy_rotation);
+        vec2 dir(c, si);
+        float strength = m.anisotropy;
+        if (m.anisotropy_texture.valid()) {
+            const vec4 t = sample_texture(scene, m.anisotropy_texture, s);
+            vec2 d = vec2(t) * 2.0f - 1.0f;
+            d = glm::length2(d) > 1e-12f ? glm::normalize(d) : vec2(1.0f, 0.0f);
+            dir = vec2(c * d.x - si * d.y, si * d.x + c * d.y);
+            strength *= t.b;
+        }
+        const vec3 n = sp.normal;
+        const vec3 t_raw = vec3(s.tangent) - n * glm::dot(n, vec3(s.tangent));
+        if (glm::length2(t_raw) > 1e-12f && strength > 0.0f) {
+            const vec3 t = glm::normalize(t_raw);
+            const vec3 b = glm::cross(n, t) * (s.tangent.w < 0.0f ? -1.0f : 1.0f);
+            sp.anisotropy = std::min(strength, 1.0f);
+            sp.anisotropy_direction = glm::normalize(dir.x * t + dir.y * b);
+        }
+    }
+    if (m.spec_gloss) {
+        // KHR_materials_pbrSpecularGlossiness with textures: converted here (scene/spec_gloss.h).
+        vec3 specular = m.spec_gloss_specular;
+        float glossiness = m.spec_gloss_glossiness;
+        if (m.spec_gloss_texture.valid()) {
+            const vec4 t = sample_texture(scene, m.spec_gloss_texture, s);
+            specular *= vec3(t);
+            glossiness *= t.a;
+        }
+        const MetalRoughness mr = spec_gloss_to_metal_rough(glm::clamp(vec3(base), vec3(0.0f), vec3(1.0f)), specular, glossiness);
+        sp.base_color = mr.base_color;
+        sp.metallic = mr.metallic;
+        sp.roughness = mr.roughness;
+    }
     // KHR_materials_specular: the strength in specularTexture's alpha, the F0 colour in
     // specularColorTexture's RGB (sRGB, linearised at load).
     sp.specular = m.specular;
@@ -115,6 +154,15 @@ ShadingPoint eval_textured_material(const Scene& scene, const SurfaceHit& s) {
     if (m.specular_color_texture.valid()) sp.specular_color *= vec3(sample_texture(scene, m.specular_color_texture, s));
     sp.emission = eval_emission(scene, m, s);
     sp.normal = mapped_normal(scene, m.normal_texture, m.normal_scale, s);
+    // KHR_materials_iridescence: strength x texture R; thickness mix(min, max, texture G), else the maximum.
+    sp.iridescence = m.iridescence;
+    sp.iridescence_thickness = m.iridescence_thickness_max;
+    if (m.iridescence > 0.0f) {
+        if (m.iridescence_texture.valid()) sp.iridescence *= sample_texture(scene, m.iridescence_texture, s).r;
+        if (m.iridescence_thickness_texture.valid())
+            sp.iridescence_thickness = glm::mix(m.iridescence_thickness_min, m.iridescence_thickness_max,
+                                                sample_texture(scene, m.iridescence_thickness_texture, s).g);
+    }
     return sp;
 }
 

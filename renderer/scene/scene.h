@@ -84,6 +84,26 @@ struct Material {
     TextureRef sheen_color_texture;   // RGB, sRGB
     float sheen_roughness = 0.0f;
     TextureRef sheen_roughness_texture;  // A
+    // KHR_materials_anisotropy: the base's specular lobe, anisotropic GGX along a direction in the
+    // tangent frame (integrator/bsdf.h).
+    float anisotropy = 0.0f;            // anisotropyStrength; 0 = isotropic
+    float anisotropy_rotation = 0.0f;   // radians, counter-clockwise from the tangent
+    TextureRef anisotropy_texture;      // RG direction in [-1, 1] (linear), B strength
+    // KHR_materials_pbrSpecularGlossiness with a texture (scene/spec_gloss.h): base_color holds
+    // the diffuse factor (base_color_texture the diffuseTexture), and shading converts diffuse x
+    // texture x COLOR_0, these factors x spec_gloss_texture to metallic-roughness at each point.
+    bool spec_gloss = false;
+    vec3 spec_gloss_specular{1.0f};   // specularFactor
+    float spec_gloss_glossiness = 1.0f;  // glossinessFactor
+    TextureRef spec_gloss_texture;    // specularGlossinessTexture: RGB specular (sRGB), A glossiness
+    // KHR_materials_iridescence: a thin film on the base's Fresnel (integrator/iridescence.h).
+    // Not a lobe: the base shades with it in GltfBsdf, layered or not.
+    float iridescence = 0.0f;                 // iridescenceFactor; 0 = no film
+    TextureRef iridescence_texture;           // R
+    float iridescence_ior = 1.3f;
+    float iridescence_thickness_min = 100.0f;  // nm
+    float iridescence_thickness_max = 400.0f;  // nm; the thickness without a texture
+    TextureRef iridescence_thickness_texture;  // G: mix(min, max, g)
     // Any of the lobes above is present (the integrator then shades with integrator/layers.h;
     // materials without them take exactly the path they took before).
     bool layered = false;
