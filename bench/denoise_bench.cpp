@@ -76,8 +76,8 @@ int main(int argc, char** argv) {
         }
         if (i + 1 >= argc) break;
         if (!std::strcmp(argv[i], "--refs")) refs = argv[i + 1];
-        else if (!std::strcmp(argv[i], "--k")) ds.k = float(std::atof(argv[i + 1]));
-        else if (!std::strcmp(argv[i], "--k-wide")) ds.k_wide = float(std::atof(argv[i + 1]));
+        else if (!std::strcmp(argv[i], "--k")) ds.k[0] = float(std::atof(argv[i + 1]));
+        else if (!std::strcmp(argv[i], "--k-wide")) ds.k[1] = float(std::atof(argv[i + 1]));
         else if (!std::strcmp(argv[i], "--window")) ds.window_radius = std::atoi(argv[i + 1]);
         else if (!std::strcmp(argv[i], "--patch")) ds.patch_radius = std::atoi(argv[i + 1]);
         else if (!std::strcmp(argv[i], "--alpha")) ds.alpha = float(std::atof(argv[i + 1]));

@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
+#include <limits>
 #include <stdexcept>
 
 namespace orbitrace {
@@ -20,6 +22,8 @@ namespace {
 constexpr int kFeatures = 8;
 constexpr int kPairs = kFeatures * (kFeatures + 1) / 2;
 constexpr int kTile = 32;
+constexpr int kMaxCandidates = 4;  // DenoiseSettings::k
+using V4 = float __attribute__((vector_size(16)));  // four floats, one SSE / NEON register
 
 // The demodulation divisor: albedo plus a small floor, so black surfaces do not divide by zero
 // (remodulating multiplies by the same number, so the floor changes nothing where nothing is
@@ -163,47 +167,90 @@ Buffers prepare(const DenoiseInput& in, const DenoiseSettings& st) {
     return b;
 }
 
-// One tile of pixels: for every offset in the window, the NL-means weights of both half-buffers
-// (computed on the other half: cross filtering keeps the weights independent of the noise they
-// average), times the feature weights. The first pass (predict = false) solves each pixel's
-// weighted least squares into coef; the second (NFOR's collaborative reconstruction) averages,
-// for each pixel, what the regressions of every window it lies in predict for it, with the same
-// weights: each pixel is estimated by up to (2r+1)^2 fits instead of one.
-void denoise_tile(const Buffers& b, const DenoiseSettings& st, int x0, int y0, int x1, int y1, bool predict,
-                  std::vector<Coefficients> (&coef)[2], std::vector<vec3> (&out)[2]) {
+// exp(x) for x <= 0, to about 2e-6 relative: 2^(x log2 e), the exponent built from the nearest
+// integer and the remaining fraction (within +-1/2) by its Taylor series to degree 6. Branch-free
+// and the same bits on every thread; the weights need no more, and std::exp took a large share of
+// the time. Below -87 it is 0-ish (2^-125.5).
+inline float exp_neg(float x) {
+    const float t = std::max(x, -87.0f) * 1.44269504f;  // log2(e)
+    const float fi = std::floor(t + 0.5f);
+    const float f = (t - fi) * 0.693147181f;  // e^f = 2^(t - fi), |f| <= ln(2) / 2
+    float p = 1.0f / 720.0f;
+    p = p * f + 1.0f / 120.0f;
+    p = p * f + 1.0f / 24.0f;
+    p = p * f + 1.0f / 6.0f;
+    p = p * f + 0.5f;
+    p = p * f + 1.0f;
+    p = p * f + 1.0f;
+    const int32_t bits = (int32_t(fi) + 127) << 23;
+    float scale;
+    std::memcpy(&scale, &bits, sizeof scale);
+    return p * scale;
+}
+
+// One tile of pixels: for every offset in the window, the NL-means distances of both half-buffers'
+// patches (once, for every bandwidth: a bandwidth k only divides the distance by k^2), and with
+// them the weights of every candidate bandwidth and half (the weights of one half filter the
+// other: cross filtering keeps the weights independent of the noise they average), times the
+// feature weights, computed once. The first pass (predict = false) solves each pixel's weighted
+// least squares into coef; the second (NFOR's collaborative reconstruction) averages, for each
+// pixel, what the regressions of every window it lies in predict for it, with the same weights:
+// each pixel is estimated by up to (2r+1)^2 fits instead of one. coef and out are indexed
+// [candidate * 2 + half].
+void denoise_tile(const Buffers& b, const DenoiseSettings& st, int candidates, int x0, int y0, int x1, int y1,
+                  bool predict, std::vector<Coefficients>* coef, std::vector<vec3>* out) {
     const int tw = x1 - x0, th = y1 - y0;
     const int R = st.window_radius, P = st.patch_radius;
     const int ew = tw + 2 * P, eh = th + 2 * P;  // the tile grown by the patch radius
-    struct Accum {
-        std::array<double, kPairs> xtx{};
-        std::array<dvec3, kFeatures> xty{};
-        double weight = 0.0;
-        dvec3 prediction{0.0};
+    const int systems = 2 * candidates;
+    // float sums: at most (2R+1)^2 terms of features within [-2, 2], far from float's limits; the
+    // solve is in double. The full 8x8 (not the upper triangle), as rows of two 4-float vectors
+    // (GCC / Clang vector extensions: the compiler did not vectorise the scalar loops).
+    struct Fit {
+        V4 xtx[kFeatures][2];  // row i: sum of w f_i f_0..3, w f_i f_4..7
+        V4 xty[3][2];          // per channel: sum of w c f_0..3, w c f_4..7
+        float weight;
     };
-    std::vector<Accum> acc[2];
-    for (auto& a : acc) a.assign(size_t(tw) * th, Accum{});
+    struct Prediction {
+        float sum[3];
+        float weight;
+    };
+    std::vector<Fit> fits;
+    std::vector<Prediction> preds;
+    if (predict) preds.assign(size_t(tw) * th * systems, Prediction{});
+    else fits.assign(size_t(tw) * th * systems, Fit{});
     std::vector<float> term(size_t(ew) * eh), rows(size_t(tw) * eh), dist[2];
     for (auto& d : dist) d.resize(size_t(tw) * th);
     auto clamp_x = [&](int x) { return std::clamp(x, 0, b.w - 1); };
     auto clamp_y = [&](int y) { return std::clamp(y, 0, b.h - 1); };
-    const float k2 = st.k * st.k;
+    float inv_k2[kMaxCandidates];
+    float gate[kMaxCandidates], min_gate = 1.0f;
+    for (int c = 0; c < candidates; ++c) {
+        inv_k2[c] = 1.0f / (st.k[size_t(c)] * st.k[size_t(c)]);
+        gate[c] = st.gate[size_t(c)];
+        min_gate = std::min(min_gate, gate[c]);
+    }
     const float patch_area = float((2 * P + 1) * (2 * P + 1));
+    const float cov_scale = st.coverage_sigma > 0.0f ? 1.0f / (2.0f * st.coverage_sigma * st.coverage_sigma) : 0.0f;
+    const float ln_min_weight = -9.2103404f;  // ln(1e-4): lighter neighbours are skipped
 
     for (int dy = -R; dy <= R; ++dy)
         for (int dx = -R; dx <= R; ++dx) {
-            // Patch distances, one half-buffer at a time (its weights filter the other).
+            // Patch distances (in units of k = 1), one half-buffer at a time.
             for (int h = 0; h < 2; ++h) {
                 const std::vector<vec3>& u = b.u[h];
-                for (int ey = 0; ey < eh; ++ey)
+                for (int ey = 0; ey < eh; ++ey) {
+                    const int py = clamp_y(y0 + ey - P), qy = clamp_y(y0 + ey - P + dy);
                     for (int ex = 0; ex < ew; ++ex) {
-                        const size_t p = b.at(clamp_x(x0 + ex - P), clamp_y(y0 + ey - P));
-                        const size_t q = b.at(clamp_x(x0 + ex - P + dx), clamp_y(y0 + ey - P + dy));
+                        const size_t p = b.at(clamp_x(x0 + ex - P), py);
+                        const size_t q = b.at(clamp_x(x0 + ex - P + dx), qy);
                         const float vp = b.variance[p], vq = b.variance[q];
                         const vec3 d = u[p] - u[q];
                         const float num = mean3(d * d) - st.alpha * (vp + std::min(vp, vq));
                         // Clamped: the running box sums below subtract, and inf - inf would be NaN.
-                        term[size_t(ey) * ew + ex] = std::min(num / (1e-10f + k2 * (vp + vq)), 1e6f);
+                        term[size_t(ey) * ew + ex] = std::min(num / (1e-10f + (vp + vq)), 1e6f);
                     }
+                }
                 for (int ey = 0; ey < eh; ++ey) {  // box filter: rows, then columns
                     float s = 0.0f;
                     for (int ex = 0; ex < 2 * P + 1; ++ex) s += term[size_t(ey) * ew + ex];
@@ -216,7 +263,7 @@ void denoise_tile(const Buffers& b, const DenoiseSettings& st, int x0, int y0, i
                     float s = 0.0f;
                     for (int ey = 0; ey < 2 * P + 1; ++ey) s += rows[size_t(ey) * tw + tx];
                     for (int ty = 0; ty < th; ++ty) {
-                        dist[h][size_t(ty) * tw + tx] = s / patch_area;
+                        dist[h][size_t(ty) * tw + tx] = std::max(0.0f, s / patch_area);
                         if (ty + 1 < th) s += rows[size_t(ty + 2 * P + 1) * tw + tx] - rows[size_t(ty) * tw + tx];
                     }
                 }
@@ -230,8 +277,8 @@ void denoise_tile(const Buffers& b, const DenoiseSettings& st, int x0, int y0, i
                     if (qx < 0 || qx >= b.w) continue;
                     const size_t p = b.at(x, y), q = b.at(qx, qy);
                     if (b.hit[p] != b.hit[q]) continue;  // never mix the sky and a surface
-                    float feature_w = 1.0f;
-                    std::array<double, kFeatures> f{1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+                    float feature_log_w = 0.0f;  // ln of the feature weight
+                    float f[kFeatures] = {1.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
                     if (b.hit[p]) {
                         const vec3 dp = b.position[q] - b.position[p];
                         const vec3 np = b.normal[p], nq = b.normal[q];
@@ -242,9 +289,8 @@ void denoise_tile(const Buffers& b, const DenoiseSettings& st, int x0, int y0, i
                         const vec3 da = b.albedo[q] - b.albedo[p];
                         const float albedo = glm::dot(da, da) / (2.0f * st.albedo_sigma * st.albedo_sigma);
                         const float dc = b.coverage[q] - b.coverage[p];
-                        const float cov = dc * dc / (2.0f * 0.1f * 0.1f);
-                        feature_w = std::exp(-(0.5f * plane * plane + bend + albedo + cov));
-                        if (feature_w < 1e-4f) continue;
+                        feature_log_w = -(0.5f * plane * plane + bend + albedo + dc * dc * cov_scale);
+                        if (feature_log_w * min_gate < ln_min_weight) continue;
                         const float scale = 1.0f / (fp * float(R + 1));
                         f[1] = dp.x * scale;
                         f[2] = dp.y * scale;
@@ -255,33 +301,44 @@ void denoise_tile(const Buffers& b, const DenoiseSettings& st, int x0, int y0, i
                         f[7] = dc;
                     }
                     const size_t t = size_t(ty) * tw + tx;
+                    const V4 f_lo = {f[0], f[1], f[2], f[3]}, f_hi = {f[4], f[5], f[6], f[7]};
                     // In the second pass, p's features relative to q, in q's window units: the
                     // input of q's regression that predicts p.
-                    std::array<float, kFeatures> g{1.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
+                    float g[kFeatures] = {1.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
                     if (predict && b.hit[p]) {
-                        for (int i = 1; i < kFeatures; ++i) g[size_t(i)] = -float(f[size_t(i)]);
+                        for (int i = 1; i < kFeatures; ++i) g[i] = -f[i];
                         const float rescale = b.footprint[p] / b.footprint[q];  // f is in p's window units
-                        for (int i = 1; i <= 3; ++i) g[size_t(i)] *= rescale;
+                        for (int i = 1; i <= 3; ++i) g[i] *= rescale;
                     }
-                    for (int h = 0; h < 2; ++h) {
-                        const float w = feature_w * std::exp(-std::max(0.0f, dist[1 - h][t]));
-                        if (w < 1e-4f) continue;
-                        Accum& a = acc[h][t];
-                        a.weight += w;
-                        if (predict) {
-                            const Coefficients& c = coef[h][q];
-                            vec3 v(0.0f);
-                            for (int i = 0; i < kFeatures; ++i) v += c[size_t(i)] * g[size_t(i)];
-                            a.prediction += double(w) * dvec3(v);
-                            continue;
+                    for (int c = 0; c < candidates; ++c)
+                        for (int h = 0; h < 2; ++h) {
+                            const float log_w = feature_log_w * gate[c] - dist[1 - h][t] * inv_k2[c];
+                            if (log_w < ln_min_weight) continue;
+                            const float w = exp_neg(log_w);
+                            const int sys = c * 2 + h;
+                            if (predict) {
+                                Prediction& a = preds[t * size_t(systems) + size_t(sys)];
+                                const Coefficients& k = coef[sys][q];
+                                vec3 v(0.0f);
+                                for (int i = 0; i < kFeatures; ++i) v += k[size_t(i)] * g[i];
+                                a.weight += w;
+                                for (int ch = 0; ch < 3; ++ch) a.sum[ch] += w * v[ch];
+                                continue;
+                            }
+                            Fit& a = fits[t * size_t(systems) + size_t(sys)];
+                            a.weight += w;
+                            for (int i = 0; i < kFeatures; ++i) {
+                                const float wi = w * f[i];
+                                a.xtx[i][0] += wi * f_lo;
+                                a.xtx[i][1] += wi * f_hi;
+                            }
+                            const vec3 col = b.u[h][q];
+                            for (int ch = 0; ch < 3; ++ch) {
+                                const float wc = w * col[ch];
+                                a.xty[ch][0] += wc * f_lo;
+                                a.xty[ch][1] += wc * f_hi;
+                            }
                         }
-                        const dvec3 c(b.u[h][q]);
-                        for (int i = 0, k = 0; i < kFeatures; ++i) {
-                            const double wf = w * f[size_t(i)];
-                            a.xty[size_t(i)] += wf * c;
-                            for (int j = i; j < kFeatures; ++j, ++k) a.xtx[size_t(k)] += wf * f[size_t(j)];
-                        }
-                    }
                 }
             }
         }
@@ -289,24 +346,30 @@ void denoise_tile(const Buffers& b, const DenoiseSettings& st, int x0, int y0, i
     for (int ty = 0; ty < th; ++ty)
         for (int tx = 0; tx < tw; ++tx) {
             const size_t t = size_t(ty) * tw + tx, p = b.at(x0 + tx, y0 + ty);
-            if (predict) {
-                for (int h = 0; h < 2; ++h) {
-                    const Accum& a = acc[h][t];
-                    const dvec3 est = a.weight > 0.0 ? a.prediction / a.weight : dvec3(coef[h][p][0]);
-                    out[h][p] = vec3(glm::max(est, dvec3(0.0)));  // demodulated
+            for (int sys = 0; sys < systems; ++sys) {
+                const int h = sys & 1;
+                if (predict) {
+                    const Prediction& a = preds[t * size_t(systems) + size_t(sys)];
+                    const vec3 est = a.weight > 0.0f ? vec3(a.sum[0], a.sum[1], a.sum[2]) / a.weight : coef[sys][p][0];
+                    out[sys][p] = glm::max(est, vec3(0.0f));  // demodulated
+                    continue;
                 }
-                continue;
-            }
-            for (int h = 0; h < 2; ++h) {
-                const Accum& a = acc[h][t];
-                Coefficients& c = coef[h][p];
+                const Fit& a = fits[t * size_t(systems) + size_t(sys)];
+                Coefficients& c = coef[sys][p];
                 c.fill(vec3(0.0f));
                 c[0] = b.u[h][p];
+                if (!(a.weight > 0.0f)) continue;
+                std::array<double, kPairs> packed;
+                std::array<dvec3, kFeatures> rhs;
+                for (int i = 0, k = 0; i < kFeatures; ++i) {
+                    rhs[size_t(i)] = dvec3(a.xty[0][i / 4][i % 4], a.xty[1][i / 4][i % 4], a.xty[2][i / 4][i % 4]);
+                    for (int j = i; j < kFeatures; ++j, ++k) packed[size_t(k)] = a.xtx[i][j / 4][j % 4];
+                }
                 // The ridge keeps features that do not vary in the window (a flat wall's normal)
                 // from making the system singular; relative to the weight, so it is scale-free.
-                if (a.weight > 0.0 && !solve_normal_equations(a.xtx, a.xty, 1e-3 * a.weight, c)) {
+                if (!solve_normal_equations(packed, rhs, 1e-3 * double(a.weight), c)) {
                     c.fill(vec3(0.0f));
-                    c[0] = vec3(a.xty[0] / a.weight);  // the weighted mean
+                    c[0] = vec3(rhs[0] / double(a.weight));  // the weighted mean
                 }
             }
         }
@@ -326,60 +389,68 @@ std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& st) {
     check(in.position.size(), "position");
     check(in.coverage.size(), "coverage");
     if (!in.emitted.empty()) check(in.emitted.size(), "emitted");
-    if (st.window_radius < 0 || st.patch_radius < 0 || !(st.k > 0.0f))
+    if (st.window_radius < 0 || st.patch_radius < 0 || !(st.k[0] > 0.0f))
         throw std::invalid_argument("denoise: window and patch radii must be >= 0 and k > 0");
     std::vector<vec3> out(n);
     if (n == 0) return out;
     const Buffers b = prepare(in, st);
     const int tiles_x = (in.width + kTile - 1) / kTile, tiles_y = (in.height + kTile - 1) / kTile;
     tbb::task_arena arena(st.threads > 0 ? st.threads : tbb::task_arena::automatic);
-    // Two bandwidths, and per pixel the one whose filtered halves agree better with the other
+    // Several bandwidths, and per pixel the one whose filtered halves agree best with the *other*
     // half's raw values (the half filtered is independent of the raw half it is compared with, so
-    // E[(F_a - u_b)^2] = MSE(F_a) + var(u_b), and var(u_b) is the same for both candidates), the
-    // comparison smoothed over 7x7 pixels: a simple form of NFOR's per-pixel selection.
-    const float ks[2] = {st.k, st.k_wide};
-    const int candidates = st.k_wide > 0.0f ? 2 : 1;
-    std::vector<vec3> filtered[2][2];
-    std::vector<Coefficients> coef[2];
-    for (auto& c : coef) c.resize(n);
-    for (int c = 0; c < candidates; ++c) {
-        DenoiseSettings sc = st;
-        sc.k = ks[c];
-        for (auto& f : filtered[c]) f.resize(n);
-        for (const bool predict : {false, true})  // every fit is made before any is used
-            arena.execute([&] {
-                tbb::parallel_for(tbb::blocked_range<int>(0, tiles_x * tiles_y, 1), [&](const tbb::blocked_range<int>& r) {
-                    for (int t = r.begin(); t != r.end(); ++t) {
-                        const int x0 = (t % tiles_x) * kTile, y0 = (t / tiles_x) * kTile;
-                        denoise_tile(b, sc, x0, y0, std::min(x0 + kTile, in.width), std::min(y0 + kTile, in.height),
-                                     predict, coef, filtered[c]);
-                    }
-                });
-            });
+    // E[(F_a - u_b)^2] = MSE(F_a) + var(u_b), and var(u_b) is the same for every candidate), the
+    // comparison smoothed over 7x7 pixels: NFOR's per-pixel selection, with the cross-half error
+    // standing in for SURE.
+    int candidates = 0;
+    while (candidates < kMaxCandidates && st.k[size_t(candidates)] > 0.0f) ++candidates;
+    const int systems = 2 * candidates;
+    std::vector<vec3> filtered[2 * kMaxCandidates];
+    std::vector<Coefficients> coef[2 * kMaxCandidates];
+    for (int s = 0; s < systems; ++s) {
+        coef[s].resize(n);
+        filtered[s].resize(n);
     }
-    std::vector<float> score(n, 0.0f);  // candidate 1's squared disagreement minus candidate 0's
-    if (candidates == 2)
-        for (size_t i = 0; i < n; ++i) {
-            float e[2];
-            for (int c = 0; c < 2; ++c) {
-                const vec3 d0 = filtered[c][0][i] - b.u[1][i], d1 = filtered[c][1][i] - b.u[0][i];
-                e[c] = mean3(d0 * d0 + d1 * d1);
-            }
-            score[i] = e[1] - e[0];
-        }
-    constexpr int sr = 3;
-    for (int y = 0; y < in.height; ++y)
-        for (int x = 0; x < in.width; ++x) {
-            float s = 0.0f;
-            for (int dy = -sr; dy <= sr; ++dy)
-                for (int dx = -sr; dx <= sr; ++dx) {
-                    const int qx = std::clamp(x + dx, 0, in.width - 1), qy = std::clamp(y + dy, 0, in.height - 1);
-                    s += score[b.at(qx, qy)];
+    for (const bool predict : {false, true})  // every fit is made before any is used
+        arena.execute([&] {
+            tbb::parallel_for(tbb::blocked_range<int>(0, tiles_x * tiles_y, 1), [&](const tbb::blocked_range<int>& r) {
+                for (int t = r.begin(); t != r.end(); ++t) {
+                    const int x0 = (t % tiles_x) * kTile, y0 = (t / tiles_x) * kTile;
+                    denoise_tile(b, st, candidates, x0, y0, std::min(x0 + kTile, in.width), std::min(y0 + kTile, in.height),
+                                 predict, coef, filtered);
                 }
-            const size_t i = b.at(x, y);
-            const int c = candidates == 2 && s < 0.0f ? 1 : 0;
-            out[i] = 0.5f * (filtered[c][0][i] + filtered[c][1][i]) * b.divisor[i];
+            });
+        });
+    // Each candidate's cross-half squared error, box-summed over 7x7 pixels (clamped at the
+    // borders), the smallest chosen.
+    constexpr int sr = 3;
+    std::vector<float> error(n), rows(n), best(n, std::numeric_limits<float>::infinity());
+    std::vector<uint8_t> choice(n, 0);
+    for (int c = 0; candidates > 1 && c < candidates; ++c) {
+        for (size_t i = 0; i < n; ++i) {
+            const vec3 d0 = filtered[2 * c][i] - b.u[1][i], d1 = filtered[2 * c + 1][i] - b.u[0][i];
+            error[i] = mean3(d0 * d0 + d1 * d1);
         }
+        for (int y = 0; y < in.height; ++y)
+            for (int x = 0; x < in.width; ++x) {
+                float s = 0.0f;
+                for (int dx = -sr; dx <= sr; ++dx) s += error[b.at(std::clamp(x + dx, 0, in.width - 1), y)];
+                rows[b.at(x, y)] = s;
+            }
+        for (int y = 0; y < in.height; ++y)
+            for (int x = 0; x < in.width; ++x) {
+                float s = 0.0f;
+                for (int dy = -sr; dy <= sr; ++dy) s += rows[b.at(x, std::clamp(y + dy, 0, in.height - 1))];
+                const size_t i = b.at(x, y);
+                if (s < best[i]) {
+                    best[i] = s;
+                    choice[i] = uint8_t(c);
+                }
+            }
+    }
+    for (size_t i = 0; i < n; ++i) {
+        const int c = choice[i];
+        out[i] = 0.5f * (filtered[2 * c][i] + filtered[2 * c + 1][i]) * b.divisor[i];
+    }
     if (!in.emitted.empty())
         for (size_t i = 0; i < n; ++i) out[i] += in.emitted[i];
     return out;

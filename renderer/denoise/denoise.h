@@ -9,6 +9,7 @@
 #include "core/math.h"
 #include "integrator/render.h"
 
+#include <array>
 #include <span>
 #include <vector>
 
@@ -17,13 +18,18 @@ namespace orbitrace {
 struct DenoiseSettings {
     int window_radius = 8;     // px: neighbours within (2r+1)^2 enter each pixel's regression
     int patch_radius = 3;      // px: NL-means compares (2r+1)^2 patches
-    float k = 0.45f;           // NL-means bandwidth, in units of the noise's standard deviation
-    float k_wide = 0.8f;       // a second, wider bandwidth chosen per pixel where it does better (0 = none)
+    // NL-means bandwidths, in units of the noise's standard deviation: each is a candidate filter,
+    // and per pixel the one that does best is kept (k[0] must be > 0; a 0 ends the list).
+    std::array<float, 4> k = {0.45f, 0.8f, 0.0f, 0.0f};
+    // Per candidate, a factor on the exponent of the feature weights below (1: as given; 0.1:
+    // ten times more tolerant of a neighbour's other normal, depth, albedo, coverage).
+    std::array<float, 4> gate = {1.0f, 1.0f, 1.0f, 1.0f};
     float alpha = 1.0f;        // NL-means variance cancellation (Rousselle 2012)
     float normal_sigma = 0.1f; // feature weight exp(-(1 - n.n') / sigma)
     float plane_sigma = 1.5f;  // distance from a pixel's tangent plane, in pixel footprints
     float albedo_sigma = 0.15f;
-    int feature_radius = 0;    // px: features box-prefiltered over (2r+1)^2; 0 = not (1 gained nothing on bench/)
+    float coverage_sigma = 0.1f;  // feature weight exp(-dc^2 / (2 sigma^2)) on the coverage; 0 = none
+    int feature_radius = 0;    // px: features box-prefiltered over (2r+1)^2; 0 = not (1 and a feature-weighted 1 or 2 measured worse)
     int threads = 0;           // 0 = all cores
 };
 

@@ -168,13 +168,18 @@ TEST(Denoise, BitIdenticalForAnyThreadCount) {
     in.normal = frame.normal;
     in.position = frame.position;
     in.coverage = coverage;
-    DenoiseSettings st;
-    st.threads = 1;
-    const std::vector<vec3> one = denoise(in, st);
-    for (int threads : {2, 3, 0}) {
-        st.threads = threads;
-        const std::vector<vec3> other = denoise(in, st);
-        EXPECT_EQ(std::memcmp(one.data(), other.data(), one.size() * sizeof(vec3)), 0) << threads << " threads";
+    // The defaults, and four candidate filters (bandwidths and feature gates) chosen per pixel.
+    DenoiseSettings four;
+    four.k = {0.45f, 0.8f, 0.45f, 0.3f};
+    four.gate = {1.0f, 1.0f, 0.2f, 1.0f};
+    for (DenoiseSettings st : {DenoiseSettings{}, four}) {
+        st.threads = 1;
+        const std::vector<vec3> one = denoise(in, st);
+        for (int threads : {2, 3, 0}) {
+            st.threads = threads;
+            const std::vector<vec3> other = denoise(in, st);
+            EXPECT_EQ(std::memcmp(one.data(), other.data(), one.size() * sizeof(vec3)), 0) << threads << " threads";
+        }
     }
 }
 
