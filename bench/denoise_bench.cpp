@@ -1,24 +1,36 @@
 // The denoiser's measurements (issue 17): relMSE = mean of (x - ref)^2 / (ref^2 + 0.01) against
 // orbitrace's own 4096-spp render of the same scene at 128x128, of a 16-spp --denoise frame and of
 // raw frames at 16, 256 and 1024 spp; and the denoiser's cost in ms per megapixel.
-//   build/orbitrace_denoise_bench [--refs DIR] [--threads T] [--size N] [--images DIR]
+//   build/orbitrace_denoise_bench [--refs DIR] [--threads T] [--size N] [--images DIR] [--quick]
+//                                 [--static-hold] [--textured FILE] [denoiser settings]
 // --images writes each scene's raw 16-spp, denoised and reference frames there (the README figure).
+// --textured adds a textured model of your own (a glTF file anywhere) in a uniform sky of 1.
+// --static-hold adds the issue's static-hold measure (8 frames, denoise --temporal 3) on the
+// Cornell box. Per scene, stderr tells where the error is (partly covered, emitter, edge pixels).
+// The raw 256 / 1024-spp relMSEs are kept beside the references once measured.
 // The 4096-spp references take minutes on 2 cores: they are made once into DIR (default
 // bench/refs/, gitignored) and read from there afterwards. They use seed 1, the measured frames
 // seed 0, so a frame's samples are not a prefix of the reference's.
 #include "camera/camera.h"
 #include "denoise/denoise.h"
+#include "film/frame_output.h"
 #include "imageio/diff.h"
 #include "imageio/exr.h"
 #include "integrator/render.h"
 #include "scene/gltf_loader.h"
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <limits>
 #include <string>
 #include <vector>
+
+#include <sys/resource.h>
 
 using namespace orbitrace;
 namespace fs = std::filesystem;
@@ -57,8 +69,140 @@ void write_rgb(const fs::path& file, const std::vector<vec3>& rgb, int size) {
     write_exr(file, img, ExrPixelType::float32, ExrCompression::zip);
 }
 
+// Where the error is: the relMSE summed over four kinds of pixel, each divided by the pixel count
+// (so the four add up to the relMSE): partly covered (0 < A < 1, a silhouette against the sky),
+// on an emitter (the camera ray saw emission on a surface: a lamp, its edge), at a feature edge (a 4-neighbour of another hit state, a normal turned by more than ~18 degrees,
+// or a depth step of over 3 footprints), and the rest.
+struct ErrorSplit {
+    double partial = 0.0, emitter = 0.0, edge = 0.0, interior = 0.0;
+};
+
+ErrorSplit error_split(const RenderOutput& frame, const std::vector<vec3>& x, const std::vector<vec3>& ref) {
+    ErrorSplit e;
+    const int w = frame.width, h = frame.height;
+    for (int y = 0; y < h; ++y)
+        for (int xx = 0; xx < w; ++xx) {
+            const size_t i = size_t(y) * w + xx;
+            double err = 0.0;
+            for (int c = 0; c < 3; ++c) {
+                const double d = double(x[i][c]) - ref[i][c];
+                err += d * d / (double(ref[i][c]) * ref[i][c] + 0.01) / 3.0;
+            }
+            err /= double(x.size());
+            const float a = frame.rgba[i].a;
+            if (a > 0.0f && a < 1.0f) {
+                e.partial += err;
+                continue;
+            }
+            if (a > 0.0f && glm::dot(frame.emitted[i], vec3(1.0f)) > 0.0f) {
+                e.emitter += err;
+                continue;
+            }
+            bool edge = false;
+            const int nx[4] = {xx - 1, xx + 1, xx, xx}, ny[4] = {y, y, y - 1, y + 1};
+            float step = std::numeric_limits<float>::infinity();
+            for (int k = 0; k < 4; ++k) {
+                if (nx[k] < 0 || ny[k] < 0 || nx[k] >= w || ny[k] >= h) continue;
+                const size_t j = size_t(ny[k]) * w + nx[k];
+                if ((frame.rgba[j].a > 0.0f) != (a > 0.0f)) edge = true;
+                if (a > 0.0f && frame.rgba[j].a > 0.0f) {
+                    if (glm::dot(frame.normal[i], frame.normal[j]) < 0.95f) edge = true;
+                    step = std::min(step, glm::length(frame.position[j] - frame.position[i]));
+                }
+            }
+            for (int k = 0; k < 4 && a > 0.0f && std::isfinite(step); ++k) {
+                if (nx[k] < 0 || ny[k] < 0 || nx[k] >= w || ny[k] >= h) continue;
+                const size_t j = size_t(ny[k]) * w + nx[k];
+                if (frame.rgba[j].a > 0.0f && glm::length(frame.position[j] - frame.position[i]) > 3.0f * step) edge = true;
+            }
+            (edge ? e.edge : e.interior) += err;
+        }
+    return e;
+}
+
+// The process's CPU time (every thread's), s: on a machine others load, the wall clock says little.
+double cpu_seconds() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
 double seconds_since(std::chrono::steady_clock::time_point t) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+// The issue's static-hold measure: 8 frames of 16 spp of the unmoving camera (the noise is keyed on
+// the frame), each denoised as `orbitrace denoise --temporal 3` does it (the frame's EXR with its
+// layers albedo, normal, position, halves, and frames f-3 ... f+3 of the 8 as neighbours, float
+// precision). Prints the mean over pixels and channels of the standard deviation across the 8
+// frames, raw and denoised, and every denoised frame's relMSE.
+std::string static_hold(const Renderer& renderer, const FrameCamera& cam, const RenderSettings& st, const std::vector<vec3>& ref,
+                 double raw256, const DenoiseSettings& ds) {
+    constexpr int kFrames = 8, kRadius = 3;
+    std::vector<ExrImage> frames;
+    std::vector<std::vector<vec3>> raw, den;
+    const std::vector<std::string> aovs = {"albedo", "normal", "position", "halves"};
+    for (int f = 0; f < kFrames; ++f) {
+        FrameCamera c = cam;
+        c.frame = f;
+        RenderSettings s = st;
+        s.spp = 16;
+        s.aovs = s.half_buffers = true;
+        const RenderOutput out = renderer.render(c, s);
+        raw.push_back(rgb(out));
+        FrameInfo info;
+        info.frame = f;
+        info.spp = 16;
+        info.pose = cam.pose;
+        info.projection = cam.projection;
+        frames.push_back(make_frame_exr(out, info, aovs));
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int f = 0; f < kFrames; ++f) {
+        std::vector<const ExrImage*> neighbours;
+        for (int g = std::max(0, f - kRadius); g <= std::min(kFrames - 1, f + kRadius); ++g)
+            if (g != f) neighbours.push_back(&frames[size_t(g)]);
+        const ExrImage clean = denoise_frame_exr(frames[size_t(f)], "frame", ds, neighbours);
+        std::vector<vec3> v(ref.size());
+        for (size_t i = 0; i < v.size(); ++i)
+            v[i] = vec3(clean.layers[0].pixels[i * 4], clean.layers[0].pixels[i * 4 + 1], clean.layers[0].pixels[i * 4 + 2]);
+        den.push_back(std::move(v));
+    }
+    const double seconds = seconds_since(t0);
+    auto mean_std = [&](const std::vector<std::vector<vec3>>& fr) {
+        double sum = 0.0;
+        for (size_t i = 0; i < ref.size(); ++i)
+            for (int c = 0; c < 3; ++c) {
+                double m = 0.0, m2 = 0.0;
+                for (const auto& x : fr) {
+                    m += x[i][c];
+                    m2 += double(x[i][c]) * x[i][c];
+                }
+                m /= kFrames;
+                sum += std::sqrt(std::max(0.0, (m2 - kFrames * m * m) / (kFrames - 1)));
+            }
+        return sum / (3.0 * double(ref.size()));
+    };
+    const double sd_raw = mean_std(raw), sd_den = mean_std(den);
+    std::string text;
+    char line[256];
+    auto print = [&](const char* format, auto... args) {
+        std::snprintf(line, sizeof line, format, args...);
+        text += line;
+    };
+    text = "\nstatic hold, Cornell box, 8 frames of 16 spp, denoise --temporal 3:\n";
+    print("mean per-pixel standard deviation across the frames: raw %.5f, denoised %.5f (ratio %.3f, goal <= 0.25)\n",
+                sd_raw, sd_den, sd_den / sd_raw);
+    double worst = 0.0;
+    text += "relMSE of each denoised frame:";
+    for (const auto& x : den) {
+        const double e = rel_mse(x, ref);
+        worst = std::max(worst, e);
+        print(" %.5f", e);
+    }
+    print("\nworst %.5f, raw 256 spp %.5f (goal: worst <= raw 256 spp); %.0f ms per frame\n", worst, raw256,
+                1e3 * seconds / kFrames);
+    return text;
 }
 
 }  // namespace
@@ -66,11 +210,13 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
 int main(int argc, char** argv) {
     fs::path refs = fs::path(ORBITRACE_SOURCE_DIR) / "bench/refs", images;
     int threads = 0, size = 128;
-    bool quick = false;  // --quick: no 256 / 1024-spp renders (for tuning the denoiser's settings)
+    std::string textured;  // --textured FILE: a textured model of your own, rendered in --env 1,1,1 as well
+    bool quick = false;
+    bool hold = false;  // --static-hold: also the static-hold measure on the Cornell box  // --quick: no 256 / 1024-spp renders (for tuning the denoiser's settings)
     DenoiseSettings ds;
     for (int i = 1; i < argc; i += 2) {
-        if (!std::strcmp(argv[i], "--quick")) {
-            quick = true;
+        if (!std::strcmp(argv[i], "--quick") || !std::strcmp(argv[i], "--static-hold")) {
+            (argv[i][2] == 'q' ? quick : hold) = true;
             --i;
             continue;
         }
@@ -78,6 +224,11 @@ int main(int argc, char** argv) {
         if (!std::strcmp(argv[i], "--refs")) refs = argv[i + 1];
         else if (!std::strcmp(argv[i], "--k")) ds.k[0] = float(std::atof(argv[i + 1]));
         else if (!std::strcmp(argv[i], "--k-wide")) ds.k[1] = float(std::atof(argv[i + 1]));
+        else if (!std::strcmp(argv[i], "--k2")) ds.k[2] = float(std::atof(argv[i + 1]));
+        else if (!std::strcmp(argv[i], "--k3")) ds.k[3] = float(std::atof(argv[i + 1]));
+        else if (!std::strncmp(argv[i], "--gate", 6) && argv[i][6] >= '0' && argv[i][6] <= '3' && !argv[i][7])
+            ds.gate[size_t(argv[i][6] - '0')] = float(std::atof(argv[i + 1]));
+        else if (!std::strcmp(argv[i], "--coverage")) ds.coverage_sigma = float(std::atof(argv[i + 1]));
         else if (!std::strcmp(argv[i], "--window")) ds.window_radius = std::atoi(argv[i + 1]);
         else if (!std::strcmp(argv[i], "--patch")) ds.patch_radius = std::atoi(argv[i + 1]);
         else if (!std::strcmp(argv[i], "--alpha")) ds.alpha = float(std::atof(argv[i + 1]));
@@ -88,9 +239,10 @@ int main(int argc, char** argv) {
         else if (!std::strcmp(argv[i], "--threads")) threads = std::atoi(argv[i + 1]);
         else if (!std::strcmp(argv[i], "--size")) size = std::atoi(argv[i + 1]);
         else if (!std::strcmp(argv[i], "--images")) images = argv[i + 1];
+        else if (!std::strcmp(argv[i], "--textured")) textured = argv[i + 1];
         else {
             std::fprintf(stderr, "usage: %s [--refs DIR] [--threads T] [--size N] [--images DIR] [--quick] "
-                         "[--k K --window R --patch R --alpha A --plane S --normal S --albedo S]\n", argv[0]);
+                         "[--textured FILE] [--k K --window R --patch R --alpha A --plane S --normal S --albedo S]\n", argv[0]);
             return 2;
         }
     }
@@ -99,14 +251,16 @@ int main(int argc, char** argv) {
     const std::string src = ORBITRACE_SOURCE_DIR;
     // DamagedHelmet is not in the repository (and this machine has no copy): NormalTangentTest,
     // textured and normal-mapped, stands in for "a textured model in --env 1,1,1".
-    const std::vector<BenchScene> scenes = {
+    std::vector<BenchScene> scenes = {
         {"cornell_box", src + "/scenes/cornell_box.gltf", vec3(0.0f), true},
         {"blog_scene", src + "/scenes/blog_scene.gltf", vec3(0.0f), true},
         {"NormalTangentTest (env 1,1,1)", src + "/tests/data/models/NormalTangentTest/NormalTangentTest.gltf", vec3(1.0f), false},
     };
+    if (!textured.empty()) scenes.push_back({fs::path(textured).stem().string() + " (env 1,1,1)", textured, vec3(1.0f), false});
     std::printf("| scene (%dx%d) | raw 16 spp | **16 spp + denoise** | raw 256 spp | raw 1024 spp | denoise ms/MP |\n", size, size);
     std::printf("|---|---|---|---|---|---|\n");
-    double total_ms = 0.0, total_mp = 0.0;
+    double total_ms = 0.0, total_cpu_ms = 0.0, total_mp = 0.0;
+    std::string hold_text;
     for (const BenchScene& bs : scenes) {
         LoadOptions opt;
         opt.warn = [](const std::string&) {};
@@ -156,28 +310,47 @@ int main(int argc, char** argv) {
         s16.aovs = s16.half_buffers = true;
         RenderOutput frame = renderer.render(cam, s16);
         const double raw16 = rel_mse(rgb(frame), ref);
+        const ErrorSplit split_raw = error_split(frame, rgb(frame), ref);
         if (!images.empty()) {
             write_rgb(images / (stem + "_raw16.exr"), rgb(frame), size);
             write_rgb(images / (stem + "_ref.exr"), ref, size);
         }
         ds.threads = threads;
         const auto t0 = std::chrono::steady_clock::now();
+        const double cpu0 = cpu_seconds();
         denoise_render_output(frame, ds);
-        const double ms = 1e3 * seconds_since(t0);
+        const double ms = 1e3 * seconds_since(t0), cpu_ms = 1e3 * (cpu_seconds() - cpu0);
+        total_cpu_ms += cpu_ms;
         total_ms += ms;
         total_mp += double(size) * size * 1e-6;
         const double den = rel_mse(rgb(frame), ref);
+        const ErrorSplit split_den = error_split(frame, rgb(frame), ref);
+        std::fprintf(stderr, "%s: relMSE in partly covered / emitter / edge / other pixels: raw 16 spp %.6f / %.6f / %.6f / %.6f, "
+                     "denoised %.6f / %.6f / %.6f / %.6f\n", stem.c_str(), split_raw.partial, split_raw.emitter, split_raw.edge,
+                     split_raw.interior, split_den.partial, split_den.emitter, split_den.edge, split_den.interior);
         if (!images.empty()) write_rgb(images / (stem + "_denoised16.exr"), rgb(frame), size);
         RenderSettings s256 = st, s1024 = st;
         s256.spp = 256;
         s1024.spp = 1024;
-        const double raw256 = quick ? 0.0 : rel_mse(rgb(renderer.render(cam, s256)), ref);
-        const double raw1024 = quick ? 0.0 : rel_mse(rgb(renderer.render(cam, s1024)), ref);
-        std::printf("| %s | %.5f | **%.5f** | %.5f | %.5f | %.0f |\n", bs.name.c_str(), raw16, den, raw256, raw1024,
+        // The raw frames' relMSE depends only on the scene, the size and the reference: kept beside
+        // the reference once measured.
+        auto raw = [&](const RenderSettings& s) {
+            const fs::path cache = refs / (stem + "_" + std::to_string(size) + "_raw" + std::to_string(s.spp) + "spp_relmse.txt");
+            double v = 0.0;
+            if (std::ifstream in(cache); in >> v) return v;
+            v = rel_mse(rgb(renderer.render(cam, s)), ref);
+            std::ofstream(cache) << std::setprecision(17) << v << "\n";
+            return v;
+        };
+        const double raw256 = quick ? 0.0 : raw(s256);
+        const double raw1024 = quick ? 0.0 : raw(s1024);
+        std::printf("| %s | %.6f | **%.6f** | %.6f | %.6f | %.0f |\n", bs.name.c_str(), raw16, den, raw256, raw1024,
                     ms / (double(size) * size * 1e-6));
         std::fflush(stdout);
+        if (hold && stem == "cornell_box") hold_text = static_hold(renderer, cam, st, ref, quick ? 0.0 : raw256, ds);
     }
-    std::printf("\ndenoiser: %.0f ms per megapixel (mean over the scenes, %s threads)\n", total_ms / total_mp,
-                threads ? std::to_string(threads).c_str() : "all");
+    std::printf("\ndenoiser: %.0f ms per megapixel (mean over the scenes, %s threads); %.0f ms of CPU time per megapixel\n",
+                total_ms / total_mp, threads ? std::to_string(threads).c_str() : "all", total_cpu_ms / total_mp);
+    std::printf("%s", hold_text.c_str());
     return 0;
 }
