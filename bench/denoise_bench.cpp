@@ -228,6 +228,10 @@ int main(int argc, char** argv) {
         else if (!std::strcmp(argv[i], "--k3")) ds.k[3] = float(std::atof(argv[i + 1]));
         else if (!std::strncmp(argv[i], "--gate", 6) && argv[i][6] >= '0' && argv[i][6] <= '3' && !argv[i][7])
             ds.gate[size_t(argv[i][6] - '0')] = float(std::atof(argv[i + 1]));
+        else if (!std::strncmp(argv[i], "--spatial", 9) && argv[i][9] >= '0' && argv[i][9] <= '3' && !argv[i][10])
+            ds.spatial[size_t(argv[i][9] - '0')] = float(std::atof(argv[i + 1]));
+        else if (!std::strcmp(argv[i], "--select")) ds.selection_radius = std::atoi(argv[i + 1]);
+        else if (!std::strcmp(argv[i], "--sure")) ds.sure = std::atoi(argv[i + 1]) != 0;
         else if (!std::strcmp(argv[i], "--coverage")) ds.coverage_sigma = float(std::atof(argv[i + 1]));
         else if (!std::strcmp(argv[i], "--window")) ds.window_radius = std::atoi(argv[i + 1]);
         else if (!std::strcmp(argv[i], "--patch")) ds.patch_radius = std::atoi(argv[i + 1]);

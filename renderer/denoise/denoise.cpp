@@ -45,11 +45,12 @@ struct Buffers {
 float mean3(const vec3& v) { return (v.x + v.y + v.z) * (1.0f / 3.0f); }
 
 // Solves (A + ridge) x = b for a symmetric positive definite A in packed upper-triangle form,
-// by Cholesky; false when it is not positive definite.
+// by Cholesky; false when it is not positive definite. inverse00 gets ((A + ridge)^-1)_00 =
+// |L^-1 e0|^2: the intercept's sensitivity to a unit-weight sample at the pixel (SURE's divergence).
 using Coefficients = std::array<vec3, kFeatures>;  // per colour channel, one per feature
 
 bool solve_normal_equations(const std::array<double, kPairs>& packed, const std::array<dvec3, kFeatures>& b,
-                            double ridge, Coefficients& coef) {
+                            double ridge, Coefficients& coef, double& inverse00) {
     double a[kFeatures][kFeatures];
     for (int i = 0, k = 0; i < kFeatures; ++i)
         for (int j = i; j < kFeatures; ++j, ++k) a[i][j] = a[j][i] = packed[size_t(k)];
@@ -79,6 +80,14 @@ bool solve_normal_equations(const std::array<double, kPairs>& packed, const std:
         x[i] = s / l[i][i];
     }
     for (int i = 0; i < kFeatures; ++i) coef[size_t(i)] = vec3(x[i]);
+    double z[kFeatures];
+    inverse00 = 0.0;
+    for (int i = 0; i < kFeatures; ++i) {
+        double s = i == 0 ? 1.0 : 0.0;
+        for (int k = 0; k < i; ++k) s -= l[i][k] * z[k];
+        z[i] = s / l[i][i];
+        inverse00 += z[i] * z[i];
+    }
     return true;
 }
 
@@ -198,7 +207,7 @@ inline float exp_neg(float x) {
 // each pixel is estimated by up to (2r+1)^2 fits instead of one. coef and out are indexed
 // [candidate * 2 + half].
 void denoise_tile(const Buffers& b, const DenoiseSettings& st, int candidates, int x0, int y0, int x1, int y1,
-                  bool predict, std::vector<Coefficients>* coef, std::vector<vec3>* out) {
+                  bool predict, std::vector<Coefficients>* coef, std::vector<float>* divergence, std::vector<vec3>* out) {
     const int tw = x1 - x0, th = y1 - y0;
     const int R = st.window_radius, P = st.patch_radius;
     const int ew = tw + 2 * P, eh = th + 2 * P;  // the tile grown by the patch radius
@@ -236,6 +245,11 @@ void denoise_tile(const Buffers& b, const DenoiseSettings& st, int candidates, i
 
     for (int dy = -R; dy <= R; ++dy)
         for (int dx = -R; dx <= R; ++dx) {
+            float spatial_log_w[kMaxCandidates];  // a candidate's spatial kernel, if it has one
+            for (int c = 0; c < candidates; ++c) {
+                const float sigma = st.spatial[size_t(c)];
+                spatial_log_w[c] = sigma > 0.0f ? -float(dx * dx + dy * dy) / (2.0f * sigma * sigma) : 0.0f;
+            }
             // Patch distances (in units of k = 1), one half-buffer at a time.
             for (int h = 0; h < 2; ++h) {
                 const std::vector<vec3>& u = b.u[h];
@@ -277,7 +291,9 @@ void denoise_tile(const Buffers& b, const DenoiseSettings& st, int candidates, i
                     if (qx < 0 || qx >= b.w) continue;
                     const size_t p = b.at(x, y), q = b.at(qx, qy);
                     if (b.hit[p] != b.hit[q]) continue;  // never mix the sky and a surface
-                    float feature_log_w = 0.0f;  // ln of the feature weight
+                    // ln of the feature weight: of the geometry (depth, normal), scaled by each
+                    // candidate's gate, and of the material (albedo, coverage)
+                    float geometry_log_w = 0.0f, material_log_w = 0.0f;
                     float f[kFeatures] = {1.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
                     if (b.hit[p]) {
                         const vec3 dp = b.position[q] - b.position[p];
@@ -289,8 +305,9 @@ void denoise_tile(const Buffers& b, const DenoiseSettings& st, int candidates, i
                         const vec3 da = b.albedo[q] - b.albedo[p];
                         const float albedo = glm::dot(da, da) / (2.0f * st.albedo_sigma * st.albedo_sigma);
                         const float dc = b.coverage[q] - b.coverage[p];
-                        feature_log_w = -(0.5f * plane * plane + bend + albedo + dc * dc * cov_scale);
-                        if (feature_log_w * min_gate < ln_min_weight) continue;
+                        geometry_log_w = -(0.5f * plane * plane + bend);
+                        material_log_w = -(albedo + dc * dc * cov_scale);
+                        if (geometry_log_w * min_gate + material_log_w < ln_min_weight) continue;
                         const float scale = 1.0f / (fp * float(R + 1));
                         f[1] = dp.x * scale;
                         f[2] = dp.y * scale;
@@ -312,7 +329,7 @@ void denoise_tile(const Buffers& b, const DenoiseSettings& st, int candidates, i
                     }
                     for (int c = 0; c < candidates; ++c)
                         for (int h = 0; h < 2; ++h) {
-                            const float log_w = feature_log_w * gate[c] - dist[1 - h][t] * inv_k2[c];
+                            const float log_w = geometry_log_w * gate[c] + material_log_w + spatial_log_w[c] - dist[1 - h][t] * inv_k2[c];
                             if (log_w < ln_min_weight) continue;
                             const float w = exp_neg(log_w);
                             const int sys = c * 2 + h;
@@ -358,6 +375,7 @@ void denoise_tile(const Buffers& b, const DenoiseSettings& st, int candidates, i
                 Coefficients& c = coef[sys][p];
                 c.fill(vec3(0.0f));
                 c[0] = b.u[h][p];
+                divergence[sys][p] = 1.0f;
                 if (!(a.weight > 0.0f)) continue;
                 std::array<double, kPairs> packed;
                 std::array<dvec3, kFeatures> rhs;
@@ -367,9 +385,14 @@ void denoise_tile(const Buffers& b, const DenoiseSettings& st, int candidates, i
                 }
                 // The ridge keeps features that do not vary in the window (a flat wall's normal)
                 // from making the system singular; relative to the weight, so it is scale-free.
-                if (!solve_normal_equations(packed, rhs, 1e-3 * double(a.weight), c)) {
+                // The pixel's own weight is 1 (no feature difference, a patch distance <= 0).
+                double inverse00 = 0.0;
+                if (solve_normal_equations(packed, rhs, 1e-3 * double(a.weight), c, inverse00)) {
+                    divergence[sys][p] = float(std::min(1.0, inverse00));
+                } else {
                     c.fill(vec3(0.0f));
                     c[0] = vec3(rhs[0] / double(a.weight));  // the weighted mean
+                    divergence[sys][p] = 1.0f / a.weight;
                 }
             }
         }
@@ -396,18 +419,21 @@ std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& st) {
     const Buffers b = prepare(in, st);
     const int tiles_x = (in.width + kTile - 1) / kTile, tiles_y = (in.height + kTile - 1) / kTile;
     tbb::task_arena arena(st.threads > 0 ? st.threads : tbb::task_arena::automatic);
-    // Several bandwidths, and per pixel the one whose filtered halves agree best with the *other*
-    // half's raw values (the half filtered is independent of the raw half it is compared with, so
-    // E[(F_a - u_b)^2] = MSE(F_a) + var(u_b), and var(u_b) is the same for every candidate), the
-    // comparison smoothed over 7x7 pixels: NFOR's per-pixel selection, with the cross-half error
-    // standing in for SURE.
+    // Several candidate filters (bandwidths, feature gates, spatial kernels: DenoiseSettings), and
+    // per pixel the one whose filtered halves agree best with the *other* half's raw values
+    // (E[(F_a - u_b)^2] = MSE(F_a) + var(u_b) where the two are independent, and var(u_b) is the
+    // same for every candidate; F_a's weights come from half b, so they are not quite), the
+    // comparison summed over (2 selection_radius + 1)^2 pixels: NFOR's per-pixel selection, with
+    // the cross-half error standing in for SURE (or SURE, DenoiseSettings::sure).
     int candidates = 0;
     while (candidates < kMaxCandidates && st.k[size_t(candidates)] > 0.0f) ++candidates;
     const int systems = 2 * candidates;
     std::vector<vec3> filtered[2 * kMaxCandidates];
     std::vector<Coefficients> coef[2 * kMaxCandidates];
+    std::vector<float> divergence[2 * kMaxCandidates];
     for (int s = 0; s < systems; ++s) {
         coef[s].resize(n);
+        divergence[s].resize(n);
         filtered[s].resize(n);
     }
     for (const bool predict : {false, true})  // every fit is made before any is used
@@ -416,19 +442,27 @@ std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& st) {
                 for (int t = r.begin(); t != r.end(); ++t) {
                     const int x0 = (t % tiles_x) * kTile, y0 = (t / tiles_x) * kTile;
                     denoise_tile(b, st, candidates, x0, y0, std::min(x0 + kTile, in.width), std::min(y0 + kTile, in.height),
-                                 predict, coef, filtered);
+                                 predict, coef, divergence, filtered);
                 }
             });
         });
-    // Each candidate's cross-half squared error, box-summed over 7x7 pixels (clamped at the
-    // borders), the smallest chosen.
-    constexpr int sr = 3;
+    // Each candidate's cross-half squared error, box-summed over (2 selection_radius + 1)^2 pixels
+    // (clamped at the borders), the smallest chosen.
+    const int sr = std::max(0, st.selection_radius);
     std::vector<float> error(n), rows(n), best(n, std::numeric_limits<float>::infinity());
     std::vector<uint8_t> choice(n, 0);
     for (int c = 0; candidates > 1 && c < candidates; ++c) {
         for (size_t i = 0; i < n; ++i) {
-            const vec3 d0 = filtered[2 * c][i] - b.u[1][i], d1 = filtered[2 * c + 1][i] - b.u[0][i];
-            error[i] = mean3(d0 * d0 + d1 * d1);
+            if (st.sure) {
+                // SURE: half h's filter is linear in half h (its weights come from the other), so
+                // E[(F - u)^2] = MSE(F) + var(u) - 2 var(u) dF/du, dF/du its own fit's (the
+                // collaborative pass averages fits of about the same sensitivity).
+                const vec3 d0 = filtered[2 * c][i] - b.u[0][i], d1 = filtered[2 * c + 1][i] - b.u[1][i];
+                error[i] = mean3(d0 * d0 + d1 * d1) + 2.0f * b.variance[i] * (divergence[2 * c][i] + divergence[2 * c + 1][i]);
+            } else {
+                const vec3 d0 = filtered[2 * c][i] - b.u[1][i], d1 = filtered[2 * c + 1][i] - b.u[0][i];
+                error[i] = mean3(d0 * d0 + d1 * d1);
+            }
         }
         for (int y = 0; y < in.height; ++y)
             for (int x = 0; x < in.width; ++x) {

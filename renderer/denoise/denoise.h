@@ -20,16 +20,21 @@ struct DenoiseSettings {
     int patch_radius = 3;      // px: NL-means compares (2r+1)^2 patches
     // NL-means bandwidths, in units of the noise's standard deviation: each is a candidate filter,
     // and per pixel the one that does best is kept (k[0] must be > 0; a 0 ends the list).
-    std::array<float, 4> k = {0.45f, 0.8f, 0.0f, 0.0f};
-    // Per candidate, a factor on the exponent of the feature weights below (1: as given; 0.1:
-    // ten times more tolerant of a neighbour's other normal, depth, albedo, coverage).
-    std::array<float, 4> gate = {1.0f, 1.0f, 1.0f, 1.0f};
+    std::array<float, 4> k = {0.45f, 0.8f, 0.45f, 0.0f};
+    // Per candidate, a factor on the exponent of the geometry's feature weights below (1: as
+    // given; 0.1: ten times more tolerant of a neighbour's other normal or depth).
+    std::array<float, 4> gate = {1.0f, 1.0f, 0.1f, 1.0f};
+    // Per candidate, a Gaussian on the neighbour's distance, px (0: none, the whole window).
+    std::array<float, 4> spatial = {0.0f, 0.0f, 0.0f, 0.0f};
+    int selection_radius = 6;  // px: a candidate's error is compared over (2r+1)^2 pixels
+    bool sure = false;         // the error by SURE on each half, else by the other half's raw values
+                               // (SURE with its own fit's divergence measured worse: bench/)
     float alpha = 1.0f;        // NL-means variance cancellation (Rousselle 2012)
     float normal_sigma = 0.1f; // feature weight exp(-(1 - n.n') / sigma)
     float plane_sigma = 1.5f;  // distance from a pixel's tangent plane, in pixel footprints
     float albedo_sigma = 0.15f;
     float coverage_sigma = 0.1f;  // feature weight exp(-dc^2 / (2 sigma^2)) on the coverage; 0 = none
-    int feature_radius = 0;    // px: features box-prefiltered over (2r+1)^2; 0 = not (1 and a feature-weighted 1 or 2 measured worse)
+    int feature_radius = 0;    // px: features box-prefiltered over (2r+1)^2; 0 = not (1 measured no better)
     int threads = 0;           // 0 = all cores
 };
 

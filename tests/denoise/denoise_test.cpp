@@ -156,6 +156,26 @@ TEST(Denoise, KeepsAlbedoTextureSharp) {
     EXPECT_LT(rel_mse(out, f.truth), 0.1 * rel_mse(f.noisy(), f.truth));
 }
 
+TEST(Denoise, PerPixelSelectionRejectsAFilterThatDoesNotFilter) {
+    // Smooth light under +-60 % noise. Beside the default filter, a candidate whose spatial kernel
+    // (0.3 px) gives every neighbour almost no weight leaves the noise: the cross-half selection
+    // must find that out nearly everywhere (a random choice would leave half the pixels raw, about
+    // 40 times the error of the filtered frame).
+    const SyntheticFrame f([](int, int) { return 1.0f; }, [](int, int) { return 0.5f; },
+                           [](int x, int y) { return 0.3f + 0.01f * float(x) + 0.005f * float(y); }, 0.6f);
+    DenoiseSettings one, with_useless, useless_alone;
+    one.k = {0.45f, 0.0f, 0.0f, 0.0f};
+    with_useless.k = {0.45f, 0.45f, 0.0f, 0.0f};
+    with_useless.spatial = {0.0f, 0.3f, 0.0f, 0.0f};
+    useless_alone.k = {0.45f, 0.0f, 0.0f, 0.0f};
+    useless_alone.spatial = {0.3f, 0.0f, 0.0f, 0.0f};
+    const double good = rel_mse(denoise(f.input(), one), f.truth), both = rel_mse(denoise(f.input(), with_useless), f.truth),
+                 bad = rel_mse(denoise(f.input(), useless_alone), f.truth);
+    std::printf("relMSE: filtered %.6f, filtered or not per pixel %.6f, not filtered %.6f\n", good, both, bad);
+    EXPECT_GT(bad, 20.0 * good);  // the useless candidate is useless
+    EXPECT_LT(both, 1.2 * good);  // and the selection keeps it out
+}
+
 TEST(Denoise, BitIdenticalForAnyThreadCount) {
     const RenderOutput frame = render_cornell(4, true);
     std::vector<float> coverage(frame.rgba.size());
@@ -168,10 +188,13 @@ TEST(Denoise, BitIdenticalForAnyThreadCount) {
     in.normal = frame.normal;
     in.position = frame.position;
     in.coverage = coverage;
-    // The defaults, and four candidate filters (bandwidths and feature gates) chosen per pixel.
+    // The defaults, and four candidate filters (bandwidths, feature gates, a spatial kernel) chosen
+    // per pixel by SURE.
     DenoiseSettings four;
     four.k = {0.45f, 0.8f, 0.45f, 0.3f};
     four.gate = {1.0f, 1.0f, 0.2f, 1.0f};
+    four.spatial = {0.0f, 0.0f, 0.0f, 3.0f};
+    four.sure = true;
     for (DenoiseSettings st : {DenoiseSettings{}, four}) {
         st.threads = 1;
         const std::vector<vec3> one = denoise(in, st);
