@@ -414,6 +414,9 @@ std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& st) {
     if (!in.emitted.empty()) check(in.emitted.size(), "emitted");
     if (st.window_radius < 0 || st.patch_radius < 0 || !(st.k[0] > 0.0f))
         throw std::invalid_argument("denoise: window and patch radii must be >= 0 and k > 0");
+    for (size_t c = 0; c < st.k.size(); ++c)
+        if (!(st.k[c] >= 0.0f) || !(st.gate[c] >= 0.0f) || !(st.spatial[c] >= 0.0f))
+            throw std::invalid_argument("denoise: every k, gate and spatial must be >= 0");
     std::vector<vec3> out(n);
     if (n == 0) return out;
     const Buffers b = prepare(in, st);

@@ -209,6 +209,9 @@ TEST(Denoise, BitIdenticalForAnyThreadCount) {
 TEST(Denoise, RefusesBuffersOfTheWrongSize) {
     const SyntheticFrame f([](int, int) { return 1.0f; }, [](int, int) { return 0.5f; }, [](int, int) { return 1.0f; }, 0.1f);
     DenoiseInput in = f.input();
+    DenoiseSettings negative_gate;
+    negative_gate.gate[2] = -1.0f;  // would weigh an unlike neighbour more than a like one
+    EXPECT_THROW(denoise(in, negative_gate), std::invalid_argument);
     in.albedo = in.albedo.subspan(1);
     EXPECT_THROW(denoise(in), std::invalid_argument);
     RenderOutput plain = render_cornell(1, false);
