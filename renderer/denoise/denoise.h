@@ -20,12 +20,12 @@ struct DenoiseSettings {
     int patch_radius = 3;      // px: NL-means compares (2r+1)^2 patches
     // NL-means bandwidths, in units of the noise's standard deviation: each is a candidate filter,
     // and per pixel the one that does best is kept (k[0] must be > 0; a 0 ends the list).
-    std::array<float, 4> k = {0.45f, 0.8f, 0.45f, 0.0f};
+    std::array<float, 4> k = {0.45f, 0.8f, 0.45f, 0.45f};
     // Per candidate, a factor on the exponent of the geometry's feature weights below (1: as
     // given; 0.1: ten times more tolerant of a neighbour's other normal or depth).
-    std::array<float, 4> gate = {1.0f, 1.0f, 0.1f, 1.0f};
+    std::array<float, 4> gate = {1.0f, 1.0f, 0.1f, 0.1f};
     // Per candidate, a Gaussian on the neighbour's distance, px (0: none, the whole window).
-    std::array<float, 4> spatial = {0.0f, 0.0f, 0.0f, 0.0f};
+    std::array<float, 4> spatial = {0.0f, 0.0f, 0.0f, 4.0f};
     int selection_radius = 6;  // px: a candidate's error is compared over (2r+1)^2 pixels
     bool sure = false;         // the error by SURE on each half, else by the other half's raw values
                                // (SURE with its own fit's divergence measured worse: bench/)
