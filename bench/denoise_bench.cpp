@@ -13,7 +13,7 @@
 // seed 0, so a frame's samples are not a prefix of the reference's.
 #include "camera/camera.h"
 #include "denoise/denoise.h"
-#include "film/frame_output.h"
+#include "output/frame_output.h"
 #include "imageio/diff.h"
 #include "imageio/exr.h"
 #include "integrator/render.h"
