@@ -148,16 +148,23 @@ TEST(TextureCache, ConcurrentWritersAndReadersOfOneEntry) {
     const fs::path dir = test::scratch_dir("texture_cache_concurrent");
     const TextureCacheKey key{0xfeed, 1234};
     const TextureImage image = small_image(3);
-    std::atomic<int> hits{0}, bad{0};
+    std::atomic<int> hits{0}, bad{0}, writers_left{4};
     std::vector<std::thread> threads;
     for (int t = 0; t < 8; ++t)
         threads.emplace_back([&, t] {
-            bool seen = false;  // once the entry exists, writers replacing it never make a reader miss
-            for (int i = 0; i < 200; ++i) {
-                if (t % 2 == 0) {
+            if (t % 2 == 0) {
+                for (int i = 0; i < 200; ++i) {
                     std::string why;
                     if (!texture_cache_store(dir, key, image, &why)) ++bad;
-                } else if (std::optional<TextureImage> hit = texture_cache_load(dir, key)) {
+                }
+                --writers_left;
+                return;
+            }
+            // Readers keep reading while any writer writes (a reader may start before the
+            // first store, or run its loop before a writer thread starts), then once more after.
+            bool seen = false;  // once the entry exists, writers replacing it never make a reader miss
+            for (int i = 0; i < 200 || writers_left.load() > 0; ++i) {
+                if (std::optional<TextureImage> hit = texture_cache_load(dir, key)) {
                     ++hits;
                     seen = true;
                     if (std::memcmp(hit->rgba8.get(), image.rgba8.get(), 128) != 0) ++bad;
@@ -165,6 +172,7 @@ TEST(TextureCache, ConcurrentWritersAndReadersOfOneEntry) {
                     ++bad;
                 }
             }
+            if (!texture_cache_load(dir, key)) ++bad;  // every writer is done: the entry is there
         });
     for (std::thread& t : threads) t.join();
     EXPECT_EQ(bad.load(), 0);
