@@ -144,7 +144,8 @@ foreach(m ${ORBITRACE_MODULES})
 endforeach()
 install(TARGETS ${installed_libs} EXPORT orbitraceTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(EXPORT orbitraceTargets NAMESPACE orbitrace:: DESTINATION ${ORBITRACE_CMAKE_DIR})
-install(DIRECTORY renderer/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/orbitrace FILES_MATCHING PATTERN "*.h" PATTERN "cli" EXCLUDE PATTERN "oiio" EXCLUDE)
+install(DIRECTORY renderer/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/orbitrace FILES_MATCHING PATTERN "*.h" PATTERN "cli" EXCLUDE PATTERN "oiio" EXCLUDE
+        PATTERN "path_tracer.h" EXCLUDE)  # the integrator's internals (orbitrace::detail)
 configure_package_config_file(cmake/orbitraceConfig.cmake.in ${PROJECT_BINARY_DIR}/orbitraceConfig.cmake
                               INSTALL_DESTINATION ${ORBITRACE_CMAKE_DIR})
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/orbitraceConfigVersion.cmake COMPATIBILITY SameMinorVersion)

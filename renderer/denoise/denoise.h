@@ -7,7 +7,7 @@
 #pragma once
 
 #include "core/math.h"
-#include "integrator/render.h"
+#include "film/render_output.h"
 
 #include <array>
 #include <span>
