@@ -10,6 +10,23 @@
 
 namespace orbitrace {
 
+// A GGX visible normal (Heitz 2018) for roughness alpha_x along local x and alpha_y along y:
+// stretch wo to the unit-roughness configuration, sample the projected hemisphere, unstretch.
+inline vec3 ggx_visible_normal(const vec3& wo, float alpha_x, float alpha_y, vec2 u) {
+    const vec3 vh = glm::normalize(vec3(alpha_x * wo.x, alpha_y * wo.y, wo.z));
+    const float len2 = vh.x * vh.x + vh.y * vh.y;
+    const vec3 t1 = len2 > 0.0f ? vec3(-vh.y, vh.x, 0.0f) / std::sqrt(len2) : vec3(1.0f, 0.0f, 0.0f);
+    const vec3 t2 = glm::cross(vh, t1);
+    const float r = std::sqrt(u.x);
+    const float phi = 2.0f * kPi * u.y;
+    const float p1 = r * std::cos(phi);
+    float p2 = r * std::sin(phi);
+    const float s = 0.5f * (1.0f + vh.z);
+    p2 = (1.0f - s) * std::sqrt(std::max(0.0f, 1.0f - p1 * p1)) + s * p2;
+    const vec3 nh = p1 * t1 + p2 * t2 + std::sqrt(std::max(0.0f, 1.0f - p1 * p1 - p2 * p2)) * vh;
+    return glm::normalize(vec3(alpha_x * nh.x, alpha_y * nh.y, std::max(1e-6f, nh.z)));
+}
+
 // Isotropic GGX microfacet distribution with height-correlated Smith masking-shadowing.
 class Ggx {
 public:
@@ -37,21 +54,7 @@ public:
         if (h.z <= 0.0f || glm::dot(wo, h) <= 0.0f) return 0.0f;
         return g1(wo.z) * d(h.z) / (4.0f * wo.z);
     }
-    vec3 sample_visible_normal(const vec3& wo, vec2 u) const {
-        // Stretch to the unit-roughness configuration, sample the projected hemisphere, unstretch.
-        const vec3 vh = glm::normalize(vec3(m_alpha * wo.x, m_alpha * wo.y, wo.z));
-        const float len2 = vh.x * vh.x + vh.y * vh.y;
-        const vec3 t1 = len2 > 0.0f ? vec3(-vh.y, vh.x, 0.0f) / std::sqrt(len2) : vec3(1.0f, 0.0f, 0.0f);
-        const vec3 t2 = glm::cross(vh, t1);
-        const float r = std::sqrt(u.x);
-        const float phi = 2.0f * kPi * u.y;
-        const float p1 = r * std::cos(phi);
-        float p2 = r * std::sin(phi);
-        const float s = 0.5f * (1.0f + vh.z);
-        p2 = (1.0f - s) * std::sqrt(std::max(0.0f, 1.0f - p1 * p1)) + s * p2;
-        const vec3 nh = p1 * t1 + p2 * t2 + std::sqrt(std::max(0.0f, 1.0f - p1 * p1 - p2 * p2)) * vh;
-        return glm::normalize(vec3(m_alpha * nh.x, m_alpha * nh.y, std::max(1e-6f, nh.z)));
-    }
+    vec3 sample_visible_normal(const vec3& wo, vec2 u) const { return ggx_visible_normal(wo, m_alpha, m_alpha, u); }
 
 private:
     float m_alpha;
@@ -83,20 +86,7 @@ public:
         if (h.z <= 0.0f || glm::dot(wo, h) <= 0.0f) return 0.0f;
         return g1(wo) * d(h) / (4.0f * wo.z);
     }
-    vec3 sample_visible_normal(const vec3& wo, vec2 u) const {
-        const vec3 vh = glm::normalize(vec3(m_ax * wo.x, m_ay * wo.y, wo.z));
-        const float len2 = vh.x * vh.x + vh.y * vh.y;
-        const vec3 t1 = len2 > 0.0f ? vec3(-vh.y, vh.x, 0.0f) / std::sqrt(len2) : vec3(1.0f, 0.0f, 0.0f);
-        const vec3 t2 = glm::cross(vh, t1);
-        const float r = std::sqrt(u.x);
-        const float phi = 2.0f * kPi * u.y;
-        const float p1 = r * std::cos(phi);
-        float p2 = r * std::sin(phi);
-        const float s = 0.5f * (1.0f + vh.z);
-        p2 = (1.0f - s) * std::sqrt(std::max(0.0f, 1.0f - p1 * p1)) + s * p2;
-        const vec3 nh = p1 * t1 + p2 * t2 + std::sqrt(std::max(0.0f, 1.0f - p1 * p1 - p2 * p2)) * vh;
-        return glm::normalize(vec3(m_ax * nh.x, m_ay * nh.y, std::max(1e-6f, nh.z)));
-    }
+    vec3 sample_visible_normal(const vec3& wo, vec2 u) const { return ggx_visible_normal(wo, m_ax, m_ay, u); }
 
 private:
     float m_ax, m_ay;

@@ -98,39 +98,10 @@ TEST(Anisotropy, SampledDirectionsFollowPdfByChiSquare) {
         const GltfBsdf b = make(c);
         for (float cos_o : views) {
             const vec3 wo = view_at(cos_o, 0.5f);
-            std::vector<double> observed(n_theta * n_phi, 0.0), expected(n_theta * n_phi, 0.0);
-            std::mt19937 rng(seed++);
-            std::uniform_real_distribution<float> u01(0.0f, 1.0f);
-            int succeeded = 0;
-            for (int i = 0; i < n; ++i) {
-                const float u_lobe = u01(rng);
-                const vec2 u(u01(rng), u01(rng));
-                BsdfSample s;
-                if (!b.sample(wo, u_lobe, u, sample_cosine_hemisphere(u), s)) continue;
-                ++succeeded;
-                ASSERT_NEAR(s.pdf, b.pdf(wo, s.wi), 1e-4f * s.pdf);
-                const int it = std::clamp(int(s.wi.z * n_theta), 0, n_theta - 1);
-                float phi = std::atan2(s.wi.y, s.wi.x);
-                if (phi < 0.0f) phi += 2.0f * kPi;
-                observed[it * n_phi + std::min(int(phi / (2.0f * kPi) * n_phi), n_phi - 1)] += 1.0;
-            }
-            double integral = 0.0;
-            const double dz = 1.0 / (n_theta * sub), dp = 2.0 * kPiD / (n_phi * sub);
-            for (int it = 0; it < n_theta; ++it)
-                for (int ip = 0; ip < n_phi; ++ip) {
-                    double sum = 0.0;
-                    for (int a = 0; a < sub; ++a) {
-                        const double z = (it * sub + a + 0.5) * dz, st = std::sqrt(1.0 - z * z);
-                        for (int k = 0; k < sub; ++k) {
-                            const double phi = (ip * sub + k + 0.5) * dp;
-                            sum += b.pdf(wo, vec3(float(st * std::cos(phi)), float(st * std::sin(phi)), float(z)));
-                        }
-                    }
-                    expected[it * n_phi + ip] = sum * dz * dp * n;
-                    integral += sum * dz * dp;
-                }
-            EXPECT_NEAR(integral, double(succeeded) / n, 5e-3) << "pdf() does not integrate to the sampled mass";
-            const ChiSquare t = chi_square(observed, expected);
+            const HemisphereChiSquare h = hemisphere_chi_square(b, wo, seed++, n, n_theta, n_phi, sub);
+            EXPECT_EQ(h.pdf_mismatches, 0) << "sampled pdf differs from pdf()";
+            EXPECT_NEAR(h.pdf_integral, h.sampled_mass, 5e-3) << "pdf() does not integrate to the sampled mass";
+            const ChiSquare& t = h.chi;
             ASSERT_EQ(t.impossible_bin, -1);
             EXPECT_GT(t.p, significance) << "roughness " << c.roughness << " cos_o " << cos_o << ": chi2 " << t.chi2 << " dof " << t.dof;
         }
