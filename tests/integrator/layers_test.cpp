@@ -309,6 +309,68 @@ TEST(Layers, EvalIsReciprocal) {
     EXPECT_GT(refractions, 2000);
 }
 
+// KHR_materials_transmission defines a partly metallic transmitter as mix(dielectric, metal,
+// metallic): the metal lobe (F0 = base colour) keeps its full weight, only the dielectric part
+// transmits. IridescenceLamp's glass is that case (base white, metallic 0.5, roughness 0.05,
+// transmission 1): lossless up to single-scatter GGX's small loss, half of it a white mirror.
+// Blender 3.4's Principled BSDF (what its importer builds) weights its one specular lobe by
+// 1 - (1 - metallic) T and also mixes F0 = mix(0.04, base, metallic): metallic twice, about 0.26
+// reflected and 0.24 absorbed at normal incidence (docs/rendering.md, the IridescenceLamp note).
+// What sample() reflects within 10 degrees of the mirror direction of wo.
+double mirror_part(const LayeredBsdf& b, const vec3& wo, int n, uint32_t seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u01(0.0f, 1.0f);
+    const vec3 mirror(-wo.x, -wo.y, wo.z);
+    const float cos_cone = std::cos(10.0f * kPi / 180.0f);
+    double sum = 0.0;
+    for (int i = 0; i < n; ++i) {
+        const float u_lobe = u01(rng);
+        const vec2 u(u01(rng), u01(rng));
+        BsdfSample s;
+        if (b.sample(wo, u_lobe, u, sample_cosine_hemisphere(u), s) && glm::dot(s.wi, mirror) > cos_cone) sum += s.weight.y;
+    }
+    return sum / n;
+}
+
+TEST(Layers, PartlyMetallicTransmissionIsTheExtensionsMixOfGlassAndMetal) {
+    constexpr int n = 1 << 16;
+    uint32_t seed = 900;
+    for (const bool entering : {true, false}) {
+        Config glass = transmission(0.05f, false, entering);
+        Config metal;
+        metal.roughness = 0.05f;
+        metal.metallic = 1.0f;
+        metal.p.eta = glass.p.eta;
+        Config half = glass;
+        half.metallic = 0.5f;
+        for (float cos_o : {0.2f, 0.5f, 0.8f, 1.0f}) {
+            const vec3 wo = view_at(cos_o);
+            double t_glass = 0.0, t_metal = 0.0, t_half = 0.0;
+            const Estimate g = albedo_by_sampling(make(glass), wo, n, seed++, &t_glass);
+            const Estimate m = albedo_by_sampling(make(metal), wo, n, seed++, &t_metal);
+            const Estimate h = albedo_by_sampling(make(half), wo, n, seed++, &t_half);
+            const std::string where = std::string(entering ? "entering" : "leaving") + " cos_o " + std::to_string(cos_o);
+            const double tol = 5.0 * std::hypot(h.sigma, 0.5 * std::hypot(g.sigma, m.sigma)) + 2e-3;
+            EXPECT_NEAR(h.mean, 0.5 * (g.mean + m.mean), tol) << where << ": total is not the mix";
+            // The split into reflected and transmitted is a choice per sample: binomial noise on top.
+            const auto split_sigma = [](double t) { return std::sqrt(std::max(0.0, t * (1.0 - t)) / n); };
+            const double split_tol = tol + 5.0 * std::hypot(split_sigma(t_half), 0.5 * split_sigma(t_glass));
+            EXPECT_NEAR(t_half, 0.5 * t_glass, split_tol) << where << ": transmitted part is not half the glass's";
+            EXPECT_DOUBLE_EQ(t_metal, 0.0) << where;
+            // Reflected: half a white mirror and half the glass's Fresnel reflection, all of it
+            // near the mirror direction (a diffuse lobe in its place would keep the energy, not this).
+            const double r_half = mirror_part(make(half), wo, n, seed++);
+            const double r_glass = mirror_part(make(glass), wo, n, seed++);
+            const double r_metal = mirror_part(make(metal), wo, n, seed++);
+            EXPECT_NEAR(h.mean - t_half, 0.5 * (g.mean - t_glass) + 0.5 * m.mean, split_tol) << where << ": reflected part";
+            EXPECT_NEAR(r_half, 0.5 * (r_glass + r_metal), split_tol + 0.01) << where << ": reflected near the mirror direction";
+            EXPECT_GT(r_half, 0.5) << where << ": the metal half is not a white mirror";
+            // A white furnace keeps nearly all of it (Principled BSDF v1 would keep about 0.76).
+            EXPECT_GT(h.mean, 0.97) << where << ": energy lost";
+        }
+    }
+}
+
 // The sheen lobe's albedo table is what sheen::brdf integrates to (by sampling here); albedo() <= 1.
 TEST(Layers, SheenAlbedoTableMatchesTheLobe) {
     std::mt19937 rng(3);
