@@ -14,6 +14,7 @@ MODEL/glTF-Draco/..., MODEL/glTF-Quantized/...). Needs build/orbitrace and Debia
 Where Blender cannot read a file (Draco: Debian's Blender lacks libextern_draco.so) Cycles renders
 the same model from another encoding; a KHR_materials_variants variant is rendered by orbitrace
 with --variant and by Cycles from a copy of the file whose default materials are the variant's.
+A case may pass render_cycles.py extra flags (CYCLES_FLAGS).
 Writes DIR/NAME.orbitrace.exr, .cycles.exr and a side-by-side NAME.png (sRGB) to look at.
 """
 import argparse
@@ -33,6 +34,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CASES = [
     ("BoxVertexColors", "BoxVertexColors/glTF/BoxVertexColors.gltf", [], None, None),
     ("IridescenceLamp", "IridescenceLamp/glTF/IridescenceLamp.gltf", [], None, None),
+    ("IridescenceLamp-gltfmix", "IridescenceLamp/glTF/IridescenceLamp.gltf", [], None, None),
     ("MaterialsVariantsShoe", "MaterialsVariantsShoe/glTF/MaterialsVariantsShoe.gltf", [], None, None),
     ("MaterialsVariantsShoe-beach", "MaterialsVariantsShoe/glTF/MaterialsVariantsShoe.gltf", ["--variant", "beach"], None, "beach"),
     ("MorphPrimitivesTest", "MorphPrimitivesTest/glTF/MorphPrimitivesTest.gltf", [], None, None),
@@ -42,6 +44,10 @@ CASES = [
     ("Avocado-Quantized", "Avocado/glTF-Quantized/Avocado.gltf", [], None, None),
     ("Avocado-Draco", "Avocado/glTF-Draco/Avocado.gltf", [], "Avocado/glTF-Quantized/Avocado.gltf", None),
 ]
+# Extra render_cycles.py flags per case. IridescenceLamp-gltfmix: its glass is half metallic, which
+# Blender 3.4's Principled BSDF darkens (metallic counted twice); rebuilt as the glTF mix of glass and
+# metal, Cycles shows what the extension defines (docs/rendering.md).
+CYCLES_FLAGS = {"IridescenceLamp-gltfmix": ["--gltf-metal-mix"]}
 W, H, SPP = 160, 120, 64
 
 
@@ -135,7 +141,8 @@ def main():
             subprocess.run(["blender", "-b", "--factory-startup", "-noaudio", "--python", cycles_py, "--",
                             "--scene", scene, "--out", c_exr, "--spp", str(SPP), "--width", str(W), "--height", str(H),
                             "--threads", "2", "--material-mode", "principled", "--env", "1,1,1",
-                            "--cam-pos", *map(str, pos), "--cam-quat", *map(str, quat), "--yfov", str(yfov)],
+                            "--cam-pos", *map(str, pos), "--cam-quat", *map(str, quat), "--yfov", str(yfov)]
+                           + CYCLES_FLAGS.get(name, []),
                            check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         c_rgb, _, _ = read(c_exr)
         ratio, corr, n, blocks = compare(o_rgb, alpha, c_rgb)
