@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds orbitrace and runs every test. CI runs exactly this.
 #   1. the unit tests of the libraries under AddressSanitizer + UndefinedBehaviorSanitizer,
-#   2. the libFuzzer targets (camera paths, glTF/GLB) for 60 s each (ORBITRACE_FUZZ_SECONDS),
+#   2. the libFuzzer targets for 30 s each, EXR and golden manifest 15 s (ORBITRACE_FUZZ_SECONDS;
+#      CI's whole run must stay near 15 minutes on 2 cores: fuzz longer locally),
 #   3. the whole suite on the Release build through ctest (labels unit, golden, farm).
 # Arguments go to the final ctest, e.g. `bash tools/run_tests.sh -L unit`.
 # ORBITRACE_QUICK=1 skips steps 1 and 2.
@@ -27,7 +28,7 @@ if [ "${ORBITRACE_QUICK:-0}" != 1 ]; then
             >"build-fuzz/asan-logs/$0.$1.log" 2>&1 && echo "$0 shard $1/2: $(grep -o "[0-9]* tests\? from.*ran.*" "build-fuzz/asan-logs/$0.$1.log" | tail -1)" ||
             { cat "build-fuzz/asan-logs/$0.$1.log"; echo "$0 shard $1/2 FAILED under ASan/UBSan"; exit 255; }'
     echo "== fuzzers"
-    bash tools/run_fuzzers.sh "${ORBITRACE_FUZZ_SECONDS:-60}"
+    bash tools/run_fuzzers.sh "${ORBITRACE_FUZZ_SECONDS:-30}"
 fi
 
 echo "== test suite (Release)"
