@@ -43,16 +43,6 @@ struct BenchScene {
     bool own_camera;  // the file's camera, else one framing the bounds from the front-right-above
 };
 
-// The measure, (x - ref)^2 / (ref^2 + 0.01), as `orbitrace diff` computes it.
-double rel_mse(const std::vector<vec3>& x, const std::vector<vec3>& ref) {
-    auto image = [](const std::vector<vec3>& v) {
-        Image im{int(v.size()), 1, 3, {}};
-        im.pixels.reserve(v.size() * 3);
-        for (const vec3& p : v) im.pixels.insert(im.pixels.end(), {p.x, p.y, p.z});
-        return im;
-    };
-    return compare_images(image(x), image(ref), 0.0).relmse;
-}
 
 std::vector<vec3> rgb(const RenderOutput& out) {
     std::vector<vec3> v(out.rgba.size());

@@ -20,6 +20,16 @@ void check_same_shape(const Image& a, const Image& b) {
 
 }  // namespace
 
+double rel_mse(const std::vector<vec3>& x, const std::vector<vec3>& ref) {
+    auto image = [](const std::vector<vec3>& v) {
+        Image im{int(v.size()), 1, 3, {}};
+        im.pixels.reserve(v.size() * 3);
+        for (const vec3& p : v) im.pixels.insert(im.pixels.end(), {p.x, p.y, p.z});
+        return im;
+    };
+    return compare_images(image(x), image(ref), 0.0).relmse;
+}
+
 DiffStats compare_images(const Image& a, const Image& b, double pixel_threshold) {
     check_same_shape(a, b);
     DiffStats stats;

@@ -37,6 +37,10 @@ struct DiffStats {
 // psnr -inf, and counts its pixel as an outlier.
 DiffStats compare_images(const Image& a, const Image& b, double pixel_threshold);
 
+// compare_images' relMSE of two RGB pixel lists of the same length: mean over pixels and channels
+// of (x - ref)^2 / (ref^2 + 0.01), the noise measure of the benchmarks and tests.
+double rel_mse(const std::vector<vec3>& x, const std::vector<vec3>& ref);
+
 // Every image orbitrace writes, with channel names: EXRs through read_exr (all layers), other
 // formats as one main layer named by channel count (Y; Y, A; R, G, B; R, G, B, A).
 // Throws InputError naming the file.

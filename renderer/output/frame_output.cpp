@@ -156,15 +156,7 @@ const T* attribute(const ExrImage& image, const char* name) {
 ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const DenoiseSettings& settings,
                            const std::vector<const ExrImage*>& neighbours) {
     const size_t n = size_t(frame.width) * size_t(frame.height);
-    auto layer = [&](const std::string& name, const char* how) -> std::vector<vec3> {
-        const ExrLayer* l = frame.find_layer(name);
-        if (!l || l->channels.size() != 3 || l->pixels.size() != n * 3)
-            throw input_error(file, "no " + (name.empty() ? std::string("main") : name) + " layer of 3 channels",
-                              std::string("a frame rendered with ") + how);
-        std::vector<vec3> v(n);
-        for (size_t i = 0; i < n; ++i) v[i] = vec3(l->pixels[i * 3], l->pixels[i * 3 + 1], l->pixels[i * 3 + 2]);
-        return v;
-    };
+    auto layer = [&](const std::string& name, const char* how) { return vec3_pixels(frame, name, file, how); };
     const char* how = "--aov albedo,normal,position,halves";
     const std::vector<vec3> albedo = layer("albedo", how), normal = layer("normal", how), position = layer("position", how);
     std::vector<vec3> emitted = layer("emitted", how);

@@ -38,17 +38,8 @@ inline RenderSettings settings(int width, int height, int spp, int max_depth = 8
     return s;
 }
 
-// The issues' noise measure, mean over pixels and channels of (x - ref)^2 / (ref^2 + 0.01), as
-// `orbitrace diff` computes it (compare_images).
-inline double rel_mse(const std::vector<vec3>& x, const std::vector<vec3>& ref) {
-    auto image = [](const std::vector<vec3>& v) {
-        Image im{int(v.size()), 1, 3, {}};
-        im.pixels.reserve(v.size() * 3);
-        for (const vec3& p : v) im.pixels.insert(im.pixels.end(), {p.x, p.y, p.z});
-        return im;
-    };
-    return compare_images(image(x), image(ref), 0.0).relmse;
-}
+// The issues' noise measure: imageio's rel_mse, as `orbitrace diff` computes it.
+using orbitrace::rel_mse;
 inline std::vector<vec3> rgb_of(const RenderOutput& out) {
     std::vector<vec3> v(out.rgba.size());
     for (size_t i = 0; i < v.size(); ++i) v[i] = vec3(out.rgba[i]);
