@@ -17,7 +17,8 @@ namespace fs = std::filesystem;
 
 const std::string kBlog = quoted(kSourceDir + "/scenes/blog_scene.gltf");  // no textures
 const std::string kTextured = quoted(std::string(ORBITRACE_TEST_MODELS_DIR) + "/AnimatedCube/AnimatedCube.gltf");
-const std::string kSmall = " --camera auto --env studio --width 24 --height 18 --spp 4 --seed 0 -q";
+const std::string kSmallLitBy = " --camera auto --width 24 --height 18 --spp 4 --seed 0 -q --env ";
+const std::string kSmall = kSmallLitBy + "studio";
 const std::string kNoPlugin = "ORBITRACE_OIIO_PLUGIN=/nonexistent/liborbitrace_oiio.so ";
 
 ProcessResult run_without_plugin(const std::string& args, const fs::path& dir = {}) {
@@ -43,6 +44,11 @@ TEST(Startup, ExrOnlyCommandsRunWithoutThePlugin) {
     ASSERT_EQ(same.exit_code, 0) << same.err;
     const ProcessResult diff = run_without_plugin("diff a.exr b.exr --threshold 0", dir);
     EXPECT_EQ(diff.exit_code, 0) << diff.out << diff.err;
+    // An EXR environment map is read through OpenEXR too (a frame will do as the map; that its
+    // pixels are OpenImageIO's is ReadImage.ExrThroughOpenExrGivesOpenImageIosPixels).
+    const ProcessResult env = run_without_plugin("render " + kBlog + kSmallLitBy + "a.exr --out e.exr", dir);
+    ASSERT_EQ(env.exit_code, 0) << env.err;
+    EXPECT_NE(run_without_plugin("diff e.exr a.exr --threshold 0", dir).exit_code, 0);  // the map lit the scene
 }
 
 TEST(Startup, CommandsThatNeedThePluginNameThePathsTried) {

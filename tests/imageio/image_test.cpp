@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <fstream>
 
 namespace orbitrace {
 namespace {
@@ -103,6 +104,32 @@ TEST(ReadImageMemory, PngJpegExrHdrMatchTheFileReader) {
         EXPECT_EQ(from_memory.channels, from_file.channels);
         EXPECT_EQ(from_memory.pixels, from_file.pixels);
     }
+}
+
+// EXR files are read through OpenEXR (no plugin load for `--env map.exr`) when the main layer is
+// R, G, B (A) or Y; other channel sets go to OpenImageIO. Either way the pixels are OpenImageIO's.
+TEST(ReadImage, ExrThroughOpenExrGivesOpenImageIosPixels) {
+    ScratchDir dir;
+    for (const int channels : {1, 2, 3, 4})
+        for (const OIIO::TypeDesc type : {OIIO::TypeDesc::HALF, OIIO::TypeDesc::FLOAT}) {
+            SCOPED_TRACE(std::to_string(channels) + " channels, " + type.c_str());
+            const auto file = dir / ("c" + std::to_string(channels) + type.c_str() + ".exr");
+            const auto px = gradient(5, 3, channels);
+            write_with_oiio(file, 5, 3, channels, px, type);
+            const Image from_file = read_image(file);
+            const Image through_oiio = read_image_memory(test::file_bytes(file), "scene.gltf:/images/0");
+            EXPECT_EQ(from_file.width, 5);
+            EXPECT_EQ(from_file.height, 3);
+            EXPECT_EQ(from_file.channels, channels);
+            EXPECT_EQ(from_file.channels, through_oiio.channels);
+            EXPECT_EQ(from_file.pixels, through_oiio.pixels);
+            if (type == OIIO::TypeDesc::FLOAT) expect_pixels_near(from_file, px, 0.0f);
+        }
+    // A damaged EXR names the file.
+    const auto bytes = test::file_bytes(dir / "c3float.exr");
+    std::ofstream(dir / "cut.exr", std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), 40);
+    EXPECT_THAT([&] { read_image(dir / "cut.exr"); },
+                ::testing::ThrowsMessage<InputError>(HasSubstr((dir / "cut.exr").string())));
 }
 
 TEST(ReadImageMemory, FormatWithoutIoProxyGoesThroughARemovedTempFile) {
