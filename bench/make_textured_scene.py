@@ -123,7 +123,14 @@ def grid(nu, nv, point, normal, uv_scale):
     for j in range(nv):
         for i in range(nu):
             a = j * (nu + 1) + i
-            idx += [a, a + nu + 1, a + 1, a + 1, a + nu + 1, a + nu + 2]
+            for tri in ((a, a + nu + 1, a + 1), (a + 1, a + nu + 1, a + nu + 2)):
+                # Counter-clockwise seen from the side the normals point to, as glTF defines the
+                # front face: a wall whose winding disagrees with its NORMAL is seen from its back.
+                e1 = [pos[tri[1]][k] - pos[tri[0]][k] for k in range(3)]
+                e2 = [pos[tri[2]][k] - pos[tri[0]][k] for k in range(3)]
+                cross = (e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0])
+                n = [sum(nor[t][k] for t in tri) for k in range(3)]
+                idx += tri if sum(cross[k] * n[k] for k in range(3)) >= 0 else (tri[0], tri[2], tri[1])
     return pos, nor, uv, idx
 
 
