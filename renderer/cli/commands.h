@@ -45,5 +45,6 @@ void add_diff_command(CLI::App& app, CommandList& commands);
 void add_preview_command(CLI::App& app, CommandList& commands);
 void add_golden_command(CLI::App& app, CommandList& commands);
 void add_denoise_command(CLI::App& app, CommandList& commands);
+void add_cache_command(CLI::App& app, CommandList& commands);
 
 }  // namespace orbitrace::cli

@@ -35,6 +35,7 @@ int main(int argc, char** argv) {
     add_preview_command(app, commands);
     add_golden_command(app, commands);
     add_denoise_command(app, commands);
+    add_cache_command(app, commands);
 
     try {
         app.parse(argc, argv);
