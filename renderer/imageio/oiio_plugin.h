@@ -32,7 +32,7 @@ struct OiioStatus {
 };
 
 struct OiioPluginApi {
-    static constexpr int kAbi = 1;  // bump whenever a signature below changes
+    static constexpr int kAbi = 2;  // bump whenever a signature or a layout below changes (2: rgba8 in blocks)
     int abi = kAbi;
     size_t image_size = sizeof(Image);
     size_t texture_image_size = sizeof(TextureImage);

@@ -81,8 +81,7 @@ void decode_images(const Context& ctx, ImageCache& cache) {
                     j.image = std::move(*cached);
                     return;
                 }
-            j.image = read_texture_memory(j.bytes, j.name);
-            if (j.image.rgba8) j.image.rgba8 = make_tiled_rgba8(j.image.rgba8.get(), j.image.width, j.image.height);
+            j.image = read_texture_memory(j.bytes, j.name);  // 8-bit images already in blocks
             if (!cache_dir.empty() && !texture_cache_store(cache_dir, key, j.image, &j.cache_warning))
                 j.cache_warning = "texture cache not written (" + j.cache_warning + ")";
         } catch (const OiioPluginError&) {

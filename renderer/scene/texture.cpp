@@ -82,17 +82,4 @@ vec4 Texture::sample(vec2 uv) const {
     return glm::mix(glm::mix(a, b, tx), glm::mix(c, d, tx), ty);
 }
 
-std::shared_ptr<uint8_t[]> make_tiled_rgba8(const uint8_t* rows, int width, int height) {
-    const size_t blocks_x = size_t(width + 3) / 4, blocks_y = size_t(height + 3) / 4;
-    std::shared_ptr<uint8_t[]> tiled(new uint8_t[blocks_x * blocks_y * 64]);
-    if (width % 4 || height % 4) std::fill_n(tiled.get(), blocks_x * blocks_y * 64, uint8_t(0));  // the padding
-    for (int y = 0; y < height; ++y)
-        for (int x0 = 0; x0 < width; x0 += 4) {  // a block's row of up to 4 texels at a time
-            const int n = std::min(4, width - x0);
-            std::copy_n(rows + (size_t(y) * size_t(width) + size_t(x0)) * 4, size_t(n) * 4,
-                        tiled.get() + tiled_texel_index(x0, y, width) * 4);
-        }
-    return tiled;
-}
-
 }  // namespace orbitrace

@@ -2,6 +2,7 @@
 #pragma once
 
 #include "core/math.h"
+#include "imageio/texture_image.h"
 
 #include <array>
 #include <cstddef>
@@ -22,15 +23,7 @@ int wrap_texel(int i, int n, WrapMode mode);
 extern const std::array<float, 256> kUnorm8;
 extern const std::array<float, 256> kSrgb8;
 
-// RGBA8 texels in blocks of 4 x 4 (64 bytes, one cache line), blocks row-major, the image padded
-// to whole blocks: the four texels of a bilinear lookup share one cache line 9 times in 16 and
-// never span more than four, where rows a whole image width apart always take two lines.
-// make_tiled_rgba8 re-lays a row-major image (top row first) out so.
-inline size_t tiled_texel_index(int x, int y, int width) {
-    const size_t blocks_x = size_t(width + 3) / 4;
-    return ((size_t(y) >> 2) * blocks_x + (size_t(x) >> 2)) * 16 + (size_t(y) & 3) * 4 + (size_t(x) & 3);
-}
-std::shared_ptr<uint8_t[]> make_tiled_rgba8(const uint8_t* rows, int width, int height);
+// RGBA8 texels are in imageio's 4 x 4 blocks (tiled_texel_index, imageio/texture_image.h).
 
 // A decoded texture, RGBA, top row first (glTF UV (0,0) is the top-left corner).
 // 8-bit images stay 8-bit (4 bytes a texel): where sRGB-encoded (base colour, emissive, specular

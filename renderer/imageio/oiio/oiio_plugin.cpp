@@ -67,17 +67,10 @@ Image read_opened(OIIO::ImageInput& in, const std::string& where) {
     return image;
 }
 
-// Channels 0..min(n, 4) read straight into RGBA storage (OIIO writes with a 4-texel stride),
-// then the channels the source lacks filled in: every texel is written once, nothing zeroed.
+// The channels a source of nc < 4 channels lacks, filled in n RGBA texels whose first nc
+// channels were read.
 template <class T>
-std::shared_ptr<T[]> read_rgba(OIIO::ImageInput& in, OIIO::TypeDesc type, T one, const std::string& where) {
-    const OIIO::ImageSpec& spec = in.spec();
-    const size_t n = size_t(spec.width) * size_t(spec.height);
-    std::shared_ptr<T[]> rgba(new T[n * 4]);  // default-initialised: no zero fill
-    const int nc = std::min(spec.nchannels, 4);
-    if (!in.read_image(0, 0, 0, nc, type, rgba.get(), OIIO::stride_t(4 * sizeof(T))))
-        throw input_error(where, "cannot decode image: " + in.geterror());
-    T* p = rgba.get();
+void expand_to_rgba(T* p, size_t n, int nc, T one) {
     switch (nc) {
         case 1:
             for (size_t i = 0; i < n; ++i, p += 4) p[1] = p[2] = p[0], p[3] = one;
@@ -91,7 +84,41 @@ std::shared_ptr<T[]> read_rgba(OIIO::ImageInput& in, OIIO::TypeDesc type, T one,
         default:
             break;
     }
+}
+
+// Channels 0..min(n, 4) read straight into RGBA storage (OIIO writes with a 4-texel stride),
+// then the channels the source lacks filled in: every texel is written once, nothing zeroed.
+std::shared_ptr<float[]> read_rgba32f(OIIO::ImageInput& in, const std::string& where) {
+    const OIIO::ImageSpec& spec = in.spec();
+    const size_t n = size_t(spec.width) * size_t(spec.height);
+    std::shared_ptr<float[]> rgba(new float[n * 4]);  // default-initialised: no zero fill
+    const int nc = std::min(spec.nchannels, 4);
+    if (!in.read_image(0, 0, 0, nc, OIIO::TypeDesc::FLOAT, rgba.get(), OIIO::stride_t(4 * sizeof(float))))
+        throw input_error(where, "cannot decode image: " + in.geterror());
+    expand_to_rgba(rgba.get(), n, nc, 1.0f);
     return rgba;
+}
+
+// 8-bit images decoded four rows at a time into a strip that stays in cache, expanded to RGBA
+// there and copied into their 4 x 4 blocks (texture_image.h): no whole-image row-major copy to
+// allocate, fault in and re-lay out (a quarter of a textured scene's load CPU went to that).
+std::shared_ptr<uint8_t[]> read_rgba8_tiled(OIIO::ImageInput& in, const std::string& where) {
+    const OIIO::ImageSpec& spec = in.spec();
+    const int nc = std::min(spec.nchannels, 4);
+    std::shared_ptr<uint8_t[]> tiled(new uint8_t[tiled_rgba8_bytes(spec.width, spec.height)]);
+    constexpr int kStripRows = 32;  // a multiple of 4; 256 KB a strip at 2048 texels a row
+    std::unique_ptr<uint8_t[]> strip(new uint8_t[size_t(spec.width) * 4 * kStripRows]);
+    for (int y = 0; y < spec.height; y += kStripRows) {
+        const int rows = std::min(kStripRows, spec.height - y);
+        if (!in.read_scanlines(0, 0, spec.y + y, spec.y + y + rows, 0, 0, nc, OIIO::TypeDesc::UINT8, strip.get(),
+                               OIIO::stride_t(4)))
+            throw input_error(where, "cannot decode image: " + in.geterror());
+        expand_to_rgba(strip.get(), size_t(spec.width) * size_t(rows), nc, uint8_t(255));
+        for (int r = 0; r < rows; r += 4)
+            tile_rgba8_rows(strip.get() + size_t(r) * size_t(spec.width) * 4, y + r, std::min(4, rows - r), spec.width,
+                            tiled.get());
+    }
+    return tiled;
 }
 
 TextureImage read_opened_texture(OIIO::ImageInput& in, const std::string& where) {
@@ -100,9 +127,9 @@ TextureImage read_opened_texture(OIIO::ImageInput& in, const std::string& where)
     TextureImage image{spec.width, spec.height, spec.nchannels, {}, {}};
     // Integer formats are normalised by OIIO (8-bit v -> v / 255, 16-bit v -> v / 65535).
     if (spec.format.basetype == OIIO::TypeDesc::UINT8)
-        image.rgba8 = read_rgba<uint8_t>(in, OIIO::TypeDesc::UINT8, 255, where);
+        image.rgba8 = read_rgba8_tiled(in, where);
     else
-        image.rgba32f = read_rgba<float>(in, OIIO::TypeDesc::FLOAT, 1.0f, where);
+        image.rgba32f = read_rgba32f(in, where);
     return image;
 }
 
