@@ -110,6 +110,42 @@ ErrorSplit error_split(const RenderOutput& frame, const std::vector<vec3>& x, co
     return e;
 }
 
+// Per pixel, the relative error |x - ref| / sqrt(ref^2 + 0.01) (channel RMS) times `gain`, as a grey
+// image for --images (the error maps: compare the denoised frame's with the raw one's).
+std::vector<vec3> error_map(const std::vector<vec3>& x, const std::vector<vec3>& ref, float gain) {
+    std::vector<vec3> m(x.size());
+    for (size_t i = 0; i < x.size(); ++i) {
+        double e = 0.0;
+        for (int c = 0; c < 3; ++c) {
+            const double d = double(x[i][c]) - ref[i][c];
+            e += d * d / (double(ref[i][c]) * ref[i][c] + 0.01) / 3.0;
+        }
+        m[i] = vec3(gain * float(std::sqrt(e)));
+    }
+    return m;
+}
+
+// The part of the partly covered pixels' relMSE that is the coverage's alone: with the reference's
+// coverage c and per-hit radiance S (from its value and the sky's, E, what a sky sample saw), a
+// frame that had everything right but its coverage c' would be off by (c' - c)(S - E). No filter
+// that keeps each pixel's own coverage gets below this (the sky is not filtered, and the surface
+// part is scaled by c'). Pixels where the camera saw a lit surface are skipped (E is not the sky's).
+double coverage_floor(const RenderOutput& frame, const std::vector<vec4>& ref) {
+    double sum = 0.0;
+    for (size_t i = 0; i < ref.size(); ++i) {
+        const float a = frame.rgba[i].a, c = ref[i].a;
+        if (!(a > 0.0f && a < 1.0f) || !(c > 0.01f && c < 0.99f)) continue;
+        const vec3 sky = frame.emitted[i] / (1.0f - a);
+        const vec3 r(ref[i]);
+        const vec3 s = (r - (1.0f - c) * sky) / c;
+        for (int ch = 0; ch < 3; ++ch) {
+            const double d = double(a - c) * (s[ch] - sky[ch]);
+            sum += d * d / (double(r[ch]) * r[ch] + 0.01) / 3.0;
+        }
+    }
+    return sum / double(ref.size());
+}
+
 // The process's CPU time (every thread's), s: on a machine others load, the wall clock says little.
 double cpu_seconds() {
     rusage u{};
@@ -280,10 +316,14 @@ int main(int argc, char** argv) {
         std::string stem = bs.name.substr(0, bs.name.find(' '));
         const fs::path ref_file = refs / (stem + "_" + std::to_string(size) + "_4096spp_seed1.exr");
         std::vector<vec3> ref(size_t(size) * size);
+        std::vector<vec4> ref_rgba(ref.size());
         if (fs::exists(ref_file)) {
             const ExrImage img = read_exr(ref_file);
-            for (size_t i = 0; i < ref.size(); ++i)
-                ref[i] = vec3(img.layers[0].pixels[i * 4], img.layers[0].pixels[i * 4 + 1], img.layers[0].pixels[i * 4 + 2]);
+            for (size_t i = 0; i < ref.size(); ++i) {
+                const float* px = &img.layers[0].pixels[i * 4];
+                ref_rgba[i] = vec4(px[0], px[1], px[2], px[3]);
+                ref[i] = vec3(ref_rgba[i]);
+            }
         } else {
             std::fprintf(stderr, "rendering the 4096-spp reference %s ...\n", ref_file.c_str());
             RenderSettings rs = st;
@@ -291,6 +331,7 @@ int main(int argc, char** argv) {
             rs.seed = 1;
             const RenderOutput out = renderer.render(cam, rs);
             ref = rgb(out);
+            ref_rgba = out.rgba;
             ExrImage img;
             img.width = img.height = size;
             ExrLayer main{"", {"R", "G", "B", "A"}, {}};
@@ -322,7 +363,13 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "%s: relMSE in partly covered / emitter / edge / other pixels: raw 16 spp %.6f / %.6f / %.6f / %.6f, "
                      "denoised %.6f / %.6f / %.6f / %.6f\n", stem.c_str(), split_raw.partial, split_raw.emitter, split_raw.edge,
                      split_raw.interior, split_den.partial, split_den.emitter, split_den.edge, split_den.interior);
-        if (!images.empty()) write_rgb(images / (stem + "_denoised16.exr"), rgb(frame), size);
+        std::fprintf(stderr, "%s: of the partly covered pixels' relMSE, the coverage's own error is %.6f\n", stem.c_str(),
+                     coverage_floor(frame, ref_rgba));
+        if (!images.empty()) {
+            write_rgb(images / (stem + "_denoised16.exr"), rgb(frame), size);
+            write_rgb(images / (stem + "_err_raw16.exr"), error_map(frame.noisy, ref, 5.0f), size);
+            write_rgb(images / (stem + "_err_denoised16.exr"), error_map(rgb(frame), ref, 5.0f), size);
+        }
         RenderSettings s256 = st, s1024 = st;
         s256.spp = 256;
         s1024.spp = 1024;
