@@ -104,22 +104,30 @@ Buffers prepare(const DenoiseInput& in, const DenoiseSettings& st) {
     std::vector<float> raw_variance(n);
     for (size_t i = 0; i < n; ++i) {
         b.hit[i] = in.coverage[i] > 0.0f;
-        b.divisor[i] = b.hit[i] ? in.albedo[i] + vec3(kAlbedoFloor) : vec3(1.0f);
+        // A partly covered pixel's reflected radiance is its coverage times the mean over its hits:
+        // divided by the coverage too, it is the surface's, comparable with its covered neighbours'
+        // (and filtered with them); multiplied back, the sky's share stays the pixel's own.
+        const float cover = st.coverage_demodulate && b.hit[i] ? in.coverage[i] : 1.0f;
+        b.divisor[i] = b.hit[i] ? (in.albedo[i] + vec3(kAlbedoFloor)) * cover : vec3(1.0f);
         for (int h = 0; h < 2; ++h) b.u[h][i] = in.half[h][i] / b.divisor[i];
         const vec3 d = b.u[0][i] - b.u[1][i];
         raw_variance[i] = 0.5f * mean3(d * d);  // E[(a - b)^2] = 2 var(half)
     }
     // One pixel's (a - b)^2 is a chi-square of one degree of freedom per channel: smoothed over
-    // 5x5 pixels (Rousselle 2012 smooths the sample variance the same way).
+    // 5x5 pixels (Rousselle 2012 smooths the sample variance the same way), of the same kind (sky,
+    // partly covered, covered): a barely covered pixel's demodulated variance is many times its
+    // covered neighbours', and would make them look noisier than they are.
     constexpr int r = 2;
+    auto kind = [&](size_t i) { return !st.coverage_demodulate ? 0 : in.coverage[i] <= 0.0f ? 0 : in.coverage[i] < 1.0f ? 1 : 2; };
     for (int y = 0; y < b.h; ++y)
         for (int x = 0; x < b.w; ++x) {
             float s = 0.0f;
             int count = 0;
+            const int own = kind(b.at(x, y));
             for (int dy = -r; dy <= r; ++dy)
                 for (int dx = -r; dx <= r; ++dx) {
                     const int qx = x + dx, qy = y + dy;
-                    if (qx < 0 || qy < 0 || qx >= b.w || qy >= b.h) continue;
+                    if (qx < 0 || qy < 0 || qx >= b.w || qy >= b.h || kind(b.at(qx, qy)) != own) continue;
                     s += raw_variance[b.at(qx, qy)];
                     ++count;
                 }
@@ -306,7 +314,11 @@ void denoise_tile(const Buffers& b, const DenoiseSettings& st, int candidates, i
                         const float albedo = glm::dot(da, da) / (2.0f * st.albedo_sigma * st.albedo_sigma);
                         const float dc = b.coverage[q] - b.coverage[p];
                         geometry_log_w = -(0.5f * plane * plane + bend);
-                        material_log_w = -(albedo + dc * dc * cov_scale);
+                        // With the coverage demodulated, a less covered pixel learns from a more
+                        // covered neighbour freely, not the other way round (its value is noisier
+                        // and its features a mix).
+                        const float gated_dc = st.coverage_demodulate && st.coverage_one_way ? std::min(dc, 0.0f) : dc;
+                        material_log_w = -(albedo + gated_dc * gated_dc * cov_scale);
                         if (geometry_log_w * min_gate + material_log_w < ln_min_weight) continue;
                         const float scale = 1.0f / (fp * float(R + 1));
                         f[1] = dp.x * scale;
@@ -454,9 +466,18 @@ std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& st) {
     const int sr = std::max(0, st.selection_radius);
     std::vector<float> error(n), rows(n), best(n, std::numeric_limits<float>::infinity());
     std::vector<uint8_t> choice(n, 0);
-    for (int c = 0; candidates > 1 && c < candidates; ++c) {
+    // The raw halves are a candidate too (the last, `no_filter`): where every filter's bias exceeds
+    // the noise it removes, the pixel keeps its own value. Its error is the same formula with the
+    // halves themselves as the filtered values: 2 (u0 - u1)^2, whose expectation 4 var(u) is what
+    // the filters' comes to without bias and without filtering.
+    const int no_filter = st.raw_candidate ? candidates : -1;
+    const int choices = candidates + (st.raw_candidate ? 1 : 0);
+    for (int c = 0; choices > 1 && c < choices; ++c) {
         for (size_t i = 0; i < n; ++i) {
-            if (st.sure) {
+            if (c == no_filter) {
+                const vec3 d = b.u[0][i] - b.u[1][i];
+                error[i] = st.raw_factor * mean3(d * d);
+            } else if (st.sure) {
                 // SURE: half h's filter is linear in half h (its weights come from the other), so
                 // E[(F - u)^2] = MSE(F) + var(u) - 2 var(u) dF/du, dF/du its own fit's (the
                 // collaborative pass averages fits of about the same sensitivity).
@@ -486,7 +507,8 @@ std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& st) {
     }
     for (size_t i = 0; i < n; ++i) {
         const int c = choice[i];
-        out[i] = 0.5f * (filtered[2 * c][i] + filtered[2 * c + 1][i]) * b.divisor[i];
+        out[i] = c == no_filter ? 0.5f * (in.half[0][i] + in.half[1][i])  // exactly the raw value
+                                : 0.5f * (filtered[2 * c][i] + filtered[2 * c + 1][i]) * b.divisor[i];
     }
     if (!in.emitted.empty())
         for (size_t i = 0; i < n; ++i) out[i] += in.emitted[i];

@@ -26,6 +26,15 @@ struct DenoiseSettings {
     std::array<float, 4> gate = {1.0f, 1.0f, 0.1f, 0.1f};
     // Per candidate, a Gaussian on the neighbour's distance, px (0: none, the whole window).
     std::array<float, 4> spatial = {0.0f, 0.0f, 0.0f, 4.0f};
+    // The raw halves compete in the per-pixel choice too, their error estimated as raw_factor times
+    // (u0 - u1)^2 (2: the same per-half comparison the filters get; 1 chose them far too often).
+    bool raw_candidate = true;
+    float raw_factor = 2.0f;
+    // A partly covered pixel's reflected radiance is divided by its coverage too (then it is the
+    // surface's, filtered with its covered neighbours, and multiplied back); with coverage_one_way
+    // the coverage gate below holds only towards less covered neighbours.
+    bool coverage_demodulate = true;
+    bool coverage_one_way = true;
     int selection_radius = 6;  // px: a candidate's error is compared over (2r+1)^2 pixels
     bool sure = false;         // the error by SURE on each half, else by the other half's raw values
                                // (SURE with its own fit's divergence measured worse: bench/)

@@ -177,6 +177,94 @@ TEST(Denoise, PerPixelSelectionRejectsAFilterThatDoesNotFilter) {
     EXPECT_LT(both, 1.2 * good);  // and the selection keeps it out
 }
 
+TEST(Denoise, PartlyCoveredEdgeAgainstASkyIsFilteredWithoutBias) {
+    // A silhouette against a constant sky of 1: the left half is sky, the right a surface of albedo
+    // 0.5 under light 1, and column 24 between them is partly covered, its coverage anywhere in
+    // [0.1, 0.9] from row to row (a curved outline), its reflected half-buffers the coverage times
+    // the surface's radiance with +-60 % noise, its emitted part the sky's share. Divided by its
+    // coverage, its reflected light is the surface's: it is filtered with its covered neighbours,
+    // and multiplied back, without bias. (Its patches hold sky on one side, so NL-means finds
+    // its like mostly along the column: the error falls to about a fifth, not a tenth.)
+    SyntheticFrame f([](int, int) { return 1.0f; }, [](int, int) { return 0.5f; }, [](int, int) { return 1.0f; }, 0.6f);
+    std::vector<vec3> emitted(f.truth.size(), vec3(0.0f));
+    for (int y = 0; y < f.h; ++y)
+        for (int x = 0; x <= 24; ++x) {
+            const size_t i = size_t(y) * f.w + x;
+            const float c = x < 24 ? 0.0f : 0.1f + 0.8f * to_unit_float(hash_combine(99u, uint32_t(y)));
+            f.coverage[i] = c;
+            const vec3 surface = f.truth[i];
+            for (auto& half : f.half) half[i] *= c;
+            if (c == 0.0f) f.albedo[i] = f.normal[i] = f.position[i] = vec3(0.0f);
+            emitted[i] = vec3(1.0f - c);
+            f.truth[i] = c * surface + emitted[i];
+        }
+    DenoiseInput in = f.input();
+    in.emitted = emitted;
+    const std::vector<vec3> out = denoise(in);
+    double raw_err = 0.0, err = 0.0, bias = 0.0;
+    for (int y = 8; y < 40; ++y) {
+        const size_t i = size_t(y) * f.w + 24;
+        const double raw = 0.5 * double(f.half[0][i].x + f.half[1][i].x) + emitted[i].x;
+        raw_err += (raw - f.truth[i].x) * (raw - f.truth[i].x);
+        err += double(out[i].x - f.truth[i].x) * (out[i].x - f.truth[i].x);
+        bias += double(out[i].x - f.truth[i].x) / 32.0;
+        EXPECT_NEAR(out[i].x, f.truth[i].x, 0.1) << "row " << y;  // the raw error is up to 0.16
+    }
+    std::printf("partly covered column: squared error raw %.5f, denoised %.5f; mean error %.5f\n", raw_err, err, bias);
+    EXPECT_LT(err, 0.3 * raw_err);  // measured 0.22 (0.37 with coverage_demodulate off)
+    EXPECT_NEAR(bias, 0.0, 0.02);   // measured -0.009: about 1.5 standard errors of the mean
+    // The sky stays exactly the sky.
+    for (int y = 0; y < f.h; ++y) EXPECT_EQ(out[size_t(y) * f.w + 10], vec3(1.0f));
+}
+
+TEST(Denoise, NormalMappedPlaneKeepsItsDetail) {
+    // A flat plane whose shading normal a normal map tilts from pixel to pixel (by up to ~35
+    // degrees, at random), lit by a directional light: the radiance detail is the normal's, not
+    // the albedo's, so only the normal feature can keep it. Under +-30 % noise the denoised frame
+    // must keep the detail (a filter blind to the normal would leave an error of the detail's
+    // size, ~30 %: the mean) and beat the raw frame by far.
+    SyntheticFrame f([](int, int) { return 1.0f; }, [](int, int) { return 0.5f; }, [](int, int) { return 1.0f; }, 0.3f);
+    const vec3 light = glm::normalize(vec3(0.6f, 0.3f, 1.0f));
+    for (int y = 0; y < f.h; ++y)
+        for (int x = 0; x < f.w; ++x) {
+            const size_t i = size_t(y) * f.w + x;
+            const float tx = 1.4f * to_unit_float(hash_combine(5u, uint32_t(i))) - 0.7f;
+            const float ty = 1.4f * to_unit_float(hash_combine(6u, uint32_t(i))) - 0.7f;
+            f.normal[i] = glm::normalize(vec3(tx, ty, 1.0f));
+            const float shade = std::max(0.0f, glm::dot(f.normal[i], light));
+            for (int k = 0; k < 2; ++k) f.half[k][i] = f.half[k][i] * shade;  // the noise factor kept
+            f.truth[i] *= shade;
+        }
+    const std::vector<vec3> out = denoise(f.input());
+    const double raw = rel_mse(f.noisy(), f.truth), den = rel_mse(out, f.truth);
+    double detail = 0.0, mean = 0.0;  // the detail: the truth's deviation from its mean
+    for (const vec3& t : f.truth) mean += t.x / double(f.truth.size());
+    for (const vec3& t : f.truth) detail += (t.x - mean) * (t.x - mean) / (t.x * t.x + 0.01) / double(f.truth.size());
+    std::printf("normal-mapped plane: relMSE raw %.6f, denoised %.6f, of the detail itself %.6f\n", raw, den, detail);
+    EXPECT_LT(den, 0.35 * raw);      // measured 0.25
+    EXPECT_LT(den, 0.05 * detail);   // measured 0.027
+}
+
+TEST(Denoise, FallsBackToTheRawPixelWhereEveryFilterIsBiased) {
+    // A 1-pixel checker of light 0.2 / 1 (not in the albedo: nothing explains it) under +-10 %
+    // noise, and only filters made to blur (a bandwidth of 50 noise deviations and no geometry
+    // gate: every neighbour weighs alike). Each would wash the checker out; the raw halves win the
+    // per-pixel choice, so the frame keeps the checker and its noise, no more.
+    const SyntheticFrame f([](int, int) { return 1.0f; }, [](int, int) { return 0.5f; },
+                           [](int x, int y) { return (x + y) % 2 ? 1.0f : 0.2f; }, 0.1f);
+    DenoiseSettings blur;
+    blur.k = {50.0f, 0.0f, 0.0f, 0.0f};
+    blur.gate = {0.0f, 0.0f, 0.0f, 0.0f};
+    DenoiseSettings blur_only = blur;
+    blur_only.raw_candidate = false;
+    const double raw = rel_mse(f.noisy(), f.truth), with_raw = rel_mse(denoise(f.input(), blur), f.truth),
+                 without = rel_mse(denoise(f.input(), blur_only), f.truth);
+    std::printf("checker under a blurring filter: relMSE raw %.6f, blur or raw per pixel %.6f, blur %.6f\n", raw, with_raw,
+                without);
+    EXPECT_GT(without, 10.0 * raw);  // the filter alone is as bad as promised
+    EXPECT_LT(with_raw, 1.05 * raw);
+}
+
 TEST(Denoise, BitIdenticalForAnyThreadCount) {
     const RenderOutput frame = render_cornell(4, true);
     std::vector<float> coverage(frame.rgba.size());
