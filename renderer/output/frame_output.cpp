@@ -174,6 +174,10 @@ ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const
         const vec3* eye = attribute<vec3>(frame, "orbitrace:cameraPosition");
         if (!eye) throw input_error(file, "no orbitrace:cameraPosition attribute", "an orbitrace frame (for --temporal)");
         std::vector<vec3> sum[3] = {half0, half1, emitted};
+        // The coverage is averaged with the halves: the reflected light they sum is each frame's
+        // coverage times its surface's, and the denoiser divides a partly covered pixel's by its
+        // coverage (the output's A stays the frame's own).
+        std::vector<float> coverage_sum = coverage;
         std::vector<float> count(n, 1.0f);
         for (const ExrImage* g : neighbours) {
             const mat4* ndc = attribute<mat4>(*g, "worldToNDC");
@@ -198,6 +202,7 @@ ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const
                     sum[0][i] += g0[j];
                     sum[1][i] += g1[j];
                     sum[2][i] += ge[j];  // a lamp's anti-aliased edge flickers too
+                    coverage_sum[i] += gmain->pixels[j * 4 + 3];
                     count[i] += 1.0f;
                 }
         }
@@ -205,6 +210,7 @@ ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const
             half0[i] = sum[0][i] / count[i];
             half1[i] = sum[1][i] / count[i];
             emitted[i] = sum[2][i] / count[i];
+            coverage[i] = coverage_sum[i] / count[i];
         }
     }
     if (const ExrLayer* raw = frame.find_layer("noisy"); raw && raw->pixels.size() == n * 3)
