@@ -129,7 +129,8 @@ std::vector<vec3> error_map(const std::vector<vec3>& x, const std::vector<vec3>&
 // coverage c and per-hit radiance S (from its value and the sky's, E, what a sky sample saw), a
 // frame that had everything right but its coverage c' would be off by (c' - c)(S - E). No filter
 // that keeps each pixel's own coverage gets below this (the sky is not filtered, and the surface
-// part is scaled by c'). Pixels where the camera saw a lit surface are skipped (E is not the sky's).
+// part is scaled by c'). E is the frame's emitted light over its sky share: right for a sky; on a
+// partly covered lamp (emission seen by hits) it is not, so the figure is for the scenes in a sky.
 double coverage_floor(const RenderOutput& frame, const std::vector<vec4>& ref) {
     double sum = 0.0;
     for (size_t i = 0; i < ref.size(); ++i) {
