@@ -2,19 +2,15 @@
 
 #include "core/hash.h"
 #include "imageio/image.h"
-
-#include <tbb/parallel_for.h>
+#include "scene/cache_file.h"
 
 #include <fcntl.h>
-#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <atomic>
 #include <cerrno>
 #include <cstddef>
 #include <cstring>
-#include <vector>
 
 namespace orbitrace {
 namespace {
@@ -46,20 +42,7 @@ uint64_t header_hash(const Header& h) {
     return ContentHash().add(std::span(reinterpret_cast<const uint8_t*>(&h), offsetof(Header, header_hash))).value();
 }
 
-// Hashes 1 MiB chunks in parallel, then the chunks' hashes in order: the same value for any
-// thread count, and a 100 MB entry verified in tens of milliseconds.
-uint64_t payload_hash(const uint8_t* data, size_t size) {
-    constexpr size_t kChunk = size_t(1) << 20;
-    std::vector<uint64_t> chunks((size + kChunk - 1) / kChunk);
-    tbb::parallel_for(size_t(0), chunks.size(), [&](size_t i) {
-        const size_t begin = i * kChunk;
-        chunks[i] = ContentHash().add(std::span(data + begin, std::min(kChunk, size - begin))).value();
-    });
-    ContentHash all;
-    all.add(uint64_t(size));
-    for (uint64_t c : chunks) all.add(c);
-    return all.value();
-}
+uint64_t payload_hash(const uint8_t* data, size_t size) { return cache_payload_hash(data, size); }
 
 // Bytes of pixels an image of this shape and kind holds (0 for an impossible shape).
 uint64_t expected_payload(int64_t width, int64_t height, uint32_t kind) {
@@ -74,33 +57,6 @@ bool fail(std::string* why, const std::string& what) {
     return false;
 }
 
-class Fd {
-public:
-    explicit Fd(int fd) : m_fd(fd) {}
-    ~Fd() {
-        if (m_fd >= 0) ::close(m_fd);
-    }
-    Fd(const Fd&) = delete;
-    Fd& operator=(const Fd&) = delete;
-    int get() const { return m_fd; }
-    int release() { return std::exchange(m_fd, -1); }
-
-private:
-    int m_fd;
-};
-
-bool write_all(int fd, const void* data, size_t size) {
-    const auto* p = static_cast<const uint8_t*>(data);
-    while (size > 0) {
-        const ssize_t n = ::write(fd, p, size);
-        if (n < 0 && errno == EINTR) continue;
-        if (n <= 0) return false;
-        p += n;
-        size -= size_t(n);
-    }
-    return true;
-}
-
 }  // namespace
 
 fs::path texture_cache_file(const fs::path& dir, const TextureCacheKey& key) {
@@ -110,7 +66,7 @@ fs::path texture_cache_file(const fs::path& dir, const TextureCacheKey& key) {
 
 std::optional<TextureImage> texture_cache_load(const fs::path& dir, const TextureCacheKey& key, std::string* why) {
     const fs::path file = texture_cache_file(dir, key);
-    Fd fd(::open(file.c_str(), O_RDONLY | O_CLOEXEC));
+    CacheFd fd(::open(file.c_str(), O_RDONLY | O_CLOEXEC));
     if (fd.get() < 0) {
         if (why) *why = errno == ENOENT ? "not cached" : std::strerror(errno);
         return std::nullopt;
@@ -138,14 +94,10 @@ std::optional<TextureImage> texture_cache_load(const fs::path& dir, const Textur
         return std::nullopt;
     }
     const size_t length = size_t(st.st_size);
-    void* map = ::mmap(nullptr, length, PROT_READ, MAP_PRIVATE, fd.get(), 0);
-    if (map == MAP_FAILED) {
-        fail(why, std::string("mmap: ") + std::strerror(errno));
-        return std::nullopt;
-    }
     // Entries are replaced by rename, never rewritten in place, so these pages stay this file's.
-    std::shared_ptr<void> mapping(map, [length](void* p) { ::munmap(p, length); });
-    auto* pixels = static_cast<uint8_t*>(map) + kHeaderBytes;
+    std::shared_ptr<void> mapping = cache_map_readonly(fd.get(), length, why);
+    if (!mapping) return std::nullopt;
+    auto* pixels = static_cast<uint8_t*>(mapping.get()) + kHeaderBytes;
     if (payload_hash(pixels, payload) != h.payload_hash) {
         fail(why, "pixels do not match the header's hash (corrupt)");
         return std::nullopt;
@@ -181,32 +133,9 @@ bool texture_cache_store(const fs::path& dir, const TextureCacheKey& key, const 
     uint8_t header[kHeaderBytes] = {};
     std::memcpy(header, &h, sizeof h);
 
-    const fs::path file = texture_cache_file(dir, key);
-    std::error_code ec;
-    fs::create_directories(file.parent_path(), ec);
-    if (ec) return fail(why, file.parent_path().string() + ": " + ec.message());
-    // A name no other writer uses (process and call), in the same folder so that rename is atomic.
-    static std::atomic<uint64_t> counter{0};
-    std::string temp_name = file.string();
-    temp_name += ".tmp.";
-    temp_name += std::to_string(::getpid());
-    temp_name += '.';
-    temp_name += std::to_string(counter++);
-    const fs::path temp = temp_name;
-    Fd fd(::open(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644));
-    if (fd.get() < 0) return fail(why, temp.string() + ": " + std::strerror(errno));
-    const bool written = write_all(fd.get(), header, sizeof header) && write_all(fd.get(), pixels, payload);
-    const int write_errno = errno;
-    if (!written || ::close(fd.release()) != 0) {
-        fs::remove(temp, ec);
-        return fail(why, temp.string() + ": " + std::strerror(written ? errno : write_errno));
-    }
-    if (::rename(temp.c_str(), file.c_str()) != 0) {
-        const int err = errno;
-        fs::remove(temp, ec);
-        return fail(why, file.string() + ": " + std::strerror(err));
-    }
-    return true;
+    return cache_write_atomic(texture_cache_file(dir, key), {std::span<const uint8_t>(header, sizeof header),
+                                                             std::span<const uint8_t>(pixels, payload)},
+                              why);
 }
 
 }  // namespace orbitrace

@@ -75,7 +75,7 @@ TEST(Startup, TextureCacheHitsGiveTheSamePixelsAndProcessesShareIt) {
     const ProcessResult both =
         run_command("(" + cached + " --out w1.exr & a=$!; " + cached + " --out w2.exr & b=$!; wait $a && wait $b)", dir);
     ASSERT_EQ(both.exit_code, 0) << both.err;
-    EXPECT_EQ(both.err.find("cache"), std::string::npos) << both.err;
+    EXPECT_EQ(both.err.find("cache not written"), std::string::npos) << both.err;
     ASSERT_EQ(run_command(cached + " --out hit.exr", dir).exit_code, 0);
     const ProcessResult hit = run_command("ORBITRACE_CACHE_DIR=cache " + kNoPlugin + quoted(ORBITRACE_BINARY) +
                                           " render " + kTextured + kSmall + " --out hit_env.exr", dir);

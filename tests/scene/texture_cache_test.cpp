@@ -42,7 +42,7 @@ Scene load(const fs::path& cache_dir, std::vector<std::string>* warnings = nullp
     LoadOptions options;
     options.texture_cache_dir = cache_dir;
     options.warn = [warnings](const std::string& w) {
-        if (warnings && w.find("cache") != std::string::npos) warnings->push_back(w);
+        if (warnings && w.find("cache not written") != std::string::npos) warnings->push_back(w);  // not "cache": a checkout path may hold it
     };
     return load_gltf(kScene, options);
 }
