@@ -27,7 +27,8 @@ struct Command {
 };
 using CommandList = std::vector<Command>;
 
-// The decoded-texture cache folder (scene/texture_cache.h) for render and golden: `flag` (the
+// The processed-scene cache folder (decoded textures, scene/texture_cache.h; processed meshes,
+// scene/mesh_cache.h) for render and golden: `flag` (the
 // --cache-dir value) if given, else $ORBITRACE_CACHE_DIR, else none; "none" turns it off. Opt-in,
 // so that a render writes nowhere but its outputs unless asked to.
 std::string texture_cache_dir(const std::string& flag);

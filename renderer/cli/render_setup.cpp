@@ -72,8 +72,8 @@ void add_render_options(CLI::App& app, RenderArgs& a) {
                    "object a line on stdout: start, frame_start, progress, frame_done, warning, done), none");
     app.add_flag("--allow-outside-uris", a.allow_outside_uris, "Let the scene's buffer and image URIs name files outside its folder (trusted files only)");
     app.add_option("--cache-dir", a.cache_dir,
-                   "Keep decoded textures in this folder and map them in later renders instead of decoding "
-                   "(default: $ORBITRACE_CACHE_DIR, else none; 'none' turns it off)");
+                   "Keep decoded textures and processed meshes in this folder and reuse them in later renders "
+                   "instead of decoding (default: $ORBITRACE_CACHE_DIR, else none; 'none' turns it off)");
     app.add_option("--variant", a.variant, "Render the materials of this KHR_materials_variants variant (orbitrace info lists them)");
     app.add_flag("--dry-run", a.dry_run,
                  "Check every flag and file and load the scene, then print the frames and files the render would "

@@ -26,7 +26,7 @@ struct GoldenOptions {
     std::vector<std::string> cases;    // only these cases (empty: all); an unknown name is an InputError
     std::optional<uint32_t> seed;      // replaces every case's seed (noise measurement, seed tolerance)
     int threads = 0;                   // 0 = all cores
-    std::filesystem::path cache_dir;   // decoded textures reused across processes (SequenceSpec::cache_dir); empty: none
+    std::filesystem::path cache_dir;   // decoded textures and processed meshes reused across processes (SequenceSpec::cache_dir); empty: none
 };
 
 // The cases `names` selects (all when empty), in manifest order. InputError for a name the

@@ -209,14 +209,17 @@ void decode_meshopt_views(Context& ctx, tinygltf::Model& model) {
 
 }  // namespace
 
-void decode_compressed_geometry(Context& ctx, tinygltf::Model& model) {
-    decode_meshopt_views(ctx, model);
-    for (size_t mi = 0; mi < model.meshes.size(); ++mi)
+void decode_meshopt_compression(Context& ctx, tinygltf::Model& model) { decode_meshopt_views(ctx, model); }
+
+void decode_draco_compression(Context& ctx, tinygltf::Model& model, const std::vector<bool>& skip_mesh) {
+    for (size_t mi = 0; mi < model.meshes.size(); ++mi) {
+        if (mi < skip_mesh.size() && skip_mesh[mi]) continue;
         for (size_t pi = 0; pi < model.meshes[mi].primitives.size(); ++pi) {
             tinygltf::Primitive& prim = model.meshes[mi].primitives[pi];
             if (prim.extensions.count(kDraco))
                 decode_draco_primitive(ctx, model, prim, idx("meshes", mi) + "/primitives/" + std::to_string(pi));
         }
+    }
 }
 
 }  // namespace orbitrace::gltf_detail

@@ -1,10 +1,12 @@
 // The glTF loader's stages, shared by its source files (not part of the public API: include
 // scene/gltf_loader.h). load_gltf_memory (gltf_loader.cpp) runs them in this order:
 //   parse_gltf          gltf_parse.cpp      tinygltf's container parse, URIs confined to the folder
-//   decode_compressed_geometry  gltf_compression.cpp  Draco and meshopt data -> plain buffers
+//   decode_meshopt_compression  gltf_compression.cpp  meshopt bufferViews -> plain buffers
 //   read_materials      gltf_materials.cpp  materials and the textures they use
 //   read_nodes          gltf_nodes.cpp      node forest, rest transforms, cameras, lights, placements
-//   place_meshes        gltf_meshes.cpp     primitives -> meshes, baked or instanced, scene bounds
+//   place_meshes        gltf_meshes.cpp     primitives -> meshes (from the mesh cache, or processed:
+//                                           Draco decoded by decode_draco_compression first), baked
+//                                           or instanced, scene bounds
 //   read_animations     gltf_animation.cpp  node animation channels
 // Accessor reading, with every byte range checked without overflow, is in gltf_accessors.cpp.
 #pragma once
@@ -112,9 +114,13 @@ void check_required_extensions(const std::string& fname, const tinygltf::Model& 
 
 // ---- Compressed geometry (gltf_compression.cpp) ----------------------------------------------
 
-// Decodes EXT_meshopt_compression bufferViews and KHR_draco_mesh_compression primitives into new
-// buffers of `model` (ctx.model) and points the bufferViews / accessors at them.
-void decode_compressed_geometry(Context& ctx, tinygltf::Model& model);
+// Decodes EXT_meshopt_compression bufferViews into new buffers of `model` (ctx.model) and points
+// the bufferViews at them. Always, before any stage reads an accessor (meshopt decodes at GB/s,
+// and its views may also hold animation data).
+void decode_meshopt_compression(Context& ctx, tinygltf::Model& model);
+// Decodes the KHR_draco_mesh_compression primitives of every mesh i without skip_mesh[i] into new
+// buffers and points their accessors at them (place_meshes skips meshes the mesh cache holds).
+void decode_draco_compression(Context& ctx, tinygltf::Model& model, const std::vector<bool>& skip_mesh);
 
 // ---- Materials (gltf_materials.cpp) -----------------------------------------------------------
 
@@ -153,9 +159,12 @@ std::vector<Placement> read_nodes(Context& ctx, Scene& scene);
 
 // ---- Meshes (gltf_meshes.cpp) -----------------------------------------------------------------
 
-// Builds scene.meshes and scene.instances from the placements, and scene.bounds.
-void place_meshes(Context& ctx, const std::vector<Placement>& placements, const MaterialTables& materials,
-                  Scene& scene);
+// Builds scene.meshes and scene.instances from the placements, and scene.bounds. With a
+// mesh_cache_dir (LoadOptions::mesh_cache_dir), processed meshes are read from it when cached
+// and stored in it when not (scene/mesh_cache.h). Decodes the Draco primitives it needs in
+// `model` (ctx.model).
+void place_meshes(Context& ctx, tinygltf::Model& model, const std::vector<Placement>& placements,
+                  const MaterialTables& materials, const std::filesystem::path& mesh_cache_dir, Scene& scene);
 
 // ---- Animation (gltf_animation.cpp) -----------------------------------------------------------
 

@@ -100,11 +100,11 @@ Scene load_gltf_memory(std::span<const uint8_t> bytes, const fs::path& base_dir,
     if (!options.variant.empty()) content.add(std::span(reinterpret_cast<const uint8_t*>(options.variant.data()), options.variant.size()));
     scene.content_hash = content.value();
 
-    decode_compressed_geometry(ctx, model);
+    decode_meshopt_compression(ctx, model);
     select_material_variant(ctx, model, options.variant, scene);
     const MaterialTables materials = read_materials(ctx, images, scene);
     const std::vector<Placement> placements = read_nodes(ctx, scene);
-    place_meshes(ctx, placements, materials, scene);
+    place_meshes(ctx, model, placements, materials, options.mesh_cache_dir, scene);  // Draco decoded here
     read_animations(ctx, scene);
     return scene;
 }

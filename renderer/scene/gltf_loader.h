@@ -25,6 +25,10 @@ struct LoadOptions {
     // A folder for the texture cache (scene/texture_cache.h): decoded textures are mapped from it
     // when cached and stored in it when not. Empty: no cache, every image is decoded.
     std::filesystem::path texture_cache_dir;
+    // A folder for the mesh cache (scene/mesh_cache.h): processed meshes (decoded, morphed,
+    // flattened, normals and tangents generated) are read from it when cached and stored in it
+    // when not. Empty: no cache.
+    std::filesystem::path mesh_cache_dir;
 };
 
 // Throws InputError naming the file and the problem for anything malformed.

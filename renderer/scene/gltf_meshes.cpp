@@ -1,14 +1,20 @@
 // glTF meshes: primitives (triangles, strips and fans; POSITION, NORMAL, TANGENT, TEXCOORD_0/1,
 // COLOR_0) merged into one Mesh per glTF mesh, flat normals and MikkTSpace tangents generated where
 // the file has none, and placed in the scene: baked into world space when placed once, instanced
-// when placed several times.
+// when placed several times. A mesh is made in three phases: its primitives planned from the JSON
+// (warnings, material checks), processed (the costly part, which the mesh cache of
+// scene/mesh_cache.h holds), and finished (name, per-triangle materials, warnings).
 #include "scene/gltf_internal.h"
 
+#include "core/hash.h"
+#include "scene/mesh_cache.h"
 #include "scene/tangents.h"
 
 #include <algorithm>
 #include <cstring>
 #include <limits>
+#include <optional>
+#include <set>
 
 namespace orbitrace::gltf_detail {
 
@@ -91,18 +97,17 @@ void apply_morph_targets(const Context& ctx, const tinygltf::Primitive& gp, cons
     }
 }
 
-Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const MaterialTables& materials,
-                const std::vector<double>& morph_weights) {
-    const std::vector<uint32_t>& vertex_color_material = materials.vertex_color_material;
-    const uint32_t default_material = materials.default_material;
-    const std::vector<int8_t>& normal_uv_set_by_material = materials.normal_uv_set;
-    Mesh mesh;
-    mesh.name = gm.name.empty() ? "mesh " + std::to_string(mesh_index) : gm.name;
-    bool any_uv0 = false, any_uv1 = false, any_tangent = false, need_tangents = false, any_color = false;
-    int tangent_uv_set = 0;
-    struct Prim { std::vector<vec3> p, n; std::vector<vec4> t, c; std::vector<vec2> uv0, uv1; std::vector<uint32_t> idx; uint32_t material; uint32_t primitive = 0; };
-    std::vector<Prim> prims;
-    size_t degenerate = 0;
+// What the mesh stage reads of a primitive besides its accessors (phase one of a mesh, cheap,
+// from the JSON only; it warns and checks on every load, cached or not).
+struct PrimitivePlan {
+    bool built = false;        // a triangle primitive with POSITION (others are skipped with a warning)
+    uint32_t material = 0;     // the material its triangles take (COLOR_0: the copy that reads it)
+    int8_t normal_uv_set = -1;  // TEXCOORD_n its material needs tangents from (MaterialTables::normal_uv_set)
+};
+
+std::vector<PrimitivePlan> plan_primitives(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index,
+                                           const MaterialTables& materials) {
+    std::vector<PrimitivePlan> plans(gm.primitives.size());
     for (size_t pi = 0; pi < gm.primitives.size(); ++pi) {
         const tinygltf::Primitive& gp = gm.primitives[pi];
         const std::string where = idx("meshes", mesh_index) + "/primitives/" + std::to_string(pi);
@@ -114,17 +119,44 @@ Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const
         for (const auto& [name, ext] : gp.extensions)
             if (name != "KHR_draco_mesh_compression" && name != "KHR_materials_variants")  // read before this stage
                 ctx.warn_once("primitive extension " + name + " is not supported; ignored");
-        auto pos_it = gp.attributes.find("POSITION");
-        if (pos_it == gp.attributes.end()) {
+        if (gp.attributes.find("POSITION") == gp.attributes.end()) {
             ctx.warn_once("a primitive without POSITION is skipped (" + where + ")");
             continue;
         }
-        Prim p;
-        p.primitive = uint32_t(pi);
         for (const char* name : {"POSITION", "NORMAL", "TANGENT", "TEXCOORD_0", "TEXCOORD_1"})
             if (auto it = gp.attributes.find(name); it != gp.attributes.end())
                 check_attribute_type(ctx, it->second, name, where + "/attributes/" + name);
-        p.p = read_vectors<3>(ctx, pos_it->second, where + "/attributes/POSITION");
+        const size_t n_materials = ctx.model.materials.size();
+        if (gp.material >= 0 && size_t(gp.material) >= n_materials)
+            ctx.fail(where + "/material", "material index out of range",
+                     "0.." + std::to_string(int(n_materials) - 1), std::to_string(gp.material));
+        PrimitivePlan& plan = plans[pi];
+        plan.built = true;
+        plan.material = gp.material >= 0 ? uint32_t(gp.material) : materials.default_material;
+        if (gp.attributes.count("COLOR_0")) plan.material = materials.vertex_color_material[plan.material];
+        plan.normal_uv_set = materials.normal_uv_set[plan.material];
+    }
+    return plans;
+}
+
+// Phase two, what the mesh cache holds: the primitives' accessors read, morphed, flattened,
+// normals and tangents made, merged (scene/mesh_cache.h). Reads nothing of the materials but
+// `plans`, and warns about nothing (process_mesh's caller does, from the result).
+ProcessedMesh process_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const std::vector<PrimitivePlan>& plans,
+                           const std::vector<double>& morph_weights) {
+    ProcessedMesh out;
+    Mesh& mesh = out.mesh;
+    bool any_uv0 = false, any_uv1 = false, any_tangent = false, need_tangents = false, any_color = false;
+    int tangent_uv_set = 0;
+    struct Prim { std::vector<vec3> p, n; std::vector<vec4> t, c; std::vector<vec2> uv0, uv1; std::vector<uint32_t> idx; uint32_t primitive = 0; };
+    std::vector<Prim> prims;
+    for (size_t pi = 0; pi < gm.primitives.size(); ++pi) {
+        if (!plans[pi].built) continue;
+        const tinygltf::Primitive& gp = gm.primitives[pi];
+        const std::string where = idx("meshes", mesh_index) + "/primitives/" + std::to_string(pi);
+        Prim p;
+        p.primitive = uint32_t(pi);
+        p.p = read_vectors<3>(ctx, gp.attributes.at("POSITION"), where + "/attributes/POSITION");
         const size_t nv = p.p.size();
         auto attr = [&](const char* name) { auto it = gp.attributes.find(name); return it == gp.attributes.end() ? -1 : it->second; };
         auto check_count = [&](size_t n, const char* name) {
@@ -176,19 +208,12 @@ Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const
         for (size_t t = 0; t + 2 < p.idx.size(); t += 3) {
             const vec3 e = glm::cross(p.p[p.idx[t + 1]] - p.p[p.idx[t]], p.p[p.idx[t + 2]] - p.p[p.idx[t]]);
             if (glm::length2(e) > 0.0f) kept.insert(kept.end(), {p.idx[t], p.idx[t + 1], p.idx[t + 2]});
-            else ++degenerate;
+            else ++out.degenerate;
         }
         p.idx = std::move(kept);
-        const size_t n_materials = ctx.model.materials.size();
-        if (gp.material >= 0 && size_t(gp.material) >= n_materials)
-            ctx.fail(where + "/material", "material index out of range",
-                     "0.." + std::to_string(int(n_materials) - 1), std::to_string(gp.material));
-        p.material = gp.material >= 0 ? uint32_t(gp.material) : default_material;
-        if (!p.c.empty()) p.material = vertex_color_material[p.material];
         // glTF: without normals, flat shading. Un-index so every triangle gets its face normal.
         if (p.n.empty()) {
             Prim flat;
-            flat.material = p.material;
             flat.primitive = p.primitive;
             for (size_t t = 0; t < p.idx.size(); t += 3) {
                 const vec3 a = p.p[p.idx[t]], b = p.p[p.idx[t + 1]], c = p.p[p.idx[t + 2]];
@@ -212,13 +237,12 @@ Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const
         any_color |= !p.c.empty();
         any_tangent |= !p.t.empty();
         // glTF: tangents are generated from the texture coordinates the normal texture uses.
-        if (normal_uv_set_by_material[p.material] >= 0 && p.t.empty() && !need_tangents) {
+        if (plans[pi].normal_uv_set >= 0 && p.t.empty() && !need_tangents) {
             need_tangents = true;
-            tangent_uv_set = normal_uv_set_by_material[p.material];
+            tangent_uv_set = plans[pi].normal_uv_set;
         }
         prims.push_back(std::move(p));
     }
-    if (degenerate) ctx.warn_once(std::to_string(degenerate) + " degenerate (zero-area) triangles dropped from " + mesh.name);
     for (Prim& p : prims) {
         const uint32_t base = uint32_t(mesh.positions.size());
         const size_t nv = p.p.size();
@@ -229,17 +253,212 @@ Mesh build_mesh(Context& ctx, const tinygltf::Mesh& gm, size_t mesh_index, const
         if (any_color) { p.c.resize(nv, vec4(1.0f)); mesh.colors.insert(mesh.colors.end(), p.c.begin(), p.c.end()); }
         if (any_tangent && !need_tangents) { p.t.resize(nv, vec4(1, 0, 0, 1)); mesh.tangents.insert(mesh.tangents.end(), p.t.begin(), p.t.end()); }
         for (uint32_t i : p.idx) mesh.indices.push_back(base + i);
-        mesh.triangle_material.insert(mesh.triangle_material.end(), p.idx.size() / 3, p.material);
         mesh.triangle_primitive.insert(mesh.triangle_primitive.end(), p.idx.size() / 3, p.primitive);
     }
     if (need_tangents) {
         const std::vector<vec2>& uv = tangent_uv_set == 1 ? mesh.uv1 : mesh.uv0;
-        if (uv.empty())
-            ctx.warn_once("a normal map on a mesh without TEXCOORD_" + std::to_string(tangent_uv_set) + " is ignored (" + mesh.name + ")");
-        else
-            generate_mikktspace_tangents(mesh, uv);
+        if (uv.empty()) out.missing_uv_set = tangent_uv_set;
+        else generate_mikktspace_tangents(mesh, uv);
     }
+    return out;
+}
+
+// Phase three: the mesh's name and materials (which the variant may change), and the warnings
+// its processing gave, for a processed or a cached mesh alike.
+Mesh finish_mesh(Context& ctx, ProcessedMesh processed, const tinygltf::Mesh& gm, size_t mesh_index,
+                 const std::vector<PrimitivePlan>& plans) {
+    Mesh mesh = std::move(processed.mesh);
+    mesh.name = gm.name.empty() ? "mesh " + std::to_string(mesh_index) : gm.name;
+    mesh.triangle_material.resize(mesh.triangle_primitive.size());
+    for (size_t t = 0; t < mesh.triangle_primitive.size(); ++t) mesh.triangle_material[t] = plans[mesh.triangle_primitive[t]].material;
+    if (processed.degenerate)
+        ctx.warn_once(std::to_string(processed.degenerate) + " degenerate (zero-area) triangles dropped from " + mesh.name);
+    if (processed.missing_uv_set >= 0)
+        ctx.warn_once("a normal map on a mesh without TEXCOORD_" + std::to_string(processed.missing_uv_set) + " is ignored (" +
+                      mesh.name + ")");
     return mesh;
+}
+
+// ---- Mesh cache keys (scene/mesh_cache.h) -----------------------------------------------------
+// A key hashes what process_mesh reads. Computing one never throws: anything the processing
+// would refuse, or that the key cannot vouch for, gives no key, and the mesh is processed (and
+// reports its error) as without a cache.
+
+constexpr const char* kDracoExtension = "KHR_draco_mesh_compression";
+
+// Which accessors Draco decoding rewrites, and how often anything refers to each accessor: an
+// accessor one Draco primitive rewrites and nothing else reads is that primitive's alone, so its
+// decoded data is vouched for by the primitive's Draco bytes (and its decoding may be skipped
+// when the mesh is cached). Any other use of a rewritten accessor makes its meshes uncacheable.
+struct AccessorUse {
+    std::vector<int> draco_rewrites;
+    std::vector<int> references;
+};
+
+AccessorUse accessor_use(const tinygltf::Model& m) {
+    AccessorUse use{std::vector<int>(m.accessors.size(), 0), std::vector<int>(m.accessors.size(), 0)};
+    auto refer = [&](int a, std::vector<int>& counts) {
+        if (a >= 0 && size_t(a) < counts.size()) ++counts[size_t(a)];
+    };
+    for (const tinygltf::Mesh& gm : m.meshes)
+        for (const tinygltf::Primitive& gp : gm.primitives) {
+            refer(gp.indices, use.references);
+            for (const auto& [name, a] : gp.attributes) refer(a, use.references);
+            for (const auto& target : gp.targets)
+                for (const auto& [name, a] : target) refer(a, use.references);
+            auto ext = gp.extensions.find(kDracoExtension);
+            if (ext == gp.extensions.end()) continue;
+            refer(gp.indices, use.draco_rewrites);
+            if (ext->second.Has("attributes") && ext->second.Get("attributes").IsObject())
+                for (const std::string& name : ext->second.Get("attributes").Keys())
+                    if (auto it = gp.attributes.find(name); it != gp.attributes.end()) refer(it->second, use.draco_rewrites);
+        }
+    for (const tinygltf::Animation& anim : m.animations)
+        for (const tinygltf::AnimationSampler& s : anim.samplers) {
+            refer(s.input, use.references);
+            refer(s.output, use.references);
+        }
+    return use;
+}
+
+void add_double(ContentHash& h, double d) {
+    uint64_t bits;
+    std::memcpy(&bits, &d, sizeof bits);
+    h.add(bits);
+}
+
+// A JSON value as tinygltf holds it (an extension's object), type and content. The file's JSON
+// depth is limited when it is parsed, so the recursion is too.
+void add_value(ContentHash& h, const tinygltf::Value& v) {
+    h.add(uint64_t(v.Type()));
+    if (v.IsBool()) {
+        h.add(uint64_t(v.Get<bool>()));
+    } else if (v.IsNumber()) {
+        add_double(h, v.GetNumberAsDouble());
+    } else if (v.IsString()) {
+        h.add(std::string_view(v.Get<std::string>()));
+    } else if (v.IsArray()) {
+        h.add(uint64_t(v.ArrayLen()));
+        for (size_t i = 0; i < v.ArrayLen(); ++i) add_value(h, v.Get(int(i)));
+    } else if (v.IsObject()) {
+        const std::vector<std::string> keys = v.Keys();  // sorted (a std::map)
+        h.add(uint64_t(keys.size()));
+        for (const std::string& k : keys) {
+            h.add(std::string_view(k));
+            add_value(h, v.Get(k));
+        }
+    } else if (v.IsBinary()) {
+        const std::vector<unsigned char>& b = v.Get<std::vector<unsigned char>>();
+        h.add(std::span<const uint8_t>(b.data(), b.size()));
+    }
+}
+
+// The bytes `count` elements of `elem` bytes occupy in a bufferView from `byte_offset` (the
+// checks of view_data in gltf_accessors.cpp, answering false instead of throwing), and the stride.
+bool view_range(const tinygltf::Model& m, int view_index, size_t byte_offset, size_t count, size_t elem,
+                std::span<const uint8_t>* out, size_t* stride_out) {
+    if (view_index < 0 || size_t(view_index) >= m.bufferViews.size()) return false;
+    const tinygltf::BufferView& view = m.bufferViews[size_t(view_index)];
+    if (view.buffer < 0 || size_t(view.buffer) >= m.buffers.size()) return false;
+    const std::vector<unsigned char>& data = m.buffers[size_t(view.buffer)].data;
+    if (view.byteOffset > data.size() || view.byteLength > data.size() - view.byteOffset) return false;
+    const size_t stride = view.byteStride ? view.byteStride : elem;
+    if (stride < elem || byte_offset > view.byteLength) return false;
+    size_t length = 0;
+    if (count > 0) {
+        const size_t avail = view.byteLength - byte_offset;
+        if (elem > avail || count - 1 > (avail - elem) / stride) return false;
+        length = (count - 1) * stride + elem;
+    }
+    *out = {data.data() + view.byteOffset + byte_offset, length};
+    *stride_out = stride;
+    return true;
+}
+
+bool add_range(ContentHash& h, const tinygltf::Model& m, int view, size_t byte_offset, size_t count, size_t elem) {
+    std::span<const uint8_t> bytes;
+    size_t stride = 0;
+    if (!view_range(m, view, byte_offset, count, elem, &bytes, &stride)) return false;
+    h.add(uint64_t(stride)).add(bytes);
+    return true;
+}
+
+// Accessor `a` as read_accessor reads it: type, count, normalisation, the bytes of its range and
+// its sparse part. `draco`: `a` is rewritten by the Draco primitive being hashed, which hashes
+// the data; only its description is added here.
+bool add_accessor(ContentHash& h, const tinygltf::Model& m, const AccessorUse& use, int a, bool draco) {
+    if (a < 0 || size_t(a) >= m.accessors.size()) return false;
+    const tinygltf::Accessor& acc = m.accessors[size_t(a)];
+    const int nc = component_count(acc.type);
+    const int cs = component_size(acc.componentType);
+    if (nc == 0 || cs == 0) return false;
+    h.add(uint64_t(acc.componentType)).add(uint64_t(acc.type)).add(uint64_t(acc.count)).add(uint64_t(acc.normalized));
+    if (use.draco_rewrites[size_t(a)] > 0)
+        return draco && use.draco_rewrites[size_t(a)] == 1 && use.references[size_t(a)] == 1;
+    if (acc.bufferView >= 0) {
+        if (!add_range(h, m, acc.bufferView, acc.byteOffset, acc.count, size_t(nc) * size_t(cs))) return false;
+    } else {
+        h.add(~uint64_t(0));  // all zeros
+    }
+    h.add(uint64_t(acc.sparse.isSparse));
+    if (acc.sparse.isSparse) {
+        const auto& sp = acc.sparse;
+        const int ics = component_size(sp.indices.componentType);
+        if (sp.count < 0 || ics == 0) return false;
+        h.add(uint64_t(sp.count)).add(uint64_t(sp.indices.componentType));
+        if (!add_range(h, m, sp.indices.bufferView, sp.indices.byteOffset, size_t(sp.count), size_t(ics)) ||
+            !add_range(h, m, sp.values.bufferView, sp.values.byteOffset, size_t(sp.count), size_t(nc) * size_t(cs)))
+            return false;
+    }
+    return true;
+}
+
+std::optional<MeshCacheKey> mesh_cache_key(const tinygltf::Model& m, const AccessorUse& use, const tinygltf::Mesh& gm,
+                                           const std::vector<PrimitivePlan>& plans, const std::vector<double>& weights) {
+    ContentHash h;
+    h.add(uint64_t(gm.primitives.size()));
+    for (size_t pi = 0; pi < gm.primitives.size(); ++pi) {
+        const tinygltf::Primitive& gp = gm.primitives[pi];
+        h.add(uint64_t(plans[pi].built));
+        if (!plans[pi].built) continue;
+        h.add(uint64_t(int64_t(gp.mode))).add(uint64_t(int64_t(plans[pi].normal_uv_set)));
+        std::set<int> rewritten;
+        const auto draco = gp.extensions.find(kDracoExtension);
+        h.add(uint64_t(draco != gp.extensions.end()));
+        if (draco != gp.extensions.end()) {
+            const tinygltf::Value& ext = draco->second;
+            if (!ext.Has("bufferView") || !ext.Has("attributes") || !ext.Get("attributes").IsObject()) return std::nullopt;
+            add_value(h, ext);
+            const int view = number_as_int(ext.Get("bufferView"));
+            if (view < 0 || size_t(view) >= m.bufferViews.size() ||
+                !add_range(h, m, view, 0, m.bufferViews[size_t(view)].byteLength, 1))
+                return std::nullopt;
+            if (gp.indices >= 0) rewritten.insert(gp.indices);
+            for (const std::string& name : ext.Get("attributes").Keys()) {
+                auto it = gp.attributes.find(name);
+                if (it == gp.attributes.end()) return std::nullopt;
+                rewritten.insert(it->second);
+            }
+        }
+        h.add(uint64_t(int64_t(gp.indices)));
+        if (gp.indices >= 0 && !add_accessor(h, m, use, gp.indices, rewritten.count(gp.indices) > 0)) return std::nullopt;
+        for (const char* name : {"POSITION", "NORMAL", "TANGENT", "TEXCOORD_0", "TEXCOORD_1", "COLOR_0"}) {
+            auto it = gp.attributes.find(name);
+            h.add(uint64_t(it != gp.attributes.end()));
+            if (it != gp.attributes.end() && !add_accessor(h, m, use, it->second, rewritten.count(it->second) > 0))
+                return std::nullopt;
+        }
+        h.add(uint64_t(gp.targets.size()));
+        for (const auto& target : gp.targets)
+            for (const char* name : {"POSITION", "NORMAL", "TANGENT"}) {
+                auto it = target.find(name);
+                h.add(uint64_t(it != target.end()));
+                if (it != target.end() && !add_accessor(h, m, use, it->second, false)) return std::nullopt;
+            }
+    }
+    h.add(uint64_t(weights.size()));
+    for (double w : weights) add_double(h, w);
+    return MeshCacheKey{h.value()};
 }
 
 // Placements are checked in double before they become float: the world matrix must be finite
@@ -291,8 +510,8 @@ void bake_transform(Mesh& mesh, const mat4& m) {
 
 }  // namespace
 
-void place_meshes(Context& ctx, const std::vector<Placement>& placements, const MaterialTables& materials,
-                  Scene& scene) {
+void place_meshes(Context& ctx, tinygltf::Model& model, const std::vector<Placement>& placements,
+                  const MaterialTables& materials, const std::filesystem::path& mesh_cache_dir, Scene& scene) {
     // Geometry is identified by its accessors, not its mesh index: files such as
     // MetalRoughSpheresNoTextures give every node its own mesh (for its own material) over the
     // same accessors. Geometry placed once is baked into world space (a one-level BVH is
@@ -355,6 +574,51 @@ void place_meshes(Context& ctx, const std::vector<Placement>& placements, const 
         }
         return out;
     };
+    // The placements that make a mesh: each placed once, and the first of each shared geometry.
+    // Their primitives are planned (warnings, material checks) and, with a cache, looked up in it;
+    // only then is Draco data decoded, and only for meshes that are not all cached.
+    std::vector<std::vector<PrimitivePlan>> plans(placements.size());
+    std::vector<std::optional<MeshCacheKey>> cache_keys(placements.size());
+    std::vector<std::optional<ProcessedMesh>> cached(placements.size());
+    std::vector<bool> skip_draco(model.meshes.size(), false);
+    {
+        const bool caching = !mesh_cache_dir.empty();
+        const AccessorUse use = caching ? accessor_use(model) : AccessorUse{};
+        std::vector<int> builds(model.meshes.size(), 0), hits(model.meshes.size(), 0);
+        std::set<std::vector<int>> seen;
+        for (size_t pi = 0; pi < placements.size(); ++pi) {
+            const Placement& pl = placements[pi];
+            if (geometry_uses[keys[pi]] != 1 && !seen.insert(keys[pi]).second) continue;
+            const tinygltf::Mesh& gm = model.meshes[pl.mesh];
+            plans[pi] = plan_primitives(ctx, gm, pl.mesh, materials);
+            ++builds[pl.mesh];
+            if (!caching) continue;
+            cache_keys[pi] = mesh_cache_key(model, use, gm, plans[pi], weights[pi]);
+            if (!cache_keys[pi]) continue;
+            cached[pi] = mesh_cache_load(mesh_cache_dir, *cache_keys[pi]);
+            // An entry of this key has this mesh's primitives; checked all the same (it names them).
+            if (cached[pi])
+                for (uint32_t prim : cached[pi]->mesh.triangle_primitive)
+                    if (prim >= plans[pi].size() || !plans[pi][prim].built) {
+                        cached[pi].reset();
+                        break;
+                    }
+            if (cached[pi]) ++hits[pl.mesh];
+        }
+        for (size_t mi = 0; mi < model.meshes.size(); ++mi) skip_draco[mi] = builds[mi] > 0 && hits[mi] == builds[mi];
+    }
+    decode_draco_compression(ctx, model, skip_draco);
+    std::string store_failure;  // the first only: an unwritable folder fails for every mesh
+    auto make_mesh = [&](size_t pi) {
+        const Placement& pl = placements[pi];
+        const tinygltf::Mesh& gm = ctx.model.meshes[pl.mesh];
+        if (cached[pi]) return finish_mesh(ctx, std::move(*cached[pi]), gm, pl.mesh, plans[pi]);
+        ProcessedMesh processed = process_mesh(ctx, gm, pl.mesh, plans[pi], weights[pi]);
+        std::string why;
+        if (cache_keys[pi] && !mesh_cache_store(mesh_cache_dir, *cache_keys[pi], processed, &why) && store_failure.empty())
+            store_failure = why;
+        return finish_mesh(ctx, std::move(processed), gm, pl.mesh, plans[pi]);
+    };
     for (size_t pi = 0; pi < placements.size(); ++pi) {
         const Placement& pl = placements[pi];
         Instance inst;
@@ -363,7 +627,7 @@ void place_meshes(Context& ctx, const std::vector<Placement>& placements, const 
         const mat4 world(pl.world);
         const std::vector<int>& key = keys[pi];
         if (geometry_uses[key] == 1) {
-            Mesh mesh = build_mesh(ctx, ctx.model.meshes[pl.mesh], pl.mesh, materials, weights[pi]);
+            Mesh mesh = make_mesh(pi);
             check_extent(ctx, object_bounds(mesh), pl.world, pl.node);
             bake_transform(mesh, world);
             inst.mesh = uint32_t(scene.meshes.size());
@@ -372,7 +636,7 @@ void place_meshes(Context& ctx, const std::vector<Placement>& placements, const 
             auto it = shared_mesh_index.find(key);
             if (it == shared_mesh_index.end()) {
                 it = shared_mesh_index.emplace(key, int(scene.meshes.size())).first;
-                scene.meshes.push_back(build_mesh(ctx, ctx.model.meshes[pl.mesh], pl.mesh, materials, weights[pi]));
+                scene.meshes.push_back(make_mesh(pi));
             }
             inst.mesh = uint32_t(it->second);
             if (shared_bounds.size() <= inst.mesh) shared_bounds.resize(inst.mesh + 1);
@@ -387,6 +651,7 @@ void place_meshes(Context& ctx, const std::vector<Placement>& placements, const 
         if (scene.meshes[inst.mesh].triangle_count() == 0) continue;
         scene.instances.push_back(inst);
     }
+    if (!store_failure.empty()) ctx.warn_once("mesh cache not written (" + store_failure + ")");
     for (const Instance& inst : scene.instances)
         for (const vec3& p : scene.meshes[inst.mesh].positions)
             scene.bounds.extend(inst.identity ? p : vec3(inst.world_from_object * vec4(p, 1.0f)));

@@ -332,6 +332,7 @@ SequenceJob prepare_sequence(const SequenceSpec& s, const WarningSink& warn) {
     load_options.allow_outside_uris = s.allow_outside_uris;
     load_options.variant = s.variant;
     load_options.texture_cache_dir = s.cache_dir;
+    load_options.mesh_cache_dir = s.cache_dir;
     job.scene = std::make_shared<const Scene>(load_gltf(s.scene, load_options));
     const Scene& scene = *job.scene;
     int32_t animated_node = -1;  // --path gltf: the node it follows

@@ -85,7 +85,7 @@ struct SequenceSpec {
     std::filesystem::path scene;        // glTF 2.0 (.gltf or .glb)
     bool allow_outside_uris = false;    // buffer / image URIs outside the scene's folder (trusted files)
     std::string variant;                // a KHR_materials_variants name ("" = the default materials)
-    std::filesystem::path cache_dir;    // decoded textures reused across processes (LoadOptions::texture_cache_dir); empty: none
+    std::filesystem::path cache_dir;    // decoded textures and processed meshes reused across processes (LoadOptions::texture_cache_dir, mesh_cache_dir); empty: none
     CameraSource camera = SceneFileCamera{};
     double yfov_deg = 0.0;              // 0: from the path / glTF camera, else 40
     int width = 0, height = 0;          // 0: 640 wide, the other side from the camera's aspect (4:3)
