@@ -90,6 +90,14 @@ TEST(Startup, TextureCacheHitsGiveTheSamePixelsAndProcessesShareIt) {
         ++entries;
     }
     EXPECT_EQ(entries, 2u);
+    // The same folder holds the processed meshes (scene/mesh_cache.h): the hits above read the
+    // cube's mesh from it too, and the racing writers left no temporary file.
+    size_t meshes = 0;
+    for (const auto& e : fs::directory_iterator(dir / "cache" / "meshes")) {
+        EXPECT_EQ(e.path().extension(), ".mesh") << e.path();
+        ++meshes;
+    }
+    EXPECT_EQ(meshes, 1u);
 }
 
 }  // namespace
