@@ -16,7 +16,7 @@
 // - f_sheen: KHR_materials_sheen's Charlie distribution (Estevez and Kulla 2017) with the
 //   Neubelt-Pettineo visibility the spec suggests, times sheenColor; the base under it is scaled
 //   by the spec's albedo scaling S = min(1 - max(sheenColor) E_sheen(NdotV), 1 - max(sheenColor)
-//   E_sheen(NdotL)), E_sheen the sheen lobe's directional albedo (tabulated at first use; where
+//   E_sheen(NdotL)), E_sheen the sheen lobe's directional albedo (tabulated, sheen_albedo_table.h; where
 //   that visibility would make the lobe reflect more than 1, it is scaled down: sheen:: below).
 // - f_transmission: a rough dielectric interface (Walter et al. 2007, "Microfacet Models for
 //   Refraction through Rough Surfaces"): GGX with roughness, exact dielectric Fresnel of ior,
@@ -37,6 +37,7 @@
 #include "integrator/bsdf.h"
 #include "integrator/ggx.h"
 #include "integrator/ggx_albedo.h"
+#include "integrator/sheen_albedo_table.h"
 
 #include <algorithm>
 #include <array>
@@ -173,48 +174,51 @@ inline float brdf(float roughness, const vec3& wo, const vec3& wi) {
 }
 
 // E(mu) = integral of brdf cos over the hemisphere, on a grid uniform in roughness and in mu,
-// integrated once at first use (a midpoint rule in cos theta_i and phi, 128 x 128, in double:
-// deterministic). The Neubelt-Pettineo visibility is no masking function: for smooth sheens
-// seen at grazing angles the lobe reflects more than it receives (E up to 1.8 at roughness 0.1,
-// cos 0.05), so the integrator's lobe is brdf / max(1, E(mu_o), E(mu_i)), which is reciprocal
-// and reflects min(E, 1) at most.
-constexpr int kRoughnessNodes = 16, kMuNodes = 32;
-struct AlbedoTable {
-    std::array<std::array<float, kMuNodes>, kRoughnessNodes> e{};
-    AlbedoTable() {
-        constexpr int n = 128;
-        for (int i = 0; i < kRoughnessNodes; ++i) {
-            const float r = float(i) / float(kRoughnessNodes - 1);
-            for (int j = 0; j < kMuNodes; ++j) {
-                const float mu = std::max(float(j) / float(kMuNodes - 1), 1e-3f);
-                const vec3 wo(std::sqrt(1.0f - mu * mu), 0.0f, mu);
-                double sum = 0.0;
-                for (int a = 0; a < n; ++a) {
-                    const float c = (float(a) + 0.5f) / float(n), s = std::sqrt(1.0f - c * c);
-                    for (int b = 0; b < n; ++b) {
-                        const float phi = kPi * (float(b) + 0.5f) / float(n);  // symmetric in phi: half the circle, twice
-                        const vec3 wi(s * std::cos(phi), s * std::sin(phi), c);
-                        sum += double(brdf(r, wo, wi)) * c;
-                    }
+// by a midpoint rule in cos theta_i and phi, 128 x 128, in double (deterministic). The
+// Neubelt-Pettineo visibility is no masking function: for smooth sheens seen at grazing angles
+// the lobe reflects more than it receives (E up to 1.8 at roughness 0.1, cos 0.05), so the
+// integrator's lobe is brdf / max(1, E(mu_o), E(mu_i)), which is reciprocal and reflects
+// min(E, 1) at most.
+//
+// The integration (8 M evaluations of brdf, a powf each) took ~0.2 s of CPU at the first sheen
+// shade of every process, ~40 % of a warm ToyCar frame task's start-up (docs/performance.md), so
+// it is baked: tools/make_sheen_albedo_table.cpp writes integrate_albedo_table() into
+// integrator/sheen_albedo_table.h as exact hexadecimal floats, and the test
+// Layers.SheenAlbedoTableIsTheIntegral holds the two equal bit for bit (rerun the tool when
+// brdf() changes).
+constexpr int kRoughnessNodes = sheen_albedo::kRoughnessNodes, kMuNodes = sheen_albedo::kMuNodes;
+using AlbedoTable = std::array<std::array<float, kMuNodes>, kRoughnessNodes>;
+inline AlbedoTable integrate_albedo_table() {
+    AlbedoTable e{};
+    constexpr int n = 128;
+    for (int i = 0; i < kRoughnessNodes; ++i) {
+        const float r = float(i) / float(kRoughnessNodes - 1);
+        for (int j = 0; j < kMuNodes; ++j) {
+            const float mu = std::max(float(j) / float(kMuNodes - 1), 1e-3f);
+            const vec3 wo(std::sqrt(1.0f - mu * mu), 0.0f, mu);
+            double sum = 0.0;
+            for (int a = 0; a < n; ++a) {
+                const float c = (float(a) + 0.5f) / float(n), s = std::sqrt(1.0f - c * c);
+                for (int b = 0; b < n; ++b) {
+                    const float phi = kPi * (float(b) + 0.5f) / float(n);  // symmetric in phi: half the circle, twice
+                    const vec3 wi(s * std::cos(phi), s * std::sin(phi), c);
+                    sum += double(brdf(r, wo, wi)) * c;
                 }
-                e[i][j] = float(sum * (1.0 / n) * (2.0 * kPiD / n));
             }
+            e[i][j] = float(sum * (1.0 / n) * (2.0 * kPiD / n));
         }
     }
-};
-inline const AlbedoTable& albedo_table() {
-    static const AlbedoTable table;
-    return table;
+    return e;
 }
 // E(mu) as integrated (may exceed 1).
 inline float raw_albedo(float roughness, float mu) {
-    const AlbedoTable& t = albedo_table();
+    const auto& e = sheen_albedo::kTable;
     const float x = std::clamp(roughness, 0.0f, 1.0f) * float(kRoughnessNodes - 1);
     const float y = std::clamp(mu, 0.0f, 1.0f) * float(kMuNodes - 1);
     const int i = std::min(int(x), kRoughnessNodes - 2), j = std::min(int(y), kMuNodes - 2);
     const float fx = x - float(i), fy = y - float(j);
-    const float e0 = t.e[i][j] + fy * (t.e[i][j + 1] - t.e[i][j]);
-    const float e1 = t.e[i + 1][j] + fy * (t.e[i + 1][j + 1] - t.e[i + 1][j]);
+    const float e0 = e[i][j] + fy * (e[i][j + 1] - e[i][j]);
+    const float e1 = e[i + 1][j] + fy * (e[i + 1][j + 1] - e[i + 1][j]);
     return e0 + fx * (e1 - e0);
 }
 // What the integrator's lobe reflects: min(E, 1).

@@ -12,6 +12,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <random>
 #include <string>
 #include <vector>
@@ -369,6 +370,21 @@ TEST(Layers, PartlyMetallicTransmissionIsTheExtensionsMixOfGlassAndMetal) {
             EXPECT_GT(h.mean, 0.97) << where << ": energy lost";
         }
     }
+}
+
+// The baked sheen albedo table (integrator/sheen_albedo_table.h) is the integration the renderer
+// used to run at its first sheen shade, bit for bit: baking it changes no pixel. Regenerate it with
+// tools/make_sheen_albedo_table.cpp when sheen::brdf changes.
+TEST(Layers, SheenAlbedoTableIsTheIntegral) {
+    const sheen::AlbedoTable integrated = sheen::integrate_albedo_table();
+    for (int i = 0; i < sheen::kRoughnessNodes; ++i)
+        for (int j = 0; j < sheen::kMuNodes; ++j) {
+            uint32_t baked_bits, integrated_bits;
+            std::memcpy(&baked_bits, &sheen_albedo::kTable[i][j], 4);
+            std::memcpy(&integrated_bits, &integrated[i][j], 4);
+            ASSERT_EQ(baked_bits, integrated_bits) << "node " << i << ", " << j << ": " << sheen_albedo::kTable[i][j]
+                                                   << " baked, " << integrated[i][j] << " integrated";
+        }
 }
 
 // The sheen lobe's albedo table is what sheen::brdf integrates to (by sampling here); albedo() <= 1.
