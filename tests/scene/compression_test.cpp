@@ -169,6 +169,41 @@ TEST(Meshopt, DecodedStreamsGiveTheOriginalGeometry) {
     }
 }
 
+// The mesh cache (scene/mesh_cache.h) keys a meshopt mesh by its decoded bytes: a second load
+// reads the entry and gives the decoded geometry, and a stream that decodes to other positions is
+// another entry, never the old mesh.
+TEST(Meshopt, CachedEqualsDecodedAndOtherBytesAreAnotherEntry) {
+    const fs::path dir = test::scratch_dir("meshopt_mesh_cache");
+    auto load_cached = [&](const std::string& json) {
+        LoadOptions opt;
+        opt.mesh_cache_dir = dir;
+        const std::span<const uint8_t> bytes(reinterpret_cast<const uint8_t*>(json.data()), json.size());
+        return load_gltf_memory(bytes, {}, "test.gltf", opt);
+    };
+    auto entry_count = [&] {
+        size_t n = 0;
+        for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir / "meshes")) ++n;
+        return n;
+    };
+    const MeshoptQuad quad;
+    const Mesh decoded = load_text(quad.json(quad.vertex_stream)).meshes.at(0);
+    for (int pass = 0; pass < 2; ++pass) {  // cold, then warm
+        const Mesh cached = load_cached(quad.json(quad.vertex_stream)).meshes.at(0);
+        EXPECT_EQ(cached.positions, decoded.positions) << pass;
+        EXPECT_EQ(cached.normals, decoded.normals) << pass;
+        EXPECT_EQ(cached.indices, decoded.indices) << pass;
+        EXPECT_EQ(entry_count(), 1u);
+    }
+    std::vector<float> moved = quad.positions;
+    moved[7] = 4.0f;  // the third vertex's y
+    std::vector<uint8_t> stream(meshopt_encodeVertexBufferBound(4, 12));
+    stream.resize(meshopt_encodeVertexBuffer(stream.data(), stream.size(), moved.data(), 4, 12));
+    const Mesh other = load_cached(quad.json(stream)).meshes.at(0);
+    EXPECT_EQ(entry_count(), 2u);
+    EXPECT_NE(other.positions, decoded.positions);
+    EXPECT_EQ(other.positions, load_text(quad.json(stream)).meshes.at(0).positions);
+}
+
 TEST(Meshopt, CorruptStreamsAreInputErrors) {
     const MeshoptQuad quad;
     std::vector<uint8_t> bad = quad.vertex_stream;
