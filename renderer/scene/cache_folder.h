@@ -2,7 +2,7 @@
 // to a size, least recently used first (`orbitrace cache`). The caches themselves never evict:
 // each render only adds the entries it lacks, so a farm's folder grows with every new scene.
 //
-// An entry is a file `<dir>/<kind>/<16 hex digits>.<ext>` (textures/….tex today; any kind
+// An entry is a file `<dir>/<kind>/<16 hex digits>.<ext>` (textures/….tex, meshes/….mesh; any kind
 // folder of that shape counts). Nothing else in the folder is ever touched, so pointing the
 // command at the wrong folder removes nothing of the user's. A writer's private temporary file
 // (`<entry>.tmp.<pid>.<n>`) left behind by a crash is removed once it is an hour old.

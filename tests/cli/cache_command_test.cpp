@@ -15,10 +15,13 @@ namespace fs = std::filesystem;
 const std::string kTexturedRender = "render " + quoted(std::string(ORBITRACE_TEST_MODELS_DIR) + "/AnimatedCube/AnimatedCube.gltf") +
                                     " --camera auto --env studio --width 16 --height 12 --spp 2 -q --out t.exr --overwrite --cache-dir cache";
 
-size_t entries(const fs::path& dir) {
+size_t entries(const fs::path& dir, const std::string& extension = "") {
     size_t n = 0;
     if (fs::exists(dir))
-        for (const auto& e : fs::recursive_directory_iterator(dir)) n += e.is_regular_file() && e.path().extension() == ".tex";
+        for (const auto& e : fs::recursive_directory_iterator(dir)) {
+            const std::string ext = e.path().extension().string();
+            n += e.is_regular_file() && (extension.empty() ? ext == ".tex" || ext == ".mesh" : ext == extension);
+        }
     return n;
 }
 
@@ -26,12 +29,14 @@ TEST(CacheCommand, ListsPrunesAndClearsWhatARenderCached) {
     const fs::path dir = fresh_dir("cache_command");
     ASSERT_EQ(run_orbitrace(kTexturedRender, dir).exit_code, 0);
     const size_t cached = entries(dir / "cache");
-    ASSERT_GE(cached, 2u);  // AnimatedCube: base colour and metallic-roughness
+    ASSERT_EQ(entries(dir / "cache", ".tex"), 2u);  // AnimatedCube: base colour and metallic-roughness
+    ASSERT_EQ(entries(dir / "cache", ".mesh"), 1u);  // and its cube
 
     const ProcessResult list = run_orbitrace("cache cache", dir);
     ASSERT_EQ(list.exit_code, 0) << list.err;
     EXPECT_NE(list.out.find(std::to_string(cached) + " entries"), std::string::npos) << list.out;
-    EXPECT_NE(list.out.find("textures: " + std::to_string(cached)), std::string::npos) << list.out;
+    EXPECT_NE(list.out.find("(meshes: 1, "), std::string::npos) << list.out;
+    EXPECT_NE(list.out.find("; textures: 2, "), std::string::npos) << list.out;
 
     const ProcessResult dry = run_orbitrace("cache cache --clear --dry-run", dir);
     ASSERT_EQ(dry.exit_code, 0) << dry.err;
