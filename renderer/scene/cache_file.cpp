@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <bit>
 #include <cerrno>
 #include <cstring>
 
@@ -42,12 +43,47 @@ CacheFd::~CacheFd() {
     if (m_fd >= 0) ::close(m_fd);
 }
 
+namespace {
+
+// One chunk's hash: four independent lanes over 32-byte stripes (xxHash64's round: acc += word *
+// P2, rotate, acc *= P1), so the CPU runs four multiply chains at once instead of ContentHash's
+// one; the tail and the lanes are then folded by ContentHash. Each round is a bijection of the
+// lane's state for a given word and of the word for a given state, so a change to any one word
+// always changes its lane's final value. About 3x ContentHash's speed (13 against 3.8 GB/s on
+// one core here): verifying a warm courtyard's 600 MB of texture entries was a third of its 8 x 8
+// process (docs/performance.md).
+uint64_t chunk_hash(const uint8_t* data, size_t size) {
+    constexpr uint64_t kP1 = 0x9e3779b185ebca87ull, kP2 = 0xc2b2ae3d27d4eb4full;
+    auto round = [](uint64_t acc, uint64_t word) {
+        acc += word * kP2;
+        acc = (acc << 31) | (acc >> 33);
+        return acc * kP1;
+    };
+    auto load = [](const uint8_t* p) {
+        uint64_t v;
+        std::memcpy(&v, p, 8);
+        if constexpr (std::endian::native == std::endian::big) v = __builtin_bswap64(v);
+        return v;
+    };
+    uint64_t v0 = kP1 + kP2, v1 = kP2, v2 = 0, v3 = 0 - kP1;
+    size_t i = 0;
+    for (; i + 32 <= size; i += 32) {
+        v0 = round(v0, load(data + i));
+        v1 = round(v1, load(data + i + 8));
+        v2 = round(v2, load(data + i + 16));
+        v3 = round(v3, load(data + i + 24));
+    }
+    return ContentHash().add(v0).add(v1).add(v2).add(v3).add(std::span(data + i, size - i)).value();
+}
+
+}  // namespace
+
 uint64_t cache_payload_hash(const uint8_t* data, size_t size) {
     constexpr size_t kChunk = size_t(1) << 20;
     std::vector<uint64_t> chunks((size + kChunk - 1) / kChunk);
     tbb::parallel_for(size_t(0), chunks.size(), [&](size_t i) {
         const size_t begin = i * kChunk;
-        chunks[i] = ContentHash().add(std::span(data + begin, std::min(kChunk, size - begin))).value();
+        chunks[i] = chunk_hash(data + begin, std::min(kChunk, size - begin));
     });
     ContentHash all;
     all.add(uint64_t(size));

@@ -30,8 +30,9 @@ private:
     int m_fd;
 };
 
-// Hashes 1 MiB chunks in parallel, then the chunks' hashes in order: the same value for any
-// thread count, and a 100 MB entry verified in tens of milliseconds.
+// Hashes 1 MiB chunks in parallel (four lanes each), then the chunks' hashes in order: the same
+// value for any thread count, and a 100 MB entry verified in tens of milliseconds. Part of the
+// entries' format: a change here changes kTextureCacheFormat and kMeshCacheFormat.
 uint64_t cache_payload_hash(const uint8_t* data, size_t size);
 
 // Writes `parts`, in order, as `file`: to a temporary name no other writer uses (process and

@@ -34,7 +34,7 @@ namespace orbitrace {
 // Changes whenever the processing in gltf_meshes.cpp / gltf_compression.cpp / tangents.cpp or the
 // entry layout changes: part of the key, so an older orbitrace's entries are never read.
 inline constexpr const char* kMeshCacheFormat =
-    "orbitrace mesh cache 1: gltf_meshes build (accessors as double -> float, morph at weights, "
+    "orbitrace mesh cache 2 (4-lane payload hash): gltf_meshes build (accessors as double -> float, morph at weights, "
     "strip/fan flattened, zero-area dropped, flat normals unindexed, normals normalised, primitives merged, "
     "MikkTSpace (tangents.cpp) with vertex splits; Draco via libdraco ConvertValue)";
 

@@ -23,7 +23,7 @@ namespace orbitrace {
 // Changes whenever the decoded layout or the decode settings change (OIIO's unassociated-alpha
 // reading, make_tiled_rgba8's 4 x 4 blocks, the RGBA expansion of texture_image.h): part of the
 // key, so an older orbitrace's entries are never read.
-inline constexpr const char* kTextureCacheFormat = "orbitrace texture cache 1: oiio unassociated alpha, rgba8 tiled 4x4, rgba32f rows";
+inline constexpr const char* kTextureCacheFormat = "orbitrace texture cache 2: oiio unassociated alpha, rgba8 tiled 4x4, rgba32f rows, 4-lane payload hash";
 
 struct TextureCacheKey {
     uint64_t content_hash = 0;  // ContentHash of the encoded image bytes
