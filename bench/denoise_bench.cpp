@@ -131,12 +131,12 @@ std::vector<vec3> error_map(const std::vector<vec3>& x, const std::vector<vec3>&
 // that keeps each pixel's own coverage gets below this (the sky is not filtered, and the surface
 // part is scaled by c'). E is the frame's emitted light over its sky share: right for a sky; on a
 // partly covered lamp (emission seen by hits) it is not, so the figure is for the scenes in a sky.
-double coverage_floor(const RenderOutput& frame, const std::vector<vec4>& ref) {
+double coverage_floor(const RenderOutput& frame, const std::vector<vec4>& ref, const std::vector<float>& cover) {
     double sum = 0.0;
     for (size_t i = 0; i < ref.size(); ++i) {
-        const float a = frame.rgba[i].a, c = ref[i].a;
+        const float a = cover[i], c = ref[i].a;
         if (!(a > 0.0f && a < 1.0f) || !(c > 0.01f && c < 0.99f)) continue;
-        const vec3 sky = frame.emitted[i] / (1.0f - a);
+        const vec3 sky = frame.emitted[i] / (1.0f - frame.rgba[i].a);
         const vec3 r(ref[i]);
         const vec3 s = (r - (1.0f - c) * sky) / c;
         for (int ch = 0; ch < 3; ++ch) {
@@ -264,6 +264,11 @@ int main(int argc, char** argv) {
         else if (!std::strcmp(argv[i], "--raw")) ds.raw_candidate = std::atoi(argv[i + 1]) != 0;
         else if (!std::strcmp(argv[i], "--cover-demod")) ds.coverage_demodulate = std::atoi(argv[i + 1]) != 0;
         else if (!std::strcmp(argv[i], "--coverage")) ds.coverage_sigma = float(std::atof(argv[i + 1]));
+        else if (!std::strcmp(argv[i], "--cov-radius")) ds.coverage_radius = std::atoi(argv[i + 1]);
+        else if (!std::strcmp(argv[i], "--cov-order")) ds.coverage_order = std::atoi(argv[i + 1]);
+        else if (!std::strcmp(argv[i], "--cov-normal")) ds.coverage_normal_sigma = float(std::atof(argv[i + 1]));
+        else if (!std::strcmp(argv[i], "--cov-gradient")) ds.coverage_gradient_sigma = float(std::atof(argv[i + 1]));
+        else if (!std::strcmp(argv[i], "--cov-residual")) ds.coverage_residual = float(std::atof(argv[i + 1]));
         else if (!std::strcmp(argv[i], "--window")) ds.window_radius = std::atoi(argv[i + 1]);
         else if (!std::strcmp(argv[i], "--patch")) ds.patch_radius = std::atoi(argv[i + 1]);
         else if (!std::strcmp(argv[i], "--alpha")) ds.alpha = float(std::atof(argv[i + 1]));
@@ -356,6 +361,37 @@ int main(int argc, char** argv) {
             write_rgb(images / (stem + "_ref.exr"), ref, size);
         }
         ds.threads = threads;
+        // The coverage the denoiser gives the partly covered pixels (DenoiseSettings::coverage_radius),
+        // against the reference's: mean squared error over the pixels partly covered in both.
+        std::vector<float> raw_cover(ref.size());
+        for (size_t i = 0; i < ref.size(); ++i) raw_cover[i] = frame.rgba[i].a;
+        DenoiseInput cin;
+        cin.width = cin.height = size;
+        cin.normal = frame.normal;
+        cin.coverage = raw_cover;
+        cin.emitted = frame.emitted;
+        cin.samples = 16.0f;
+        const std::vector<float> cover = refined_coverage(cin, ds);
+        double cover_err[2] = {0.0, 0.0}, cover_bias = 0.0;
+        int cover_count = 0;
+        for (size_t i = 0; i < ref.size(); ++i) {
+            if (!(raw_cover[i] > 0.0f && raw_cover[i] < 1.0f) || !(ref_rgba[i].a > 0.01f && ref_rgba[i].a < 0.99f)) continue;
+            cover_err[0] += double(raw_cover[i] - ref_rgba[i].a) * (raw_cover[i] - ref_rgba[i].a);
+            cover_err[1] += double(cover[i] - ref_rgba[i].a) * (cover[i] - ref_rgba[i].a);
+            cover_bias += double(cover[i] - ref_rgba[i].a);
+            ++cover_count;
+        }
+        const int n_cover = std::max(1, cover_count);
+        if (!images.empty()) {  // |c - c_ref| x 5 in R for the raw coverage, in G for the re-estimated one
+            std::vector<vec3> m(ref.size());
+            for (size_t i = 0; i < ref.size(); ++i)
+                m[i] = vec3(5.0f * std::abs(raw_cover[i] - ref_rgba[i].a), 5.0f * std::abs(cover[i] - ref_rgba[i].a), 0.2f * ref_rgba[i].a);
+            write_rgb(images / (stem + "_cover_err.exr"), m, size);
+        }
+        std::fprintf(stderr, "%s: coverage of the %d partly covered pixels: MSE raw %.5f, re-estimated %.5f (mean error %+.4f); "
+                     "the coverage's own relMSE raw %.6f, re-estimated %.6f\n", stem.c_str(), cover_count, cover_err[0] / n_cover,
+                     cover_err[1] / n_cover, cover_bias / n_cover, coverage_floor(frame, ref_rgba, raw_cover),
+                     coverage_floor(frame, ref_rgba, cover));
         const auto t0 = std::chrono::steady_clock::now();
         const double cpu0 = cpu_seconds();
         denoise_render_output(frame, ds);
@@ -369,7 +405,7 @@ int main(int argc, char** argv) {
                      "denoised %.6f / %.6f / %.6f / %.6f\n", stem.c_str(), split_raw.partial, split_raw.emitter, split_raw.edge,
                      split_raw.interior, split_den.partial, split_den.emitter, split_den.edge, split_den.interior);
         std::fprintf(stderr, "%s: of the partly covered pixels' relMSE, the coverage's own error is %.6f\n", stem.c_str(),
-                     coverage_floor(frame, ref_rgba));
+                     coverage_floor(frame, ref_rgba, raw_cover));
         if (!images.empty()) {
             write_rgb(images / (stem + "_denoised16.exr"), rgb(frame), size);
             write_rgb(images / (stem + "_err_raw16.exr"), error_map(frame.noisy, ref, 5.0f), size);

@@ -410,6 +410,214 @@ void denoise_tile(const Buffers& b, const DenoiseSettings& st, int candidates, i
         }
 }
 
+// The fraction of a unit pixel (a box filter: the camera samples are uniform over it) on the side
+// n.p <= t of a straight edge, p relative to the pixel's centre, n = (ca, sa) a unit vector: the
+// distribution of n.p over the square is the convolution of two uniforms of widths |ca| and |sa|,
+// flat in the middle, linear at the ends.
+double box_coverage(double ca, double sa, double t) {
+    const double a = std::max(std::abs(ca), std::abs(sa)), b = std::min(std::abs(ca), std::abs(sa));
+    const double s = std::abs(t), lo = 0.5 * (a - b), hi = 0.5 * (a + b);
+    double half;  // the area between 0 and s
+    if (s >= hi) half = 0.5;
+    else if (s <= lo) half = s / a;
+    else {
+        const double u = hi - s;  // the tail beyond s is a triangle of area u^2 / (2ab)
+        half = 0.5 - (b > 1e-9 ? u * u / (2.0 * a * b) : 0.0);
+    }
+    return t >= 0.0 ? 0.5 + half : 0.5 - half;
+}
+
+// The coverage of pixel (x, y) by the straight edge that best fits its (2r+1)^2 neighbours'
+// coverages, each predicted as box_coverage of the edge at the neighbour's offset (every
+// neighbour counts, weights wt: the covered and the sky ones say where the edge is not). The fit
+// is a search over the edge's direction (48 steps) and offset from the centre (25 steps over
+// +-1 px), then 6 rounds of halving coordinate steps. False where the window does not look like
+// one edge: the weighted residual per degree of freedom above coverage_residual times one pixel's
+// binomial variance.
+bool fit_edge(const DenoiseInput& in, const DenoiseSettings& st, int x, int y, const std::vector<double>& wt, float& result) {
+    const int r = st.coverage_radius, w = in.width, h = in.height, side = 2 * r + 1;
+    auto cov = [&](int dx, int dy) {
+        return double(in.coverage[size_t(std::clamp(y + dy, 0, h - 1)) * size_t(w) + size_t(std::clamp(x + dx, 0, w - 1))]);
+    };
+    auto cost = [&](double th, double d) {
+        const double ca = std::cos(th), sa = std::sin(th);
+        double e = 0.0;
+        for (int dy = -r; dy <= r; ++dy)
+            for (int dx = -r; dx <= r; ++dx) {
+                const double q = wt[size_t(dy + r) * size_t(side) + size_t(dx + r)];
+                if (q <= 0.0) continue;
+                const double f = box_coverage(ca, sa, d - (ca * dx + sa * dy)) - cov(dx, dy);
+                e += q * f * f;
+            }
+        return e;
+    };
+    constexpr int kAngles = 48, kOffsets = 25;
+    const double pi = 3.14159265358979323846;
+    double best = std::numeric_limits<double>::infinity(), bt = 0.0, bd = 0.0;
+    for (int k = 0; k < kAngles; ++k)
+        for (int j = 0; j < kOffsets; ++j) {
+            const double th = 2.0 * pi * k / kAngles, d = -1.0 + 2.0 * j / (kOffsets - 1);
+            const double e = cost(th, d);
+            if (e < best) {
+                best = e;
+                bt = th;
+                bd = d;
+            }
+        }
+    double sth = pi / kAngles, sd = 1.0 / (kOffsets - 1);
+    for (int it = 0; it < 6; ++it, sth *= 0.5, sd *= 0.5)
+        for (const auto& [a, b] : {std::pair{sth, 0.0}, std::pair{-sth, 0.0}, std::pair{0.0, sd}, std::pair{0.0, -sd}}) {
+            const double e = cost(bt + a, bd + b);
+            if (e < best) {
+                best = e;
+                bt += a;
+                bd += b;
+            }
+        }
+    const double c = box_coverage(std::cos(bt), std::sin(bt), bd);
+    double wsum = 0.0, count = 0.0;
+    for (const double q : wt) {
+        wsum += q;
+        count += q > 0.0 ? 1.0 : 0.0;
+    }
+    const double residual = best / wsum * count / std::max(1.0, count - 2.0);
+    // One pixel's binomial variance, at least that of one sample's flip (a pixel near 0 is not exact).
+    const double one = 1.0 / double(in.samples);
+    const double noise = std::max(c * (1.0 - c), one * (1.0 - one)) * one;
+    if (!(residual <= double(st.coverage_residual) * noise)) return false;
+    result = float(c);
+    return true;
+}
+
+// The coverage each partly covered pixel's output uses. A pixel's coverage is the fraction of its
+// samples that hit: 16 samples place an outline within the pixel only so well, and no filter of
+// the radiance improves that (the pixel's share of sky is its own). But an outline is locally
+// straight, and its neighbours' coverages say where it runs: each partly covered pixel on an
+// outline against the sky (one with a sky pixel in its window) gets the coverage of the one
+// straight edge that best explains its window's coverages (fit_edge; coverage_order 0, the
+// default), or the intercept of a weighted least-squares plane / quadric through its partly
+// covered neighbours' coverages on their screen offsets (orders 1, 2: biased where the edge is
+// diagonal, whose coverage is quadratic near 0 and 1), weighted by the normal's similarity (and
+// the direction to the covered side) so that two outlines do not mix; kept only where the fit
+// explains the neighbours (its residual per degree of freedom within coverage_residual times one
+// pixel's binomial variance). A corner or two outlines in one window keep the pixel's own.
+std::vector<float> refine_coverage(const DenoiseInput& in, const DenoiseSettings& st) {
+    std::vector<float> out(in.coverage.begin(), in.coverage.end());
+    const int r = st.coverage_radius, w = in.width, h = in.height;
+    if (r <= 0 || !(in.samples > 0.0f) || in.emitted.empty()) return out;
+    const int m = st.coverage_order >= 2 ? 6 : 3;
+    auto partial = [](float c) { return c > 0.0f && c < 1.0f; };
+    // Each pixel's direction towards its covered side: the coverage's Sobel gradient, unit. The two
+    // sides of a thin gap (tiles a pixel apart, coplanar: their normals alike) face each other.
+    std::vector<vec2> towards(out.size(), vec2(0.0f));
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            if (!partial(in.coverage[size_t(y) * w + x])) continue;
+            auto c = [&](int dx, int dy) {
+                return in.coverage[size_t(std::clamp(y + dy, 0, h - 1)) * w + size_t(std::clamp(x + dx, 0, w - 1))];
+            };
+            const vec2 g(c(1, -1) + 2.0f * c(1, 0) + c(1, 1) - c(-1, -1) - 2.0f * c(-1, 0) - c(-1, 1),
+                         c(-1, 1) + 2.0f * c(0, 1) + c(1, 1) - c(-1, -1) - 2.0f * c(0, -1) - c(1, -1));
+            if (glm::dot(g, g) > 0.0f) towards[size_t(y) * w + x] = glm::normalize(g);
+        }
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const size_t i = size_t(y) * w + x;
+            if (!partial(in.coverage[i])) continue;
+            double a[6][6] = {}, b[6] = {}, wsum = 0.0, noise = 0.0;
+            bool sky = false;
+            int count = 0;
+            auto features = [&](int dx, int dy, double f[6]) {
+                const double u = double(dx) / r, v = double(dy) / r;
+                f[0] = 1.0; f[1] = u; f[2] = v; f[3] = u * u; f[4] = u * v; f[5] = v * v;
+            };
+            auto weight = [&](size_t j) {
+                return double(exp_neg(-(1.0f - glm::dot(in.normal[i], in.normal[j])) / st.coverage_normal_sigma -
+                                      (1.0f - glm::dot(towards[i], towards[j])) / st.coverage_gradient_sigma));
+            };
+            for (int dy = -r; dy <= r; ++dy)
+                for (int dx = -r; dx <= r; ++dx) {
+                    const int qx = x + dx, qy = y + dy;
+                    if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
+                    const size_t j = size_t(qy) * w + qx;
+                    const float c = in.coverage[j];
+                    if (c <= 0.0f) sky = true;
+                    if (!partial(c)) continue;
+                    const double wt = weight(j);
+                    double f[6];
+                    features(dx, dy, f);
+                    for (int p = 0; p < m; ++p) {
+                        for (int q = 0; q < m; ++q) a[p][q] += wt * f[p] * f[q];
+                        b[p] += wt * f[p] * c;
+                    }
+                    wsum += wt;
+                    noise += wt * double(c) * (1.0 - c);
+                    ++count;
+                }
+            if (!sky) continue;
+            if (st.coverage_order == 0) {  // a straight edge through the window, all its pixels
+                std::vector<double> wts(size_t(2 * r + 1) * size_t(2 * r + 1), 0.0);
+                for (int dy = -r; dy <= r; ++dy)
+                    for (int dx = -r; dx <= r; ++dx) {
+                        const int qx = x + dx, qy = y + dy;
+                        if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
+                        const size_t j = size_t(qy) * w + qx;
+                        // a covered neighbour of another surface (another outline) is not this edge's
+                        const double q = in.coverage[j] > 0.0f ? double(exp_neg(-(1.0f - glm::dot(in.normal[i], in.normal[j])) / st.coverage_normal_sigma)) : 1.0;
+                        wts[size_t(dy + r) * size_t(2 * r + 1) + size_t(dx + r)] = q;
+                    }
+                float c = 0.0f;
+                if (fit_edge(in, st, x, y, wts, c)) out[i] = c;
+                continue;
+            }
+            if (count < m + 2) continue;
+            // Cholesky of (A + ridge) in place; the ridge, relative to the weight, not on the intercept.
+            for (int p = 1; p < m; ++p) a[p][p] += 1e-3 * wsum;
+            bool ok = true;
+            for (int j = 0; j < m && ok; ++j) {
+                double d = a[j][j];
+                for (int k = 0; k < j; ++k) d -= a[j][k] * a[j][k];
+                if (!(d > 1e-12 * wsum)) ok = false;
+                else {
+                    a[j][j] = std::sqrt(d);
+                    for (int p = j + 1; p < m; ++p) {
+                        double s = a[p][j];
+                        for (int k = 0; k < j; ++k) s -= a[p][k] * a[j][k];
+                        a[p][j] = s / a[j][j];
+                    }
+                }
+            }
+            if (!ok) continue;
+            double z[6], coef[6];
+            for (int p = 0; p < m; ++p) {
+                double s = b[p];
+                for (int k = 0; k < p; ++k) s -= a[p][k] * z[k];
+                z[p] = s / a[p][p];
+            }
+            for (int p = m - 1; p >= 0; --p) {
+                double s = z[p];
+                for (int k = p + 1; k < m; ++k) s -= a[k][p] * coef[k];
+                coef[p] = s / a[p][p];
+            }
+            double residual = 0.0;
+            for (int dy = -r; dy <= r; ++dy)
+                for (int dx = -r; dx <= r; ++dx) {
+                    const int qx = x + dx, qy = y + dy;
+                    if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
+                    const size_t j = size_t(qy) * w + qx;
+                    if (!partial(in.coverage[j])) continue;
+                    double f[6], fit = 0.0;
+                    features(dx, dy, f);
+                    for (int p = 0; p < m; ++p) fit += coef[p] * f[p];
+                    residual += weight(j) * (in.coverage[j] - fit) * (in.coverage[j] - fit);
+                }
+            residual *= double(count) / double(count - m) / wsum;
+            if (residual <= double(st.coverage_residual) * noise / wsum / double(in.samples))
+                out[i] = float(std::clamp(coef[0], 0.0, 1.0));
+        }
+    return out;
+}
+
 }  // namespace
 
 std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& st) {
@@ -510,9 +718,25 @@ std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& st) {
         out[i] = c == no_filter ? 0.5f * (in.half[0][i] + in.half[1][i])  // exactly the raw value
                                 : 0.5f * (filtered[2 * c][i] + filtered[2 * c + 1][i]) * b.divisor[i];
     }
+    // A partly covered pixel's reflected light is its coverage times its surface's, its emitted
+    // light (against the sky) the sky's share: both rescaled to the re-estimated coverage.
+    const std::vector<float> cover = refine_coverage(in, st);
     if (!in.emitted.empty())
-        for (size_t i = 0; i < n; ++i) out[i] += in.emitted[i];
+        for (size_t i = 0; i < n; ++i) {
+            if (cover[i] == in.coverage[i]) {
+                out[i] += in.emitted[i];
+                continue;
+            }
+            out[i] = out[i] * (cover[i] / in.coverage[i]) + in.emitted[i] * ((1.0f - cover[i]) / (1.0f - in.coverage[i]));
+        }
     return out;
+}
+
+std::vector<float> refined_coverage(const DenoiseInput& in, const DenoiseSettings& settings) {
+    if (in.coverage.size() != size_t(std::max(0, in.width)) * size_t(std::max(0, in.height)) ||
+        in.normal.size() != in.coverage.size() || (!in.emitted.empty() && in.emitted.size() != in.coverage.size()))
+        throw std::invalid_argument("refined_coverage: a buffer has the wrong pixel count");
+    return refine_coverage(in, settings);
 }
 
 void denoise_render_output(RenderOutput& out, const DenoiseSettings& settings) {
@@ -535,6 +759,7 @@ void denoise_render_output(RenderOutput& out, const DenoiseSettings& settings) {
     in.position = out.position;
     in.coverage = coverage;
     in.emitted = out.emitted;
+    in.samples = float(out.stats.spp_mean);
     const std::vector<vec3> clean = denoise(in, settings);
     for (size_t i = 0; i < n; ++i) out.rgba[i] = vec4(clean[i], out.rgba[i].a);
 }

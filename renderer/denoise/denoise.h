@@ -44,6 +44,19 @@ struct DenoiseSettings {
     float albedo_sigma = 0.15f;
     float coverage_sigma = 0.1f;  // feature weight exp(-dc^2 / (2 sigma^2)) on the coverage; 0 = none
     int feature_radius = 0;    // px: features box-prefiltered over (2r+1)^2; 0 = not (1 measured no better)
+    // A partly covered pixel on an outline against the sky (a sky pixel within its window): its
+    // coverage, 16 samples' fraction of hits, re-estimated from its (2r+1)^2 neighbours' coverages
+    // (refined_coverage; docs/denoising.md). coverage_order 0 fits one straight edge through the
+    // window, every neighbour's coverage predicted as the box pixel's area on the edge's covered
+    // side; 1 / 2 fit a plane / a quadric in x, y to the partly covered neighbours' coverages
+    // (measured worse). The fit is used where its residual per degree of freedom is within
+    // coverage_residual times one pixel's binomial variance c (1 - c) / DenoiseInput::samples
+    // (0 samples: off); elsewhere (a corner, two outlines) the pixel keeps its own. 0 = off.
+    int coverage_radius = 1;
+    int coverage_order = 0;
+    float coverage_normal_sigma = 0.3f;    // neighbour weight exp(-(1 - n.n') / sigma): one surface's outline
+    float coverage_gradient_sigma = 0.3f;  // orders 1, 2: the same on the direction to the covered side
+    float coverage_residual = 0.3f;
     int threads = 0;           // 0 = all cores
 };
 
@@ -59,10 +72,17 @@ struct DenoiseInput {
     std::span<const vec3> albedo, normal, position;
     std::span<const float> coverage;
     std::span<const vec3> emitted;
+    // Camera samples per pixel the coverage is the fraction of (its noise: the coverage
+    // regression needs it); 0 = unknown, the coverage is taken as it is.
+    float samples = 0.0f;
 };
 
 // The denoised radiance, width * height. Throws std::invalid_argument on inconsistent sizes.
 std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& settings = {});
+
+// The coverage denoise() gives each pixel's output (DenoiseSettings::coverage_radius): the input's,
+// but re-estimated along outlines against the sky where a local fit explains the neighbours.
+std::vector<float> refined_coverage(const DenoiseInput& in, const DenoiseSettings& settings = {});
 
 // What `orbitrace render --denoise` does to a frame rendered with RenderSettings::aovs and
 // half_buffers: the raw beauty moves to out.noisy and rgba's R, G, B become the denoised radiance

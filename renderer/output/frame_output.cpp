@@ -225,6 +225,9 @@ ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const
     in.position = position;
     in.coverage = coverage;
     in.emitted = emitted;
+    // The coverage's noise, for its re-estimate along outlines (with --temporal the frames' mean:
+    // less noisy than one frame's spp says, so its fits are kept a little more readily).
+    if (const double* spp = attribute<double>(frame, "orbitrace:sppMean")) in.samples = float(*spp);
     const std::vector<vec3> clean = denoise(in, settings);
     ExrImage out = frame;
     std::erase_if(out.layers, [](const ExrLayer& l) { return l.name == "noisy"; });
@@ -236,7 +239,7 @@ ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const
         if (l.name == "normal" || l.name == "position" || l.name == "depth") l.always_float = true;
     }
     out.layers.push_back(vec3_layer("noisy", noisy, "R", "G", "B"));
-    out.attributes.emplace_back("orbitrace:denoised", std::string("nfor3") + (neighbours.empty() ? "" : " temporal=" + std::to_string(neighbours.size())));
+    out.attributes.emplace_back("orbitrace:denoised", std::string("nfor4") + (neighbours.empty() ? "" : " temporal=" + std::to_string(neighbours.size())));
     return out;
 }
 
