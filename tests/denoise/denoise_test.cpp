@@ -215,6 +215,102 @@ TEST(Denoise, PartlyCoveredEdgeAgainstASkyIsFilteredWithoutBias) {
     EXPECT_NEAR(bias, 0.0, 0.02);   // measured -0.009: about 1.5 standard errors of the mean
     // The sky stays exactly the sky.
     for (int y = 0; y < f.h; ++y) EXPECT_EQ(out[size_t(y) * f.w + 10], vec3(1.0f));
+    // Coverages that jump from row to row (exact here) are no straight edge: where three rows
+    // happen to line up, the edge fit (which needs the samples per pixel) takes them for a slanted
+    // edge and moves them (measured: 25 of 48, by 0.08 rms, a 16-spp coverage's own noise);
+    // elsewhere it leaves them. It must not go wild: the squared change is 0.07 of their spread.
+    in.samples = 16.0f;
+    const std::vector<float> fitted = refined_coverage(in);
+    int changed = 0;
+    double moved = 0.0, spread = 0.0;
+    for (int y = 0; y < f.h; ++y) {
+        const size_t i = size_t(y) * f.w + 24;
+        changed += fitted[i] != f.coverage[i];
+        moved += double(fitted[i] - f.coverage[i]) * (fitted[i] - f.coverage[i]);
+        spread += double(f.coverage[i] - 0.5f) * (f.coverage[i] - 0.5f);
+    }
+    std::printf("partly covered column, samples 16: %d of %d coverages refitted, squared change %.4f (spread %.4f)\n", changed,
+                f.h, moved, spread);
+    EXPECT_LT(moved, 0.1 * spread);
+}
+
+TEST(Denoise, StraightOutlineAgainstASkyGetsItsCoverageFromTheEdgeFit) {
+    // A straight edge at 25 degrees across a 48x48 frame, a surface (albedo 0.5 under light 1) on
+    // one side and a constant sky of 1 on the other, each pixel's coverage counted from 16
+    // stratified samples (4x4 strata, jittered, as the renderer's box filter takes them) and its
+    // truth from 256x256 regular ones. The reflected light is exactly the counted coverage times
+    // the surface's and the emitted the sky's share, so all the error is the coverage's: the
+    // straight-edge fit over each 3x3 cuts it (measured: MSE 0.39 of the raw, mean error +0.003),
+    // and the denoised pixels' squared error with it; with DenoiseInput::samples 0 it is off.
+    constexpr int w = 48, h = 48, n = w * h;
+    const float ca = std::cos(0.436f), sa = std::sin(0.436f), offset = 0.37f;  // covered: ca x + sa y > t
+    const float t = ca * 24.0f + sa * 24.0f + offset;
+    auto covered = [&](float x, float y) { return ca * x + sa * y > t; };
+    std::vector<vec3> half(n), albedo(n, vec3(0.0f)), normal(n, vec3(0.0f)), position(n, vec3(0.0f)), emitted(n), truth(n);
+    std::vector<float> coverage(n), true_coverage(n);
+    const vec3 surface(0.25f), sky(1.0f);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const size_t i = size_t(y) * w + x;
+            int hits = 0;
+            for (int k = 0; k < 16; ++k) {
+                const float jx = to_unit_float(hash_combine(uint32_t(i), uint32_t(2 * k))), jy = to_unit_float(hash_combine(uint32_t(i), uint32_t(2 * k + 1)));
+                hits += covered(float(x) + (float(k % 4) + jx) / 4.0f, float(y) + (float(k / 4) + jy) / 4.0f);
+            }
+            int exact = 0;
+            const float d = ca * (float(x) + 0.5f) + sa * (float(y) + 0.5f) - t;
+            if (std::abs(d) < 1.0f)
+                for (int sy = 0; sy < 256; ++sy)
+                    for (int sx = 0; sx < 256; ++sx) exact += covered(float(x) + (float(sx) + 0.5f) / 256.0f, float(y) + (float(sy) + 0.5f) / 256.0f);
+            else exact = d > 0.0f ? 65536 : 0;
+            coverage[i] = float(hits) / 16.0f;
+            true_coverage[i] = float(exact) / 65536.0f;
+            if (hits > 0) {
+                albedo[i] = vec3(0.5f);
+                normal[i] = vec3(0.0f, 0.0f, 1.0f);
+                position[i] = vec3(0.01f * float(x), -0.01f * float(y), -1.0f);
+            }
+            half[i] = coverage[i] * surface;
+            emitted[i] = (1.0f - coverage[i]) * sky;
+            truth[i] = true_coverage[i] * surface + (1.0f - true_coverage[i]) * sky;
+        }
+    DenoiseInput in;
+    in.width = w;
+    in.height = h;
+    in.half[0] = in.half[1] = half;
+    in.albedo = albedo;
+    in.normal = normal;
+    in.position = position;
+    in.coverage = coverage;
+    in.emitted = emitted;
+    EXPECT_EQ(refined_coverage(in), coverage);  // samples unknown: the coverage is taken as it is
+    in.samples = 16.0f;
+    const std::vector<float> fitted = refined_coverage(in);
+    const std::vector<vec3> out = denoise(in);
+    double raw_err = 0.0, fit_err = 0.0, bias = 0.0, raw_px = 0.0, den_px = 0.0;
+    int count = 0;
+    for (int y = 2; y < h - 2; ++y)
+        for (int x = 2; x < w - 2; ++x) {
+            const size_t i = size_t(y) * w + x;
+            if (!(coverage[i] > 0.0f && coverage[i] < 1.0f)) continue;
+            raw_err += double(coverage[i] - true_coverage[i]) * (coverage[i] - true_coverage[i]);
+            fit_err += double(fitted[i] - true_coverage[i]) * (fitted[i] - true_coverage[i]);
+            bias += double(fitted[i] - true_coverage[i]);
+            const vec3 raw = half[i] + emitted[i];
+            raw_px += double(raw.x - truth[i].x) * (raw.x - truth[i].x);
+            den_px += double(out[i].x - truth[i].x) * (out[i].x - truth[i].x);
+            ++count;
+        }
+    ASSERT_GT(count, 40);
+    bias /= count;
+    std::printf("straight outline, %d partly covered pixels: coverage MSE raw %.5f, fitted %.5f, mean error %+.4f; "
+                "pixel squared error raw %.5f, denoised %.5f\n", count, raw_err / count, fit_err / count, bias, raw_px, den_px);
+    EXPECT_LT(fit_err, 0.6 * raw_err);
+    EXPECT_NEAR(bias, 0.0, 0.01);
+    EXPECT_LT(den_px, 0.6 * raw_px);
+    // Covered pixels and the sky are not touched: the sky stays exactly the sky.
+    EXPECT_EQ(out[0], sky);
+    EXPECT_EQ(fitted[size_t(h - 1) * w + (w - 1)], 1.0f);
 }
 
 TEST(Denoise, NormalMappedPlaneKeepsItsDetail) {
