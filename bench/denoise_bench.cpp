@@ -268,6 +268,7 @@ int main(int argc, char** argv) {
         else if (!std::strcmp(argv[i], "--cov-order")) ds.coverage_order = std::atoi(argv[i + 1]);
         else if (!std::strcmp(argv[i], "--cov-normal")) ds.coverage_normal_sigma = float(std::atof(argv[i + 1]));
         else if (!std::strcmp(argv[i], "--cov-gradient")) ds.coverage_gradient_sigma = float(std::atof(argv[i + 1]));
+        else if (!std::strcmp(argv[i], "--cov-spatial")) ds.coverage_spatial = float(std::atof(argv[i + 1]));
         else if (!std::strcmp(argv[i], "--cov-residual")) ds.coverage_residual = float(std::atof(argv[i + 1]));
         else if (!std::strcmp(argv[i], "--window")) ds.window_radius = std::atoi(argv[i + 1]);
         else if (!std::strcmp(argv[i], "--patch")) ds.patch_radius = std::atoi(argv[i + 1]);

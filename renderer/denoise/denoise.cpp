@@ -563,7 +563,8 @@ std::vector<float> refine_coverage(const DenoiseInput& in, const DenoiseSettings
                         if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
                         const size_t j = size_t(qy) * w + qx;
                         // a covered neighbour of another surface (another outline) is not this edge's
-                        const double q = in.coverage[j] > 0.0f ? double(exp_neg(-(1.0f - glm::dot(in.normal[i], in.normal[j])) / st.coverage_normal_sigma)) : 1.0;
+                        const double q = (in.coverage[j] > 0.0f ? double(exp_neg(-(1.0f - glm::dot(in.normal[i], in.normal[j])) / st.coverage_normal_sigma)) : 1.0) *
+                                         (st.coverage_spatial > 0.0f ? std::exp(-double(dx * dx + dy * dy) / (2.0 * st.coverage_spatial * st.coverage_spatial)) : 1.0);
                         wts[size_t(dy + r) * size_t(2 * r + 1) + size_t(dx + r)] = q;
                     }
                 float c = 0.0f;

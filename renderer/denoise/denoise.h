@@ -57,6 +57,7 @@ struct DenoiseSettings {
     float coverage_normal_sigma = 0.3f;    // neighbour weight exp(-(1 - n.n') / sigma): one surface's outline
     float coverage_gradient_sigma = 0.3f;  // orders 1, 2: the same on the direction to the covered side
     float coverage_residual = 0.3f;
+    float coverage_spatial = 0.0f;  // order 0: a Gaussian of this sigma (px) on the neighbour's distance; 0 = none
     int threads = 0;           // 0 = all cores
 };
 
