@@ -372,7 +372,9 @@ int main(int argc, char** argv) {
         cin.coverage = raw_cover;
         cin.emitted = frame.emitted;
         cin.samples = 16.0f;
+        const auto tc = std::chrono::steady_clock::now();
         const std::vector<float> cover = refined_coverage(cin, ds);
+        const double cover_ms = 1e3 * seconds_since(tc);
         double cover_err[2] = {0.0, 0.0}, cover_bias = 0.0;
         int cover_count = 0;
         for (size_t i = 0; i < ref.size(); ++i) {
@@ -390,9 +392,9 @@ int main(int argc, char** argv) {
             write_rgb(images / (stem + "_cover_err.exr"), m, size);
         }
         std::fprintf(stderr, "%s: coverage of the %d partly covered pixels: MSE raw %.5f, re-estimated %.5f (mean error %+.4f); "
-                     "the coverage's own relMSE raw %.6f, re-estimated %.6f\n", stem.c_str(), cover_count, cover_err[0] / n_cover,
+                     "the coverage's own relMSE raw %.6f, re-estimated %.6f; %.1f ms\n", stem.c_str(), cover_count, cover_err[0] / n_cover,
                      cover_err[1] / n_cover, cover_bias / n_cover, coverage_floor(frame, ref_rgba, raw_cover),
-                     coverage_floor(frame, ref_rgba, cover));
+                     coverage_floor(frame, ref_rgba, cover), cover_ms);
         const auto t0 = std::chrono::steady_clock::now();
         const double cpu0 = cpu_seconds();
         denoise_render_output(frame, ds);

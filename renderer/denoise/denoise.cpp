@@ -520,7 +520,10 @@ std::vector<float> refine_coverage(const DenoiseInput& in, const DenoiseSettings
                          c(-1, 1) + 2.0f * c(0, 1) + c(1, 1) - c(-1, -1) - 2.0f * c(0, -1) - c(1, -1));
             if (glm::dot(g, g) > 0.0f) towards[size_t(y) * w + x] = glm::normalize(g);
         }
-    for (int y = 0; y < h; ++y)
+    // Rows in parallel: each pixel's fit reads only the input's coverages and writes only its own
+    // (bit-identical for any thread count).
+    tbb::task_arena arena(st.threads > 0 ? st.threads : tbb::task_arena::automatic);
+    arena.execute([&] { tbb::parallel_for(0, h, [&](int y) {
         for (int x = 0; x < w; ++x) {
             const size_t i = size_t(y) * w + x;
             if (!partial(in.coverage[i])) continue;
@@ -616,6 +619,7 @@ std::vector<float> refine_coverage(const DenoiseInput& in, const DenoiseSettings
             if (residual <= double(st.coverage_residual) * noise / wsum / double(in.samples))
                 out[i] = float(std::clamp(coef[0], 0.0, 1.0));
         }
+    }); });
     return out;
 }
 

@@ -373,6 +373,10 @@ TEST(Denoise, BitIdenticalForAnyThreadCount) {
     in.normal = frame.normal;
     in.position = frame.position;
     in.coverage = coverage;
+    in.emitted = frame.emitted;
+    in.samples = 4.0f;  // the outline's coverage re-estimate is on, and has pixels to refit
+    const std::vector<float> fitted = refined_coverage(in);
+    EXPECT_NE(fitted, coverage);
     // The defaults, and four candidate filters (bandwidths, feature gates, a spatial kernel) chosen
     // per pixel by SURE.
     DenoiseSettings four;
@@ -387,6 +391,7 @@ TEST(Denoise, BitIdenticalForAnyThreadCount) {
             st.threads = threads;
             const std::vector<vec3> other = denoise(in, st);
             EXPECT_EQ(std::memcmp(one.data(), other.data(), one.size() * sizeof(vec3)), 0) << threads << " threads";
+            EXPECT_EQ(refined_coverage(in, st), fitted) << threads << " threads";
         }
     }
 }
