@@ -529,6 +529,7 @@ std::vector<float> refine_coverage(const DenoiseInput& in, const DenoiseSettings
             if (!partial(in.coverage[i])) continue;
             double a[6][6] = {}, b[6] = {}, wsum = 0.0, noise = 0.0;
             bool sky = false;
+            float sky_max = 0.0f;
             int count = 0;
             auto features = [&](int dx, int dy, double f[6]) {
                 const double u = double(dx) / r, v = double(dy) / r;
@@ -544,7 +545,10 @@ std::vector<float> refine_coverage(const DenoiseInput& in, const DenoiseSettings
                     if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
                     const size_t j = size_t(qy) * w + qx;
                     const float c = in.coverage[j];
-                    if (c <= 0.0f) sky = true;
+                    if (c <= 0.0f) {
+                        sky = true;
+                        sky_max = std::max(sky_max, mean3(in.emitted[j]));
+                    }
                     if (!partial(c)) continue;
                     const double wt = weight(j);
                     double f[6];
@@ -558,6 +562,10 @@ std::vector<float> refine_coverage(const DenoiseInput& in, const DenoiseSettings
                     ++count;
                 }
             if (!sky) continue;
+            // The output rescales the emitted light as the sky's share: a surface that emits (a
+            // lamp's outline) would be rescaled the wrong way, so where the pixel's emitted light
+            // per sky sample is well above its sky neighbours', it keeps its own coverage.
+            if (mean3(in.emitted[i]) / (1.0f - in.coverage[i]) > 1.25f * sky_max + 1e-3f) continue;
             if (st.coverage_order == 0) {  // a straight edge through the window, all its pixels
                 std::vector<double> wts(size_t(2 * r + 1) * size_t(2 * r + 1), 0.0);
                 for (int dy = -r; dy <= r; ++dy)

@@ -311,6 +311,12 @@ TEST(Denoise, StraightOutlineAgainstASkyGetsItsCoverageFromTheEdgeFit) {
     // Covered pixels and the sky are not touched: the sky stays exactly the sky.
     EXPECT_EQ(out[0], sky);
     EXPECT_EQ(fitted[size_t(h - 1) * w + (w - 1)], 1.0f);
+    // A surface that emits: its emitted light is not the sky's share alone, so the outline keeps
+    // its own coverage (the output rescales the emitted light as sky).
+    std::vector<vec3> lamp(n);
+    for (int i = 0; i < n; ++i) lamp[size_t(i)] = coverage[size_t(i)] * vec3(5.0f) + (1.0f - coverage[size_t(i)]) * sky;
+    in.emitted = lamp;
+    EXPECT_EQ(refined_coverage(in), coverage);
 }
 
 TEST(Denoise, NormalMappedPlaneKeepsItsDetail) {
