@@ -9,7 +9,7 @@
 //   Frame/<scene>/threads:T   one frame rendered, then the rays that frame traced (recorded once
 //                             by a Renderer over accel/RecordingAccelerator) replayed through raw Embree with
 //                             the same thread count: rtcIntersect1 for camera and bounce rays,
-//                             rtcOccluded1 for shadow rays. Render and replay alternate in every
+//                             rtcOccluded1 for shadow rays (with the alpha filter for occluded_opaque's). Render and replay alternate in every
 //                             iteration, so the ratio is measured side by side. Time = the render;
 //                             cores_used = process CPU seconds per render second (shows when
 //                             other work on the machine took a core from a 2-thread render).
@@ -234,7 +234,7 @@ struct CountCheck {
 CountCheck check_counts(const RenderStats& s, const RayLog& log) {
     return {int64_t(s.camera_rays) - int64_t(log.camera.size()),
             int64_t(s.closest_rays) - int64_t(log.camera.size() + log.closest.size()),
-            int64_t(s.shadow_rays) - int64_t(log.shadow.size())};
+            int64_t(s.shadow_rays) - int64_t(log.shadow.size() + log.shadow_opaque.size())};
 }
 
 long status_kb(const char* field) {  // a "VmXxx:  123 kB" line of /proc/self/status
@@ -278,6 +278,8 @@ double replay_raw(const Accelerator& accel, const RayLog& log, tbb::task_arena* 
         for (const Ray& r : log.camera) n += accel.intersect(r, hit);
         for (const Ray& r : log.closest) n += accel.intersect(r, hit);
         for (const Ray& r : log.shadow) n += accel.occluded(r);
+        bool crosses = false;
+        for (const Ray& r : log.shadow_opaque) n += accel.occluded_opaque(r, crosses) + crosses;
         g_sink += n;
     } else {
         arena->execute([&] {
@@ -296,6 +298,13 @@ double replay_raw(const Accelerator& accel, const RayLog& log, tbb::task_arena* 
                 const DenormalsAreZero ftz;
                 uint64_t n = 0;
                 for (size_t i = r.begin(); i != r.end(); ++i) n += accel.occluded(log.shadow[i]);
+                g_sink += n;
+            });
+            tbb::parallel_for(tbb::blocked_range<size_t>(0, log.shadow_opaque.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
+                const DenormalsAreZero ftz;
+                uint64_t n = 0;
+                bool crosses = false;
+                for (size_t i = r.begin(); i != r.end(); ++i) n += accel.occluded_opaque(log.shadow_opaque[i], crosses) + crosses;
                 g_sink += n;
             });
         });
@@ -369,7 +378,7 @@ void RenderFrame(benchmark::State& state, const std::string& name) {
         const CountCheck c = check_counts(out.stats, log);  // every frame traces the recorded rays
         if (!c.ok()) worst = c;
     }
-    const double rays = double(closest + shadow), recorded = double(log.camera.size() + log.closest.size() + log.shadow.size());
+    const double rays = double(closest + shadow), recorded = double(log.camera.size() + log.closest.size() + log.shadow.size() + log.shadow_opaque.size());
     auto& k = state.counters;
     k["s_per_frame"] = render_s / double(frames);
     k["samples_per_s"] = double(camera) / render_s;

@@ -41,6 +41,23 @@ public:
     virtual void occluded_many(std::span<const Ray> rays, std::span<bool> blocked) const {
         for (size_t i = 0; i < rays.size(); ++i) blocked[i] = occluded(rays[i]);
     }
+
+    // Shadow rays in a scene with alpha surfaces (Material::has_alpha: MASK or BLEND), which may
+    // let light through: true (blocked) when a surface without alpha lies on the ray; otherwise
+    // crosses_alpha says whether any surface with alpha does, and only then must the caller
+    // walk the hits one by one. This default knows no materials: nothing is blocked and every
+    // ray is to be walked, which gives the same answers, only slower.
+    virtual bool occluded_opaque(const Ray&, bool& crosses_alpha) const {
+        crosses_alpha = true;
+        return false;
+    }
+    virtual void occluded_opaque_many(std::span<const Ray> rays, std::span<bool> blocked, std::span<bool> crosses_alpha) const {
+        for (size_t i = 0; i < rays.size(); ++i) {
+            bool crosses = false;
+            blocked[i] = occluded_opaque(rays[i], crosses);
+            crosses_alpha[i] = crosses;
+        }
+    }
 };
 
 struct AccelStats {

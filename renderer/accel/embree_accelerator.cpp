@@ -93,9 +93,48 @@ RTCBuildQuality scene_build_quality(const Scene& scene) {
 }
 constexpr RTCBuildQuality kMeshBuildQuality = RTC_BUILD_QUALITY_MEDIUM;
 
+// The context every query passes: Embree's first (Embree hands the filter below this pointer
+// back), then what the filter reads. crosses_alpha is null for the ordinary queries, where every
+// surface counts, and set by occluded_opaque, indexed by the ray's id.
+struct QueryContext {
+    RTCIntersectContext embree;
+    bool* crosses_alpha = nullptr;
+};
+
+// Occlusion filter of the meshes with alpha surfaces (issue 23): in occluded_opaque's queries a
+// hit on a MASK or BLEND triangle does not end the ray (valid = 0: Embree goes on looking) and
+// is noted, so one occlusion query answers "blocked by an opaque surface" and, when not,
+// whether the alpha surfaces on the segment must be walked. Instanced meshes' hits name their
+// instance in instID (geometry IDs equal Scene instance indices), the others in geomID.
+void alpha_occlusion_filter(const RTCFilterFunctionNArguments* args) {
+    const auto* ctx = reinterpret_cast<const QueryContext*>(args->context);
+    if (!ctx->crosses_alpha) return;
+    const Scene& scene = *static_cast<const Scene*>(args->geometryUserPtr);
+    for (unsigned i = 0; i < args->N; ++i) {
+        if (args->valid[i] == 0) continue;
+        const unsigned inst = RTCHitN_instID(args->hit, args->N, i, 0);
+        const uint32_t instance = inst != RTC_INVALID_GEOMETRY_ID ? inst : RTCHitN_geomID(args->hit, args->N, i);
+        if (!scene.materials[scene.material_of(instance, RTCHitN_primID(args->hit, args->N, i))].has_alpha()) continue;
+        args->valid[i] = 0;
+        ctx->crosses_alpha[RTCRayN_id(args->ray, args->N, i)] = true;
+    }
+}
+
+// Per mesh, whether any of its triangles has a material with alpha in any of its placements
+// (KHR_materials_variants may give one placement other materials than another).
+std::vector<bool> meshes_with_alpha(const Scene& scene) {
+    std::vector<bool> alpha(scene.meshes.size(), false);
+    for (uint32_t i = 0; i < scene.instances.size(); ++i) {
+        const uint32_t m = scene.instances[i].mesh;
+        for (uint32_t t = 0; t < scene.meshes[m].triangle_count() && !alpha[m]; ++t)
+            alpha[m] = scene.materials[scene.material_of(i, t)].has_alpha();
+    }
+    return alpha;
+}
+
 class EmbreeAccelerator final : public Accelerator {
 public:
-    EmbreeAccelerator(const Scene& scene, AccelStats* stats) {
+    EmbreeAccelerator(const Scene& scene, AccelStats* stats) : m_mesh_alpha(meshes_with_alpha(scene)), m_scene_data(scene) {
         const auto start = std::chrono::steady_clock::now();
         // ORBITRACE_EMBREE_CONFIG passes Embree's own device configuration string through (e.g.
         // "verbose=1" or "isa=avx2"), for experiments; unset is Embree's default.
@@ -115,7 +154,7 @@ public:
             const Instance& inst = scene.instances[i];
             const Mesh& mesh = scene.meshes[inst.mesh];
             if (inst.identity) {
-                const GeometryRef g = make_triangles(mesh);
+                const GeometryRef g = make_triangles(mesh, m_mesh_alpha[inst.mesh]);
                 rtcAttachGeometryByID(m_scene.get(), g.get(), unsigned(i));
                 continue;
             }
@@ -123,7 +162,7 @@ public:
                 child[inst.mesh] = SceneRef(rtcNewScene(m_device.get()));
                 check("creating an instanced mesh's scene");
                 rtcSetSceneBuildQuality(child[inst.mesh].get(), kMeshBuildQuality);
-                const GeometryRef g = make_triangles(mesh);
+                const GeometryRef g = make_triangles(mesh, m_mesh_alpha[inst.mesh]);
                 rtcAttachGeometryByID(child[inst.mesh].get(), g.get(), 0);
                 rtcCommitScene(child[inst.mesh].get());
                 check("committing an instanced mesh");
@@ -150,23 +189,33 @@ public:
     EmbreeAccelerator& operator=(const EmbreeAccelerator&) = delete;
 
     bool intersect(const Ray& ray, Hit& hit) const override {
-        RTCIntersectContext ctx = context(RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT);
+        QueryContext ctx = context(RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT);
         RTCRayHit rh;
         fill_ray_hit(ray, rh);
-        rtcIntersect1(m_scene.get(), &ctx, &rh);
+        rtcIntersect1(m_scene.get(), &ctx.embree, &rh);
         return read_hit(rh, hit);
     }
 
     bool occluded(const Ray& ray) const override {
-        RTCIntersectContext ctx = context(RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT);
+        QueryContext ctx = context(RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT);
         RTCRay r;
         fill_ray(ray, r);
-        rtcOccluded1(m_scene.get(), &ctx, &r);
+        rtcOccluded1(m_scene.get(), &ctx.embree, &r);
         return r.tfar < 0.0f;  // Embree sets tfar = -inf on a hit
     }
 
+    bool occluded_opaque(const Ray& ray, bool& crosses_alpha) const override {
+        QueryContext ctx = context(RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT);
+        crosses_alpha = false;
+        ctx.crosses_alpha = &crosses_alpha;
+        RTCRay r;
+        fill_ray(ray, r);
+        rtcOccluded1(m_scene.get(), &ctx.embree, &r);
+        return r.tfar < 0.0f;
+    }
+
     void intersect_coherent(std::span<const Ray> rays, std::span<Hit> hits, std::span<bool> found) const override {
-        RTCIntersectContext ctx = context(RTC_INTERSECT_CONTEXT_FLAG_COHERENT);
+        QueryContext ctx = context(RTC_INTERSECT_CONTEXT_FLAG_COHERENT);
         for (size_t base = 0; base < rays.size(); base += kPacketSize) {
             const size_t n = std::min<size_t>(kPacketSize, rays.size() - base);
             alignas(64) int valid[kPacketSize];
@@ -185,7 +234,7 @@ public:
                 rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
                 rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
             }
-            rtcIntersect16(valid, m_scene.get(), &ctx, &rh);
+            rtcIntersect16(valid, m_scene.get(), &ctx.embree, &rh);
             for (size_t k = 0; k < n; ++k) {
                 found[base + k] = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
                 if (!found[base + k]) continue;
@@ -200,23 +249,39 @@ public:
     }
 
     void intersect_many(std::span<const Ray> rays, std::span<Hit> hits, std::span<bool> found) const override {
-        RTCIntersectContext ctx = context(RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT);
+        QueryContext ctx = context(RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT);
         RTCRayHit chunk[kStreamChunk];
         for (size_t base = 0; base < rays.size(); base += kStreamChunk) {
             const size_t n = std::min(kStreamChunk, rays.size() - base);
             for (size_t k = 0; k < n; ++k) fill_ray_hit(rays[base + k], chunk[k]);
-            rtcIntersect1M(m_scene.get(), &ctx, chunk, unsigned(n), sizeof(RTCRayHit));
+            rtcIntersect1M(m_scene.get(), &ctx.embree, chunk, unsigned(n), sizeof(RTCRayHit));
             for (size_t k = 0; k < n; ++k) found[base + k] = read_hit(chunk[k], hits[base + k]);
         }
     }
 
     void occluded_many(std::span<const Ray> rays, std::span<bool> blocked) const override {
-        RTCIntersectContext ctx = context(RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT);
+        QueryContext ctx = context(RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT);
         RTCRay chunk[kStreamChunk];
         for (size_t base = 0; base < rays.size(); base += kStreamChunk) {
             const size_t n = std::min(kStreamChunk, rays.size() - base);
             for (size_t k = 0; k < n; ++k) fill_ray(rays[base + k], chunk[k]);
-            rtcOccluded1M(m_scene.get(), &ctx, chunk, unsigned(n), sizeof(RTCRay));
+            rtcOccluded1M(m_scene.get(), &ctx.embree, chunk, unsigned(n), sizeof(RTCRay));
+            for (size_t k = 0; k < n; ++k) blocked[base + k] = chunk[k].tfar < 0.0f;
+        }
+    }
+
+    void occluded_opaque_many(std::span<const Ray> rays, std::span<bool> blocked, std::span<bool> crosses_alpha) const override {
+        QueryContext ctx = context(RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT);
+        RTCRay chunk[kStreamChunk];
+        std::fill(crosses_alpha.begin(), crosses_alpha.end(), false);
+        for (size_t base = 0; base < rays.size(); base += kStreamChunk) {
+            const size_t n = std::min(kStreamChunk, rays.size() - base);
+            for (size_t k = 0; k < n; ++k) {
+                fill_ray(rays[base + k], chunk[k]);
+                chunk[k].id = unsigned(k);  // the filter's index into crosses_alpha
+            }
+            ctx.crosses_alpha = crosses_alpha.data() + base;
+            rtcOccluded1M(m_scene.get(), &ctx.embree, chunk, unsigned(n), sizeof(RTCRay));
             for (size_t k = 0; k < n; ++k) blocked[base + k] = chunk[k].tfar < 0.0f;
         }
     }
@@ -224,10 +289,10 @@ public:
 private:
     static constexpr size_t kStreamChunk = 64;  // rays per rtcIntersect1M / rtcOccluded1M call
 
-    static RTCIntersectContext context(RTCIntersectContextFlags flags) {
-        RTCIntersectContext ctx;
-        rtcInitIntersectContext(&ctx);
-        ctx.flags = flags;
+    static QueryContext context(RTCIntersectContextFlags flags) {
+        QueryContext ctx;
+        rtcInitIntersectContext(&ctx.embree);
+        ctx.embree.flags = flags;
         return ctx;
     }
     static void fill_ray_hit(const Ray& ray, RTCRayHit& rh) {
@@ -255,7 +320,8 @@ private:
         r.flags = 0;
     }
 
-    GeometryRef make_triangles(const Mesh& mesh) {
+    // with_alpha: the mesh has triangles with alpha, which occluded_opaque's filter looks at.
+    GeometryRef make_triangles(const Mesh& mesh, bool with_alpha) {
         GeometryRef g(rtcNewGeometry(m_device.get(), RTC_GEOMETRY_TYPE_TRIANGLE));
         check("creating a triangle mesh");
         // New (Embree-owned) buffers: Embree pads them for its 16-byte vertex loads.
@@ -266,6 +332,10 @@ private:
         check("allocating geometry buffers");
         std::memcpy(v, mesh.positions.data(), mesh.positions.size() * sizeof(vec3));
         std::memcpy(idx, mesh.indices.data(), mesh.indices.size() * sizeof(uint32_t));
+        if (with_alpha) {
+            rtcSetGeometryUserData(g.get(), const_cast<Scene*>(&m_scene_data));
+            rtcSetGeometryOccludedFilterFunction(g.get(), alpha_occlusion_filter);
+        }
         rtcCommitGeometry(g.get());
         return g;
     }
@@ -277,6 +347,8 @@ private:
 
     // In this order: the scene is released before the device, and the error sink the device
     // reports to outlives both.
+    std::vector<bool> m_mesh_alpha;
+    const Scene& m_scene_data;  // read by the alpha filter
     ErrorSink m_errors;
     DeviceRef m_device;
     SceneRef m_scene;

@@ -35,6 +35,17 @@ void RecordingAccelerator::occluded_many(std::span<const Ray> rays, std::span<bo
     m_inner.occluded_many(rays, blocked);
 }
 
+bool RecordingAccelerator::occluded_opaque(const Ray& ray, bool& crosses_alpha) const {
+    record(&RayLog::shadow_opaque, {&ray, 1});
+    return m_inner.occluded_opaque(ray, crosses_alpha);
+}
+
+void RecordingAccelerator::occluded_opaque_many(std::span<const Ray> rays, std::span<bool> blocked,
+                                                std::span<bool> crosses_alpha) const {
+    record(&RayLog::shadow_opaque, rays);
+    m_inner.occluded_opaque_many(rays, blocked, crosses_alpha);
+}
+
 RayLog RecordingAccelerator::take_log() {
     std::lock_guard lock(m_mutex);
     return std::exchange(m_log, RayLog{});

@@ -16,6 +16,7 @@ struct RayLog {
     std::vector<Ray> camera;   // intersect_coherent: the renderer's camera-ray packets
     std::vector<Ray> closest;  // intersect and intersect_many: bounce rays, alpha skips, alpha shadow walks
     std::vector<Ray> shadow;   // occluded and occluded_many
+    std::vector<Ray> shadow_opaque;  // occluded_opaque and occluded_opaque_many (scenes with alpha surfaces)
 };
 
 class RecordingAccelerator final : public Accelerator {
@@ -28,6 +29,8 @@ public:
     void intersect_coherent(std::span<const Ray> rays, std::span<Hit> hits, std::span<bool> found) const override;
     void intersect_many(std::span<const Ray> rays, std::span<Hit> hits, std::span<bool> found) const override;
     void occluded_many(std::span<const Ray> rays, std::span<bool> blocked) const override;
+    bool occluded_opaque(const Ray& ray, bool& crosses_alpha) const override;
+    void occluded_opaque_many(std::span<const Ray> rays, std::span<bool> blocked, std::span<bool> crosses_alpha) const override;
 
     // The rays recorded so far; the log starts again empty. Queries from several threads are
     // all recorded, in the order they took the lock: record single-threaded for a fixed order.

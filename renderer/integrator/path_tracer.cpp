@@ -110,18 +110,26 @@ bool PathTracer::next_surface(Ray& ray, Sampler& sampler, Hit& hit, SurfaceHit& 
 // True when nothing blocks the segment. With alpha-tested or blended surfaces in the scene,
 // occlusion walks the hits and treats them stochastically, as camera and bounce rays do.
 bool PathTracer::visible(Ray ray, uint32_t sample, const vec3& p, TraceCounters& c) const {
-    if (!m_has_alpha) {
-        ++c.shadow;
-        return !m_accel.occluded(ray);
-    }
+    ++c.shadow;
+    if (!m_has_alpha) return !m_accel.occluded(ray);
+    bool crosses_alpha = false;
+    if (m_accel.occluded_opaque(ray, crosses_alpha)) return false;
+    return !crosses_alpha || walk_alpha(ray, sample, p, c);
+}
+
+// The segment crosses alpha surfaces and no opaque one: each hit in turn decides (below the
+// MASK cutoff, or with probability 1 - alpha for BLEND, it lets the light through). An opaque
+// hit cannot occur here, short of round-off at the segment's ends; it blocks as before.
+bool PathTracer::walk_alpha(Ray ray, uint32_t sample, const vec3& p, TraceCounters& c) const {
     const uint32_t noise = hash_combine(sample, float_bits(p.x) ^ float_bits(p.z));
     for (int skips = 0; skips < 256; ++skips) {
         Hit hit;
         ++c.closest;
         if (!m_accel.intersect(ray, hit)) return true;
-        const SurfaceHit s = make_surface_hit(m_scene, hit, ray);
-        const Material& m = m_scene.materials[s.material];
+        // The material first: an opaque hit needs no surface reconstruction.
+        const Material& m = m_scene.materials[m_scene.material_of(hit.instance, hit.prim)];
         if (!m.has_alpha()) return false;
+        const SurfaceHit s = make_surface_hit(m_scene, hit, ray);
         const float a = eval_opacity(m_scene, m, s);
         const bool pass = m.alpha_mode == AlphaMode::mask
                               ? a < m.alpha_cutoff
@@ -389,7 +397,8 @@ void PathTracer::trace_group(std::span<CameraSample> cams, const RenderSettings&
     std::array<Ray, kGroup> shadow_rays;
     std::array<vec3, kGroup> shadow_add;
     std::array<uint16_t, kGroup> shadow_path;
-    std::array<bool, kGroup> blocked;
+    std::array<bool, kGroup> blocked, crosses_alpha;
+    std::array<vec3, kGroup> shadow_p;
     std::array<BounceSamples, kGroup> drawn;
     std::array<bool, kGroup> stopped;  // the ray stopped at a surface (not passed through, not escaped)
     std::array<SurfaceHit, kGroup> surfaces;
@@ -448,19 +457,28 @@ void PathTracer::trace_group(std::span<CameraSample> cams, const RenderSettings&
                            : shade(path, bounce, stopped[k], hits[k], surfaces[k], *cams[j].basis, st, first[j], q,
                                    DrawPerPath{});
             if (q.wanted) {
-                if (m_has_alpha) {  // stochastic opacity walks the segment one hit at a time
-                    if (visible(q.ray, path.sample, q.p, c)) path.radiance += q.contribution;
-                } else {
-                    shadow_rays[n_shadow] = q.ray;
-                    shadow_add[n_shadow] = q.contribution;
-                    shadow_path[n_shadow++] = j;
-                }
+                shadow_rays[n_shadow] = q.ray;
+                shadow_add[n_shadow] = q.contribution;
+                shadow_p[n_shadow] = q.p;
+                shadow_path[n_shadow++] = j;
             }
             if (more) alive[n_next++] = j;  // n_next <= k: compaction in place
         }
         n_alive = n_next;
+        // The shadow rays after the shading loop: each path gets at most one, and nothing of the
+        // path is added between its query and here, so the sums are trace_path's. With alpha
+        // surfaces, one occlusion query that only opaque surfaces stop settles most of them;
+        // those that cross alpha surfaces (and no opaque one) are walked hit by hit.
         if (n_shadow) {
-            m_accel.occluded_many({shadow_rays.data(), n_shadow}, {blocked.data(), n_shadow});
+            if (!m_has_alpha) {
+                m_accel.occluded_many({shadow_rays.data(), n_shadow}, {blocked.data(), n_shadow});
+            } else {
+                m_accel.occluded_opaque_many({shadow_rays.data(), n_shadow}, {blocked.data(), n_shadow},
+                                             {crosses_alpha.data(), n_shadow});
+                for (size_t i = 0; i < n_shadow; ++i)
+                    if (!blocked[i] && crosses_alpha[i])
+                        blocked[i] = !walk_alpha(shadow_rays[i], paths[shadow_path[i]].sample, shadow_p[i], c);
+            }
             c.shadow += n_shadow;
             for (size_t i = 0; i < n_shadow; ++i)
                 if (!blocked[i]) paths[shadow_path[i]].radiance += shadow_add[i];

@@ -166,6 +166,8 @@ private:
                       const TracedHit* known = nullptr) const;
     // Stochastic opacity along the segment is keyed on the sample index and the shaded point p.
     bool visible(Ray ray, uint32_t sample, const vec3& p, TraceCounters& c) const;
+    // visible's walk over the alpha surfaces of a segment that no opaque surface blocks.
+    bool walk_alpha(Ray ray, uint32_t sample, const vec3& p, TraceCounters& c) const;
 
     const Scene& m_scene;
     const Environment& m_env;

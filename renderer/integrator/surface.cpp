@@ -87,7 +87,9 @@ float eval_opacity(const Scene& scene, const Material& m, const SurfaceHit& s) {
 
 vec3 eval_emission(const Scene& scene, const Material& m, const SurfaceHit& s) {
     vec3 e = m.emissive;
-    if (m.emissive_texture.valid()) e *= vec3(sample_texture(scene, m.emissive_texture, s));
+    // No lookup under a zero factor (0 x a finite texel is 0): most emissive textures of real
+    // scenes sit on materials that do not emit, or are read for their alpha channel elsewhere.
+    if (m.emissive_texture.valid() && m.is_emissive()) e *= vec3(sample_texture(scene, m.emissive_texture, s));
     if (m.unlit && m.vertex_color) e *= vec3(s.color);
     return e;
 }
