@@ -20,6 +20,8 @@
 //   Scaling/<scene>           the frame rendered with 1 and with 2 threads in alternating pairs,
 //                             the 1-thread renders pinned to each CPU in turn: 2-thread samples/s
 //                             over the CPUs' mean 1-thread samples/s, measured side by side
+//   TextureFilter/<scene>     (textured, blog) the frame with and without MIP lookups for bounce
+//                             rays (RenderSettings::texture_mips), alternating, least CPU s each
 // and at the end: Animation/blog/W/H/SPP  an 8-frame orbit rendered and written as EXR the way
 //                             `orbitrace render --path` does, against the same frames rendered alone.
 // Rates are plain counters (count / seconds, computed here), so they do not depend on Google
@@ -654,6 +656,34 @@ void Animation(benchmark::State& state) {
     k["render_overhead"] = seq_render_s / alone_s;  // the renders inside the sequence vs alone
 }
 
+// TextureFilter/<scene>: the frame rendered with RenderSettings::texture_mips on (the default,
+// bounce rays read MIP levels) and off (--texture-filter exact) in alternating pairs, 1 thread;
+// per setting the least CPU seconds of its renders (the machine is shared: the least is the
+// render that lost the least to other work).
+void TextureFilter(benchmark::State& state, const std::string& name) {
+    BenchScene& b = bench_scene(name);
+    const Renderer& r = renderer_of(b);
+    RenderSettings mip = b.settings(1), exact = mip;
+    mip.texture_mips = true;
+    exact.texture_mips = false;
+    double best[2] = {1e30, 1e30}, wall = 0;
+    for (auto _ : state) {
+        for (int k = 0; k < 2; ++k) {
+            const double c0 = process_cpu_seconds();
+            const auto t0 = Clock::now();
+            benchmark::DoNotOptimize(r.render(b.camera, k == 0 ? mip : exact).rgba.data());
+            wall += seconds_since(t0);
+            best[k] = std::min(best[k], process_cpu_seconds() - c0);
+        }
+        state.SetIterationTime(wall);
+        wall = 0;
+    }
+    auto& k = state.counters;
+    k["mip_cpu_s"] = best[0];
+    k["exact_cpu_s"] = best[1];
+    k["exact_over_mip"] = best[1] / best[0];
+}
+
 }  // namespace
 }  // namespace orbitrace
 
@@ -676,6 +706,9 @@ int main(int argc, char** argv) {
             ->Unit(benchmark::kMillisecond)->UseRealTime();
         benchmark::RegisterBenchmark(("Scaling/" + name).c_str(), [name](benchmark::State& st) { Scaling(st, name); })
             ->Iterations(2)->Unit(benchmark::kMillisecond)->UseManualTime();
+        if (name == "textured" || name == "blog")
+            benchmark::RegisterBenchmark(("TextureFilter/" + name).c_str(), [name](benchmark::State& st) { TextureFilter(st, name); })
+                ->Iterations(3)->Unit(benchmark::kMillisecond)->UseManualTime();
     }
     // A small frame, where the per-frame EXR write weighs most, and the blog frame at 64 spp.
     benchmark::RegisterBenchmark("Animation/blog", [](benchmark::State& st) { Animation(st); })

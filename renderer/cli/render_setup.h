@@ -41,6 +41,7 @@ struct RenderArgs {
     bool film_transparent = false;
     uint32_t seed = 0;
     std::string seed_mode = "per-frame";  // or "fixed": every frame the same sample pattern
+    std::string texture_filter = "mip";  // or "exact": bounce rays read textures at level 0 too
     double noise_threshold = 0.0;  // adaptive sampling
     int min_spp = 0;
     double time_limit_s = 0.0;

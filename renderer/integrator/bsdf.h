@@ -55,6 +55,7 @@ struct BsdfSample {
     vec3 wi{0.0f};
     vec3 weight{0.0f};  // f * cos / pdf
     float pdf = 0.0f;   // solid-angle density of the whole BSDF at wi
+    float roughness = 1.0f;  // of the lobe that made wi: 1 for diffuse ones, sqrt(GGX alpha) for the others
 };
 
 class GltfBsdf {
@@ -120,6 +121,7 @@ public:
     // of paths at once, in SIMD).
     bool sample(const vec3& wo, float u_lobe, vec2 u, const vec3& cosine_wi, BsdfSample& out) const {
         if (wo.z <= 0.0f) return false;
+        out.roughness = 1.0f;
         if (m_lambert) {
             out.wi = cosine_wi;
             out.pdf = pdf_cosine_hemisphere(out.wi.z);
@@ -132,6 +134,7 @@ public:
             const vec3 h = m_aniso ? from_aniso(m_aggx.sample_visible_normal(to_aniso(wo), u)) : m_ggx.sample_visible_normal(wo, u);
             wi = glm::reflect(-wo, h);
             if (wi.z <= 0.0f) return false;
+            out.roughness = std::sqrt(m_ggx.alpha());  // an anisotropic lobe's narrower axis
         } else {
             wi = cosine_wi;
             if (wi.z <= 0.0f) return false;

@@ -299,17 +299,21 @@ public:
         vec3 wi;
         // u_lobe picks the lobe, and rescaled to [0, 1) what the lobe chooses inside.
         float x = u_lobe;
+        out.roughness = 1.0f;
         if (x < p.coat) {
             if (!coat_sample(wo, u, wi)) return false;
+            out.roughness = std::sqrt(m_coat.alpha());
         } else if ((x -= p.coat) < p.sheen) {
             wi = cosine_wi;
         } else if ((x -= p.sheen) < p.base) {
             BsdfSample bs;
             if (!m_base.sample(wo, std::min(x / p.base, 0.99999994f), u, cosine_wi, bs)) return false;
             wi = bs.wi;
+            out.roughness = bs.roughness;
         } else {
             x -= p.base;
             if (!(p.trans > 0.0f) || !m_trans.sample_direction(wo, std::min(x / p.trans, 0.99999994f), u, wi)) return false;
+            out.roughness = std::sqrt(m_base.alpha());  // the transmission lobe has the base's roughness
         }
         if (wi.z == 0.0f) return false;
         out.wi = wi;

@@ -27,6 +27,12 @@ Anisotropy local_anisotropy(const ShadingPoint& sp, const Material& mat, const v
     return {sp.anisotropy, glm::normalize(xy)};
 }
 
+// The footprint of the ray leaving a surface through a lobe of this roughness (BsdfSample): never
+// narrower than the one that arrived (PathState::texture_blur).
+void widen_texture_blur(PathState& path, float roughness) {
+    path.texture_blur = std::max(path.texture_blur, kBounceTextureBlur * std::clamp(roughness, 0.0f, 1.0f));
+}
+
 // Uniform [0,1) from a hash: stochastic alpha on shadow rays, where no sampler dimension is free.
 float hash_to_unit(uint32_t h) { return to_unit_float(hash_u32(h)); }
 
@@ -192,7 +198,7 @@ bool PathTracer::shade(PathState& path, int bounce, bool found, const Hit& hit, 
     // Beer-Lambert: the segment just travelled lay inside an absorbing volume (KHR_materials_volume).
     if (path.absorbing) beta *= glm::exp(-path.sigma * glm::distance(path.prev_p, s.p));
     const Material& mat = m_scene.materials[s.material];
-    const ShadingPoint sp = eval_material(m_scene, s);
+    const ShadingPoint sp = eval_material(m_scene, s, path.texture_blur);
     const vec3 wo = -ray.direction;
     // Back faces reflect like front faces with the normal flipped; they emit only when
     // the material is double-sided.
@@ -217,7 +223,7 @@ bool PathTracer::shade(PathState& path, int bounce, bool found, const Hit& hit, 
     };
     if (mat.layered) {
         // Transmission, clearcoat, sheen (integrator/layers.h).
-        const LayerPoint lp = eval_layers(m_scene, mat, s);
+        const LayerPoint lp = eval_layers(m_scene, mat, s, path.texture_blur);
         LayerParams p;
         p.transmission = lp.transmission;
         // ior 1 refracts nothing: a thin wall, which passes light straight through.
@@ -319,6 +325,7 @@ bool PathTracer::scatter(PathState& path, int bounce, const SurfaceHit& s, const
     // Continue the path by sampling the BSDF.
     BsdfSample bs;
     if (!bsdf.sample(wo_local, u.lobe, vec2(u.bsdf[0], u.bsdf[1]), u.cosine, bs)) return false;
+    if (st.texture_mips) widen_texture_blur(path, bs.roughness);
     vec3 wi = frame.to_world(bs.wi);
     if (fold) {
         // Folded lobe: a direction below the surface is mirrored above it, so a direction above

@@ -69,6 +69,7 @@ struct PathState {
         sample = uint32_t(cs.sample);
         absorbing = false;
         sigma = vec3(0.0f);
+        texture_blur = 0.0f;
     }
     Ray ray;
     Sampler sampler;
@@ -80,7 +81,17 @@ struct PathState {
     // coefficient sigma per metre. One medium at a time: leaving any volume leaves it.
     bool absorbing = false;
     vec3 sigma{0.0f};
+    // The width, as a fraction of each texture, over which the surface the ray finds is read
+    // (Texture::sample's blur; RenderSettings::texture_mips). 0 for camera rays; after each
+    // bounce at least kBounceTextureBlur x the roughness of the lobe sampled (BsdfSample), so a
+    // mirror, glass or clearcoat keeps what it shows sharp and a diffuse bounce reads a small,
+    // cache-resident MIP level.
+    float texture_blur = 0.0f;
 };
+
+// 1/64 of the image after a diffuse bounce (roughness 1): Cycles's default texture blur for
+// diffuse bounces (0.0156, its OIIO texture-cache path), 32 texels of a 2048-texel image: level 5.
+inline constexpr float kBounceTextureBlur = 1.0f / 64.0f;
 
 // Next-event estimation's shadow ray, and what it adds to the path when the segment is clear.
 struct ShadowQuery {

@@ -45,6 +45,10 @@ struct RenderSettings {
     double noise_threshold = 0.0;
     int min_spp = 0;
     double time_limit_s = 0.0;
+    // Bounce rays read textures at a MIP level from the path's footprint (PathState::texture_blur
+    // in integrator/path_tracer.h; camera rays always read level 0); false reads level 0 always
+    // (--texture-filter exact).
+    bool texture_mips = true;
 };
 
 // The sampler key's frame: the frame's own number, or 0 for every frame with fixed_seed.

@@ -6,8 +6,10 @@ namespace orbitrace {
 
 namespace {
 
-vec4 sample_texture(const Scene& scene, const TextureRef& ref, const SurfaceHit& s) {
-    return scene.textures[ref.texture].sample(ref.apply(s.uv[ref.texcoord]));
+// blur: the path's texture footprint (integrator/path_tracer.h, PathState::texture_blur); 0 reads
+// level 0, exactly as without MIP levels.
+vec4 sample_texture(const Scene& scene, const TextureRef& ref, const SurfaceHit& s, float blur) {
+    return scene.textures[ref.texture].sample(ref.apply(s.uv[ref.texcoord]), blur);
 }
 
 // Everything but front_face, which needs the ray. Inlined into its callers: the surface stage
@@ -46,13 +48,13 @@ vec4 sample_texture(const Scene& scene, const TextureRef& ref, const SurfaceHit&
 }
 
 // The shading normal of a normal texture (the vertex normal without one, or without tangents).
-vec3 mapped_normal(const Scene& scene, const TextureRef& ref, float scale, const SurfaceHit& s) {
+vec3 mapped_normal(const Scene& scene, const TextureRef& ref, float scale, const SurfaceHit& s, float blur) {
     if (!ref.valid() || s.tangent == vec4(0.0f)) return s.ns;
     const vec3 t_raw = vec3(s.tangent) - s.ns * glm::dot(s.ns, vec3(s.tangent));
     if (!(glm::length2(t_raw) > 1e-12f)) return s.ns;
     const vec3 t = glm::normalize(t_raw);
     const vec3 b = glm::cross(s.ns, t) * (s.tangent.w < 0.0f ? -1.0f : 1.0f);
-    vec3 tn = vec3(sample_texture(scene, ref, s)) * 2.0f - 1.0f;
+    vec3 tn = vec3(sample_texture(scene, ref, s, blur)) * 2.0f - 1.0f;
     tn.x *= scale;
     tn.y *= scale;
     const vec3 n = tn.x * t + tn.y * b + tn.z * s.ns;
@@ -80,7 +82,7 @@ SurfaceHit make_surface_hit(const Scene& scene, const Hit& hit, const Ray& ray) 
 
 float eval_opacity(const Scene& scene, const Material& m, const SurfaceHit& s) {
     float a = m.base_color.a;
-    if (m.base_color_texture.valid()) a *= sample_texture(scene, m.base_color_texture, s).a;
+    if (m.base_color_texture.valid()) a *= sample_texture(scene, m.base_color_texture, s, 0.0f).a;
     if (m.vertex_color) a *= s.color.a;
     return a;
 }
@@ -89,25 +91,25 @@ vec3 eval_emission(const Scene& scene, const Material& m, const SurfaceHit& s) {
     vec3 e = m.emissive;
     // No lookup under a zero factor (0 x a finite texel is 0): most emissive textures of real
     // scenes sit on materials that do not emit, or are read for their alpha channel elsewhere.
-    if (m.emissive_texture.valid() && m.is_emissive()) e *= vec3(sample_texture(scene, m.emissive_texture, s));
+    if (m.emissive_texture.valid() && m.is_emissive()) e *= vec3(sample_texture(scene, m.emissive_texture, s, 0.0f));
     if (m.unlit && m.vertex_color) e *= vec3(s.color);
     return e;
 }
 
 // The textures (and the vertex colour) read here are the ones eval_material (surface.h) checks
 // before taking its inline, untextured path: a texture added here must be added to that check.
-ShadingPoint eval_textured_material(const Scene& scene, const SurfaceHit& s) {
+ShadingPoint eval_textured_material(const Scene& scene, const SurfaceHit& s, float blur) {
     const Material& m = scene.materials[s.material];
     ShadingPoint sp;
     vec4 base = m.base_color;
-    if (m.base_color_texture.valid()) base *= sample_texture(scene, m.base_color_texture, s);
+    if (m.base_color_texture.valid()) base *= sample_texture(scene, m.base_color_texture, s, blur);
     if (m.vertex_color) base *= s.color;
     sp.base_color = glm::clamp(vec3(base), vec3(0.0f), vec3(1.0f));
     sp.opacity = base.a;
     sp.metallic = m.metallic;
     sp.roughness = m.roughness;
     if (m.metallic_roughness_texture.valid()) {
-        const vec4 mr = sample_texture(scene, m.metallic_roughness_texture, s);
+        const vec4 mr = sample_texture(scene, m.metallic_roughness_texture, s, blur);
         sp.roughness *= mr.g;
         sp.metallic *= mr.b;
     }
@@ -119,7 +121,7 @@ ShadingPoint eval_textured_material(const Scene& scene, const SurfaceHit& s) {
         vec2 dir(c, si);
         float strength = m.anisotropy;
         if (m.anisotropy_texture.valid()) {
-            const vec4 t = sample_texture(scene, m.anisotropy_texture, s);
+            const vec4 t = sample_texture(scene, m.anisotropy_texture, s, blur);
             vec2 d = vec2(t) * 2.0f - 1.0f;
             d = glm::length2(d) > 1e-12f ? glm::normalize(d) : vec2(1.0f, 0.0f);
             dir = vec2(c * d.x - si * d.y, si * d.x + c * d.y);
@@ -139,7 +141,7 @@ ShadingPoint eval_textured_material(const Scene& scene, const SurfaceHit& s) {
         vec3 specular = m.spec_gloss_specular;
         float glossiness = m.spec_gloss_glossiness;
         if (m.spec_gloss_texture.valid()) {
-            const vec4 t = sample_texture(scene, m.spec_gloss_texture, s);
+            const vec4 t = sample_texture(scene, m.spec_gloss_texture, s, blur);
             specular *= vec3(t);
             glossiness *= t.a;
         }
@@ -152,44 +154,44 @@ ShadingPoint eval_textured_material(const Scene& scene, const SurfaceHit& s) {
     // specularColorTexture's RGB (sRGB, linearised at load).
     sp.specular = m.specular;
     sp.specular_color = m.specular_color;
-    if (m.specular_texture.valid()) sp.specular *= sample_texture(scene, m.specular_texture, s).a;
-    if (m.specular_color_texture.valid()) sp.specular_color *= vec3(sample_texture(scene, m.specular_color_texture, s));
+    if (m.specular_texture.valid()) sp.specular *= sample_texture(scene, m.specular_texture, s, blur).a;
+    if (m.specular_color_texture.valid()) sp.specular_color *= vec3(sample_texture(scene, m.specular_color_texture, s, blur));
     sp.emission = eval_emission(scene, m, s);
-    sp.normal = mapped_normal(scene, m.normal_texture, m.normal_scale, s);
+    sp.normal = mapped_normal(scene, m.normal_texture, m.normal_scale, s, blur);
     // KHR_materials_iridescence: strength x texture R; thickness mix(min, max, texture G), else the maximum.
     sp.iridescence = m.iridescence;
     sp.iridescence_thickness = m.iridescence_thickness_max;
     if (m.iridescence > 0.0f) {
-        if (m.iridescence_texture.valid()) sp.iridescence *= sample_texture(scene, m.iridescence_texture, s).r;
+        if (m.iridescence_texture.valid()) sp.iridescence *= sample_texture(scene, m.iridescence_texture, s, blur).r;
         if (m.iridescence_thickness_texture.valid())
             sp.iridescence_thickness = glm::mix(m.iridescence_thickness_min, m.iridescence_thickness_max,
-                                                sample_texture(scene, m.iridescence_thickness_texture, s).g);
+                                                sample_texture(scene, m.iridescence_thickness_texture, s, blur).g);
     }
     return sp;
 }
 
-LayerPoint eval_layers(const Scene& scene, const Material& m, const SurfaceHit& s) {
+LayerPoint eval_layers(const Scene& scene, const Material& m, const SurfaceHit& s, float blur) {
     LayerPoint lp;
     lp.transmission = m.transmission;
-    if (m.transmission_texture.valid()) lp.transmission *= sample_texture(scene, m.transmission_texture, s).r;
+    if (m.transmission_texture.valid()) lp.transmission *= sample_texture(scene, m.transmission_texture, s, blur).r;
     if (m.volume) {
         float thickness = m.thickness;
-        if (m.thickness_texture.valid()) thickness *= sample_texture(scene, m.thickness_texture, s).g;
+        if (m.thickness_texture.valid()) thickness *= sample_texture(scene, m.thickness_texture, s, blur).g;
         lp.thin = !(thickness > 0.0f);
     }
     lp.clearcoat = m.clearcoat;
     if (m.clearcoat > 0.0f) {
-        if (m.clearcoat_texture.valid()) lp.clearcoat *= sample_texture(scene, m.clearcoat_texture, s).r;
+        if (m.clearcoat_texture.valid()) lp.clearcoat *= sample_texture(scene, m.clearcoat_texture, s, blur).r;
         lp.clearcoat_roughness = m.clearcoat_roughness;
         if (m.clearcoat_roughness_texture.valid())
-            lp.clearcoat_roughness *= sample_texture(scene, m.clearcoat_roughness_texture, s).g;
-        lp.coat_normal = mapped_normal(scene, m.clearcoat_normal_texture, m.clearcoat_normal_scale, s);
+            lp.clearcoat_roughness *= sample_texture(scene, m.clearcoat_roughness_texture, s, blur).g;
+        lp.coat_normal = mapped_normal(scene, m.clearcoat_normal_texture, m.clearcoat_normal_scale, s, blur);
     }
     lp.sheen_color = m.sheen_color;
     if (max_component(m.sheen_color) > 0.0f) {
-        if (m.sheen_color_texture.valid()) lp.sheen_color *= vec3(sample_texture(scene, m.sheen_color_texture, s));
+        if (m.sheen_color_texture.valid()) lp.sheen_color *= vec3(sample_texture(scene, m.sheen_color_texture, s, blur));
         lp.sheen_roughness = m.sheen_roughness;
-        if (m.sheen_roughness_texture.valid()) lp.sheen_roughness *= sample_texture(scene, m.sheen_roughness_texture, s).a;
+        if (m.sheen_roughness_texture.valid()) lp.sheen_roughness *= sample_texture(scene, m.sheen_roughness_texture, s, blur).a;
     }
     return lp;
 }

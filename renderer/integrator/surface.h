@@ -53,21 +53,24 @@ void make_surface_hit(const Scene& scene, const Hit& hit, const Ray& ray, Surfac
 // Position and normal of a point given by barycentrics on a triangle (for light sampling).
 SurfaceHit make_surface_point(const Scene& scene, uint32_t instance, uint32_t prim, float b1, float b2);
 
-// Alpha (base colour alpha x texture alpha x vertex alpha) without evaluating the rest of the material.
+// Alpha (base colour alpha x texture alpha x vertex alpha) without evaluating the rest of the
+// material. It and the emission always read level 0 of their textures (alpha-test silhouettes
+// and emitters as the file draws them; the light sampler's emitted power is level 0's).
 float eval_opacity(const Scene& scene, const Material& m, const SurfaceHit& s);
 vec3 eval_emission(const Scene& scene, const Material& m, const SurfaceHit& s);
-// The material at s with its textures and vertex colour applied (any material).
-ShadingPoint eval_textured_material(const Scene& scene, const SurfaceHit& s);
-LayerPoint eval_layers(const Scene& scene, const Material& m, const SurfaceHit& s);
+// The material at s with its textures and vertex colour applied (any material). blur: the
+// texture footprint as a fraction of each image (Texture::sample; 0 = level 0, unfiltered).
+ShadingPoint eval_textured_material(const Scene& scene, const SurfaceHit& s, float blur = 0.0f);
+LayerPoint eval_layers(const Scene& scene, const Material& m, const SurfaceHit& s, float blur = 0.0f);
 // The same; inline for a material without textures or vertex colours, whose shading point is its factors, so the
 // integrator's shading works on registers, not on a ShadingPoint returned through memory.
-inline ShadingPoint eval_material(const Scene& scene, const SurfaceHit& s) {
+inline ShadingPoint eval_material(const Scene& scene, const SurfaceHit& s, float blur = 0.0f) {
     const Material& m = scene.materials[s.material];
     if (m.base_color_texture.valid() || m.metallic_roughness_texture.valid() || m.emissive_texture.valid() ||
         m.normal_texture.valid() || m.specular_texture.valid() || m.specular_color_texture.valid() || m.vertex_color ||
         m.iridescence_texture.valid() || m.iridescence_thickness_texture.valid() || m.spec_gloss ||
         m.anisotropy > 0.0f)
-        return eval_textured_material(scene, s);
+        return eval_textured_material(scene, s, blur);
     ShadingPoint sp;
     sp.base_color = glm::clamp(vec3(m.base_color), vec3(0.0f), vec3(1.0f));
     sp.opacity = m.base_color.a;

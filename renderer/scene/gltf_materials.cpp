@@ -427,10 +427,31 @@ void select_material_variant(Context& ctx, tinygltf::Model& model, const std::st
 
 // The material stage: the file's materials in index order, then glTF's default material, then
 // for each material used by a primitive with COLOR_0 a copy that reads it.
+// The MIP chains of the 8-bit textures (scene/texture.h; the bounce rays' filtered lookups),
+// one per image and colour interpretation (sRGB colour and data average differently), made
+// concurrently (TBB: one task per chain).
+namespace {
+void add_mip_chains(std::vector<Texture>& textures) {
+    std::map<std::pair<const void*, bool>, std::vector<size_t>> users;
+    for (size_t i = 0; i < textures.size(); ++i)
+        if (textures[i].rgba8) users[{textures[i].storage(), textures[i].srgb}].push_back(i);
+    const std::vector<std::vector<size_t>*> groups = [&] {
+        std::vector<std::vector<size_t>*> g;
+        for (auto& [key, list] : users) g.push_back(&list);
+        return g;
+    }();
+    tbb::parallel_for(size_t(0), groups.size(), [&](size_t k) {
+        const std::shared_ptr<const MipChain> chain = make_mip_chain(textures[groups[k]->front()]);
+        for (size_t i : *groups[k]) textures[i].mips = chain;
+    });
+}
+}  // namespace
+
 MaterialTables read_materials(Context& ctx, ImageCache& images, Scene& scene) {
     // Materials (plus a default one, glTF's default material, for primitives without).
     MaterialBuilder mb(ctx, images, scene);
     for (size_t i = 0; i < ctx.model.materials.size(); ++i) scene.materials.push_back(mb.build(ctx.model.materials[i], i));
+    add_mip_chains(scene.textures);
     MaterialTables t;
     t.default_material = uint32_t(scene.materials.size());
     Material dflt;

@@ -107,6 +107,8 @@ size_t Scene::memory_bytes() const {
     std::set<const void*> counted;  // textures made from one image share its texels
     for (const Texture& t : textures)
         if (counted.insert(t.storage()).second) n += t.texel_bytes();
+    for (const Texture& t : textures)  // and an image's MIP chains (one for sRGB colour, one for data)
+        if (t.mips && counted.insert(t.mips.get()).second) n += t.mips->bytes;
     for (const Instance& i : instances) n += sizeof(Instance) + bytes(i.primitive_material);
     return n;
 }

@@ -82,6 +82,133 @@ vec4 Texture::sample(vec2 uv) const {
     return glm::mix(glm::mix(a, b, tx), glm::mix(c, d, tx), ty);
 }
 
+int Texture::mip_level(float blur) const {
+    if (!mips || nearest || !(blur > 0.0f)) return 0;
+    const float texels = blur * float(std::max(width, height));
+    if (!(texels >= float(1 << kFirstMipLevel))) return 0;
+    // ilogb = floor(log2) for these (finite or infinite, >= 4) floats: the coarsest level whose
+    // texels, 2^level of level 0's, are no wider than the footprint.
+    return std::min(std::ilogb(texels), kFirstMipLevel + int(mips->levels.size()) - 1);
+}
+
+vec4 Texture::sample_level(vec2 uv, int level) const {
+    const MipLevel& l = mips->levels[size_t(level - kFirstMipLevel)];
+    const uint8_t* texels = mips->texels.get() + l.offset;
+    const float* rgb = srgb ? kSrgb8.data() : kUnorm8.data();
+    auto texel_of = [&](int tx, int ty) {
+        const uint8_t* p = texels + 4 * tiled_texel_index(tx, ty, l.width);
+        return vec4(rgb[p[0]], rgb[p[1]], rgb[p[2]], kUnorm8[p[3]]);
+    };
+    // As sample() at level 0: texel centres at half-integers, the sampler's wrap modes.
+    const float x = std::fmin(std::fmax(uv.x * float(l.width) - 0.5f, -kMaxCoord), kMaxCoord);
+    const float y = std::fmin(std::fmax(uv.y * float(l.height) - 0.5f, -kMaxCoord), kMaxCoord);
+    const float fx = std::floor(x), fy = std::floor(y);
+    const float tx = x - fx, ty = y - fy;
+    const int ix = int(fx), iy = int(fy);
+    const int x0 = wrap_fast(ix, l.width, wrap_s), x1 = wrap_fast(ix + 1, l.width, wrap_s);
+    const int y0 = wrap_fast(iy, l.height, wrap_t), y1 = wrap_fast(iy + 1, l.height, wrap_t);
+    const vec4 a = texel_of(x0, y0), b = texel_of(x1, y0);
+    const vec4 c = texel_of(x0, y1), d = texel_of(x1, y1);
+    return glm::mix(glm::mix(a, b, tx), glm::mix(c, d, tx), ty);
+}
+
+namespace {
+
+// For each of kBins equal steps of [0, 1], the code nearest to the step's lower end: where
+// encode_unorm8 starts looking (the nearest code grows with v, and is at most a few codes on).
+constexpr int kBins = 4096;
+std::array<uint8_t, kBins> nearest_code_table(const std::array<float, 256>& values) {
+    std::array<uint8_t, kBins> t{};
+    int c = 0;
+    for (int i = 0; i < kBins; ++i) {
+        const float v = float(i) / float(kBins);
+        while (c < 255 && std::abs(values[size_t(c) + 1] - v) < std::abs(values[size_t(c)] - v)) ++c;
+        t[size_t(i)] = uint8_t(c);
+    }
+    return t;
+}
+
+}  // namespace
+
+uint8_t encode_unorm8(float v, bool srgb) {
+    static const std::array<uint8_t, kBins> start_unorm = nearest_code_table(kUnorm8), start_srgb = nearest_code_table(kSrgb8);
+    if (!(v > 0.0f)) return 0;
+    if (!(v < 1.0f)) return 255;
+    const std::array<float, 256>& values = srgb ? kSrgb8 : kUnorm8;
+    int c = (srgb ? start_srgb : start_unorm)[size_t(v * float(kBins))];
+    while (c < 255 && std::abs(values[size_t(c) + 1] - v) < std::abs(values[size_t(c)] - v)) ++c;
+    return uint8_t(c);
+}
+
+std::shared_ptr<const MipChain> make_mip_chain(const Texture& t) {
+    constexpr int kBlock = 1 << kFirstMipLevel;
+    if (!t.rgba8 || (t.width < kBlock && t.height < kBlock)) return nullptr;
+    // The levels in linear float first: level kFirstMipLevel averages each kBlock x kBlock
+    // square of level 0 (those texels of it inside the image), every next level 2 x 2 texels
+    // of the one before (1 or 2 at an odd edge); sizes round up, down to 1 x 1.
+    struct Level {
+        int width, height;
+        std::vector<vec4> texels;
+    };
+    std::vector<Level> levels;
+    levels.push_back({(t.width + kBlock - 1) / kBlock, (t.height + kBlock - 1) / kBlock, {}});
+    auto reduce = [](const auto& texel_at, int from_w, int from_h, int factor, Level& to) {
+        to.texels.resize(size_t(to.width) * size_t(to.height));
+        for (int y = 0; y < to.height; ++y)
+            for (int x = 0; x < to.width; ++x) {
+                vec4 sum(0.0f);
+                int n = 0;
+                for (int sy = y * factor; sy < std::min((y + 1) * factor, from_h); ++sy)
+                    for (int sx = x * factor; sx < std::min((x + 1) * factor, from_w); ++sx, ++n) sum += texel_at(sx, sy);
+                to.texels[size_t(y) * size_t(to.width) + size_t(x)] = sum / float(n);
+            }
+    };
+    static_assert(kBlock == 4, "level kFirstMipLevel is made from level 0's 4 x 4 blocks");
+    {  // each level-0 block, 16 texels in a row (tiled_texel_index), makes one texel
+        Level& l = levels[0];
+        l.texels.resize(size_t(l.width) * size_t(l.height));
+        const float* rgb = t.srgb ? kSrgb8.data() : kUnorm8.data();
+        for (int by = 0; by < l.height; ++by)
+            for (int bx = 0; bx < l.width; ++bx) {
+                const uint8_t* block = t.rgba8.get() + (size_t(by) * size_t(l.width) + size_t(bx)) * 64;
+                const int nx = std::min(4, t.width - 4 * bx), ny = std::min(4, t.height - 4 * by);
+                vec4 sum(0.0f);
+                for (int y = 0; y < ny; ++y)
+                    for (int x = 0; x < nx; ++x) {
+                        const uint8_t* p = block + 4 * (4 * y + x);
+                        sum += vec4(rgb[p[0]], rgb[p[1]], rgb[p[2]], kUnorm8[p[3]]);
+                    }
+                l.texels[size_t(by) * size_t(l.width) + size_t(bx)] = sum / float(nx * ny);
+            }
+    }
+    while (levels.back().width > 1 || levels.back().height > 1) {
+        const Level& from = levels.back();
+        Level next{(from.width + 1) / 2, (from.height + 1) / 2, {}};
+        reduce([&](int x, int y) { return from.texels[size_t(y) * size_t(from.width) + size_t(x)]; }, from.width, from.height,
+               2, next);
+        levels.push_back(std::move(next));
+    }
+    // Then encoded like level 0, all levels in one allocation (padding texels zero).
+    auto chain = std::make_shared<MipChain>();
+    for (const Level& l : levels) {
+        chain->levels.push_back({l.width, l.height, chain->bytes});
+        chain->bytes += size_t(l.width + 3) / 4 * (size_t(l.height + 3) / 4) * 64;
+    }
+    chain->texels.reset(new uint8_t[chain->bytes]());
+    for (size_t i = 0; i < levels.size(); ++i) {
+        const Level& l = levels[i];
+        uint8_t* out = chain->texels.get() + chain->levels[i].offset;
+        for (int y = 0; y < l.height; ++y)
+            for (int x = 0; x < l.width; ++x) {
+                const vec4 v = l.texels[size_t(y) * size_t(l.width) + size_t(x)];
+                uint8_t* p = out + 4 * tiled_texel_index(x, y, l.width);
+                for (int c = 0; c < 3; ++c) p[c] = encode_unorm8(v[c], t.srgb);
+                p[3] = encode_unorm8(v.a, false);
+            }
+    }
+    return chain;
+}
+
 std::shared_ptr<uint8_t[]> make_tiled_rgba8(const uint8_t* rows, int width, int height) {
     const size_t blocks_x = size_t(width + 3) / 4, blocks_y = size_t(height + 3) / 4;
     std::shared_ptr<uint8_t[]> tiled(new uint8_t[blocks_x * blocks_y * 64]);

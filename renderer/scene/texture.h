@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace orbitrace {
 
@@ -32,6 +33,23 @@ inline size_t tiled_texel_index(int x, int y, int width) {
 }
 std::shared_ptr<uint8_t[]> make_tiled_rgba8(const uint8_t* rows, int width, int height);
 
+// Coarser copies of an RGBA8 texture for lookups whose footprint spans many texels (issue 23:
+// bounce rays read large textures at random, one cache miss a lookup). Level k is the image
+// reduced 2^k times, each texel the mean in linear colour of the texels it covers (sRGB ones
+// decoded, averaged, encoded again), stored like level 0 (RGBA8 in 4 x 4 blocks). The chain
+// starts at kFirstMipLevel (a 4 x 4 block of level 0 makes one texel): finer footprints read
+// level 0, which costs 1/12 more memory instead of 1/3, and ends at 1 x 1.
+inline constexpr int kFirstMipLevel = 2;
+struct MipLevel {
+    int width = 0, height = 0;
+    size_t offset = 0;  // of its first byte in MipChain::texels
+};
+struct MipChain {
+    std::vector<MipLevel> levels;  // levels[i] is level kFirstMipLevel + i
+    std::unique_ptr<uint8_t[]> texels;
+    size_t bytes = 0;
+};
+
 // A decoded texture, RGBA, top row first (glTF UV (0,0) is the top-left corner).
 // 8-bit images stay 8-bit (4 bytes a texel): where sRGB-encoded (base colour, emissive, specular
 // colour) their RGB goes through kSrgb8 at lookup, data textures (metallic-roughness, normal)
@@ -48,6 +66,7 @@ struct Texture {
     WrapMode wrap_t = WrapMode::repeat;
     bool nearest = false;  // magnification filter NEAREST, else bilinear
     std::string name;      // for messages
+    std::shared_ptr<const MipChain> mips;  // make_mip_chain's, or null (level 0 only)
 
     bool empty() const { return !rgba8 && !rgba32f; }
     // Linear RGBA of the texel at (x, y), 0 <= x < width, 0 <= y < height.
@@ -56,7 +75,18 @@ struct Texture {
     }
     // Bilinear (or nearest) lookup with the sampler's wrap modes; white for an empty texture.
     vec4 sample(vec2 uv) const;
-    // Bytes of texel storage (shared storage counted by each texture that holds it).
+    // The same at the MIP level of a footprint `blur` wide, as a fraction of the image (0: level
+    // 0, exactly sample(uv)): the coarsest stored level whose texels are no wider than the
+    // footprint, bilinear there; level 0 below kFirstMipLevel, without a chain, or for NEAREST.
+    vec4 sample(vec2 uv, float blur) const {
+        const int level = mip_level(blur);
+        return level == 0 ? sample(uv) : sample_level(uv, level);
+    }
+    // floor(log2(blur * max(width, height))) clamped to the stored levels; 0 when none applies.
+    int mip_level(float blur) const;
+    vec4 sample_level(vec2 uv, int level) const;  // bilinear at a stored level >= kFirstMipLevel
+    // Bytes of level-0 texel storage (shared storage counted by each texture that holds it; the
+    // MIP chain, also shared, is mips->bytes).
     size_t texel_bytes() const {
         return rgba8 ? size_t(width + 3) / 4 * (size_t(height + 3) / 4) * 64 : rgba32f ? size_t(width) * size_t(height) * 16 : 0;
     }
@@ -75,5 +105,11 @@ struct Texture {
 };
 
 float srgb_to_linear(float c);
+// The 8-bit code whose value (kSrgb8 when srgb, else kUnorm8) is nearest to the linear v.
+uint8_t encode_unorm8(float v, bool srgb);
+
+// The MIP chain of an RGBA8 texture (null for float textures and images under
+// 2^kFirstMipLevel texels on both sides). Its sRGB flag decides how colour is averaged.
+std::shared_ptr<const MipChain> make_mip_chain(const Texture& t);
 
 }  // namespace orbitrace
