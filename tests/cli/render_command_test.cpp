@@ -323,6 +323,21 @@ TEST(RenderCommand, ResumeOverFramesOfAnotherRenderReRendersThem) {
     EXPECT_THAT(res.err, ::testing::HasSubstr("the camera path's content, width 8 -> 10, spp 1 -> 2"));
 }
 
+// --texture-filter exact changes the pixels of textured scenes (bounce rays read level 0), so it
+// is in the settings fingerprint; the default (mip) adds nothing, and frames of older releases,
+// which read level 0 everywhere, are re-rendered by --resume.
+TEST(RenderCommand, TextureFilterIsInTheFingerprint) {
+    const fs::path dir = fresh_dir("texture_filter");
+    const std::string cmd = "render " + kBlog + " --spp 1 --width 8 --height 6 -q --out " + quoted((dir / "a.exr").string());
+    ASSERT_EQ(run_orbitrace(cmd + " --texture-filter exact").exit_code, 0);
+    const std::string settings = std::get<std::string>(*read_exr(dir / "a.exr").find_attribute("orbitrace:settings"));
+    EXPECT_THAT(settings, ::testing::EndsWith(";pixelType=half;textureFilter=exact"));
+    EXPECT_EQ(run_orbitrace(cmd + " --texture-filter exact --resume=strict").exit_code, 0);
+    const ProcessResult mip = run_orbitrace(cmd + " --resume=strict");
+    EXPECT_EQ(mip.exit_code, 2) << mip.err;
+    EXPECT_THAT(mip.err, ::testing::HasSubstr("textureFilter"));
+}
+
 TEST(RenderCommand, FingerprintIsInTheHeaderAndChangesWithTheSceneContent) {
     const fs::path dir = fresh_dir("fingerprint");
     // A copy of the Cornell box whose emission differs by one digit: same name, other content.
@@ -498,6 +513,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadFlag{"--camera-pos 0,0,3 --camera-rotation 0,0,0,1 --camera-quat 1,0,0,0", "--camera-quat/--camera-rotation: both given"},
         BadFlag{"--aov albedo,fog", "--aov: unknown AOV; expected a comma-separated list of albedo, normal, depth, position, halves, found 'fog'"},
         BadFlag{"--compression lzw", "lzw"},
+        BadFlag{"--texture-filter trilinear", "--texture-filter: unknown filter; expected mip or exact, found 'trilinear'"},
         BadFlag{"--env /nonexistent.hdr", "--env /nonexistent.hdr: file not found"},
         BadFlag{"--path " + kOrbitY, "several frames need a frame number in the file name"}));
 
