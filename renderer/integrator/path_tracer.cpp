@@ -453,6 +453,10 @@ void PathTracer::trace_group(std::span<CameraSample> cams, const RenderSettings&
                                   m_lights.sample(surfaces[k].p, drawn[k].light_choice,
                                                   vec2(drawn[k].light[0], drawn[k].light[1]), lights[k].sample);
         }
+        // Then the texel loads of every path's material, before any is shaded: the group's cache
+        // misses (bounce rays read textures at random) overlap instead of following one another.
+        for (size_t k = 0; k < n_alive; ++k)
+            if (stopped[k]) prefetch_material_textures(m_scene, surfaces[k], paths[alive[k]].texture_blur);
         size_t n_next = 0, n_shadow = 0;
         ShadowQuery q;  // shade sets every field it reads: not constructed again for each path
         for (size_t k = 0; k < n_alive; ++k) {

@@ -170,6 +170,17 @@ ShadingPoint eval_textured_material(const Scene& scene, const SurfaceHit& s, flo
     return sp;
 }
 
+void prefetch_material_textures(const Scene& scene, const SurfaceHit& s, float blur) {
+    const Material& m = scene.materials[s.material];
+    auto prefetch = [&](const TextureRef& ref, float b) {
+        if (ref.valid()) scene.textures[ref.texture].prefetch(ref.apply(s.uv[ref.texcoord]), b);
+    };
+    prefetch(m.base_color_texture, blur);
+    prefetch(m.metallic_roughness_texture, blur);
+    if (s.tangent != vec4(0.0f)) prefetch(m.normal_texture, blur);
+    if (m.is_emissive()) prefetch(m.emissive_texture, 0.0f);
+}
+
 LayerPoint eval_layers(const Scene& scene, const Material& m, const SurfaceHit& s, float blur) {
     LayerPoint lp;
     lp.transmission = m.transmission;

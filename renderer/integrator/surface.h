@@ -62,6 +62,9 @@ vec3 eval_emission(const Scene& scene, const Material& m, const SurfaceHit& s);
 // texture footprint as a fraction of each image (Texture::sample; 0 = level 0, unfiltered).
 ShadingPoint eval_textured_material(const Scene& scene, const SurfaceHit& s, float blur = 0.0f);
 LayerPoint eval_layers(const Scene& scene, const Material& m, const SurfaceHit& s, float blur = 0.0f);
+// Texture::prefetch of the textures eval_material reads most (base colour, metallic-roughness,
+// normal, and the emissive texture of an emitting material) at s.
+void prefetch_material_textures(const Scene& scene, const SurfaceHit& s, float blur);
 // The same; inline for a material without textures or vertex colours, whose shading point is its factors, so the
 // integrator's shading works on registers, not on a ShadingPoint returned through memory.
 inline ShadingPoint eval_material(const Scene& scene, const SurfaceHit& s, float blur = 0.0f) {

@@ -130,6 +130,18 @@ std::array<uint8_t, kBins> nearest_code_table(const std::array<float, 256>& valu
 
 }  // namespace
 
+void Texture::prefetch(vec2 uv, float blur) const {
+    if (!rgba8) return;
+    const int level = mip_level(blur);
+    const MipLevel* l = level ? &mips->levels[size_t(level - kFirstMipLevel)] : nullptr;
+    const int w = l ? l->width : width, h = l ? l->height : height;
+    const uint8_t* texels = l ? mips->texels.get() + l->offset : rgba8.get();
+    const float x = std::fmin(std::fmax(uv.x * float(w) - 0.5f, -kMaxCoord), kMaxCoord);
+    const float y = std::fmin(std::fmax(uv.y * float(h) - 0.5f, -kMaxCoord), kMaxCoord);
+    const int ix = wrap_fast(int(std::floor(x)), w, wrap_s), iy = wrap_fast(int(std::floor(y)), h, wrap_t);
+    __builtin_prefetch(texels + 4 * tiled_texel_index(ix, iy, w));
+}
+
 uint8_t encode_unorm8(float v, bool srgb) {
     static const std::array<uint8_t, kBins> start_unorm = nearest_code_table(kUnorm8), start_srgb = nearest_code_table(kSrgb8);
     if (!(v > 0.0f)) return 0;

@@ -85,6 +85,10 @@ struct Texture {
     // floor(log2(blur * max(width, height))) clamped to the stored levels; 0 when none applies.
     int mip_level(float blur) const;
     vec4 sample_level(vec2 uv, int level) const;  // bilinear at a stored level >= kFirstMipLevel
+    // Starts loading the cache line of the texel sample(uv, blur) reads first (its 4 x 4 block),
+    // changing nothing: the integrator calls it for a group of paths before it shades any, so
+    // their cache misses overlap instead of following one another.
+    void prefetch(vec2 uv, float blur) const;
     // Bytes of level-0 texel storage (shared storage counted by each texture that holds it; the
     // MIP chain, also shared, is mips->bytes).
     size_t texel_bytes() const {
