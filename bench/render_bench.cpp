@@ -9,7 +9,7 @@
 //   Frame/<scene>/threads:T   one frame rendered, then the rays that frame traced (recorded once
 //                             by a Renderer over accel/RecordingAccelerator) replayed through raw Embree with
 //                             the same thread count: rtcIntersect1 for camera and bounce rays,
-//                             rtcOccluded1 for shadow rays. Render and replay alternate in every
+//                             rtcOccluded1 for shadow rays (with the alpha filter for occluded_opaque's). Render and replay alternate in every
 //                             iteration, so the ratio is measured side by side. Time = the render;
 //                             cores_used = process CPU seconds per render second (shows when
 //                             other work on the machine took a core from a 2-thread render).
@@ -20,6 +20,8 @@
 //   Scaling/<scene>           the frame rendered with 1 and with 2 threads in alternating pairs,
 //                             the 1-thread renders pinned to each CPU in turn: 2-thread samples/s
 //                             over the CPUs' mean 1-thread samples/s, measured side by side
+//   TextureFilter/<scene>     (textured, blog) the frame with and without MIP lookups for bounce
+//                             rays (RenderSettings::texture_mips), alternating, least CPU s each
 // and at the end: Animation/blog/W/H/SPP  an 8-frame orbit rendered and written as EXR the way
 //                             `orbitrace render --path` does, against the same frames rendered alone.
 // Rates are plain counters (count / seconds, computed here), so they do not depend on Google
@@ -234,7 +236,7 @@ struct CountCheck {
 CountCheck check_counts(const RenderStats& s, const RayLog& log) {
     return {int64_t(s.camera_rays) - int64_t(log.camera.size()),
             int64_t(s.closest_rays) - int64_t(log.camera.size() + log.closest.size()),
-            int64_t(s.shadow_rays) - int64_t(log.shadow.size())};
+            int64_t(s.shadow_rays) - int64_t(log.shadow.size() + log.shadow_opaque.size())};
 }
 
 long status_kb(const char* field) {  // a "VmXxx:  123 kB" line of /proc/self/status
@@ -278,6 +280,8 @@ double replay_raw(const Accelerator& accel, const RayLog& log, tbb::task_arena* 
         for (const Ray& r : log.camera) n += accel.intersect(r, hit);
         for (const Ray& r : log.closest) n += accel.intersect(r, hit);
         for (const Ray& r : log.shadow) n += accel.occluded(r);
+        bool crosses = false;
+        for (const Ray& r : log.shadow_opaque) n += accel.occluded_opaque(r, crosses) + crosses;
         g_sink += n;
     } else {
         arena->execute([&] {
@@ -296,6 +300,13 @@ double replay_raw(const Accelerator& accel, const RayLog& log, tbb::task_arena* 
                 const DenormalsAreZero ftz;
                 uint64_t n = 0;
                 for (size_t i = r.begin(); i != r.end(); ++i) n += accel.occluded(log.shadow[i]);
+                g_sink += n;
+            });
+            tbb::parallel_for(tbb::blocked_range<size_t>(0, log.shadow_opaque.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
+                const DenormalsAreZero ftz;
+                uint64_t n = 0;
+                bool crosses = false;
+                for (size_t i = r.begin(); i != r.end(); ++i) n += accel.occluded_opaque(log.shadow_opaque[i], crosses) + crosses;
                 g_sink += n;
             });
         });
@@ -369,7 +380,7 @@ void RenderFrame(benchmark::State& state, const std::string& name) {
         const CountCheck c = check_counts(out.stats, log);  // every frame traces the recorded rays
         if (!c.ok()) worst = c;
     }
-    const double rays = double(closest + shadow), recorded = double(log.camera.size() + log.closest.size() + log.shadow.size());
+    const double rays = double(closest + shadow), recorded = double(log.camera.size() + log.closest.size() + log.shadow.size() + log.shadow_opaque.size());
     auto& k = state.counters;
     k["s_per_frame"] = render_s / double(frames);
     k["samples_per_s"] = double(camera) / render_s;
@@ -645,6 +656,34 @@ void Animation(benchmark::State& state) {
     k["render_overhead"] = seq_render_s / alone_s;  // the renders inside the sequence vs alone
 }
 
+// TextureFilter/<scene>: the frame rendered with RenderSettings::texture_mips on (the default,
+// bounce rays read MIP levels) and off (--texture-filter exact) in alternating pairs, 1 thread;
+// per setting the least CPU seconds of its renders (the machine is shared: the least is the
+// render that lost the least to other work).
+void TextureFilter(benchmark::State& state, const std::string& name) {
+    BenchScene& b = bench_scene(name);
+    const Renderer& r = renderer_of(b);
+    RenderSettings mip = b.settings(1), exact = mip;
+    mip.texture_mips = true;
+    exact.texture_mips = false;
+    double best[2] = {1e30, 1e30}, wall = 0;
+    for (auto _ : state) {
+        for (int k = 0; k < 2; ++k) {
+            const double c0 = process_cpu_seconds();
+            const auto t0 = Clock::now();
+            benchmark::DoNotOptimize(r.render(b.camera, k == 0 ? mip : exact).rgba.data());
+            wall += seconds_since(t0);
+            best[k] = std::min(best[k], process_cpu_seconds() - c0);
+        }
+        state.SetIterationTime(wall);
+        wall = 0;
+    }
+    auto& k = state.counters;
+    k["mip_cpu_s"] = best[0];
+    k["exact_cpu_s"] = best[1];
+    k["exact_over_mip"] = best[1] / best[0];
+}
+
 }  // namespace
 }  // namespace orbitrace
 
@@ -667,6 +706,9 @@ int main(int argc, char** argv) {
             ->Unit(benchmark::kMillisecond)->UseRealTime();
         benchmark::RegisterBenchmark(("Scaling/" + name).c_str(), [name](benchmark::State& st) { Scaling(st, name); })
             ->Iterations(2)->Unit(benchmark::kMillisecond)->UseManualTime();
+        if (name == "textured" || name == "blog")
+            benchmark::RegisterBenchmark(("TextureFilter/" + name).c_str(), [name](benchmark::State& st) { TextureFilter(st, name); })
+                ->Iterations(3)->Unit(benchmark::kMillisecond)->UseManualTime();
     }
     // A small frame, where the per-frame EXR write weighs most, and the blog frame at 64 spp.
     benchmark::RegisterBenchmark("Animation/blog", [](benchmark::State& st) { Animation(st); })
