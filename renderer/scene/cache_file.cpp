@@ -6,6 +6,7 @@
 
 #include <fcntl.h>
 #include <sys/mman.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -77,6 +78,23 @@ uint64_t chunk_hash(const uint8_t* data, size_t size) {
 }
 
 }  // namespace
+
+int cache_open_entry(const fs::path& file, void* header, size_t header_size, size_t header_bytes,
+                     uint64_t* file_size, std::string* why) {
+    CacheFd fd(::open(file.c_str(), O_RDONLY | O_CLOEXEC));
+    if (fd.get() < 0) {
+        if (why) *why = errno == ENOENT ? "not cached" : std::strerror(errno);
+        return -1;
+    }
+    struct stat st{};
+    if (::fstat(fd.get(), &st) != 0 || uint64_t(st.st_size) < header_bytes ||
+        ::pread(fd.get(), header, header_size, 0) != ssize_t(header_size)) {
+        if (why) *why = "truncated header";
+        return -1;
+    }
+    *file_size = uint64_t(st.st_size);
+    return fd.release();
+}
 
 uint64_t cache_payload_hash(const uint8_t* data, size_t size) {
     constexpr size_t kChunk = size_t(1) << 20;

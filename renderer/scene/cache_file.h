@@ -30,6 +30,13 @@ private:
     int m_fd;
 };
 
+// Opens an entry read-only and reads its first `header_size` bytes into `header`: the descriptor
+// (for a CacheFd) and, in *file_size, the file's length; -1 with the reason in *why when there is
+// no such file ("not cached"), it cannot be opened, or it is shorter than `header_bytes` (the
+// header's reserved length) — then nothing is left open.
+int cache_open_entry(const std::filesystem::path& file, void* header, size_t header_size, size_t header_bytes,
+                     uint64_t* file_size, std::string* why);
+
 // Hashes 1 MiB chunks in parallel (four lanes each), then the chunks' hashes in order: the same
 // value for any thread count, and a 100 MB entry verified in tens of milliseconds. Part of the
 // entries' format: a change here changes kTextureCacheFormat and kMeshCacheFormat.

@@ -82,18 +82,10 @@ fs::path mesh_cache_file(const fs::path& dir, const MeshCacheKey& key) {
 
 std::optional<ProcessedMesh> mesh_cache_load(const fs::path& dir, const MeshCacheKey& key, std::string* why) {
     const fs::path file = mesh_cache_file(dir, key);
-    CacheFd fd(::open(file.c_str(), O_RDONLY | O_CLOEXEC));
-    if (fd.get() < 0) {
-        if (why) *why = errno == ENOENT ? "not cached" : std::strerror(errno);
-        return std::nullopt;
-    }
-    struct stat st{};
     Header h{};
-    if (::fstat(fd.get(), &st) != 0 || uint64_t(st.st_size) < kHeaderBytes ||
-        ::pread(fd.get(), &h, sizeof h, 0) != ssize_t(sizeof h)) {
-        fail(why, "truncated header");
-        return std::nullopt;
-    }
+    uint64_t file_size = 0;
+    CacheFd fd(cache_open_entry(file, &h, sizeof h, kHeaderBytes, &file_size, why));
+    if (fd.get() < 0) return std::nullopt;
     if (std::memcmp(h.magic, kMagic, sizeof kMagic) != 0 || h.header_hash != header_hash(h) ||
         h.format_hash != format_hash()) {
         fail(why, "not a cache entry of this format (magic, header hash or format differ)");
@@ -105,7 +97,6 @@ std::optional<ProcessedMesh> mesh_cache_load(const fs::path& dir, const MeshCach
     }
     // Sizes before anything is allocated: each count is bounded by the file's size, so the sum
     // cannot overflow.
-    const uint64_t file_size = uint64_t(st.st_size);
     uint64_t payload = 0;
     bool fits = consistent(h.counts);
     for (size_t a = 0; a < kArrays && fits; ++a) {

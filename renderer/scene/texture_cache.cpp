@@ -66,18 +66,10 @@ fs::path texture_cache_file(const fs::path& dir, const TextureCacheKey& key) {
 
 std::optional<TextureImage> texture_cache_load(const fs::path& dir, const TextureCacheKey& key, std::string* why) {
     const fs::path file = texture_cache_file(dir, key);
-    CacheFd fd(::open(file.c_str(), O_RDONLY | O_CLOEXEC));
-    if (fd.get() < 0) {
-        if (why) *why = errno == ENOENT ? "not cached" : std::strerror(errno);
-        return std::nullopt;
-    }
-    struct stat st{};
     Header h{};
-    if (::fstat(fd.get(), &st) != 0 || uint64_t(st.st_size) < kHeaderBytes ||
-        ::pread(fd.get(), &h, sizeof h, 0) != ssize_t(sizeof h)) {
-        fail(why, "truncated header");
-        return std::nullopt;
-    }
+    uint64_t file_size = 0;
+    CacheFd fd(cache_open_entry(file, &h, sizeof h, kHeaderBytes, &file_size, why));
+    if (fd.get() < 0) return std::nullopt;
     if (std::memcmp(h.magic, kMagic, sizeof kMagic) != 0 || h.header_hash != header_hash(h) ||
         h.format_hash != format_hash()) {
         fail(why, "not a cache entry of this format (magic, header hash or format differ)");
@@ -88,12 +80,12 @@ std::optional<TextureImage> texture_cache_load(const fs::path& dir, const Textur
         return std::nullopt;
     }
     const uint64_t payload = expected_payload(h.width, h.height, h.kind);
-    if (payload == 0 || h.payload_bytes != payload || uint64_t(st.st_size) != kHeaderBytes + payload ||
+    if (payload == 0 || h.payload_bytes != payload || file_size != kHeaderBytes + payload ||
         h.source_channels <= 0) {
         fail(why, "size does not match the header (truncated or extended)");
         return std::nullopt;
     }
-    const size_t length = size_t(st.st_size);
+    const size_t length = size_t(file_size);
     // Entries are replaced by rename, never rewritten in place, so these pages stay this file's.
     std::shared_ptr<void> mapping = cache_map_readonly(fd.get(), length, why);
     if (!mapping) return std::nullopt;
