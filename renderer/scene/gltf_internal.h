@@ -90,12 +90,14 @@ struct ImageCache {
     std::map<int, TextureImage> decoded;  // glTF image index -> decoded pixels (by decode_images)
     std::map<int, std::string> failures;
     std::map<int, uint64_t> content;  // glTF image index -> hash of its encoded bytes
+    std::map<int, uint64_t> content_bytes;  // and their length (with the hash: the texture cache's key)
     // Encoded bytes of the images in files and data URIs, kept from tinygltf's callback (which
     // frees them when it returns) until decode_images decodes them all at once.
     std::map<int, std::pair<std::vector<uint8_t>, std::string>> encoded;
     std::vector<int> in_buffer_views;                 // decoded after loading, once their ranges are checked
     std::optional<std::pair<int, std::string>> refused;  // the lowest-numbered image over the size limits
     std::filesystem::path texture_cache_dir;  // LoadOptions::texture_cache_dir
+    bool cache_store_warned = false;          // decode_images warned that it could not store an entry
 };
 
 // Reads a whole regular file; false (with the reason in *why) for anything else.

@@ -98,6 +98,7 @@ void decode_images(const Context& ctx, ImageCache& cache) {
     for (Job& j : jobs) {
         if (cache_warning.empty()) cache_warning = j.cache_warning;
         cache.content[j.index] = j.hash;
+        cache.content_bytes[j.index] = j.bytes.size();
         if (!j.refusal.empty()) {
             if (!cache.refused || j.index < cache.refused->first) cache.refused.emplace(j.index, j.refusal);
         } else if (!j.failure.empty()) {
@@ -107,6 +108,7 @@ void decode_images(const Context& ctx, ImageCache& cache) {
         }
     }
     if (!cache_warning.empty()) ctx.warn(ctx.file + ": " + cache_warning);
+    cache.cache_store_warned = !cache_warning.empty();
     cache.encoded.clear();
 }
 
@@ -428,21 +430,48 @@ void select_material_variant(Context& ctx, tinygltf::Model& model, const std::st
 // for each material used by a primitive with COLOR_0 a copy that reads it.
 // The MIP chains of the 8-bit textures (scene/texture.h; the bounce rays' filtered lookups),
 // one per image and colour interpretation (sRGB colour and data average differently), made
-// concurrently (TBB: one task per chain).
+// concurrently (TBB: one task per chain). With a texture cache, a chain made by an earlier process
+// is mapped instead (scene/texture_cache.h), and a new one stored.
 namespace {
-void add_mip_chains(std::vector<Texture>& textures) {
+void add_mip_chains(Context& ctx, std::vector<Texture>& textures, const ImageCache& images) {
     std::map<std::pair<const void*, bool>, std::vector<size_t>> users;
     for (size_t i = 0; i < textures.size(); ++i)
         if (textures[i].rgba8) users[{textures[i].storage(), textures[i].srgb}].push_back(i);
-    const std::vector<std::vector<size_t>*> groups = [&] {
-        std::vector<std::vector<size_t>*> g;
-        for (auto& [key, list] : users) g.push_back(&list);
-        return g;
-    }();
+    struct Group {
+        const std::vector<size_t>* textures;
+        std::optional<TextureCacheKey> key;  // the image's, when it came through decode_images
+        std::string cache_warning;
+    };
+    std::map<const void*, TextureCacheKey> keys;  // decoded texels -> their image's key
+    for (const auto& [index, image] : images.decoded)
+        if (image.rgba8 && images.content.count(index) && images.content_bytes.count(index))
+            keys[image.rgba8.get()] = {images.content.at(index), images.content_bytes.at(index)};
+    std::vector<Group> groups;
+    for (auto& [user, list] : users) {
+        const auto k = keys.find(user.first);
+        groups.push_back({&list, k == keys.end() ? std::nullopt : std::optional(k->second), {}});
+    }
+    const std::filesystem::path& dir = images.texture_cache_dir;
     tbb::parallel_for(size_t(0), groups.size(), [&](size_t k) {
-        const std::shared_ptr<const MipChain> chain = make_mip_chain(textures[groups[k]->front()]);
-        for (size_t i : *groups[k]) textures[i].mips = chain;
+        Group& g = groups[k];
+        const Texture& t = textures[g.textures->front()];
+        std::shared_ptr<const MipChain> chain;
+        const bool cached = !dir.empty() && g.key;
+        if (cached) chain = mip_cache_load(dir, *g.key, t.srgb, t.width, t.height);
+        if (!chain) {
+            chain = make_mip_chain(t);
+            if (cached && chain && !mip_cache_store(dir, *g.key, t.srgb, t.width, t.height, *chain, &g.cache_warning))
+                g.cache_warning = "MIP cache not written (" + g.cache_warning + ")";
+        }
+        for (size_t i : *g.textures) textures[i].mips = chain;
     });
+    // One warning: a read-only folder fails for every chain (and none when the images' entries
+    // already failed to store there).
+    for (const Group& g : groups)
+        if (!g.cache_warning.empty() && !images.cache_store_warned) {
+            ctx.warn(ctx.file + ": " + g.cache_warning);
+            break;
+        }
 }
 }  // namespace
 
@@ -450,7 +479,7 @@ MaterialTables read_materials(Context& ctx, ImageCache& images, Scene& scene) {
     // Materials (plus a default one, glTF's default material, for primitives without).
     MaterialBuilder mb(ctx, images, scene);
     for (size_t i = 0; i < ctx.model.materials.size(); ++i) scene.materials.push_back(mb.build(ctx.model.materials[i], i));
-    add_mip_chains(scene.textures);
+    add_mip_chains(ctx, scene.textures, images);
     MaterialTables t;
     t.default_material = uint32_t(scene.materials.size());
     Material dflt;

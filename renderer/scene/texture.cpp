@@ -152,6 +152,20 @@ uint8_t encode_unorm8(float v, bool srgb) {
     return uint8_t(c);
 }
 
+MipChain mip_chain_layout(int width, int height) {
+    MipChain chain;
+    constexpr int kBlock = 1 << kFirstMipLevel;
+    if (width <= 0 || height <= 0 || (width < kBlock && height < kBlock)) return chain;
+    int w = (width + kBlock - 1) / kBlock, h = (height + kBlock - 1) / kBlock;
+    for (;;) {
+        chain.levels.push_back({w, h, chain.bytes});
+        chain.bytes += size_t(w + 3) / 4 * (size_t(h + 3) / 4) * 64;
+        if (w == 1 && h == 1) break;
+        w = (w + 1) / 2, h = (h + 1) / 2;
+    }
+    return chain;
+}
+
 std::shared_ptr<const MipChain> make_mip_chain(const Texture& t) {
     constexpr int kBlock = 1 << kFirstMipLevel;
     if (!t.rgba8 || (t.width < kBlock && t.height < kBlock)) return nullptr;
@@ -201,11 +215,8 @@ std::shared_ptr<const MipChain> make_mip_chain(const Texture& t) {
         levels.push_back(std::move(next));
     }
     // Then encoded like level 0, all levels in one allocation (padding texels zero).
-    auto chain = std::make_shared<MipChain>();
-    for (const Level& l : levels) {
-        chain->levels.push_back({l.width, l.height, chain->bytes});
-        chain->bytes += size_t(l.width + 3) / 4 * (size_t(l.height + 3) / 4) * 64;
-    }
+    auto chain = std::make_shared<MipChain>(mip_chain_layout(t.width, t.height));
+    if (chain->levels.size() != levels.size()) throw std::logic_error("make_mip_chain: levels differ from mip_chain_layout's");
     chain->texels.reset(new uint8_t[chain->bytes]());
     for (size_t i = 0; i < levels.size(); ++i) {
         const Level& l = levels[i];

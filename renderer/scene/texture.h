@@ -39,9 +39,12 @@ struct MipLevel {
 };
 struct MipChain {
     std::vector<MipLevel> levels;  // levels[i] is level kFirstMipLevel + i
-    std::unique_ptr<uint8_t[]> texels;
+    std::shared_ptr<uint8_t[]> texels;  // owned, or a mapped texture-cache entry (read only)
     size_t bytes = 0;
 };
+// The levels and byte count (no texels) of the chain make_mip_chain makes for an image of this
+// size: every level in 4 x 4 blocks, one after the other; empty when the image gets none.
+MipChain mip_chain_layout(int width, int height);
 
 // A decoded texture, RGBA, top row first (glTF UV (0,0) is the top-left corner).
 // 8-bit images stay 8-bit (4 bytes a texel): where sRGB-encoded (base colour, emissive, specular

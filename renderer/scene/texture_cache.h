@@ -12,6 +12,7 @@
 #pragma once
 
 #include "imageio/texture_image.h"
+#include "scene/texture.h"
 
 #include <cstdint>
 #include <filesystem>
@@ -42,5 +43,19 @@ std::optional<TextureImage> texture_cache_load(const std::filesystem::path& dir,
 // cannot (read-only or full disk): the cache is an optimisation, never a failure of the render.
 bool texture_cache_store(const std::filesystem::path& dir, const TextureCacheKey& key,
                          const TextureImage& image, std::string* why = nullptr);
+
+// The MIP chain (scene/texture.h) of an 8-bit image, as sRGB colour or as data (they average
+// differently), kept beside its decoded texels: every process that renders the image needs it,
+// and making it costs a pass over all of level 0 (0.6 s of CPU for the courtyard's textures). An
+// entry of the same file format and checks (<dir>/mips/<16 hex digits>.mip), keyed by the image's
+// key, the interpretation and kMipCacheFormat, holding only the texels: the levels' layout is
+// mip_chain_layout's of the image's size, which the entry records and the load checks.
+inline constexpr const char* kMipCacheFormat =
+    "orbitrace mip cache 1: from level 2 (4x4 blocks of level 0), 2x2 box averages in linear float, "
+    "rgba8 per level in 4x4 blocks, nearest 8-bit encoding";
+std::shared_ptr<const MipChain> mip_cache_load(const std::filesystem::path& dir, const TextureCacheKey& key, bool srgb,
+                                               int width, int height, std::string* why = nullptr);
+bool mip_cache_store(const std::filesystem::path& dir, const TextureCacheKey& key, bool srgb, int width, int height,
+                     const MipChain& chain, std::string* why = nullptr);
 
 }  // namespace orbitrace

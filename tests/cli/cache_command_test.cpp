@@ -20,7 +20,7 @@ size_t entries(const fs::path& dir, const std::string& extension = "") {
     if (fs::exists(dir))
         for (const auto& e : fs::recursive_directory_iterator(dir)) {
             const std::string ext = e.path().extension().string();
-            n += e.is_regular_file() && (extension.empty() ? ext == ".tex" || ext == ".mesh" : ext == extension);
+            n += e.is_regular_file() && (extension.empty() ? ext == ".tex" || ext == ".mesh" || ext == ".mip" : ext == extension);
         }
     return n;
 }
@@ -31,6 +31,7 @@ TEST(CacheCommand, ListsPrunesAndClearsWhatARenderCached) {
     const size_t cached = entries(dir / "cache");
     ASSERT_EQ(entries(dir / "cache", ".tex"), 2u);  // AnimatedCube: base colour and metallic-roughness
     ASSERT_EQ(entries(dir / "cache", ".mesh"), 1u);  // and its cube
+    ASSERT_GE(entries(dir / "cache", ".mip"), 1u);   // and the textures' MIP chains
 
     const ProcessResult list = run_orbitrace("cache cache", dir);
     ASSERT_EQ(list.exit_code, 0) << list.err;

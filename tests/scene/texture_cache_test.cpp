@@ -117,6 +117,69 @@ TEST(TextureCache, CorruptTruncatedOrForeignEntriesAreMissesAndAreRebuilt) {
     EXPECT_EQ(texel_bytes(load(dir)), decoded);
 }
 
+std::vector<uint8_t> mip_bytes(const Scene& scene) {
+    std::vector<uint8_t> all;
+    for (const Texture& t : scene.textures)
+        if (t.mips) all.insert(all.end(), t.mips->texels.get(), t.mips->texels.get() + t.mips->bytes);
+    return all;
+}
+
+std::vector<fs::path> mip_entries(const fs::path& cache_dir) {
+    std::vector<fs::path> files;
+    for (const auto& e : fs::directory_iterator(cache_dir / "mips")) files.push_back(e.path());
+    std::sort(files.begin(), files.end());
+    return files;
+}
+
+// The MIP chains every render of the image needs are kept beside the decoded texels: a hit maps
+// them (nothing stored again) with the very bytes make_mip_chain makes, a damaged one is rebuilt,
+// and an entry is only ever this image's chain for this interpretation.
+TEST(TextureCache, MipChainsAreCachedBesideTheirImages) {
+    const fs::path dir = test::scratch_dir("texture_cache_mips");
+    const std::vector<uint8_t> made = mip_bytes(load({}));
+    ASSERT_FALSE(made.empty());
+    EXPECT_EQ(mip_bytes(load(dir)), made);
+    const std::vector<fs::path> files = mip_entries(dir);
+    ASSERT_GE(files.size(), 1u);
+    for (const fs::path& f : files) EXPECT_EQ(f.extension(), ".mip") << f;
+    const std::vector<ino_t> before = inodes(files);
+    std::vector<std::string> warnings;
+    EXPECT_EQ(mip_bytes(load(dir, &warnings)), made);
+    EXPECT_EQ(inodes(files), before);  // hits: nothing renamed in
+    EXPECT_TRUE(warnings.empty()) << warnings.front();
+
+    {  // the last texel byte of the first chain flipped: a miss, rebuilt with the same bytes
+        const auto size = fs::file_size(files[0]);
+        std::fstream f(files[0], std::ios::in | std::ios::out | std::ios::binary);
+        f.seekg(std::streamoff(size - 1));
+        const char c = char(f.get());
+        f.seekp(std::streamoff(size - 1));
+        f.put(char(c ^ 0x20));
+    }
+    EXPECT_EQ(mip_bytes(load(dir)), made);
+    EXPECT_NE(inodes(files), before);
+    EXPECT_EQ(mip_bytes(load(dir)), made);
+
+    // Another size or interpretation is not this entry's chain.
+    const Scene scene = load({});
+    const Texture* t = nullptr;
+    for (const Texture& x : scene.textures)
+        if (x.mips) t = &x;
+    ASSERT_TRUE(t);
+    const fs::path own = test::scratch_dir("texture_cache_mips_own");
+    const TextureCacheKey key{123, 456};
+    ASSERT_TRUE(mip_cache_store(own, key, t->srgb, t->width, t->height, *t->mips));
+    std::string why;
+    const auto hit = mip_cache_load(own, key, t->srgb, t->width, t->height, &why);
+    ASSERT_TRUE(hit) << why;
+    EXPECT_EQ(std::memcmp(hit->texels.get(), t->mips->texels.get(), t->mips->bytes), 0);
+    EXPECT_FALSE(mip_cache_load(own, key, t->srgb, t->width + 4, t->height, &why));
+    EXPECT_EQ(why, "not this image's MIP chain");
+    EXPECT_FALSE(mip_cache_load(own, key, !t->srgb, t->width, t->height, &why));
+    EXPECT_EQ(why, "not cached");
+    EXPECT_FALSE(mip_cache_store(own, key, t->srgb, t->width * 2, t->height, *t->mips, &why));
+}
+
 TEST(TextureCache, EntryChecksNameWhatIsWrong) {
     const fs::path dir = test::scratch_dir("texture_cache_checks");
     const TextureCacheKey key{0x1234, 99};
