@@ -361,7 +361,7 @@ void RenderFrame(benchmark::State& state, const std::string& name) {
     const RayLog& log = ray_log_of(b);
     const RenderSettings st = b.settings(threads);
     tbb::task_arena arena(threads);
-    double render_s = 0, render_cpu_s = 0, raw_s = 0;
+    double render_s = 0, render_cpu_s = 0, raw_s = 0, raw_cpu_s = 0;
     uint64_t camera = 0, closest = 0, shadow = 0, frames = 0;
     CountCheck counted = check_counts(b.log_stats, log), worst;
     for (auto _ : state) {
@@ -372,7 +372,9 @@ void RenderFrame(benchmark::State& state, const std::string& name) {
         render_cpu_s += process_cpu_seconds() - c0;
         state.SetIterationTime(s);
         render_s += s;
+        const double r0 = process_cpu_seconds();
         raw_s += replay_raw(r.accelerator(), log, threads > 1 ? &arena : nullptr);
+        raw_cpu_s += process_cpu_seconds() - r0;
         camera += out.stats.camera_rays;
         closest += out.stats.closest_rays;
         shadow += out.stats.shadow_rays;
@@ -389,6 +391,9 @@ void RenderFrame(benchmark::State& state, const std::string& name) {
     k["rays_per_s"] = rays / render_s;
     k["raw_rays_per_s"] = recorded * double(frames) / raw_s;
     k["ratio"] = (rays / render_s) / (recorded * double(frames) / raw_s);
+    // The same from CPU seconds (render CPU / replay CPU): on a machine shared with other work
+    // the two wall-clock times are slowed by different amounts, their CPU times much less so.
+    k["ratio_cpu"] = (rays / render_cpu_s) / (recorded * double(frames) / raw_cpu_s);
     k["rays_per_frame"] = rays / double(frames);
     // CPU seconds of the process per second of a render: how many cores the render really got
     // (with other work on the machine, 2 threads may get less than 2).
