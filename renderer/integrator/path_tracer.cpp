@@ -430,8 +430,9 @@ void PathTracer::trace_group(std::span<CameraSample> cams, const RenderSettings&
             c.closest += n_alive;
         }
         // Without alpha nothing draws between bounces, so every path is at the same sampler
-        // dimension: the bounce's numbers are drawn for all of them at once, in SIMD.
-        const bool batch_draw = !m_has_alpha && bounce <= st.max_depth;
+        // dimension: the bounce's numbers are drawn for all of them at once, in SIMD (with
+        // alpha, after the surfaces are found, when none drew).
+        bool batch_draw = !m_has_alpha && bounce <= st.max_depth;
         if (batch_draw) draw_bounce_samples({paths.data(), n}, {alive.data(), n_alive}, roulette_after(bounce, st), seeds, drawn);
         // The bounce in stages, each a loop over the group: short loop bodies let the CPU overlap
         // independent paths' long-latency arithmetic (square roots, divisions), which one long
@@ -443,6 +444,16 @@ void PathTracer::trace_group(std::span<CameraSample> cams, const RenderSettings&
             for (size_t k = 0; k < n_alive; ++k) {
                 const TracedHit known{found[k], hits[k]};
                 stopped[k] = next_surface(paths[alive[k]].ray, paths[alive[k]].sampler, hits[k], surfaces[k], c, &known);
+            }
+            // Only a BLEND surface passed through draws from the sampler; when no path of the
+            // group drew, all are still at one dimension and the bounce's numbers are drawn for
+            // all at once as above (the same numbers: the sequence depends on the dimension only).
+            if (bounce <= st.max_depth) {
+                const uint32_t d = paths[alive[0]].sampler.dimension();
+                batch_draw = true;
+                for (size_t k = 1; k < n_alive && batch_draw; ++k) batch_draw = paths[alive[k]].sampler.dimension() == d;
+                if (batch_draw)
+                    draw_bounce_samples({paths.data(), n}, {alive.data(), n_alive}, roulette_after(bounce, st), seeds, drawn);
             }
         }
         // Then next-event estimation's light samples, when the bounce's numbers are known up front.
