@@ -436,14 +436,21 @@ void PathTracer::trace_group(std::span<CameraSample> cams, const RenderSettings&
         if (batch_draw) draw_bounce_samples({paths.data(), n}, {alive.data(), n_alive}, roulette_after(bounce, st), seeds, drawn);
         // The bounce in stages, each a loop over the group: short loop bodies let the CPU overlap
         // independent paths' long-latency arithmetic (square roots, divisions), which one long
-        // body per path serialises. First where each ray really stopped (alpha skips, if any).
+        // body per path serialises. First where each ray really stopped (alpha skips, if any),
+        // and at once the texel loads of its material: the group's texture cache misses (bounce
+        // rays read textures at random) overlap with each other and with the rest of the group's
+        // surface reconstruction and light sampling, instead of following one another in shading.
         if (!m_has_alpha) {  // every surface stops a ray: the traced hits are the surfaces
             for (size_t k = 0; k < n_alive; ++k)
-                if ((stopped[k] = found[k])) make_surface_hit(m_scene, hits[k], paths[alive[k]].ray, surfaces[k]);
+                if ((stopped[k] = found[k])) {
+                    make_surface_hit(m_scene, hits[k], paths[alive[k]].ray, surfaces[k]);
+                    prefetch_material_textures(m_scene, surfaces[k], paths[alive[k]].texture_blur);
+                }
         } else {
             for (size_t k = 0; k < n_alive; ++k) {
                 const TracedHit known{found[k], hits[k]};
                 stopped[k] = next_surface(paths[alive[k]].ray, paths[alive[k]].sampler, hits[k], surfaces[k], c, &known);
+                if (stopped[k]) prefetch_material_textures(m_scene, surfaces[k], paths[alive[k]].texture_blur);
             }
             // Only a BLEND surface passed through draws from the sampler; when no path of the
             // group drew, all are still at one dimension and the bounce's numbers are drawn for
@@ -464,10 +471,6 @@ void PathTracer::trace_group(std::span<CameraSample> cams, const RenderSettings&
                                   m_lights.sample(surfaces[k].p, drawn[k].light_choice,
                                                   vec2(drawn[k].light[0], drawn[k].light[1]), lights[k].sample);
         }
-        // Then the texel loads of every path's material, before any is shaded: the group's cache
-        // misses (bounce rays read textures at random) overlap instead of following one another.
-        for (size_t k = 0; k < n_alive; ++k)
-            if (stopped[k]) prefetch_material_textures(m_scene, surfaces[k], paths[alive[k]].texture_blur);
         size_t n_next = 0, n_shadow = 0;
         ShadowQuery q;  // shade sets every field it reads: not constructed again for each path
         for (size_t k = 0; k < n_alive; ++k) {
