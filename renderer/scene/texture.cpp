@@ -30,9 +30,31 @@ std::array<float, 256> srgb8_table() {
 // texel either way; converting it would be undefined). 2^24 keeps every float exact.
 constexpr float kMaxCoord = 16777216.0f;
 
+// i mod n in [0, n): repeat's wrap. A power-of-two size (most textures) needs no division, whose
+// latency (an idiv, 20-40 cycles) sat on the path to every texel load of a tiling texture.
+inline int wrap_repeat(int i, int n) {
+    if ((n & (n - 1)) == 0) return i & (n - 1);  // two's complement: also right for negative i
+    const int m = i % n;
+    return m < 0 ? m + n : m;
+}
+
 // The common case, a coordinate already inside the image, without the modulo.
 inline int wrap_fast(int i, int n, WrapMode mode) {
-    return unsigned(i) < unsigned(n) ? i : wrap_texel(i, n, mode);
+    if (unsigned(i) < unsigned(n)) return i;
+    return mode == WrapMode::repeat ? wrap_repeat(i, n) : wrap_texel(i, n, mode);
+}
+
+// A bilinear lookup's two neighbouring texel indices i and i + 1, wrapped: repeat's second is
+// the first's successor mod n, one wrap instead of two.
+inline void wrap_pair(int i, int n, WrapMode mode, int& a, int& b) {
+    if (unsigned(i) < unsigned(n - 1)) {
+        a = i, b = i + 1;
+    } else if (mode == WrapMode::repeat) {
+        a = wrap_repeat(i, n);
+        b = a + 1 == n ? 0 : a + 1;
+    } else {
+        a = wrap_fast(i, n, mode), b = wrap_fast(i + 1, n, mode);
+    }
 }
 
 }  // namespace
@@ -53,10 +75,8 @@ int wrap_texel(int i, int n, WrapMode mode) {
             return m < n ? m : period - 1 - m;
         }
         case WrapMode::repeat:
-        default: {
-            int m = i % n;
-            return m < 0 ? m + n : m;
-        }
+        default:
+            return wrap_repeat(i, n);
     }
 }
 
@@ -75,8 +95,9 @@ vec4 Texture::sample(vec2 uv) const {
     const float fx = std::floor(x), fy = std::floor(y);
     const float tx = x - fx, ty = y - fy;
     const int ix = int(fx), iy = int(fy);
-    const int x0 = wrap_fast(ix, width, wrap_s), x1 = wrap_fast(ix + 1, width, wrap_s);
-    const int y0 = wrap_fast(iy, height, wrap_t), y1 = wrap_fast(iy + 1, height, wrap_t);
+    int x0, x1, y0, y1;
+    wrap_pair(ix, width, wrap_s, x0, x1);
+    wrap_pair(iy, height, wrap_t, y0, y1);
     const vec4 a = texel(x0, y0), b = texel(x1, y0);
     const vec4 c = texel(x0, y1), d = texel(x1, y1);
     return glm::mix(glm::mix(a, b, tx), glm::mix(c, d, tx), ty);
@@ -105,8 +126,9 @@ vec4 Texture::sample_level(vec2 uv, int level) const {
     const float fx = std::floor(x), fy = std::floor(y);
     const float tx = x - fx, ty = y - fy;
     const int ix = int(fx), iy = int(fy);
-    const int x0 = wrap_fast(ix, l.width, wrap_s), x1 = wrap_fast(ix + 1, l.width, wrap_s);
-    const int y0 = wrap_fast(iy, l.height, wrap_t), y1 = wrap_fast(iy + 1, l.height, wrap_t);
+    int x0, x1, y0, y1;
+    wrap_pair(ix, l.width, wrap_s, x0, x1);
+    wrap_pair(iy, l.height, wrap_t, y0, y1);
     const vec4 a = texel_of(x0, y0), b = texel_of(x1, y0);
     const vec4 c = texel_of(x0, y1), d = texel_of(x1, y1);
     return glm::mix(glm::mix(a, b, tx), glm::mix(c, d, tx), ty);

@@ -1,9 +1,11 @@
 // make_tiled_rgba8 puts every texel where tiled_texel_index (the lookup's address) says, for sizes
-// that fill whole 4 x 4 blocks and ones whose last block column and row are partial (zero padded).
+// that fill whole 4 x 4 blocks and ones whose last block column and row are partial (zero padded);
+// and lookups wrap as the glTF sampler modes say.
 #include "scene/texture.h"
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <memory>
 
 namespace orbitrace {
@@ -29,6 +31,55 @@ TEST(TextureTiling, EveryTexelAtItsBlockAddressPaddingZero) {
             if (used[t]) continue;
             for (int c = 0; c < 4; ++c) ASSERT_EQ(tiled[t * 4 + c], 0) << "padding texel " << t;
         }
+    }
+}
+
+// The glTF wrap modes, written out without texture.cpp's shortcuts (repeat's power-of-two mask,
+// the bilinear pair's single wrap): floor modulo, clamp, and the mirror of a period of 2n.
+int reference_wrap(int i, int n, WrapMode mode) {
+    const auto floor_mod = [](int a, int m) { return ((a % m) + m) % m; };
+    switch (mode) {
+        case WrapMode::clamp_to_edge: return i < 0 ? 0 : i >= n ? n - 1 : i;
+        case WrapMode::mirrored_repeat: {
+            const int m = floor_mod(i, 2 * n);
+            return m < n ? m : 2 * n - 1 - m;
+        }
+        default: return floor_mod(i, n);
+    }
+}
+
+TEST(TextureWrap, EveryModeAndSizeAsTheDefinition) {
+    for (WrapMode mode : {WrapMode::repeat, WrapMode::clamp_to_edge, WrapMode::mirrored_repeat})
+        for (int n : {1, 2, 3, 4, 5, 7, 8, 13, 16, 64, 100, 1024})
+            for (int i = -3 * n - 5; i <= 3 * n + 5; ++i)
+                ASSERT_EQ(wrap_texel(i, n, mode), reference_wrap(i, n, mode)) << "i " << i << " n " << n << " mode " << int(mode);
+}
+
+// Bilinear lookups far outside [0, 1), on power-of-two and other sizes, read the four texels the
+// definition names (their bilinear mix computed here from Texture::texel), bit for bit.
+TEST(TextureWrap, BilinearLookupsReadTheWrappedTexels) {
+    for (const auto& [w, h] : {std::pair{16, 8}, {13, 7}, {1, 4}, {32, 5}}) {
+        std::unique_ptr<uint8_t[]> rows(new uint8_t[size_t(w) * h * 4]);
+        for (size_t i = 0; i < size_t(w) * h * 4; ++i) rows[i] = uint8_t((i * 89 + i / 5) % 256);
+        Texture t;
+        t.width = w, t.height = h;
+        t.rgba8 = make_tiled_rgba8(rows.get(), w, h);
+        for (bool srgb : {false, true})
+            for (WrapMode mode : {WrapMode::repeat, WrapMode::clamp_to_edge, WrapMode::mirrored_repeat}) {
+                t.srgb = srgb;
+                t.wrap_s = t.wrap_t = mode;
+                for (int k = 0; k < 3000; ++k) {
+                    const vec2 uv(-7.3f + 0.00491f * float(k), 9.1f - 0.00377f * float(k));
+                    const float x = uv.x * float(w) - 0.5f, y = uv.y * float(h) - 0.5f;
+                    const float fx = std::floor(x), fy = std::floor(y);
+                    const int ix = int(fx), iy = int(fy);
+                    const int x0 = reference_wrap(ix, w, mode), x1 = reference_wrap(ix + 1, w, mode);
+                    const int y0 = reference_wrap(iy, h, mode), y1 = reference_wrap(iy + 1, h, mode);
+                    const vec4 expected = glm::mix(glm::mix(t.texel(x0, y0), t.texel(x1, y0), x - fx),
+                                                   glm::mix(t.texel(x0, y1), t.texel(x1, y1), x - fx), y - fy);
+                    ASSERT_EQ(t.sample(uv), expected) << w << " x " << h << " mode " << int(mode) << " uv " << uv.x << "," << uv.y;
+                }
+            }
     }
 }
 
