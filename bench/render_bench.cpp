@@ -12,7 +12,8 @@
 //                             rtcOccluded1 for shadow rays (with the alpha filter for occluded_opaque's). Render and replay alternate in every
 //                             iteration, so the ratio is measured side by side. Time = the render;
 //                             cores_used = process CPU seconds per render second (shows when
-//                             other work on the machine took a core from a 2-thread render).
+//                             other work on the machine took a core from a 2-thread render);
+//                             ratio_cpu = the ratio from the two CPU times instead of wall time.
 //   Packets/<scene>           the recorded camera rays one per call and as the renderer's
 //                             packets of 16; the recorded bounce and shadow rays one per call and
 //                             in the renderer's batches of up to 64 (rtcIntersect1M / rtcOccluded1M),
