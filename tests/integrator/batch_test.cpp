@@ -35,6 +35,9 @@ TEST(BatchedTracer, EqualsOneRayAtATimeOnTheCornellBox) {
     expect_batched_equals_single_rays(scene, scene_camera(scene, 18, 18), 70, 8);
 }
 
+// Both ways a group draws its bounce numbers in a scene with alpha: in one SIMD batch when no path
+// of it passed through a BLEND surface at this bounce, else path by path (here about 5 batched
+// bounces of groups to 1 per path, counted when the batch was added).
 TEST(BatchedTracer, EqualsOneRayAtATimeWithAlphaSurfaces) {
     const Scene scene = load_quiet(model_path("AlphaBlendModeTest/AlphaBlendModeTest.gltf"));
     FrameCamera cam;
