@@ -248,6 +248,7 @@ LightSampler::LightSampler(const Scene& scene, const Environment* environment)
       // sampling would only add variance (the limit of MIS compensation, Karlik et al. 2019).
       m_env(environment && !environment->is_black() && !environment->is_constant() ? environment : nullptr) {
     std::vector<float> power;
+    std::vector<LightBounds> bounds;  // the tree's, per triangle and punctual light
     // Emitted power of each triangle integrated over its emissive texture (issue 23): the
     // texture's mean over the triangle's footprint, not over the whole image, so that of a mesh
     // whose emissive texture is mostly black only the triangles over lit texels get samples.
@@ -287,29 +288,92 @@ LightSampler::LightSampler(const Scene& scene, const Environment* environment)
             m_triangle_of[key(i, t)] = uint32_t(m_triangles.size());
             m_triangles.push_back(tri);
             power.push_back(p);
+            LightBounds b;
+            b.lo = glm::min(tri.p0, glm::min(tri.p0 + tri.e1, tri.p0 + tri.e2));
+            b.hi = glm::max(tri.p0, glm::max(tri.p0 + tri.e1, tri.p0 + tri.e2));
+            b.axis = tri.n;
+            b.cos_o = 1.0f;  // one normal
+            b.cos_e = 0.0f;  // Lambertian: the whole hemisphere
+            b.phi = luminance(glm::abs(m.emissive) * scale) * tri.area;
+            b.two_sided = m.double_sided;
+            bounds.push_back(b);
         }
     }
     const float r = scene.bounds.empty() ? 1.0f : std::max(scene.bounds.radius(), 1e-3f);
     for (const PunctualLight& l : scene.lights) {
         const float lum = luminance(l.intensity);
+        LightBounds b;  // a point: lo = hi
+        b.lo = b.hi = l.position;
+        b.phi = lum;  // intensity: phi cos / d^2 is the irradiance facing the light
         switch (l.type) {
-            case PunctualLight::Type::point: power.push_back(4.0f * kPi * lum); break;
-            case PunctualLight::Type::spot: power.push_back(2.0f * kPi * (1.0f - 0.5f * (l.cos_inner + l.cos_outer)) * lum); break;
-            case PunctualLight::Type::directional: power.push_back(kPi * r * r * lum); break;
+            case PunctualLight::Type::point:
+                power.push_back(4.0f * kPi * lum);
+                b.cos_o = -1.0f;  // every direction
+                break;
+            case PunctualLight::Type::spot:
+                power.push_back(2.0f * kPi * (1.0f - 0.5f * (l.cos_inner + l.cos_outer)) * lum);
+                // Full intensity inside the inner cone, falling to zero at the outer one.
+                b.axis = l.direction;
+                b.cos_o = l.cos_inner;
+                b.cos_e = std::cos(std::max(0.0f, std::acos(std::clamp(l.cos_outer, -1.0f, 1.0f)) -
+                                                      std::acos(std::clamp(l.cos_inner, -1.0f, 1.0f))));
+                break;
+            case PunctualLight::Type::directional:
+                power.push_back(kPi * r * r * lum);
+                b.phi = 0.0f;  // not in the tree: with the environment
+                m_infinite.push_back(uint32_t(power.size() - 1));
+                break;
         }
+        bounds.push_back(b);
     }
     if (m_env) {
         m_env_index = power.size();
+        m_infinite.push_back(uint32_t(power.size()));
         power.push_back(4.0f * kPi * kPi * r * r * m_env->average_luminance());
     }
     if (!power.empty()) m_select.build(power);
     for (size_t i = 0; i < m_triangles.size(); ++i) m_triangles[i].pdf_scale = m_select.probability(i) / m_triangles[i].area;
+
+    // LightSelection::tree: the infinite lights keep their power shares, the tree gets the rest.
+    m_tree.build(bounds);
+    double total = 0.0, infinite = 0.0;
+    for (float p : power) total += std::max(0.0, double(p));
+    for (uint32_t i : m_infinite) infinite += std::max(0.0, double(power[i]));
+    if (total > 0.0) {
+        m_tree_probability = m_tree.empty() ? 0.0f : float((total - infinite) / total);
+        double run = 0.0;
+        for (uint32_t i : m_infinite) {
+            const double w = std::max(0.0, double(power[i]));
+            run += w;
+            m_infinite_probability.push_back(float(w / total));
+            m_infinite_cdf.push_back(infinite > 0.0 ? float(run / infinite) : 1.0f);
+        }
+        if (!m_infinite_cdf.empty()) m_infinite_cdf.back() = 1.0f;
+    }
 }
 
-bool LightSampler::sample(const vec3& p, float u_select, vec2 u, LightSample& out) const {
+bool LightSampler::sample(LightSelection selection, const vec3& p, const vec3& n, float u_select, vec2 u, LightSample& out) const {
     if (m_select.empty()) return false;
-    const size_t i = m_select.sample(u_select);
-    const float p_select = m_select.probability(i);
+    size_t i = 0;
+    float p_select = 0.0f;
+    if (selection == LightSelection::power) {
+        i = m_select.sample(u_select);
+        p_select = m_select.probability(i);
+    } else if (u_select < m_tree_probability) {
+        uint32_t emitter = 0;
+        float p_tree = 0.0f;
+        if (!m_tree.sample(p, n, std::min(u_select / m_tree_probability, 0x1.fffffep-1f), emitter, p_tree)) return false;
+        i = emitter;
+        p_select = m_tree_probability * p_tree;
+    } else {
+        if (m_infinite.empty()) return false;
+        const float v = (u_select - m_tree_probability) / (1.0f - m_tree_probability);
+        size_t k = 0;
+        while (k + 1 < m_infinite.size() && !(v < m_infinite_cdf[k])) ++k;
+        i = m_infinite[k];
+        p_select = m_infinite_probability[k];
+        if (!(p_select > 0.0f)) return false;
+    }
     if (i < m_triangles.size()) {
         const EmissiveTriangle& tri = m_triangles[i];
         const vec2 b = sample_triangle(u);
@@ -323,7 +387,9 @@ bool LightSampler::sample(const vec3& p, float u_select, vec2 u, LightSample& ou
         if (cos_l <= 0.0f && !tri.double_sided) return false;
         if (std::abs(cos_l) < 1e-7f) return false;
         out.distance = dist;
-        out.pdf = tri.pdf_scale * dist2 / std::abs(cos_l);
+        // The power sampler's precomputed probability / area keeps its images those of before.
+        const float pdf_scale = selection == LightSelection::power ? tri.pdf_scale : p_select / tri.area;
+        out.pdf = pdf_scale * dist2 / std::abs(cos_l);
         if (tri.textured) {  // only textured emitters need the point's UVs
             const SurfaceHit s = make_surface_point(m_scene, tri.instance, tri.prim, b.x, b.y);
             out.radiance = eval_emission(m_scene, *tri.textured, s);
@@ -371,7 +437,8 @@ bool LightSampler::sample(const vec3& p, float u_select, vec2 u, LightSample& ou
     return falloff > 0.0f;
 }
 
-float LightSampler::pdf_emissive(const Hit& hit, const vec3& from, const SurfaceHit& s) const {
+float LightSampler::pdf_emissive(LightSelection selection, const Hit& hit, const vec3& from, const vec3& from_n,
+                                 const SurfaceHit& s) const {
     const auto it = m_triangle_of.find(key(hit.instance, hit.prim));
     if (it == m_triangle_of.end()) return 0.0f;
     const EmissiveTriangle& tri = m_triangles[it->second];
@@ -379,12 +446,15 @@ float LightSampler::pdf_emissive(const Hit& hit, const vec3& from, const Surface
     const float dist2 = glm::dot(d, d);
     const float cos_l = std::abs(glm::dot(tri.n, d)) / std::sqrt(dist2);
     if (cos_l <= 0.0f) return 0.0f;
-    return tri.pdf_scale * dist2 / cos_l;
+    if (selection == LightSelection::power) return tri.pdf_scale * dist2 / cos_l;
+    const float p_select = m_tree_probability * m_tree.probability(from, from_n, it->second);
+    return p_select / tri.area * dist2 / cos_l;
 }
 
-float LightSampler::pdf_environment(const vec3& dir) const {
+float LightSampler::pdf_environment(LightSelection selection, const vec3& dir) const {
     if (!m_env) return 0.0f;
-    return m_select.probability(m_env_index) * m_env->pdf(dir);
+    const float p_select = selection == LightSelection::power ? m_select.probability(m_env_index) : m_infinite_probability.back();
+    return p_select * m_env->pdf(dir);
 }
 
 }  // namespace orbitrace

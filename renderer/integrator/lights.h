@@ -1,8 +1,10 @@
 // Light sources for next-event estimation: emissive triangles (area lights), KHR_lights_punctual
-// lights and the environment, chosen in proportion to their estimated power.
+// lights and the environment, chosen by a light tree for the shaded point (LightSelection::tree)
+// or in proportion to their estimated power (LightSelection::power).
 #pragma once
 
 #include "core/sampling.h"
+#include "integrator/light_tree.h"
 #include "integrator/surface.h"
 #include "scene/scene.h"
 
@@ -71,18 +73,49 @@ struct LightSample {
     bool delta = false;   // point, spot, directional: no MIS
 };
 
+// How next-event estimation chooses the light it samples (--light-sampler).
+//   tree   emissive triangles, point and spot lights by the light tree (integrator/light_tree.h):
+//          each shading point prefers the emitters that can light it most (near, bright,
+//          facing it, above its horizon). The environment and directional lights, which are
+//          equally far from every point, keep the share of the total estimated power they get
+//          under `power`, and the tree the rest: the two samplers differ only in which finite
+//          emitter they choose.
+//   power  every light in proportion to its estimated power, one alias table for all points
+//          (the sampler of earlier releases, bit-identical images).
+enum class LightSelection { tree, power };
+
 class LightSampler {
 public:
     LightSampler(const Scene& scene, const Environment* environment);
 
     bool empty() const { return m_select.empty(); }
-    bool sample(const vec3& p, float u_select, vec2 u, LightSample& out) const;
+    // A light sample for the point p with unit geometric normal n on the side the light must be
+    // (receiver_normal; zero: either side).
+    bool sample(LightSelection selection, const vec3& p, const vec3& n, float u_select, vec2 u, LightSample& out) const;
+    // The power sampler's sample (no receiver normal needed).
+    bool sample(const vec3& p, float u_select, vec2 u, LightSample& out) const {
+        return sample(LightSelection::power, p, vec3(0.0f), u_select, u, out);
+    }
 
-    // Solid-angle density with which sample() would produce the emissive point `s`, seen from `from`.
-    float pdf_emissive(const Hit& hit, const vec3& from, const SurfaceHit& s) const;
-    float pdf_environment(const vec3& dir) const;
+    // Solid-angle density with which sample() from the point `from` with normal `from_n` would
+    // produce the emissive point `s`.
+    float pdf_emissive(LightSelection selection, const Hit& hit, const vec3& from, const vec3& from_n, const SurfaceHit& s) const;
+    float pdf_emissive(const Hit& hit, const vec3& from, const SurfaceHit& s) const {
+        return pdf_emissive(LightSelection::power, hit, from, vec3(0.0f), s);
+    }
+    float pdf_environment(LightSelection selection, const vec3& dir) const;
+    float pdf_environment(const vec3& dir) const { return pdf_environment(LightSelection::power, dir); }
+
+    // The normal sample() takes for a surface point: the geometric normal on the side the ray
+    // came from, where next-event estimation keeps only lights above it; zero for a material
+    // that may transmit (light from either side counts).
+    static vec3 receiver_normal(const Material& m, const SurfaceHit& s) {
+        if (m.layered && m.transmission > 0.0f) return vec3(0.0f);
+        return s.front_face ? s.ng : -s.ng;
+    }
 
     size_t emissive_triangle_count() const { return m_triangles.size(); }
+    const LightTree& tree() const { return m_tree; }
 
 private:
     struct EmissiveTriangle {
@@ -102,6 +135,14 @@ private:
     std::unordered_map<uint64_t, uint32_t> m_triangle_of;
     AliasTable m_select;  // over [triangles..., punctual lights..., environment], by power
     size_t m_env_index = SIZE_MAX;
+    // LightSelection::tree: the tree over [triangles..., punctual lights...] (directional lights
+    // left out), chosen with probability m_tree_probability; else one of m_infinite (indices as
+    // m_select's: directional lights, the environment) with m_infinite_probability (their power
+    // shares, as m_select gives them), by the cumulative m_infinite_cdf within that branch.
+    LightTree m_tree;
+    float m_tree_probability = 0.0f;
+    std::vector<uint32_t> m_infinite;
+    std::vector<float> m_infinite_probability, m_infinite_cdf;
 };
 
 }  // namespace orbitrace

@@ -189,7 +189,7 @@ bool PathTracer::shade(PathState& path, int bounce, bool found, const Hit& hit, 
     if (!found) {
         if (!m_env.is_black() && !(bounce == 0 && st.film_transparent)) {
             const vec3 le = m_env.eval(ray.direction);
-            const float w = prev_pdf > 0.0f ? power_heuristic(prev_pdf, m_lights.pdf_environment(ray.direction)) : 1.0f;
+            const float w = prev_pdf > 0.0f ? power_heuristic(prev_pdf, m_lights.pdf_environment(st.light_selection, ray.direction)) : 1.0f;
             radiance += beta * le * w;
             if (bounce == 0) first.emitted = le;
         }
@@ -208,7 +208,7 @@ bool PathTracer::shade(PathState& path, int bounce, bool found, const Hit& hit, 
 
     if (max_component(sp.emission) > 0.0f && (s.front_face || mat.double_sided)) {
         float w = 1.0f;
-        if (prev_pdf > 0.0f) w = power_heuristic(prev_pdf, m_lights.pdf_emissive(hit, path.prev_p, s));
+        if (prev_pdf > 0.0f) w = power_heuristic(prev_pdf, m_lights.pdf_emissive(st.light_selection, hit, path.prev_p, path.prev_n, s));
         radiance += beta * sp.emission * w;
         if (bounce == 0) first.emitted = sp.emission;
     }
@@ -294,7 +294,8 @@ bool PathTracer::scatter(PathState& path, int bounce, const SurfaceHit& s, const
     LightPick own_pick;
     if constexpr (!kDrawnForGroup)
         if (!m_lights.empty())
-            own_pick.found = m_lights.sample(s.p, u.light_choice, vec2(u.light[0], u.light[1]), own_pick.sample);
+            own_pick.found = m_lights.sample(st.light_selection, s.p, LightSampler::receiver_normal(mat, s), u.light_choice,
+                                             vec2(u.light[0], u.light[1]), own_pick.sample);
     const LightPick& pick = light_pick(numbers, own_pick);
     const LightSample& ls = pick.sample;
     const float light_side = pick.found ? glm::dot(ls.wi, ng) : 0.0f;
@@ -342,6 +343,7 @@ bool PathTracer::scatter(PathState& path, int bounce, const SurfaceHit& s, const
     beta *= bs.weight;
     path.prev_pdf = bs.pdf;
     path.prev_p = s.p;
+    path.prev_n = LightSampler::receiver_normal(mat, s);  // the light tree's, for the MIS of an emitter hit next
     if (through) {
         path.absorbing = cross_absorbing;
         path.sigma = cross_sigma;
@@ -450,8 +452,10 @@ void PathTracer::trace_group(std::span<CameraSample> cams, const RenderSettings&
             const bool any_light = !m_lights.empty();
             for (size_t k = 0; k < n_alive; ++k)
                 lights[k].found = any_light && stopped[k] &&
-                                  m_lights.sample(surfaces[k].p, drawn[k].light_choice,
-                                                  vec2(drawn[k].light[0], drawn[k].light[1]), lights[k].sample);
+                                  m_lights.sample(st.light_selection, surfaces[k].p,
+                                                  LightSampler::receiver_normal(m_scene.materials[surfaces[k].material], surfaces[k]),
+                                                  drawn[k].light_choice, vec2(drawn[k].light[0], drawn[k].light[1]),
+                                                  lights[k].sample);
         }
         // Then the texel loads of every path's material, before any is shaded: the group's cache
         // misses (bounce rays read textures at random) overlap instead of following one another.

@@ -66,6 +66,7 @@ struct PathState {
         beta = vec3(1.0f);
         prev_pdf = 0.0f;
         prev_p = cs.ray.origin;
+        prev_n = vec3(0.0f);
         sample = uint32_t(cs.sample);
         absorbing = false;
         sigma = vec3(0.0f);
@@ -76,6 +77,7 @@ struct PathState {
     vec3 radiance{0.0f}, beta{1.0f};
     float prev_pdf = 0.0f;  // solid-angle pdf of the BSDF sample that made `ray`; 0 = camera ray
     vec3 prev_p{0.0f};
+    vec3 prev_n{0.0f};  // LightSampler::receiver_normal at prev_p: the light tree's pdf of an emitter hit depends on it
     uint32_t sample = 0;
     // Inside an absorbing volume (entered through a KHR_materials_volume surface): absorption
     // coefficient sigma per metre. One medium at a time: leaving any volume leaves it.

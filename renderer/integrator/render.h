@@ -49,6 +49,8 @@ struct RenderSettings {
     // in integrator/path_tracer.h; camera rays always read level 0); false reads level 0 always
     // (--texture-filter exact).
     bool texture_mips = true;
+    // How next-event estimation chooses a light (integrator/lights.h; --light-sampler tree|power).
+    LightSelection light_selection = LightSelection::tree;
 };
 
 // The sampler key's frame: the frame's own number, or 0 for every frame with fixed_seed.
