@@ -51,6 +51,9 @@ void add_render_options(CLI::App& app, RenderArgs& a) {
     app.add_option("--seed-mode", a.seed_mode, "per-frame (default: each frame's noise differs) or fixed (every frame the same sample pattern)");
     app.add_option("--texture-filter", a.texture_filter,
                    "mip (default: bounce rays read textures at a MIP level from their footprint) or exact (level 0 for every ray)");
+    app.add_option("--light-sampler", a.light_sampler,
+                   "tree (default: a light tree picks the emitters that light each point most) or power (every "
+                   "point picks lights by their power alone)");
     app.add_option("--noise-threshold", a.noise_threshold,
                    "Adaptive sampling: stop sampling a pixel when its relative error is below T (e.g. 0.01); --spp is "
                    "then the most a pixel takes; writes an spp layer and orbitrace:sppMean");
@@ -111,6 +114,8 @@ SequenceSpec sequence_spec(const RenderArgs& a) {
         throw input_error("--seed-mode", "unknown mode", "per-frame or fixed", "'" + a.seed_mode + "'");
     if (a.texture_filter != "mip" && a.texture_filter != "exact")
         throw input_error("--texture-filter", "unknown filter", "mip or exact", "'" + a.texture_filter + "'");
+    if (a.light_sampler != "tree" && a.light_sampler != "power")
+        throw input_error("--light-sampler", "unknown sampler", "tree or power", "'" + a.light_sampler + "'");
     if (!a.resume.empty() && a.overwrite) throw input_error("--resume/--overwrite", "contradict each other", "at most one of them");
     if (!a.camera.empty() && a.camera != "auto")
         throw input_error("--camera", "unknown camera", "auto", "'" + a.camera + "'");
@@ -177,6 +182,7 @@ SequenceSpec sequence_spec(const RenderArgs& a) {
     s.seed = a.seed;
     s.fixed_seed = a.seed_mode == "fixed";
     s.texture_mips = a.texture_filter == "mip";
+    s.light_selection = a.light_sampler == "power" ? LightSelection::power : LightSelection::tree;
     s.denoise = a.denoise;
     s.noise_threshold = a.noise_threshold;
     s.min_spp = a.min_spp;

@@ -42,6 +42,7 @@ struct RenderArgs {
     uint32_t seed = 0;
     std::string seed_mode = "per-frame";  // or "fixed": every frame the same sample pattern
     std::string texture_filter = "mip";  // or "exact": bounce rays read textures at level 0 too
+    std::string light_sampler = "tree";  // or "power": next-event estimation's light choice
     double noise_threshold = 0.0;  // adaptive sampling
     int min_spp = 0;
     double time_limit_s = 0.0;

@@ -170,6 +170,7 @@ std::string fingerprint_settings(const SequenceSpec& s, const SequenceJob& job) 
            (job.compression == ExrCompression::dwaa ? ";lossy=dwaa" : "") +
            (s.fixed_seed ? ";seedMode=fixed" : "") + (s.denoise ? ";denoise=nfor4" : "") +
            (s.texture_mips ? "" : ";textureFilter=exact") +
+           (s.light_selection == LightSelection::power ? ";lightSampler=power" : "") +
            (s.noise_threshold > 0.0 ? ";noiseThreshold=" + format_number(s.noise_threshold) + ";minSpp=" + std::to_string(s.min_spp) : "") +
            (s.time_limit_s > 0.0 ? ";timeLimit=" + format_number(s.time_limit_s) : "");  // absent when off: older frames still resume
 }
@@ -473,6 +474,7 @@ SequenceJob prepare_sequence(const SequenceSpec& s, const WarningSink& warn) {
     job.settings.threads = s.threads;
     job.settings.fixed_seed = s.fixed_seed;
     job.settings.texture_mips = s.texture_mips;
+    job.settings.light_selection = s.light_selection;
     // A time limit alone: adaptive passes where only pixels without any noise (black, flat) stop early.
     job.settings.noise_threshold = s.noise_threshold > 0.0 ? s.noise_threshold : s.time_limit_s > 0.0 ? 1e-300 : 0.0;
     job.settings.min_spp = s.min_spp;

@@ -101,6 +101,7 @@ struct SequenceSpec {
     uint32_t seed = 0;
     bool fixed_seed = false;            // every frame the same sample pattern (--seed-mode fixed)
     bool texture_mips = true;           // bounce rays read MIP levels (false: --texture-filter exact)
+    LightSelection light_selection = LightSelection::tree;  // --light-sampler tree|power
     bool denoise = false;               // denoise the beauty, keep the raw one as noisy.R/G/B (--denoise)
     double noise_threshold = 0.0;       // adaptive sampling: spp is then the most a pixel takes (--noise-threshold)
     int min_spp = 0;                    // adaptive sampling's first pass (0: max(4, spp / 64)) (--min-spp)

@@ -338,6 +338,20 @@ TEST(RenderCommand, TextureFilterIsInTheFingerprint) {
     EXPECT_THAT(mip.err, ::testing::HasSubstr("textureFilter"));
 }
 
+// --light-sampler power changes the pixels of scenes with emitters (another light choice, the same
+// mean), so it is in the settings fingerprint; the default (tree) adds nothing.
+TEST(RenderCommand, LightSamplerIsInTheFingerprint) {
+    const fs::path dir = fresh_dir("light_sampler");
+    const std::string cmd = "render " + kBlog + " --spp 1 --width 8 --height 6 -q --out " + quoted((dir / "a.exr").string());
+    ASSERT_EQ(run_orbitrace(cmd + " --light-sampler power").exit_code, 0);
+    const std::string settings = std::get<std::string>(*read_exr(dir / "a.exr").find_attribute("orbitrace:settings"));
+    EXPECT_THAT(settings, ::testing::EndsWith(";pixelType=half;lightSampler=power"));
+    EXPECT_EQ(run_orbitrace(cmd + " --light-sampler power --resume=strict").exit_code, 0);
+    const ProcessResult tree = run_orbitrace(cmd + " --light-sampler tree --resume=strict");
+    EXPECT_EQ(tree.exit_code, 2) << tree.err;
+    EXPECT_THAT(tree.err, ::testing::HasSubstr("lightSampler"));
+}
+
 TEST(RenderCommand, FingerprintIsInTheHeaderAndChangesWithTheSceneContent) {
     const fs::path dir = fresh_dir("fingerprint");
     // A copy of the Cornell box whose emission differs by one digit: same name, other content.
@@ -514,6 +528,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadFlag{"--aov albedo,fog", "--aov: unknown AOV; expected a comma-separated list of albedo, normal, depth, position, halves, found 'fog'"},
         BadFlag{"--compression lzw", "lzw"},
         BadFlag{"--texture-filter trilinear", "--texture-filter: unknown filter; expected mip or exact, found 'trilinear'"},
+        BadFlag{"--light-sampler bvh", "--light-sampler: unknown sampler; expected tree or power, found 'bvh'"},
         BadFlag{"--env /nonexistent.hdr", "--env /nonexistent.hdr: file not found"},
         BadFlag{"--path " + kOrbitY, "several frames need a frame number in the file name"}));
 
