@@ -71,6 +71,13 @@ float first_child_probability(const LightBounds& a, const LightBounds& b, const 
     return none ? 0.0f : ia / (ia + ib);
 }
 
+// Emitters whose importance is the same function of the point but for phi: the same box, cone
+// and sidedness (the two triangles of a quad split along a diagonal have one bounding box).
+bool same_bounds_but_power(const LightBounds& a, const LightBounds& b) {
+    return a.lo == b.lo && a.hi == b.hi && a.axis == b.axis && a.cos_o == b.cos_o && a.cos_e == b.cos_e &&
+           a.two_sided == b.two_sided;
+}
+
 constexpr float kOneMinusEpsilon = 0x1.fffffep-1f;
 constexpr int kMedianSplitDepth = 30;  // past it every split halves the emitters: depth < 30 + 32
 
@@ -133,6 +140,7 @@ void LightTree::build(std::span<const LightBounds> emitters) {
     m_depth = 0;
     m_trail.assign(emitters.size(), 0);
     m_in_tree.assign(emitters.size(), 0);
+    m_share.assign(emitters.size(), 0.0f);
     std::vector<Item> items;
     items.reserve(emitters.size());
     for (uint32_t i = 0; i < emitters.size(); ++i)
@@ -154,6 +162,20 @@ uint32_t LightTree::build_node(std::span<Item> items, int depth, uint64_t trail)
         m_nodes[index] = Node{items[0].bounds, items[0].id, true};
         m_trail[items[0].id] = trail;
         m_in_tree[items[0].id] = 1;
+        m_share[items[0].id] = 1.0f;
+        return index;
+    }
+    if (items.size() == 2 && same_bounds_but_power(items[0].bounds, items[1].bounds)) {
+        Node leaf{LightBounds::merge(items[0].bounds, items[1].bounds), items[0].id, true};
+        leaf.second_emitter = items[1].id;
+        leaf.first_share = items[0].bounds.phi / (items[0].bounds.phi + items[1].bounds.phi);
+        m_nodes[index] = leaf;
+        for (const Item& it : items) {
+            m_trail[it.id] = trail;
+            m_in_tree[it.id] = 1;
+        }
+        m_share[items[0].id] = leaf.first_share;
+        m_share[items[1].id] = 1.0f - leaf.first_share;
         return index;
     }
     LightBounds all = items[0].bounds;
@@ -220,16 +242,20 @@ uint32_t LightTree::build_node(std::span<Item> items, int depth, uint64_t trail)
     return index;
 }
 
+// A tree that is one leaf (one emitter, or one quad) needs no importance at all: its choice is
+// the same for every point, and a point it cannot light fails the light sample's own tests.
 bool LightTree::sample(const vec3& p, const vec3& n, float u, uint32_t& emitter, float& probability) const {
     if (m_nodes.empty()) return false;
-    if (m_nodes[0].leaf) {
-        if (!(light_importance(m_nodes[0].bounds, p, n) > 0.0f)) return false;
-        emitter = m_nodes[0].index;
-        probability = 1.0f;
-        return true;
-    }
     uint32_t node = 0;
     float pmf = 1.0f;
+    // The emitter of leaf `at`, with u (rescaled by the choices above) between a pair's two.
+    auto in_leaf = [&](const Node& at) {
+        const bool second = at.second_emitter != UINT32_MAX && !(u < at.first_share);
+        emitter = second ? at.second_emitter : at.index;
+        probability = pmf * (second ? 1.0f - at.first_share : at.first_share);
+        return probability > 0.0f;
+    };
+    if (m_nodes[0].leaf) return in_leaf(m_nodes[0]);
     for (;;) {
         const Node& at = m_nodes[node];
         bool none = false;
@@ -244,17 +270,13 @@ bool LightTree::sample(const vec3& p, const vec3& n, float u, uint32_t& emitter,
             pmf *= 1.0f - pa;
             node = at.index;
         }
-        if (m_nodes[node].leaf) {
-            emitter = m_nodes[node].index;
-            probability = pmf;
-            return pmf > 0.0f;
-        }
+        if (m_nodes[node].leaf) return in_leaf(m_nodes[node]);
     }
 }
 
 float LightTree::probability(const vec3& p, const vec3& n, uint32_t emitter) const {
     if (emitter >= m_in_tree.size() || !m_in_tree[emitter]) return 0.0f;
-    if (m_nodes[0].leaf) return light_importance(m_nodes[0].bounds, p, n) > 0.0f ? 1.0f : 0.0f;
+    if (m_nodes[0].leaf) return m_share[emitter];
     uint64_t trail = m_trail[emitter];
     uint32_t node = 0;
     float pmf = 1.0f;
@@ -271,7 +293,7 @@ float LightTree::probability(const vec3& p, const vec3& n, uint32_t emitter) con
             node = node + 1;
         }
         trail >>= 1;
-        if (m_nodes[node].leaf) return pmf;
+        if (m_nodes[node].leaf) return pmf * m_share[emitter];
     }
 }
 

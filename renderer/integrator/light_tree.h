@@ -61,6 +61,11 @@ private:
         // Interior: the second child's index (the first child is the next node). Leaf: the emitter id.
         uint32_t index = 0;
         bool leaf = false;
+        // A leaf of two emitters with the same box and cone (the two triangles of a quad), whose
+        // importances for any point are in proportion to their phi: the second's id, and the
+        // first's share phi_a / (phi_a + phi_b). Choosing between them needs no importance.
+        uint32_t second_emitter = UINT32_MAX;
+        float first_share = 1.0f;
     };
     struct Item {
         LightBounds bounds;
@@ -74,6 +79,7 @@ private:
     // Depth is kept below 64 (build_node splits at the median past depth 30).
     std::vector<uint64_t> m_trail;
     std::vector<uint8_t> m_in_tree;  // per emitter id: 1 when it has a leaf
+    std::vector<float> m_share;      // per emitter id: its share of its leaf (Node::first_share or 1 - it)
     int m_depth = 0;
 };
 
