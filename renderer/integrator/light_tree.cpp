@@ -65,7 +65,7 @@ float node_cost(const LightBounds& b, const vec3& lo, const vec3& hi, int dim) {
 
 // Probability of the first child of the interior node whose children are a and b: one function,
 // so that sample() and probability() compute exactly the same numbers.
-float first_child_probability(const LightBounds& a, const LightBounds& b, const vec3& p, const vec3& n, bool& none) {
+float first_child_probability(const LightCone& a, const LightCone& b, const vec3& p, const vec3& n, bool& none) {
     const float ia = light_importance(a, p, n), ib = light_importance(b, p, n);
     none = !(ia + ib > 0.0f);
     return none ? 0.0f : ia / (ia + ib);
@@ -79,6 +79,13 @@ bool same_bounds_but_power(const LightBounds& a, const LightBounds& b) {
 }
 
 constexpr float kOneMinusEpsilon = 0x1.fffffep-1f;
+// A node is flat when its emitters' normals lie within 8 degrees of its axis (cos 8 deg =
+// 0.990): from far, their cosines towards a point then differ by at most a few per cent, as
+// their distances do when the point is more than kFarRatio = 10 radii away (sin theta_b < 0.1).
+// Past that the walk costs more than its choice gains (issue 23's courtyard: 3,309 lit
+// triangles of one panel, 12 levels of two importances each for nearly equal children).
+constexpr float kFlatCone = 0.990f;
+constexpr float kFarRatio = 10.0f;
 constexpr int kMedianSplitDepth = 30;  // past it every split halves the emitters: depth < 30 + 32
 
 }  // namespace
@@ -104,11 +111,23 @@ LightBounds LightBounds::merge(const LightBounds& a, const LightBounds& b) {
 //   theta'   = max(0, theta_w - theta_o - theta_b): the smallest angle between an emission
 //            normal and a direction to p; 0 importance past theta_e
 //   importance = phi cos(theta') / max(d^2, r^2) x cos(max(0, theta_i - theta_b)) at a surface.
-float light_importance(const LightBounds& b, const vec3& p, const vec3& n) {
-    const vec3 centre = 0.5f * (b.lo + b.hi);
-    const vec3 d = p - centre;
+LightCone LightCone::of(const LightBounds& b) {
+    LightCone c;
+    c.centre = 0.5f * (b.lo + b.hi);
+    c.radius = 0.5f * glm::length(b.hi - b.lo);
+    c.axis = b.axis;
+    c.cos_o = b.cos_o;
+    c.sin_o = safe_sqrt(1.0f - b.cos_o * b.cos_o);
+    c.cos_e = b.cos_e;
+    c.phi = b.phi;
+    c.two_sided = b.two_sided;
+    return c;
+}
+
+float light_importance(const LightCone& b, const vec3& p, const vec3& n) {
+    const vec3 d = p - b.centre;
     const float d2 = glm::dot(d, d);
-    const float r2 = 0.25f * glm::length2(b.hi - b.lo);
+    const float r2 = b.radius * b.radius;
     if (!(d2 > r2)) {  // p inside the bounding sphere: every direction is possible
         return std::min(b.phi / std::max(r2, 1e-12f), 1e30f);
     }
@@ -117,14 +136,13 @@ float light_importance(const LightBounds& b, const vec3& p, const vec3& n) {
     float cos_w = glm::dot(b.axis, wi);
     if (b.two_sided) cos_w = std::abs(cos_w);
     const float sin_w = safe_sqrt(1.0f - cos_w * cos_w);
-    const float sin2_b = r2 / d2;
-    const float cos_b = safe_sqrt(1.0f - sin2_b), sin_b = std::sqrt(sin2_b);
-    const float sin_o = safe_sqrt(1.0f - b.cos_o * b.cos_o);
-    const float cos_x = cos_sub_clamped(sin_w, cos_w, sin_o, b.cos_o);
-    const float sin_x = sin_sub_clamped(sin_w, cos_w, sin_o, b.cos_o);
+    const float sin_b = std::min(b.radius * inv_d, 1.0f);
+    const float cos_b = safe_sqrt(1.0f - sin_b * sin_b);
+    const float cos_x = cos_sub_clamped(sin_w, cos_w, b.sin_o, b.cos_o);
+    const float sin_x = sin_sub_clamped(sin_w, cos_w, b.sin_o, b.cos_o);
     const float cos_p = cos_sub_clamped(sin_x, cos_x, sin_b, cos_b);
     if (cos_p <= b.cos_e) return 0.0f;
-    float importance = b.phi * cos_p / d2;
+    float importance = b.phi * cos_p * (inv_d * inv_d);
     if (n != vec3(0.0f)) {
         const float cos_i = -glm::dot(wi, n);  // towards the light
         const float sin_i = safe_sqrt(1.0f - cos_i * cos_i);
@@ -141,6 +159,9 @@ void LightTree::build(std::span<const LightBounds> emitters) {
     m_trail.assign(emitters.size(), 0);
     m_in_tree.assign(emitters.size(), 0);
     m_share.assign(emitters.size(), 0.0f);
+    m_order.clear();
+    m_position.assign(emitters.size(), 0);
+    m_prefix.assign(1, 0.0);
     std::vector<Item> items;
     items.reserve(emitters.size());
     for (uint32_t i = 0; i < emitters.size(); ++i)
@@ -158,25 +179,40 @@ uint32_t LightTree::build_node(std::span<Item> items, int depth, uint64_t trail)
     const uint32_t index = uint32_t(m_nodes.size());
     m_nodes.emplace_back();
     m_depth = std::max(m_depth, depth);
+    const uint32_t first = uint32_t(m_order.size());
+    // Leaves append their emitters to m_order; the node's range is known once its subtree is built.
+    auto finish = [&](Node node) {
+        node.first = first;
+        node.count = uint32_t(m_order.size()) - first;
+        node.flat = node.bounds.cos_o >= kFlatCone;
+        m_nodes[index] = node;
+        return index;
+    };
+    auto append = [&](const Item& it) {
+        m_position[it.id] = uint32_t(m_order.size());
+        m_order.push_back(it.id);
+        m_prefix.push_back(m_prefix.back() + double(it.bounds.phi));
+    };
     if (items.size() == 1) {
-        m_nodes[index] = Node{items[0].bounds, items[0].id, true};
+        append(items[0]);
+        Node leaf{LightCone::of(items[0].bounds), items[0].id, true};
         m_trail[items[0].id] = trail;
         m_in_tree[items[0].id] = 1;
         m_share[items[0].id] = 1.0f;
-        return index;
+        return finish(leaf);
     }
     if (items.size() == 2 && same_bounds_but_power(items[0].bounds, items[1].bounds)) {
-        Node leaf{LightBounds::merge(items[0].bounds, items[1].bounds), items[0].id, true};
+        Node leaf{LightCone::of(LightBounds::merge(items[0].bounds, items[1].bounds)), items[0].id, true};
         leaf.second_emitter = items[1].id;
         leaf.first_share = items[0].bounds.phi / (items[0].bounds.phi + items[1].bounds.phi);
-        m_nodes[index] = leaf;
         for (const Item& it : items) {
+            append(it);
             m_trail[it.id] = trail;
             m_in_tree[it.id] = 1;
         }
         m_share[items[0].id] = leaf.first_share;
         m_share[items[1].id] = 1.0f - leaf.first_share;
-        return index;
+        return finish(leaf);
     }
     LightBounds all = items[0].bounds;
     vec3 c_lo = items[0].centre, c_hi = items[0].centre;
@@ -238,8 +274,27 @@ uint32_t LightTree::build_node(std::span<Item> items, int depth, uint64_t trail)
     }
     build_node(items.subspan(0, mid), depth + 1, trail);
     const uint32_t second = build_node(items.subspan(mid), depth + 1, trail | (uint64_t(1) << depth));
-    m_nodes[index] = Node{all, second, false};
-    return index;
+    return finish(Node{LightCone::of(all), second, false});
+}
+
+bool LightTree::far_flat(const Node& at, const vec3& p) const {
+    if (!at.flat || at.leaf) return false;
+    const vec3 d = p - at.bounds.centre;
+    const float r = kFarRatio * at.bounds.radius;
+    return glm::dot(d, d) > r * r;
+}
+
+uint32_t LightTree::cluster_pick(const Node& at, float u) const {
+    const double lo = m_prefix[at.first], hi = m_prefix[at.first + at.count];
+    const double target = lo + double(u) * (hi - lo);
+    // The first k in the range with prefix[k + 1] > target.
+    const auto begin = m_prefix.begin() + std::ptrdiff_t(at.first) + 1, end = m_prefix.begin() + std::ptrdiff_t(at.first + at.count);
+    return at.first + uint32_t(std::upper_bound(begin, end, target) - begin);
+}
+
+float LightTree::cluster_share(const Node& at, uint32_t k) const {
+    const double lo = m_prefix[at.first], hi = m_prefix[at.first + at.count];
+    return float((m_prefix[k + 1] - m_prefix[k]) / (hi - lo));
 }
 
 // A tree that is one leaf (one emitter, or one quad) needs no importance at all: its choice is
@@ -258,6 +313,12 @@ bool LightTree::sample(const vec3& p, const vec3& n, float u, uint32_t& emitter,
     if (m_nodes[0].leaf) return in_leaf(m_nodes[0]);
     for (;;) {
         const Node& at = m_nodes[node];
+        if (far_flat(at, p)) {
+            const uint32_t k = cluster_pick(at, u);
+            emitter = m_order[k];
+            probability = pmf * cluster_share(at, k);
+            return probability > 0.0f;
+        }
         bool none = false;
         const float pa = first_child_probability(m_nodes[node + 1].bounds, m_nodes[at.index].bounds, p, n, none);
         if (none) return false;
@@ -282,6 +343,7 @@ float LightTree::probability(const vec3& p, const vec3& n, uint32_t emitter) con
     float pmf = 1.0f;
     for (;;) {
         const Node& at = m_nodes[node];
+        if (far_flat(at, p)) return pmf * cluster_share(at, m_position[emitter]);
         bool none = false;
         const float pa = first_child_probability(m_nodes[node + 1].bounds, m_nodes[at.index].bounds, p, n, none);
         if (none) return 0.0f;

@@ -33,11 +33,22 @@ struct LightBounds {
     static LightBounds merge(const LightBounds& a, const LightBounds& b);
 };
 
+// LightBounds as the traversal reads them: the box as its bounding sphere, the cone's sine ready.
+struct LightCone {
+    vec3 centre{0.0f};
+    float radius = 0.0f;
+    vec3 axis{0.0f, 0.0f, 1.0f};
+    float cos_o = 1.0f, sin_o = 0.0f, cos_e = 0.0f, phi = 0.0f;
+    bool two_sided = false;
+    static LightCone of(const LightBounds& b);
+};
+
 // Importance of the light in `b` for a point p with unit normal n (a zero n: no cosine at the
 // receiver, e.g. a transmitting surface): zero only where none of its emitting points can light p
 // (behind every normal, outside every cone, below the receiver's horizon), so that choosing by it
 // never misses light.
-float light_importance(const LightBounds& b, const vec3& p, const vec3& n);
+float light_importance(const LightCone& b, const vec3& p, const vec3& n);
+inline float light_importance(const LightBounds& b, const vec3& p, const vec3& n) { return light_importance(LightCone::of(b), p, n); }
 
 class LightTree {
 public:
@@ -57,7 +68,7 @@ public:
 
 private:
     struct Node {
-        LightBounds bounds;
+        LightCone bounds;
         // Interior: the second child's index (the first child is the next node). Leaf: the emitter id.
         uint32_t index = 0;
         bool leaf = false;
@@ -66,7 +77,18 @@ private:
         // first's share phi_a / (phi_a + phi_b). Choosing between them needs no importance.
         uint32_t second_emitter = UINT32_MAX;
         float first_share = 1.0f;
+        // The node's emitters are m_order[first, first + count) (every node's, leaves' too).
+        // `flat`: they face one way (a cone of at most kFlatCone); seen from far (a point
+        // whose distance to the node is more than kFarRatio x its radius) their importances
+        // differ by little, and the walk stops there and chooses among them by phi (cluster()).
+        uint32_t first = 0, count = 0;
+        bool flat = false;
     };
+    // The stop rule, one function for sample() and probability().
+    bool far_flat(const Node& at, const vec3& p) const;
+    // Position k in m_order chosen in the node's range by phi with u, and its share.
+    uint32_t cluster_pick(const Node& at, float u) const;
+    float cluster_share(const Node& at, uint32_t k) const;
     struct Item {
         LightBounds bounds;
         vec3 centre;
@@ -80,6 +102,9 @@ private:
     std::vector<uint64_t> m_trail;
     std::vector<uint8_t> m_in_tree;  // per emitter id: 1 when it has a leaf
     std::vector<float> m_share;      // per emitter id: its share of its leaf (Node::first_share or 1 - it)
+    std::vector<uint32_t> m_order;   // emitter ids in the order of the leaves (depth first)
+    std::vector<uint32_t> m_position;  // per emitter id: its index in m_order
+    std::vector<double> m_prefix;    // m_prefix[k] = the phi of m_order[0, k)
     int m_depth = 0;
 };
 

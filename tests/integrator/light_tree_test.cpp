@@ -215,6 +215,46 @@ TEST(LightSamplerTree, ProbabilitiesSumToOneWhereEveryEmitterCanLight) {
     }
 }
 
+// Seen from far, a node of emitters facing one way is not walked further: its emitters are
+// chosen by power (LightTree::far_flat). Near and far, probabilities still sum to one and
+// sampling reports them exactly; from 80 m every quad's probability is its power share.
+TEST(LightSamplerTree, FarFlatClustersChooseByPowerAndStayConsistent) {
+    const Scene scene = many_quads(8);
+    const LightSampler lights(scene, nullptr);
+    const LightTree& tree = lights.tree();
+    const vec3 n(0.0f, 1.0f, 0.0f);
+    for (const float depth : {0.2f, 3.0f, 20.0f, 80.0f}) {
+        const vec3 p(0.69f, 0.5f - depth, -0.6f);  // under the quad at x 0.64-0.74, z -0.64 to -0.54
+        double sum = 0.0;
+        std::vector<float> prob(lights.emissive_triangle_count());
+        for (uint32_t i = 0; i < prob.size(); ++i) sum += prob[i] = tree.probability(p, n, i);
+        EXPECT_NEAR(sum, 1.0, 1e-5) << depth;
+        std::mt19937 rng(9);
+        std::uniform_real_distribution<float> u(0.0f, 1.0f);
+        for (int k = 0; k < 2000; ++k) {
+            uint32_t e = 0;
+            float pmf = 0.0f;
+            ASSERT_TRUE(tree.sample(p, n, u(rng), e, pmf));
+            ASSERT_EQ(pmf, prob[e]) << depth;
+        }
+        if (depth == 80.0f) {
+            // Materials 1..3 emit (40, 4, 4), (4, 20, 2), (4, 2, 10) on equal areas.
+            double phi_sum = 0.0;
+            std::vector<double> phi(prob.size());
+            const Mesh& m = scene.meshes[0];
+            for (uint32_t i = 0; i < prob.size(); ++i) {
+                const Material& mat = scene.materials[m.triangle_material[2 + i]];
+                phi_sum += phi[i] = luminance(mat.emissive);
+            }
+            for (uint32_t i = 0; i < prob.size(); ++i) EXPECT_NEAR(prob[i], phi[i] / phi_sum, 1e-6) << i;
+        } else if (depth == 0.2f) {
+            // Close under one quad: each of its triangles is far likelier than its power share
+            // (at most 3 / 128).
+            EXPECT_GT(*std::max_element(prob.begin(), prob.end()), 0.1f);
+        }
+    }
+}
+
 TEST(LightSamplerTree, TheHitEmittersPdfIsTheOneSamplingChoseItWith) {
     const Scene scene = many_quads(8);
     const LightSampler lights(scene, nullptr);
