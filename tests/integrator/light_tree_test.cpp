@@ -327,9 +327,9 @@ TEST(LightSamplerTree, IrradianceEstimateAgreesWithThePowerSamplerAndHasLessVari
 // Images: the tree and the power sampler agree within noise on the many-quads floor (both are
 // unbiased), block by block against the noise each render measures in its own half-buffers,
 // and the tree's noise is the lower.
-TEST(LightSamplerTree, ImagesAgreeInTheMeanWithThePowerSampler) {
-    const Scene scene = many_quads(6);
-    const Environment env = Environment::constant(vec3(0.0f));
+// The two renders of `scene` under `env`, tree and power, compared block by block; the tree's
+// variance must be below max_variance_ratio x the power sampler's.
+void expect_images_agree(const Scene& scene, const Environment& env, int spp, double max_variance_ratio) {
     const Renderer r(scene, env);
     FrameCamera cam;
     cam.pose.position = dvec3(0.0, 3.0, 7.0);
@@ -337,7 +337,7 @@ TEST(LightSamplerTree, ImagesAgreeInTheMeanWithThePowerSampler) {
     cam.projection.width = 32;
     cam.projection.height = 24;
     cam.projection.yfov_rad = 0.9;
-    RenderSettings st = settings(32, 24, 128, 2);
+    RenderSettings st = settings(32, 24, spp, 2);
     st.half_buffers = true;
     st.light_selection = LightSelection::tree;
     const RenderOutput tree = r.render(cam, st);
@@ -365,7 +365,35 @@ TEST(LightSamplerTree, ImagesAgreeInTheMeanWithThePowerSampler) {
     EXPECT_GT(sum_power, 0.002 * double(tree.rgba.size()));  // lit
     EXPECT_LT(worst_sigmas, 5.0);
     EXPECT_NEAR(sum_tree / sum_power, 1.0, 4.0 * std::sqrt(var_tree + var_power) / sum_power);
-    EXPECT_LT(var_tree, 0.5 * var_power) << "tree " << var_tree << ", power " << var_power;
+    EXPECT_LT(var_tree, max_variance_ratio * var_power) << "tree " << var_tree << ", power " << var_power;
+}
+
+TEST(LightSamplerTree, ImagesAgreeInTheMeanWithThePowerSampler) {
+    expect_images_agree(many_quads(6), Environment::constant(vec3(0.0f)), 128, 0.5);
+}
+
+// With a sky map and a sun as well: the tree's branch and the infinite lights' (which keep
+// their power shares) together, point and spot lights in the tree. The sky and the sun carry
+// much of the noise here, which the tree does not change: its variance is only below the other's.
+TEST(LightSamplerTree, ImagesAgreeWithAnEnvironmentMapAndPunctualLights) {
+    Scene scene = many_quads(6);
+    PunctualLight sun;
+    sun.type = PunctualLight::Type::directional;
+    sun.direction = glm::normalize(vec3(0.3f, -1.0f, -0.2f));
+    sun.intensity = vec3(0.3f);
+    PunctualLight point;
+    point.position = vec3(2.0f, 0.3f, 1.0f);
+    point.intensity = vec3(2.0f, 1.0f, 0.5f);
+    PunctualLight spot;
+    spot.type = PunctualLight::Type::spot;
+    spot.position = vec3(-2.0f, 2.0f, 0.0f);
+    spot.direction = vec3(0.0f, -1.0f, 0.0f);
+    spot.intensity = vec3(5.0f);
+    spot.cos_inner = 0.95f;
+    spot.cos_outer = 0.85f;
+    scene.lights = {sun, point, spot};
+    const Environment env = Environment::studio(64, 32).scaled(0.05f);
+    expect_images_agree(scene, env, 128, 1.0);
 }
 
 TEST(LightSamplerTree, DeterministicAndBatchedEqualsOnePath) {
