@@ -22,6 +22,11 @@ float sin_sub_clamped(float sin_a, float cos_a, float sin_b, float cos_b) {
 
 // Smallest cone holding both cones (axis a, half-angle acos(cos_a); axis b, acos(cos_b)).
 void merge_cones(const vec3& a, float cos_a, const vec3& b, float cos_b, vec3& axis, float& cos_out) {
+    if (a == b) {  // emitters facing one way (a floor's, a panel's): no trigonometry
+        axis = a;
+        cos_out = std::min(cos_a, cos_b);
+        return;
+    }
     const float theta_a = safe_acos(cos_a), theta_b = safe_acos(cos_b);
     const float theta_d = safe_acos(glm::dot(a, b));
     if (std::min(theta_d + theta_b, kPi) <= theta_a) { axis = a; cos_out = cos_a; return; }
@@ -214,10 +219,14 @@ uint32_t LightTree::build_node(std::span<Item> items, int depth, uint64_t trail)
         m_share[items[1].id] = 1.0f - leaf.first_share;
         return finish(leaf);
     }
+    // The node's box and centroid box; its whole bounds (cone and all) are the union of any axis's
+    // buckets below, merged from the items themselves only where no axis has buckets.
     LightBounds all = items[0].bounds;
+    bool all_known = items.size() == 1;
     vec3 c_lo = items[0].centre, c_hi = items[0].centre;
     for (size_t i = 1; i < items.size(); ++i) {
-        all = LightBounds::merge(all, items[i].bounds);
+        all.lo = glm::min(all.lo, items[i].bounds.lo);
+        all.hi = glm::max(all.hi, items[i].bounds.hi);
         c_lo = glm::min(c_lo, items[i].centre);
         c_hi = glm::max(c_hi, items[i].centre);
     }
@@ -236,15 +245,29 @@ uint32_t LightTree::build_node(std::span<Item> items, int depth, uint64_t trail)
                 bucket[size_t(k)] = used[size_t(k)] ? LightBounds::merge(bucket[size_t(k)], it.bounds) : it.bounds;
                 used[size_t(k)] = true;
             }
+            // The bounds of buckets 0..k and k..11, swept once each way (a node's build is then
+            // 2 x 12 merges an axis, not 12 x 12: 200k emissive triangles built in a fraction of the time).
+            std::array<LightBounds, kBuckets> below{}, above{};
+            std::array<bool, kBuckets> any_below{}, any_above{};
+            for (int k = 0; k < kBuckets; ++k) {
+                const size_t i = size_t(k);
+                const bool prev = k > 0 && any_below[i - 1];
+                any_below[i] = prev || used[i];
+                below[i] = !used[i] ? (prev ? below[i - 1] : LightBounds{}) : prev ? LightBounds::merge(below[i - 1], bucket[i]) : bucket[i];
+            }
+            for (int k = kBuckets - 1; k >= 0; --k) {
+                const size_t i = size_t(k);
+                const bool next = k + 1 < kBuckets && any_above[i + 1];
+                any_above[i] = next || used[i];
+                above[i] = !used[i] ? (next ? above[i + 1] : LightBounds{}) : next ? LightBounds::merge(above[i + 1], bucket[i]) : bucket[i];
+            }
+            if (!all_known) {
+                all = below[kBuckets - 1];
+                all_known = true;
+            }
             for (int split = 0; split + 1 < kBuckets; ++split) {  // buckets 0..split below, the rest above
-                LightBounds below, above;
-                bool any_below = false, any_above = false;
-                for (int k = 0; k <= split; ++k)
-                    if (used[size_t(k)]) { below = any_below ? LightBounds::merge(below, bucket[size_t(k)]) : bucket[size_t(k)]; any_below = true; }
-                for (int k = split + 1; k < kBuckets; ++k)
-                    if (used[size_t(k)]) { above = any_above ? LightBounds::merge(above, bucket[size_t(k)]) : bucket[size_t(k)]; any_above = true; }
-                if (!any_below || !any_above) continue;
-                const float cost = node_cost(below, all.lo, all.hi, dim) + node_cost(above, all.lo, all.hi, dim);
+                if (!any_below[size_t(split)] || !any_above[size_t(split) + 1]) continue;
+                const float cost = node_cost(below[size_t(split)], all.lo, all.hi, dim) + node_cost(above[size_t(split) + 1], all.lo, all.hi, dim);
                 if (cost < best_cost) {
                     best_cost = cost;
                     best_dim = dim;
@@ -272,6 +295,8 @@ uint32_t LightTree::build_node(std::span<Item> items, int depth, uint64_t trail)
             return a.centre[dim] < b.centre[dim] || (a.centre[dim] == b.centre[dim] && a.id < b.id);
         });
     }
+    if (!all_known)
+        for (size_t i = 1; i < items.size(); ++i) all = LightBounds::merge(all, items[i].bounds);
     build_node(items.subspan(0, mid), depth + 1, trail);
     const uint32_t second = build_node(items.subspan(mid), depth + 1, trail | (uint64_t(1) << depth));
     return finish(Node{LightCone::of(all), second, false});
