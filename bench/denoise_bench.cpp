@@ -44,6 +44,8 @@ struct BenchScene {
 };
 
 
+float mean3(const vec3& v) { return (v.x + v.y + v.z) / 3.0f; }
+
 std::vector<vec3> rgb(const RenderOutput& out) {
     std::vector<vec3> v(out.rgba.size());
     for (size_t i = 0; i < v.size(); ++i) v[i] = vec3(out.rgba[i]);
@@ -270,6 +272,10 @@ int main(int argc, char** argv) {
         else if (!std::strcmp(argv[i], "--cov-gradient")) ds.coverage_gradient_sigma = float(std::atof(argv[i + 1]));
         else if (!std::strcmp(argv[i], "--cov-spatial")) ds.coverage_spatial = float(std::atof(argv[i + 1]));
         else if (!std::strcmp(argv[i], "--cov-residual")) ds.coverage_residual = float(std::atof(argv[i + 1]));
+        else if (!std::strcmp(argv[i], "--split-radius")) ds.split_radius = std::atoi(argv[i + 1]);
+        else if (!std::strcmp(argv[i], "--split-spatial")) ds.split_spatial = float(std::atof(argv[i + 1]));
+        else if (!std::strcmp(argv[i], "--split-gap")) ds.split_gap = float(std::atof(argv[i + 1]));
+        else if (!std::strcmp(argv[i], "--split-order")) ds.split_order = std::atoi(argv[i + 1]);
         else if (!std::strcmp(argv[i], "--window")) ds.window_radius = std::atoi(argv[i + 1]);
         else if (!std::strcmp(argv[i], "--patch")) ds.patch_radius = std::atoi(argv[i + 1]);
         else if (!std::strcmp(argv[i], "--alpha")) ds.alpha = float(std::atof(argv[i + 1]));
@@ -407,12 +413,58 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "%s: relMSE in partly covered / emitter / edge / other pixels: raw 16 spp %.6f / %.6f / %.6f / %.6f, "
                      "denoised %.6f / %.6f / %.6f / %.6f\n", stem.c_str(), split_raw.partial, split_raw.emitter, split_raw.edge,
                      split_raw.interior, split_den.partial, split_den.emitter, split_den.edge, split_den.interior);
+        {  // the pixels the film split between two surfaces (RenderOutput::split), covered: their share
+            double e_raw = 0.0, e_den = 0.0;
+            int count = 0;
+            for (size_t i = 0; i < ref.size(); ++i) {
+                if (!(frame.split[i] > 0.0f && frame.split[i] < 1.0f) || frame.rgba[i].a < 1.0f) continue;
+                ++count;
+                for (int c = 0; c < 3; ++c) {
+                    const double r2 = double(ref[i][c]) * ref[i][c] + 0.01, dr = frame.noisy[i][c] - ref[i][c], dd = frame.rgba[i][c] - ref[i][c];
+                    e_raw += dr * dr / r2 / 3.0;
+                    e_den += dd * dd / r2 / 3.0;
+                }
+            }
+            std::fprintf(stderr, "%s: %d covered pixels split between two surfaces: their relMSE share raw 16 spp %.6f, denoised %.6f\n",
+                         stem.c_str(), count, e_raw / double(ref.size()), e_den / double(ref.size()));
+            // by the distance (Chebyshev, px) to the nearest split pixel: 1, 2, 3
+            double ring[4] = {0, 0, 0, 0};
+            int rc[4] = {0, 0, 0, 0};
+            for (int y = 0; y < size; ++y)
+                for (int x = 0; x < size; ++x) {
+                    const size_t i = size_t(y) * size + x;
+                    if (frame.split[i] > 0.0f || frame.rgba[i].a < 1.0f) continue;
+                    int d = 4;
+                    for (int dy = -3; dy <= 3; ++dy)
+                        for (int dx = -3; dx <= 3; ++dx) {
+                            const int qx = x + dx, qy = y + dy;
+                            if (qx < 0 || qy < 0 || qx >= size || qy >= size) continue;
+                            const size_t j = size_t(qy) * size + qx;
+                            if (frame.split[j] > 0.0f && frame.split[j] < 1.0f && frame.rgba[j].a >= 1.0f) d = std::min(d, std::max(std::abs(dx), std::abs(dy)));
+                        }
+                    double e = 0.0;
+                    for (int c = 0; c < 3; ++c) {
+                        const double dd = frame.rgba[i][c] - ref[i][c];
+                        e += dd * dd / (double(ref[i][c]) * ref[i][c] + 0.01) / 3.0;
+                    }
+                    ring[d - 1] += e / double(ref.size());
+                    ++rc[d - 1];
+                }
+            std::fprintf(stderr, "%s: unsplit covered pixels 1 / 2 / 3 / more px from a split one: %d / %d / %d / %d pixels, relMSE share %.6f / %.6f / %.6f / %.6f\n",
+                         stem.c_str(), rc[0], rc[1], rc[2], rc[3], ring[0], ring[1], ring[2], ring[3]);
+        }
         std::fprintf(stderr, "%s: of the partly covered pixels' relMSE, the coverage's own error is %.6f\n", stem.c_str(),
                      coverage_floor(frame, ref_rgba, raw_cover));
         if (!images.empty()) {
             write_rgb(images / (stem + "_denoised16.exr"), rgb(frame), size);
             write_rgb(images / (stem + "_err_raw16.exr"), error_map(frame.noisy, ref, 5.0f), size);
             write_rgb(images / (stem + "_err_denoised16.exr"), error_map(rgb(frame), ref, 5.0f), size);
+            std::vector<vec3> sgn(ref.size());  // the denoised error's sign: too bright in R, too dark in G
+            for (size_t i = 0; i < ref.size(); ++i) {
+                const float d = mean3(vec3(frame.rgba[i]) - ref[i]) / std::sqrt(mean3(ref[i] * ref[i]) + 0.01f) * 5.0f;
+                sgn[i] = vec3(std::max(d, 0.0f), std::max(-d, 0.0f), 0.0f);
+            }
+            write_rgb(images / (stem + "_err_signed.exr"), sgn, size);
         }
         RenderSettings s256 = st, s1024 = st;
         s256.spp = 256;

@@ -631,6 +631,88 @@ std::vector<float> refine_coverage(const DenoiseInput& in, const DenoiseSettings
     return out;
 }
 
+// Pixels straddling a crease or a depth edge: the film says which share f of a pixel's hits was on
+// a second surface, and each part's mean albedo, normal and position (DenoiseInput::split). Its
+// filtered value treats the pixel as one surface of mixed features: at a crease the strict
+// candidates leave it nearly alone, the tolerant ones mix it with its neighbours along the edge,
+// and either keeps an error of the order of the two surfaces' difference. Here each part's
+// reflected radiance comes from the filtered pixels wholly on its own surface nearby (fully
+// covered, no split, not emitting; within split_radius, weighted by a Gaussian on the distance,
+// by the normal's agreement and by the part's distance from their tangent plane, the same gates
+// as the filter's), demodulated by their albedo and remodulated by the part's, and the pixel
+// becomes (1 - f) part0 + f part1. A part without such neighbours (a corner of three surfaces,
+// a thin sliver) leaves the pixel as filtered. Rows in parallel, each pixel written from the
+// filtered frame alone: bit-identical for any thread count.
+void split_pixels(const DenoiseInput& in, const DenoiseSettings& st, const Buffers& b, std::vector<vec3>& out) {
+    const int r = st.split_radius, w = in.width, h = in.height;
+    if (r <= 0 || in.split.empty()) return;
+    const std::vector<vec3> filtered = out;
+    const float spatial = st.split_spatial > 0.0f ? 1.0f / (2.0f * st.split_spatial * st.split_spatial) : 0.0f;
+    auto pure = [&](size_t j) {
+        return in.coverage[j] >= 1.0f && in.split[j] <= 0.0f && (in.emitted.empty() || mean3(in.emitted[j]) <= 0.0f);
+    };
+    tbb::task_arena arena(st.threads > 0 ? st.threads : tbb::task_arena::automatic);
+    arena.execute([&] { tbb::parallel_for(0, h, [&](int y) {
+        for (int x = 0; x < w; ++x) {
+            const size_t i = size_t(y) * w + x;
+            const float f = in.split[i];
+            if (!(f > 0.0f && f < 1.0f) || in.coverage[i] < 1.0f) continue;
+            // Only where the two parts lie apart (a depth edge: an object in front of another); at a
+            // crease, where they meet, the light changes fastest right at the meeting line, and the
+            // neighbours' radiance is a biased estimate of either part's (measured worse).
+            if (glm::length(in.split_position[1][i] - in.split_position[0][i]) < st.split_gap * b.footprint[i]) continue;
+            vec3 part[2];
+            bool found = true;
+            for (int g = 0; g < 2 && found; ++g) {
+                const vec3 ng = in.split_normal[g][i], pg = in.split_position[g][i];
+                // weighted sums of 1, dx, dy (order 1: a plane in x, y) against the demodulated value
+                double a[3][3] = {}, rhs[3][3] = {}, wsum = 0.0;
+                for (int dy = -r; dy <= r; ++dy)
+                    for (int dx = -r; dx <= r; ++dx) {
+                        const int qx = x + dx, qy = y + dy;
+                        if ((dx == 0 && dy == 0) || qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
+                        const size_t j = size_t(qy) * w + qx;
+                        if (!pure(j)) continue;
+                        const vec3 nj = in.normal[j];
+                        const float bend = std::max(0.0f, 1.0f - glm::dot(ng, nj)) / st.normal_sigma;
+                        const float plane = std::abs(glm::dot(pg - in.position[j], nj)) / (b.footprint[j] * st.plane_sigma);
+                        const float log_w = -float(dx * dx + dy * dy) * spatial - bend - 0.5f * plane * plane;
+                        if (log_w < -9.2103404f) continue;  // ln(1e-4)
+                        const double wt = double(exp_neg(log_w));
+                        const vec3 v = filtered[j] / b.divisor[j];
+                        const double fx[3] = {1.0, double(dx), double(dy)};
+                        for (int p = 0; p < 3; ++p) {
+                            for (int q = 0; q < 3; ++q) a[p][q] += wt * fx[p] * fx[q];
+                            for (int c = 0; c < 3; ++c) rhs[c][p] += wt * fx[p] * v[c];
+                        }
+                        wsum += wt;
+                    }
+                if (!(wsum >= 0.1)) {
+                    found = false;
+                    break;
+                }
+                dvec3 value(rhs[0][0] / wsum, rhs[1][0] / wsum, rhs[2][0] / wsum);
+                if (st.split_order >= 1) {  // the plane's value at the pixel, where it is well posed
+                    for (int p = 1; p < 3; ++p) a[p][p] += 1e-3 * wsum;
+                    const double det = a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) -
+                                       a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
+                                       a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
+                    if (det > 1e-9 * wsum * wsum * wsum)
+                        for (int c = 0; c < 3; ++c) {  // Cramer's rule for the intercept
+                            const double* y3 = rhs[c];
+                            const double d0 = y3[0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) -
+                                              a[0][1] * (y3[1] * a[2][2] - a[1][2] * y3[2]) +
+                                              a[0][2] * (y3[1] * a[2][1] - a[1][1] * y3[2]);
+                            value[c] = std::max(0.0, d0 / det);
+                        }
+                }
+                part[g] = vec3(value) * (in.split_albedo[g][i] + vec3(kAlbedoFloor));
+            }
+            if (found) out[i] = (1.0f - f) * part[0] + f * part[1];
+        }
+    }); });
+}
+
 }  // namespace
 
 std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& st) {
@@ -645,6 +727,14 @@ std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& st) {
     check(in.position.size(), "position");
     check(in.coverage.size(), "coverage");
     if (!in.emitted.empty()) check(in.emitted.size(), "emitted");
+    if (!in.split.empty()) {
+        check(in.split.size(), "split");
+        for (int g = 0; g < 2; ++g) {
+            check(in.split_albedo[g].size(), "split_albedo");
+            check(in.split_normal[g].size(), "split_normal");
+            check(in.split_position[g].size(), "split_position");
+        }
+    }
     if (st.window_radius < 0 || st.patch_radius < 0 || !(st.k[0] > 0.0f))
         throw std::invalid_argument("denoise: window and patch radii must be >= 0 and k > 0");
     for (size_t c = 0; c < st.k.size(); ++c)
@@ -731,6 +821,7 @@ std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& st) {
         out[i] = c == no_filter ? 0.5f * (in.half[0][i] + in.half[1][i])  // exactly the raw value
                                 : 0.5f * (filtered[2 * c][i] + filtered[2 * c + 1][i]) * b.divisor[i];
     }
+    split_pixels(in, st, b, out);
     // A partly covered pixel's reflected light is its coverage times its surface's, its emitted
     // light (against the sky) the sky's share: both rescaled to the re-estimated coverage.
     const std::vector<float> cover = refine_coverage(in, st);
@@ -773,6 +864,14 @@ void denoise_render_output(RenderOutput& out, const DenoiseSettings& settings) {
     in.coverage = coverage;
     in.emitted = out.emitted;
     in.samples = float(out.stats.spp_mean);
+    if (out.split.size() == n) {
+        in.split = out.split;
+        for (int g = 0; g < 2; ++g) {
+            in.split_albedo[g] = out.split_albedo[size_t(g)];
+            in.split_normal[g] = out.split_normal[size_t(g)];
+            in.split_position[g] = out.split_position[size_t(g)];
+        }
+    }
     const std::vector<vec3> clean = denoise(in, settings);
     for (size_t i = 0; i < n; ++i) out.rgba[i] = vec4(clean[i], out.rgba[i].a);
 }

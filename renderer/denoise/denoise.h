@@ -58,6 +58,15 @@ struct DenoiseSettings {
     float coverage_gradient_sigma = 0.3f;  // orders 1, 2: the same on the direction to the covered side
     float coverage_residual = 0.3f;
     float coverage_spatial = 0.0f;  // order 0: a Gaussian of this sigma (px) on the neighbour's distance; 0 = none
+    // A pixel straddling a crease or a depth edge (DenoiseInput::split: its hits on two surfaces)
+    // is two parts: each part's radiance is taken from the filtered pixels of its own surface
+    // within (2 split_radius + 1)^2 (wholly on one surface, its normal and plane, weighted by a
+    // Gaussian of split_spatial px on the distance), demodulated by their albedo and remodulated by
+    // the part's, and the two are mixed by the pixel's share of hits on each. 0 = off.
+    int split_radius = 2;
+    float split_spatial = 1.0f;
+    float split_gap = 3.0f;  // only where the parts' mean positions are this many footprints apart (a depth edge)
+    int split_order = 0;  // 0: the parts' neighbours' weighted mean; 1: a plane in x, y through them
     int threads = 0;           // 0 = all cores
 };
 
@@ -76,6 +85,10 @@ struct DenoiseInput {
     // Camera samples per pixel the coverage is the fraction of (its noise: the coverage
     // regression needs it); 0 = unknown, the coverage is taken as it is.
     float samples = 0.0f;
+    // The surface split (RenderOutput::split), or empty: per pixel the share of its hits on a
+    // second surface, and the two parts' mean albedo, normal and position ([0] the first's).
+    std::span<const float> split;
+    std::span<const vec3> split_albedo[2], split_normal[2], split_position[2];
 };
 
 // The denoised radiance, width * height. Throws std::invalid_argument on inconsistent sizes.

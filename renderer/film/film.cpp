@@ -20,6 +20,12 @@ Film::Film(const FilmOptions& options) : m_options(options) {
     if (options.half_buffers) {
         for (auto& h : m_out.half) h.assign(n, vec3(0.0f));
         m_out.emitted.assign(n, vec3(0.0f));
+        m_out.split.assign(n, 0.0f);
+        for (int g = 0; g < 2; ++g) {
+            m_out.split_albedo[g].assign(n, vec3(0.0f));
+            m_out.split_normal[g].assign(n, vec3(0.0f));
+            m_out.split_position[g].assign(n, vec3(0.0f));
+        }
     }
     if (options.adaptive) m_sums.resize(n);
 }
@@ -81,6 +87,18 @@ void Film::develop_pixel(size_t i, const PixelAccum& p) {
         out.normal[i] = glm::length2(p.normal) > 0.0 ? vec3(glm::normalize(p.normal)) : vec3(0.0f);
         out.position[i] = vec3(p.position / double(p.hits));
         out.depth[i] = float(p.depth / double(p.hits));
+    }
+    if (m_options.half_buffers && p.hits) {  // the surface split: the first surface's sums are the rest
+        const int hits[2] = {p.hits - p.hits1, p.hits1};
+        const dvec3 albedo[2] = {p.albedo - p.albedo1, p.albedo1}, normal[2] = {p.normal - p.normal1, p.normal1},
+                    position[2] = {p.position - p.position1, p.position1};
+        out.split[i] = float(p.hits1) / float(p.hits);
+        for (int g = 0; g < 2; ++g) {
+            if (!hits[g]) continue;
+            out.split_albedo[g][i] = vec3(albedo[g] / double(hits[g]));
+            out.split_normal[g][i] = glm::length2(normal[g]) > 0.0 ? vec3(glm::normalize(normal[g])) : vec3(0.0f);
+            out.split_position[g][i] = vec3(position[g] / double(hits[g]));
+        }
     }
 }
 

@@ -42,6 +42,12 @@ struct PixelAccum {
     dvec3 sum{0.0}, half_sum[2] = {dvec3(0.0), dvec3(0.0)}, emitted_sum{0.0};
     dvec3 albedo{0.0}, normal{0.0}, position{0.0};
     double depth = 0.0;
+    // With the half-buffers, the surface split: the first hit's normal, position and depth (the
+    // pixel's first surface), and the sums of the hits on another surface (see FilmTile::add_sample).
+    vec3 first_normal{0.0f}, first_position{0.0f};
+    float first_depth = 0.0f;
+    dvec3 albedo1{0.0}, normal1{0.0}, position1{0.0};
+    int hits1 = 0;
     double lum_even = 0.0;  // adaptive: sum of the even-numbered samples' luminances, and their count
     int even = 0;
     int half_valid[2] = {0, 0};
@@ -89,6 +95,7 @@ public:
             ++p.half_valid[sample & 1];
         }
         if (first.hit) {
+            if (m_half_buffers) split_sample(p, first);
             ++p.hits;
             p.albedo += dvec3(first.albedo);
             p.normal += dvec3(first.normal);
@@ -99,7 +106,31 @@ public:
 
     uint64_t nonfinite_samples() const { return m_nonfinite; }
 
+    // The surface split (with the half-buffers, for the denoiser): a hit is on the pixel's first
+    // surface when its normal is within ~25 degrees of the first hit's and its position within 2 %
+    // of the first hit's depth from that hit's tangent plane; otherwise on "another" surface,
+    // whose hits and feature sums are kept apart. A pixel straddling a crease or a depth edge is
+    // then two parts, each with its own albedo, normal, position and share of the hits.
+    static bool same_surface(const vec3& first_normal, const vec3& first_position, float first_depth, const FirstHit& hit) {
+        return glm::dot(hit.normal, first_normal) >= 0.9f &&
+               std::abs(glm::dot(hit.position - first_position, first_normal)) <= 0.02f * std::abs(first_depth);
+    }
+
 private:
+    static void split_sample(PixelAccum& p, const FirstHit& first) {
+        if (p.hits == 0) {
+            p.first_normal = first.normal;
+            p.first_position = first.position;
+            p.first_depth = first.depth;
+            return;
+        }
+        if (same_surface(p.first_normal, p.first_position, p.first_depth, first)) return;
+        ++p.hits1;
+        p.albedo1 += dvec3(first.albedo);
+        p.normal1 += dvec3(first.normal);
+        p.position1 += dvec3(first.position);
+    }
+
     friend class Film;
     FilmTile(int x0, int y0, int x1, int y1, bool half_buffers, bool adaptive)
         : m_x0(x0), m_y0(y0), m_x1(x1), m_y1(y1), m_half_buffers(half_buffers), m_adaptive(adaptive),

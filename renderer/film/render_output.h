@@ -35,6 +35,11 @@ struct RenderOutput {
     // rgb = (half[0] + half[1]) / 2 + emitted, up to rounding and when both halves count alike.
     std::array<std::vector<vec3>, 2> half;
     std::vector<vec3> emitted;
+    // With the half-buffers too, the surface split (FilmTile::same_surface): the share of the hits
+    // on another surface than the first hit's (0 where every hit is on one), and the two parts'
+    // mean albedo, normal (unit) and position: [0] the first surface's, [1] the other's.
+    std::vector<float> split;
+    std::array<std::vector<vec3>, 2> split_albedo, split_normal, split_position;
     std::vector<float> spp;      // adaptive sampling: the samples each pixel took; empty otherwise
     std::vector<vec3> noisy;     // the raw beauty of a denoised frame (rgba then holds the denoised one)
     RenderStats stats;

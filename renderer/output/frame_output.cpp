@@ -97,6 +97,19 @@ ExrImage make_frame_exr(const RenderOutput& out, const FrameInfo& info, const st
             img.layers.push_back(vec3_layer("half0", out.half[0], "R", "G", "B"));
             img.layers.push_back(vec3_layer("half1", out.half[1], "R", "G", "B"));
             img.layers.push_back(vec3_layer("emitted", out.emitted, "R", "G", "B"));
+            // The surface split of pixels straddling a crease or a depth edge (RenderOutput::split).
+            if (!out.split.empty()) {
+                img.layers.push_back({"split", {"Y"}, out.split});
+                img.layers.back().always_float = true;
+                for (int g = 0; g < 2; ++g) {
+                    const std::string k = std::to_string(g);
+                    img.layers.push_back(vec3_layer("albedo" + k, out.split_albedo[size_t(g)], "R", "G", "B"));
+                    img.layers.push_back(vec3_layer("normal" + k, out.split_normal[size_t(g)], "X", "Y", "Z"));
+                    img.layers.back().always_float = true;
+                    img.layers.push_back(vec3_layer("position" + k, out.split_position[size_t(g)], "X", "Y", "Z"));
+                    img.layers.back().always_float = true;
+                }
+            }
         }
         // Geometry stays 32-bit when the beauty is half, as Cycles writes it: half has 11 bits of
         // precision, too few for positions and depths of a large scene.
@@ -228,6 +241,23 @@ ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const
     // The coverage's noise, for its re-estimate along outlines (with --temporal the frames' mean:
     // less noisy than one frame's spp says, so its fits are kept a little more readily).
     if (const double* spp = attribute<double>(frame, "orbitrace:sppMean")) in.samples = float(*spp);
+    // The surface split, where the frame has it (frames of earlier releases do not: no split).
+    // With --temporal it stays the frame's own: it says how this frame's pixel divides.
+    std::vector<float> split;
+    std::vector<vec3> split_albedo[2], split_normal[2], split_position[2];
+    if (const ExrLayer* l = frame.find_layer("split"); l && l->channels.size() == 1 && l->pixels.size() == n) {
+        split = l->pixels;
+        in.split = split;
+        for (int g = 0; g < 2; ++g) {
+            const std::string k = std::to_string(g);
+            split_albedo[g] = layer("albedo" + k, how);
+            split_normal[g] = layer("normal" + k, how);
+            split_position[g] = layer("position" + k, how);
+            in.split_albedo[g] = split_albedo[g];
+            in.split_normal[g] = split_normal[g];
+            in.split_position[g] = split_position[g];
+        }
+    }
     const std::vector<vec3> clean = denoise(in, settings);
     ExrImage out = frame;
     std::erase_if(out.layers, [](const ExrLayer& l) { return l.name == "noisy"; });
@@ -236,10 +266,12 @@ ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const
             for (size_t i = 0; i < n; ++i)
                 for (int c = 0; c < 3; ++c) l.pixels[i * 4 + size_t(c)] = clean[i][c];
         // read_exr does not say which layers were float in a half file: geometry stays float.
-        if (l.name == "normal" || l.name == "position" || l.name == "depth") l.always_float = true;
+        if (l.name == "normal" || l.name == "position" || l.name == "depth" || l.name == "split" || l.name == "normal0" ||
+            l.name == "normal1" || l.name == "position0" || l.name == "position1")
+            l.always_float = true;
     }
     out.layers.push_back(vec3_layer("noisy", noisy, "R", "G", "B"));
-    out.attributes.emplace_back("orbitrace:denoised", std::string("nfor4") + (neighbours.empty() ? "" : " temporal=" + std::to_string(neighbours.size())));
+    out.attributes.emplace_back("orbitrace:denoised", std::string("nfor5") + (neighbours.empty() ? "" : " temporal=" + std::to_string(neighbours.size())));
     return out;
 }
 

@@ -168,7 +168,7 @@ std::string fingerprint_settings(const SequenceSpec& s, const SequenceJob& job) 
            (job.projection.orthographic() ? ";orthoYmag=" + format_number(job.projection.ortho_ymag) : "") +
            ";pixelType=" + (s.pixel_type == ExrPixelType::float32 ? "float" : "half") +
            (job.compression == ExrCompression::dwaa ? ";lossy=dwaa" : "") +
-           (s.fixed_seed ? ";seedMode=fixed" : "") + (s.denoise ? ";denoise=nfor4" : "") +
+           (s.fixed_seed ? ";seedMode=fixed" : "") + (s.denoise ? ";denoise=nfor5" : "") +
            (s.texture_mips ? "" : ";textureFilter=exact") +
            (s.noise_threshold > 0.0 ? ";noiseThreshold=" + format_number(s.noise_threshold) + ";minSpp=" + std::to_string(s.min_spp) : "") +
            (s.time_limit_s > 0.0 ? ";timeLimit=" + format_number(s.time_limit_s) : "");  // absent when off: older frames still resume

@@ -367,6 +367,61 @@ TEST(Denoise, FallsBackToTheRawPixelWhereEveryFilterIsBiased) {
     EXPECT_LT(with_raw, 1.05 * raw);
 }
 
+TEST(Denoise, PixelsStraddlingADepthEdgeAreMixedFromEachSidesFilteredLight) {
+    // A near plane (depth 1, light 1) left of x = 24, a far one (depth 2, light 0.2) from x = 25 on;
+    // column 24 straddles the depth edge, 60 % near and 40 % far (its truth the mix), its mean
+    // position and normal a mix of both that no neighbour shares: the filter leaves it its noise.
+    constexpr float kFar = 0.4f;
+    SyntheticFrame f([](int x, int) { return x < 25 ? 1.0f : 2.0f; }, [](int, int) { return 0.5f; },
+                     [](int x, int) { return x < 25 ? 1.0f : 0.2f; }, 0.6f);
+    std::vector<float> split(f.truth.size(), 0.0f);
+    std::vector<vec3> albedo[2], normal[2], position[2];
+    for (int g = 0; g < 2; ++g) {
+        albedo[g] = f.albedo;
+        normal[g] = f.normal;
+        position[g] = f.position;
+    }
+    for (int y = 0; y < f.h; ++y) {
+        const size_t i = size_t(y) * f.w + 24;
+        split[i] = kFar;
+        position[1][i] = vec3(0.01f * 24 * 2.0f, -0.01f * y * 2.0f, -2.0f);  // the far part, on the far plane
+        f.position[i] = (1.0f - kFar) * position[0][i] + kFar * position[1][i];
+        f.normal[i] = glm::normalize(vec3(0.6f, 0.0f, 0.8f));  // a mix of hits at the edge's side faces
+        f.truth[i] = vec3(0.5f * ((1.0f - kFar) * 1.0f + kFar * 0.2f));
+        for (int k = 0; k < 2; ++k) f.half[k][i] = f.truth[i] * noise(uint32_t(i), 17u + uint32_t(k), 0.6f);
+    }
+    DenoiseInput in = f.input();
+    DenoiseSettings off;
+    off.split_radius = 0;
+    const std::vector<vec3> before = denoise(in, off);
+    in.split = split;
+    for (int g = 0; g < 2; ++g) {
+        in.split_albedo[g] = albedo[g];
+        in.split_normal[g] = normal[g];
+        in.split_position[g] = position[g];
+    }
+    const std::vector<vec3> after = denoise(in);
+    double err_before = 0.0, err_after = 0.0, bias = 0.0;
+    for (int y = 0; y < f.h; ++y) {
+        const size_t i = size_t(y) * f.w + 24;
+        err_before += double(glm::length2(before[i] - f.truth[i]));
+        err_after += double(glm::length2(after[i] - f.truth[i]));
+        bias += double(after[i].y - f.truth[i].y) / f.truth[i].y;
+    }
+    std::printf("straddling column: squared error %.5f before, %.5f with the split; mean relative error %+.4f\n", err_before,
+                err_after, bias / f.h);
+    EXPECT_LT(err_after, 0.4 * err_before);  // 0.27 measured: what is left is the neighbours' filtered noise
+    EXPECT_LT(std::abs(bias / f.h), 0.02);
+    // Everything else is as filtered without the split.
+    for (size_t i = 0; i < after.size(); ++i)
+        if (split[i] == 0.0f) {
+            ASSERT_EQ(after[i], before[i]) << i;
+        }
+    // Where the parts meet (a crease: both parts' positions within a footprint) it is left alone.
+    for (int y = 0; y < f.h; ++y) position[1][size_t(y) * f.w + 24] = position[0][size_t(y) * f.w + 24];
+    EXPECT_EQ(denoise(in), before);
+}
+
 TEST(Denoise, BitIdenticalForAnyThreadCount) {
     const RenderOutput frame = render_cornell(4, true);
     std::vector<float> coverage(frame.rgba.size());
@@ -383,6 +438,21 @@ TEST(Denoise, BitIdenticalForAnyThreadCount) {
     in.samples = 4.0f;  // the outline's coverage re-estimate is on, and has pixels to refit
     const std::vector<float> fitted = refined_coverage(in);
     EXPECT_NE(fitted, coverage);
+    // The surface split too (the boxes' outlines against the walls are depth edges it changes).
+    in.split = frame.split;
+    for (int g = 0; g < 2; ++g) {
+        in.split_albedo[g] = frame.split_albedo[size_t(g)];
+        in.split_normal[g] = frame.split_normal[size_t(g)];
+        in.split_position[g] = frame.split_position[size_t(g)];
+    }
+    {
+        DenoiseSettings no_split;
+        no_split.split_radius = 0;
+        no_split.threads = 1;
+        DenoiseSettings one_thread;
+        one_thread.threads = 1;
+        EXPECT_NE(denoise(in, no_split), denoise(in, one_thread));
+    }
     // The defaults, and four candidate filters (bandwidths, feature gates, a spatial kernel) chosen
     // per pixel by SURE.
     DenoiseSettings four;
@@ -428,6 +498,35 @@ TEST(HalfBuffers, ChangeNoPixelAndSplitTheSamples) {
         differ += std::abs(halves.half[0][i].y - halves.half[1][i].y);
     }
     EXPECT_GT(differ, 0.0);
+}
+
+TEST(HalfBuffers, SplitAPixelStraddlingTwoSurfacesIntoItsParts) {
+    const RenderOutput frame = render_cornell(16, true);
+    int split = 0;
+    for (size_t i = 0; i < frame.rgba.size(); ++i) {
+        const float f = frame.split[i];
+        ASSERT_GE(f, 0.0f);
+        ASSERT_LT(f, 1.0f);  // the first hit is always on the first surface
+        if (f == 0.0f) {
+            if (frame.rgba[i].a > 0.0f) {
+                ASSERT_EQ(frame.split_albedo[0][i], frame.albedo[i]) << i;
+            }
+            continue;
+        }
+        ++split;
+        // The parts add up to the pixel's means, and they are two surfaces: normals apart, or
+        // one part off the other's plane.
+        const vec3 mix = (1.0f - f) * frame.split_albedo[0][i] + f * frame.split_albedo[1][i];
+        EXPECT_NEAR(mix.x, frame.albedo[i].x, 1e-4f) << i;
+        const vec3 p = (1.0f - f) * frame.split_position[0][i] + f * frame.split_position[1][i];
+        EXPECT_NEAR(glm::length(p - frame.position[i]), 0.0f, 1e-4f) << i;
+        const bool apart = glm::dot(frame.split_normal[0][i], frame.split_normal[1][i]) < 0.9f ||
+                           std::abs(glm::dot(frame.split_position[1][i] - frame.split_position[0][i], frame.split_normal[0][i])) > 1e-3f;
+        EXPECT_TRUE(apart) << i;
+    }
+    // The boxes' and walls' edges, a few per cent of the pixels; not the walls' insides.
+    EXPECT_GT(split, 64);
+    EXPECT_LT(split, 64 * 64 / 5);
 }
 
 TEST(SeedMode, FixedGivesEveryFrameTheSamePattern) {
