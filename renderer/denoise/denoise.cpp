@@ -651,6 +651,41 @@ void split_pixels(const DenoiseInput& in, const DenoiseSettings& st, const Buffe
     auto pure = [&](size_t j) {
         return in.coverage[j] >= 1.0f && in.split[j] <= 0.0f && (in.emitted.empty() || mean3(in.emitted[j]) <= 0.0f);
     };
+    // A crease: each part's light from the split pixels' own parts along the crease (unbiased at
+    // the meeting line, where the neighbours wholly on one surface are not).
+    const bool crease = st.crease_radius > 0 && !in.split_reflected[0].empty();
+    const float crease_scale = st.crease_spatial > 0.0f ? 1.0f / (2.0f * st.crease_spatial * st.crease_spatial) : 0.0f;
+    auto crease_pixel = [&](int x, int y, size_t i, float f) {
+        const int cr = st.crease_radius;
+        vec3 part[2];
+        for (int g = 0; g < 2; ++g) {
+            const vec3 ng = in.split_normal[g][i], pg = in.split_position[g][i];
+            dvec3 sum(0.0);
+            double wsum = 0.0;
+            for (int dy = -cr; dy <= cr; ++dy)
+                for (int dx = -cr; dx <= cr; ++dx) {
+                    const int qx = x + dx, qy = y + dy;
+                    if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
+                    const size_t j = size_t(qy) * w + qx;
+                    const float fj = in.split[j];
+                    if (!(fj > 0.0f && fj < 1.0f) || in.coverage[j] < 1.0f) continue;
+                    for (int k = 0; k < 2; ++k) {
+                        const vec3 nk = in.split_normal[k][j];
+                        if (glm::dot(ng, nk) < 0.9f) continue;  // another surface, as the film tells them apart
+                        const float bend = std::max(0.0f, 1.0f - glm::dot(ng, nk)) / st.normal_sigma;
+                        const float plane = std::abs(glm::dot(in.split_position[k][j] - pg, ng)) / (b.footprint[i] * st.plane_sigma);
+                        const float log_w = -float(dx * dx + dy * dy) * crease_scale - bend - 0.5f * plane * plane;
+                        if (log_w < -9.2103404f) continue;
+                        const double wt = double(exp_neg(log_w)) * double(k == 0 ? 1.0f - fj : fj);  // its share of the hits
+                        sum += wt * dvec3(in.split_reflected[k][j] / (in.split_albedo[k][j] + vec3(kAlbedoFloor)));
+                        wsum += wt;
+                    }
+                }
+            if (!(wsum > 0.0)) return;
+            part[g] = vec3(sum / wsum) * (in.split_albedo[g][i] + vec3(kAlbedoFloor));
+        }
+        out[i] = st.crease_blend * ((1.0f - f) * part[0] + f * part[1]) + (1.0f - st.crease_blend) * filtered[i];
+    };
     tbb::task_arena arena(st.threads > 0 ? st.threads : tbb::task_arena::automatic);
     arena.execute([&] { tbb::parallel_for(0, h, [&](int y) {
         for (int x = 0; x < w; ++x) {
@@ -660,7 +695,10 @@ void split_pixels(const DenoiseInput& in, const DenoiseSettings& st, const Buffe
             // Only where the two parts lie apart (a depth edge: an object in front of another); at a
             // crease, where they meet, the light changes fastest right at the meeting line, and the
             // neighbours' radiance is a biased estimate of either part's (measured worse).
-            if (glm::length(in.split_position[1][i] - in.split_position[0][i]) < st.split_gap * b.footprint[i]) continue;
+            if (glm::length(in.split_position[1][i] - in.split_position[0][i]) < st.split_gap * b.footprint[i]) {
+                if (crease) crease_pixel(x, y, i, f);
+                continue;
+            }
             vec3 part[2];
             bool found = true;
             for (int g = 0; g < 2 && found; ++g) {
@@ -733,6 +771,7 @@ std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& st) {
             check(in.split_albedo[g].size(), "split_albedo");
             check(in.split_normal[g].size(), "split_normal");
             check(in.split_position[g].size(), "split_position");
+            if (!in.split_reflected[0].empty()) check(in.split_reflected[g].size(), "split_reflected");
         }
     }
     if (st.window_radius < 0 || st.patch_radius < 0 || !(st.k[0] > 0.0f))
@@ -870,6 +909,7 @@ void denoise_render_output(RenderOutput& out, const DenoiseSettings& settings) {
             in.split_albedo[g] = out.split_albedo[size_t(g)];
             in.split_normal[g] = out.split_normal[size_t(g)];
             in.split_position[g] = out.split_position[size_t(g)];
+            in.split_reflected[g] = out.split_reflected[size_t(g)];
         }
     }
     const std::vector<vec3> clean = denoise(in, settings);

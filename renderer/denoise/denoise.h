@@ -67,6 +67,12 @@ struct DenoiseSettings {
     float split_spatial = 1.0f;
     float split_gap = 3.0f;  // only where the parts' mean positions are this many footprints apart (a depth edge)
     int split_order = 0;  // 0: the parts' neighbours' weighted mean; 1: a plane in x, y through them
+    // At a crease (parts that meet), each part's radiance is the mean of the own parts of the split
+    // pixels along the crease within (2 r + 1)^2 whose part is on the same surface, weighted by
+    // its hits and a Gaussian of crease_spatial px (needs DenoiseInput::split_reflected). 0 = off.
+    int crease_radius = 5;
+    float crease_spatial = 3.0f;
+    float crease_blend = 0.3f;  // the crease estimate's share, the filtered value's the rest (a fixed mix: bench)
     int threads = 0;           // 0 = all cores
 };
 
@@ -89,6 +95,7 @@ struct DenoiseInput {
     // second surface, and the two parts' mean albedo, normal and position ([0] the first's).
     std::span<const float> split;
     std::span<const vec3> split_albedo[2], split_normal[2], split_position[2];
+    std::span<const vec3> split_reflected[2];  // each part's mean reflected radiance, or empty
 };
 
 // The denoised radiance, width * height. Throws std::invalid_argument on inconsistent sizes.

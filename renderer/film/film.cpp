@@ -25,6 +25,7 @@ Film::Film(const FilmOptions& options) : m_options(options) {
             m_out.split_albedo[g].assign(n, vec3(0.0f));
             m_out.split_normal[g].assign(n, vec3(0.0f));
             m_out.split_position[g].assign(n, vec3(0.0f));
+            m_out.split_reflected[g].assign(n, vec3(0.0f));
         }
     }
     if (options.adaptive) m_sums.resize(n);
@@ -91,13 +92,15 @@ void Film::develop_pixel(size_t i, const PixelAccum& p) {
     if (m_options.half_buffers && p.hits) {  // the surface split: the first surface's sums are the rest
         const int hits[2] = {p.hits - p.hits1, p.hits1};
         const dvec3 albedo[2] = {p.albedo - p.albedo1, p.albedo1}, normal[2] = {p.normal - p.normal1, p.normal1},
-                    position[2] = {p.position - p.position1, p.position1};
+                    position[2] = {p.position - p.position1, p.position1},
+                    reflected[2] = {p.reflected_hits - p.reflected1, p.reflected1};
         out.split[i] = float(p.hits1) / float(p.hits);
         for (int g = 0; g < 2; ++g) {
             if (!hits[g]) continue;
             out.split_albedo[g][i] = vec3(albedo[g] / double(hits[g]));
             out.split_normal[g][i] = glm::length2(normal[g]) > 0.0 ? vec3(glm::normalize(normal[g])) : vec3(0.0f);
             out.split_position[g][i] = vec3(position[g] / double(hits[g]));
+            out.split_reflected[g][i] = vec3(reflected[g] / double(hits[g]));
         }
     }
 }

@@ -46,7 +46,7 @@ struct PixelAccum {
     // pixel's first surface), and the sums of the hits on another surface (see FilmTile::add_sample).
     vec3 first_normal{0.0f}, first_position{0.0f};
     float first_depth = 0.0f;
-    dvec3 albedo1{0.0}, normal1{0.0}, position1{0.0};
+    dvec3 albedo1{0.0}, normal1{0.0}, position1{0.0}, reflected1{0.0}, reflected_hits{0.0};
     int hits1 = 0;
     double lum_even = 0.0;  // adaptive: sum of the even-numbered samples' luminances, and their count
     int even = 0;
@@ -95,7 +95,7 @@ public:
             ++p.half_valid[sample & 1];
         }
         if (first.hit) {
-            if (m_half_buffers) split_sample(p, first);
+            if (m_half_buffers) split_sample(p, first, radiance - first.emitted);
             ++p.hits;
             p.albedo += dvec3(first.albedo);
             p.normal += dvec3(first.normal);
@@ -117,7 +117,8 @@ public:
     }
 
 private:
-    static void split_sample(PixelAccum& p, const FirstHit& first) {
+    static void split_sample(PixelAccum& p, const FirstHit& first, const vec3& reflected) {
+        p.reflected_hits += dvec3(reflected);
         if (p.hits == 0) {
             p.first_normal = first.normal;
             p.first_position = first.position;
@@ -129,6 +130,7 @@ private:
         p.albedo1 += dvec3(first.albedo);
         p.normal1 += dvec3(first.normal);
         p.position1 += dvec3(first.position);
+        p.reflected1 += dvec3(reflected);
     }
 
     friend class Film;

@@ -39,7 +39,7 @@ struct RenderOutput {
     // on another surface than the first hit's (0 where every hit is on one), and the two parts'
     // mean albedo, normal (unit) and position: [0] the first surface's, [1] the other's.
     std::vector<float> split;
-    std::array<std::vector<vec3>, 2> split_albedo, split_normal, split_position;
+    std::array<std::vector<vec3>, 2> split_albedo, split_normal, split_position, split_reflected;  // reflected: mean radiance less emission
     std::vector<float> spp;      // adaptive sampling: the samples each pixel took; empty otherwise
     std::vector<vec3> noisy;     // the raw beauty of a denoised frame (rgba then holds the denoised one)
     RenderStats stats;

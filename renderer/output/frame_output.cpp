@@ -108,6 +108,7 @@ ExrImage make_frame_exr(const RenderOutput& out, const FrameInfo& info, const st
                     img.layers.back().always_float = true;
                     img.layers.push_back(vec3_layer("position" + k, out.split_position[size_t(g)], "X", "Y", "Z"));
                     img.layers.back().always_float = true;
+                    img.layers.push_back(vec3_layer("reflected" + k, out.split_reflected[size_t(g)], "R", "G", "B"));
                 }
             }
         }
@@ -244,7 +245,7 @@ ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const
     // The surface split, where the frame has it (frames of earlier releases do not: no split).
     // With --temporal it stays the frame's own: it says how this frame's pixel divides.
     std::vector<float> split;
-    std::vector<vec3> split_albedo[2], split_normal[2], split_position[2];
+    std::vector<vec3> split_albedo[2], split_normal[2], split_position[2], split_reflected[2];
     if (const ExrLayer* l = frame.find_layer("split"); l && l->channels.size() == 1 && l->pixels.size() == n) {
         split = l->pixels;
         in.split = split;
@@ -256,6 +257,8 @@ ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const
             in.split_albedo[g] = split_albedo[g];
             in.split_normal[g] = split_normal[g];
             in.split_position[g] = split_position[g];
+            split_reflected[g] = layer("reflected" + k, how);
+            in.split_reflected[g] = split_reflected[g];
         }
     }
     const std::vector<vec3> clean = denoise(in, settings);

@@ -422,6 +422,73 @@ TEST(Denoise, PixelsStraddlingADepthEdgeAreMixedFromEachSidesFilteredLight) {
     EXPECT_EQ(denoise(in), before);
 }
 
+TEST(Denoise, PixelsOnACreaseTakeTheirPartsFromTheSplitPixelsAlongIt) {
+    // Two surfaces meeting at column 24 (a crease: the parts' positions coincide), the left one
+    // facing the camera with light 1, the right one turned 37 degrees with light 0.3; column 24 is
+    // 70 % left, 30 % right, and the film measured each part's own light with noise of +-60 %.
+    constexpr float kRight = 0.3f;
+    const vec3 turned = glm::normalize(vec3(0.6f, 0.0f, 0.8f)), facing(0.0f, 0.0f, 1.0f);
+    SyntheticFrame f([](int, int) { return 1.0f; }, [](int, int) { return 0.5f; },
+                     [](int x, int) { return x < 25 ? 1.0f : 0.3f; }, 0.6f);
+    std::vector<float> split(f.truth.size(), 0.0f);
+    std::vector<vec3> albedo[2], normal[2], position[2], reflected[2];
+    for (int g = 0; g < 2; ++g) {
+        albedo[g] = f.albedo;
+        position[g] = f.position;
+        reflected[g] = f.noisy();
+    }
+    for (size_t i = 0; i < f.truth.size(); ++i)
+        if (int(i % size_t(f.w)) > 24) f.normal[i] = turned;
+    normal[0] = normal[1] = f.normal;
+    for (int y = 0; y < f.h; ++y) {
+        const size_t i = size_t(y) * f.w + 24;
+        split[i] = kRight;
+        normal[0][i] = facing;
+        normal[1][i] = turned;
+        f.normal[i] = glm::normalize((1.0f - kRight) * facing + kRight * turned);
+        f.truth[i] = vec3(0.5f * ((1.0f - kRight) * 1.0f + kRight * 0.3f));
+        reflected[0][i] = vec3(0.5f) * noise(uint32_t(i), 41u, 0.6f);
+        reflected[1][i] = vec3(0.5f * 0.3f) * noise(uint32_t(i), 43u, 0.6f);
+        for (int k = 0; k < 2; ++k) f.half[k][i] = f.truth[i] * noise(uint32_t(i), 17u + uint32_t(k), 0.6f);
+    }
+    DenoiseInput in = f.input();
+    in.split = split;
+    for (int g = 0; g < 2; ++g) {
+        in.split_albedo[g] = albedo[g];
+        in.split_normal[g] = normal[g];
+        in.split_position[g] = position[g];
+    }
+    const std::vector<vec3> filtered = denoise(in);  // no part radiance: the crease is left as filtered
+    DenoiseSettings off;
+    off.split_radius = 0;
+    EXPECT_EQ(filtered, denoise(in, off));
+    for (int g = 0; g < 2; ++g) in.split_reflected[g] = reflected[g];
+    DenoiseSettings all;
+    all.crease_blend = 1.0f;
+    const std::vector<vec3> crease = denoise(in, all), blended = denoise(in);
+    double err_raw = 0.0, err_crease = 0.0, bias = 0.0;
+    for (int y = 0; y < f.h; ++y) {
+        const size_t i = size_t(y) * f.w + 24;
+        const vec3 raw = (1.0f - kRight) * reflected[0][i] + kRight * reflected[1][i];
+        err_raw += double(glm::length2(raw - f.truth[i]));
+        err_crease += double(glm::length2(crease[i] - f.truth[i]));
+        bias += double(crease[i].y - f.truth[i].y) / f.truth[i].y;
+        // the default mixes the crease's estimate with the filtered value
+        const vec3 mix = DenoiseSettings{}.crease_blend * crease[i] + (1.0f - DenoiseSettings{}.crease_blend) * filtered[i];
+        EXPECT_NEAR(blended[i].y, mix.y, 1e-5f * mix.y);
+    }
+    std::printf("crease column: squared error of its own parts %.5f, of the parts along the crease %.5f; mean relative error %+.4f\n",
+                err_raw, err_crease, bias / f.h);
+    // 0.21 and +0.048 measured: about 10 rows' parts are averaged (a Gaussian of 3 px), and the rows'
+    // estimates share most of their samples, so the column's mean error is their noise's mean.
+    EXPECT_LT(err_crease, 0.3 * err_raw);
+    EXPECT_LT(std::abs(bias / f.h), 0.08);
+    for (size_t i = 0; i < crease.size(); ++i)
+        if (split[i] == 0.0f) {
+            ASSERT_EQ(crease[i], filtered[i]) << i;
+        }
+}
+
 TEST(Denoise, BitIdenticalForAnyThreadCount) {
     const RenderOutput frame = render_cornell(4, true);
     std::vector<float> coverage(frame.rgba.size());
@@ -444,6 +511,7 @@ TEST(Denoise, BitIdenticalForAnyThreadCount) {
         in.split_albedo[g] = frame.split_albedo[size_t(g)];
         in.split_normal[g] = frame.split_normal[size_t(g)];
         in.split_position[g] = frame.split_position[size_t(g)];
+        in.split_reflected[g] = frame.split_reflected[size_t(g)];
     }
     {
         DenoiseSettings no_split;
@@ -520,6 +588,11 @@ TEST(HalfBuffers, SplitAPixelStraddlingTwoSurfacesIntoItsParts) {
         EXPECT_NEAR(mix.x, frame.albedo[i].x, 1e-4f) << i;
         const vec3 p = (1.0f - f) * frame.split_position[0][i] + f * frame.split_position[1][i];
         EXPECT_NEAR(glm::length(p - frame.position[i]), 0.0f, 1e-4f) << i;
+        if (frame.rgba[i].a >= 1.0f) {  // every sample hit: the parts' light is the halves' mean
+            const vec3 light = (1.0f - f) * frame.split_reflected[0][i] + f * frame.split_reflected[1][i];
+            const vec3 halves = 0.5f * (frame.half[0][i] + frame.half[1][i]);
+            EXPECT_NEAR(light.y, halves.y, 1e-4f * (1.0f + halves.y)) << i;
+        }
         const bool apart = glm::dot(frame.split_normal[0][i], frame.split_normal[1][i]) < 0.9f ||
                            std::abs(glm::dot(frame.split_position[1][i] - frame.split_position[0][i], frame.split_normal[0][i])) > 1e-3f;
         EXPECT_TRUE(apart) << i;
