@@ -434,10 +434,12 @@ double box_coverage(double ca, double sa, double t) {
 // +-1 px), then 6 rounds of halving coordinate steps. False where the window does not look like
 // one edge: the weighted residual per degree of freedom above coverage_residual times one pixel's
 // binomial variance.
-bool fit_edge(const DenoiseInput& in, const DenoiseSettings& st, int x, int y, const std::vector<double>& wt, float& result) {
+bool fit_edge(const DenoiseInput& in, const DenoiseSettings& st, int x, int y, const std::vector<double>& wt, float& result,
+              std::span<const float> field, float divisor = 1.0f) {
     const int r = st.coverage_radius, w = in.width, h = in.height, side = 2 * r + 1;
     auto cov = [&](int dx, int dy) {
-        return double(in.coverage[size_t(std::clamp(y + dy, 0, h - 1)) * size_t(w) + size_t(std::clamp(x + dx, 0, w - 1))]);
+        return std::min(1.0, double(field[size_t(std::clamp(y + dy, 0, h - 1)) * size_t(w) + size_t(std::clamp(x + dx, 0, w - 1))]) /
+                                 double(divisor));
     };
     auto cost = [&](double th, double d) {
         const double ca = std::cos(th), sa = std::sin(th);
@@ -579,7 +581,7 @@ std::vector<float> refine_coverage(const DenoiseInput& in, const DenoiseSettings
                         wts[size_t(dy + r) * size_t(2 * r + 1) + size_t(dx + r)] = q;
                     }
                 float c = 0.0f;
-                if (fit_edge(in, st, x, y, wts, c)) out[i] = c;
+                if (fit_edge(in, st, x, y, wts, c, in.coverage)) out[i] = c;
                 continue;
             }
             if (count < m + 2) continue;
@@ -629,6 +631,43 @@ std::vector<float> refine_coverage(const DenoiseInput& in, const DenoiseSettings
         }
     }); });
     return out;
+}
+
+// The outline of an emitter set into a surface (the Cornell box's lamp in its ceiling): coplanar,
+// the film's split does not see it, and the pixel's emitted light is the lamp's radiance times the
+// share of its samples that saw the lamp, 16 samples' estimate, as a silhouette's coverage is. Where
+// a fully covered pixel's emission is between 0 and the brightest in its 3x3 window (which holds a
+// pixel that emits nothing), that share is re-estimated by the same straight-edge fit as the
+// coverage's (fit_edge, on each neighbour's emission over the window's brightest, all weighted
+// alike), and the pixel's emitted light is scaled to it. Returns the factor per pixel (1: left).
+std::vector<float> emitter_edge_scale(const DenoiseInput& in, const DenoiseSettings& st) {
+    const int w = in.width, h = in.height, r = st.coverage_radius;
+    std::vector<float> scale(size_t(w) * size_t(h), 1.0f);
+    if (!st.emitter_edges || r <= 0 || !(in.samples > 0.0f) || in.emitted.empty()) return scale;
+    std::vector<float> emission(scale.size());
+    for (size_t i = 0; i < scale.size(); ++i) emission[i] = mean3(in.emitted[i]);
+    tbb::task_arena arena(st.threads > 0 ? st.threads : tbb::task_arena::automatic);
+    arena.execute([&] { tbb::parallel_for(0, h, [&](int y) {
+        std::vector<double> wts(size_t(2 * r + 1) * size_t(2 * r + 1), 1.0);
+        for (int x = 0; x < w; ++x) {
+            const size_t i = size_t(y) * w + x;
+            if (!(emission[i] > 0.0f) || in.coverage[i] < 1.0f) continue;
+            float top = 0.0f;
+            bool dark = false, covered = true;
+            for (int dy = -r; dy <= r; ++dy)
+                for (int dx = -r; dx <= r; ++dx) {
+                    const size_t j = size_t(std::clamp(y + dy, 0, h - 1)) * w + size_t(std::clamp(x + dx, 0, w - 1));
+                    top = std::max(top, emission[j]);
+                    dark = dark || emission[j] <= 0.0f;
+                    covered = covered && in.coverage[j] >= 1.0f;
+                }
+            const float own = emission[i] / top;
+            if (!dark || !covered || !(own < 0.999f)) continue;
+            float c = 0.0f;
+            if (fit_edge(in, st, x, y, wts, c, emission, top) && c > 0.0f) scale[i] = c / own;
+        }
+    }); });
+    return scale;
 }
 
 // Pixels straddling a crease or a depth edge: the film says which share f of a pixel's hits was on
@@ -864,10 +903,11 @@ std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& st) {
     // A partly covered pixel's reflected light is its coverage times its surface's, its emitted
     // light (against the sky) the sky's share: both rescaled to the re-estimated coverage.
     const std::vector<float> cover = refine_coverage(in, st);
+    const std::vector<float> emitter = emitter_edge_scale(in, st);
     if (!in.emitted.empty())
         for (size_t i = 0; i < n; ++i) {
             if (cover[i] == in.coverage[i]) {
-                out[i] += in.emitted[i];
+                out[i] += in.emitted[i] * emitter[i];
                 continue;
             }
             out[i] = out[i] * (cover[i] / in.coverage[i]) + in.emitted[i] * ((1.0f - cover[i]) / (1.0f - in.coverage[i]));

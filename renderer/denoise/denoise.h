@@ -73,6 +73,9 @@ struct DenoiseSettings {
     int crease_radius = 5;
     float crease_spatial = 3.0f;
     float crease_blend = 0.3f;  // the crease estimate's share, the filtered value's the rest (a fixed mix: bench)
+    // The outline of an emitter set into a surface: its pixels' share of samples on the emitter
+    // re-estimated by the coverage's straight-edge fit (needs DenoiseInput::samples).
+    bool emitter_edges = true;
     int threads = 0;           // 0 = all cores
 };
 

@@ -319,6 +319,67 @@ TEST(Denoise, StraightOutlineAgainstASkyGetsItsCoverageFromTheEdgeFit) {
     EXPECT_EQ(refined_coverage(in), coverage);
 }
 
+TEST(Denoise, AnEmittersOutlineInItsSurfaceGetsItsShareFromTheEdgeFit) {
+    // A lamp of 10 set into a ceiling (coplanar, every pixel covered) behind a straight edge at 25
+    // degrees; each pixel's emitted light is the lamp's times the share of 16 stratified samples
+    // on it, its truth from 256x256 regular ones; the reflected light is the same everywhere.
+    constexpr int w = 48, h = 48, n = w * h;
+    const float ca = std::cos(0.436f), sa = std::sin(0.436f), t = ca * 24.0f + sa * 24.0f + 0.37f;
+    auto on_lamp = [&](float x, float y) { return ca * x + sa * y > t; };
+    const vec3 reflected(0.2f), lamp(10.0f);
+    std::vector<vec3> half(n, reflected), albedo(n, vec3(0.5f)), normal(n, vec3(0.0f, 0.0f, 1.0f)), position(n), emitted(n), truth(n);
+    std::vector<float> coverage(n, 1.0f), share(n), true_share(n);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const size_t i = size_t(y) * w + x;
+            int hits = 0;
+            for (int k = 0; k < 16; ++k) {
+                const float jx = to_unit_float(hash_combine(uint32_t(i), uint32_t(2 * k))), jy = to_unit_float(hash_combine(uint32_t(i), uint32_t(2 * k + 1)));
+                hits += on_lamp(float(x) + (float(k % 4) + jx) / 4.0f, float(y) + (float(k / 4) + jy) / 4.0f);
+            }
+            int exact = 0;
+            for (int sy = 0; sy < 64; ++sy)
+                for (int sx = 0; sx < 64; ++sx) exact += on_lamp(float(x) + (float(sx) + 0.5f) / 64.0f, float(y) + (float(sy) + 0.5f) / 64.0f);
+            share[i] = float(hits) / 16.0f;
+            true_share[i] = float(exact) / 4096.0f;
+            position[i] = vec3(0.01f * float(x), -0.01f * float(y), -1.0f);
+            emitted[i] = share[i] * lamp;
+            truth[i] = reflected + true_share[i] * lamp;
+        }
+    DenoiseInput in;
+    in.width = w;
+    in.height = h;
+    in.half[0] = in.half[1] = half;
+    in.albedo = albedo;
+    in.normal = normal;
+    in.position = position;
+    in.coverage = coverage;
+    in.emitted = emitted;
+    in.samples = 16.0f;
+    DenoiseSettings off;
+    off.emitter_edges = false;
+    const std::vector<vec3> fitted = denoise(in), kept = denoise(in, off);
+    double raw_px = 0.0, den_px = 0.0, kept_px = 0.0;
+    int count = 0;
+    for (int y = 2; y < h - 2; ++y)
+        for (int x = 2; x < w - 2; ++x) {
+            const size_t i = size_t(y) * w + x;
+            if (!(share[i] > 0.0f && share[i] < 1.0f)) continue;
+            const vec3 raw = half[i] + emitted[i];
+            raw_px += double(raw.x - truth[i].x) * (raw.x - truth[i].x);
+            den_px += double(fitted[i].x - truth[i].x) * (fitted[i].x - truth[i].x);
+            kept_px += double(kept[i].x - truth[i].x) * (kept[i].x - truth[i].x);
+            ++count;
+        }
+    ASSERT_GT(count, 40);
+    std::printf("a lamp's outline, %d pixels: squared error raw %.4f, its share kept %.4f, fitted %.4f\n", count, raw_px, kept_px, den_px);
+    EXPECT_LT(den_px, 0.6 * raw_px);  // 0.39 measured
+    EXPECT_GT(kept_px, 0.9 * raw_px);  // without the fit the emission is the pixel's own
+    // The lamp's inside and the ceiling away from it are untouched.
+    EXPECT_NEAR(fitted[size_t(h - 1) * w + (w - 1)].x, (reflected + lamp).x, 1e-4f);
+    EXPECT_NEAR(fitted[0].x, reflected.x, 1e-4f);
+}
+
 TEST(Denoise, NormalMappedPlaneKeepsItsDetail) {
     // A flat plane whose shading normal a normal map tilts from pixel to pixel (by up to ~35
     // degrees, at random), lit by a directional light: the radiance detail is the normal's, not
