@@ -29,6 +29,7 @@ Film::Film(const FilmOptions& options) : m_options(options) {
         }
     }
     if (options.adaptive) m_sums.resize(n);
+    if (options.adaptive && options.half_buffers) m_split_sums.resize(n);
 }
 
 FilmTile Film::make_tile(int x0, int y0, int x1, int y1) const {
@@ -39,8 +40,13 @@ FilmTile Film::make_tile(int x0, int y0, int x1, int y1) const {
     FilmTile tile(x0, y0, x1, y1, m_options.half_buffers, m_options.adaptive);
     if (m_options.adaptive)
         for (int y = y0; y < y1; ++y)
+        {
             std::copy_n(m_sums.begin() + ptrdiff_t(size_t(y) * width() + x0), x1 - x0,
                         tile.m_pixels.begin() + ptrdiff_t(tile.index(x0, y)));
+            if (!m_split_sums.empty())
+                std::copy_n(m_split_sums.begin() + ptrdiff_t(size_t(y) * width() + x0), x1 - x0,
+                            tile.m_split.begin() + ptrdiff_t(tile.index(x0, y)));
+        }
     return tile;
 }
 
@@ -53,10 +59,11 @@ void Film::merge(const FilmTile& tile) {
             if (m_options.adaptive) {
                 samples += uint64_t(p.samples - m_sums[i].samples);
                 m_sums[i] = p;
+                if (!m_split_sums.empty()) m_split_sums[i] = tile.m_split[tile.index(x, y)];
             } else {
                 samples += uint64_t(p.samples);
             }
-            develop_pixel(i, p);
+            develop_pixel(i, p, tile.m_split.empty() ? nullptr : &tile.m_split[tile.index(x, y)]);
         }
     m_samples += samples;
     if (tile.m_nonfinite == 0) return;
@@ -72,7 +79,7 @@ void Film::merge(const FilmTile& tile) {
     }
 }
 
-void Film::develop_pixel(size_t i, const PixelAccum& p) {
+void Film::develop_pixel(size_t i, const PixelAccum& p, const SplitAccum* split) {
     RenderOutput& out = m_out;
     const vec3 mean = p.valid ? vec3(p.sum / double(p.valid)) : vec3(0.0f);
     out.rgba[i] = vec4(mean, p.valid ? float(p.hits) / float(p.valid) : 0.0f);
@@ -89,12 +96,14 @@ void Film::develop_pixel(size_t i, const PixelAccum& p) {
         out.position[i] = vec3(p.position / double(p.hits));
         out.depth[i] = float(p.depth / double(p.hits));
     }
-    if (m_options.half_buffers && p.hits) {  // the surface split: the first surface's sums are the rest
-        const int hits[2] = {p.hits - p.hits1, p.hits1};
-        const dvec3 albedo[2] = {p.albedo - p.albedo1, p.albedo1}, normal[2] = {p.normal - p.normal1, p.normal1},
-                    position[2] = {p.position - p.position1, p.position1},
-                    reflected[2] = {p.reflected_hits - p.reflected1, p.reflected1};
-        out.split[i] = float(p.hits1) / float(p.hits);
+    if (split && p.hits) {  // the surface split: the first surface's sums are the rest
+        const SplitAccum& q = *split;
+        const int hits[2] = {p.hits - q.hits1, q.hits1};
+        const dvec3 albedo1(q.albedo1), normal1(q.normal1), position1(q.position1), reflected1(q.reflected1);
+        const dvec3 albedo[2] = {p.albedo - albedo1, albedo1}, normal[2] = {p.normal - normal1, normal1},
+                    position[2] = {p.position - position1, position1},
+                    reflected[2] = {dvec3(q.reflected_hits) - reflected1, reflected1};
+        out.split[i] = float(q.hits1) / float(p.hits);
         for (int g = 0; g < 2; ++g) {
             if (!hits[g]) continue;
             out.split_albedo[g][i] = vec3(albedo[g] / double(hits[g]));
@@ -151,6 +160,7 @@ RenderOutput Film::develop() {
     RenderOutput out = std::move(m_out);
     m_out = RenderOutput{};
     m_sums.clear();
+    m_split_sums.clear();
     return out;
 }
 

@@ -42,17 +42,23 @@ struct PixelAccum {
     dvec3 sum{0.0}, half_sum[2] = {dvec3(0.0), dvec3(0.0)}, emitted_sum{0.0};
     dvec3 albedo{0.0}, normal{0.0}, position{0.0};
     double depth = 0.0;
-    // With the half-buffers, the surface split: the first hit's normal, position and depth (the
-    // pixel's first surface), and the sums of the hits on another surface (see FilmTile::add_sample).
-    vec3 first_normal{0.0f}, first_position{0.0f};
-    float first_depth = 0.0f;
-    dvec3 albedo1{0.0}, normal1{0.0}, position1{0.0}, reflected1{0.0}, reflected_hits{0.0};
-    int hits1 = 0;
     double lum_even = 0.0;  // adaptive: sum of the even-numbered samples' luminances, and their count
     int even = 0;
     int half_valid[2] = {0, 0};
     int valid = 0, hits = 0;  // finite samples, and those of them that hit geometry
     int samples = 0;          // samples taken, finite or not
+};
+
+// With the half-buffers, a pixel's surface split (FilmTile::same_surface): the first hit's normal,
+// position and depth (the pixel's first surface), the reflected light of all hits, and the sums of
+// the hits on another surface. Kept beside PixelAccum, only when the half-buffers are asked for
+// (adaptive sampling keeps every pixel's sums); in float, in sample order (deterministic like the
+// rest): they are the denoiser's features, not the beauty.
+struct SplitAccum {
+    vec3 first_normal{0.0f}, first_position{0.0f};
+    float first_depth = 0.0f;
+    vec3 albedo1{0.0f}, normal1{0.0f}, position1{0.0f}, reflected1{0.0f}, reflected_hits{0.0f};
+    int hits1 = 0;
 };
 
 class Film;
@@ -95,7 +101,7 @@ public:
             ++p.half_valid[sample & 1];
         }
         if (first.hit) {
-            if (m_half_buffers) split_sample(p, first, radiance - first.emitted);
+            if (m_half_buffers) split_sample(m_split[index(x, y)], p.hits == 0, first, radiance - first.emitted);
             ++p.hits;
             p.albedo += dvec3(first.albedo);
             p.normal += dvec3(first.normal);
@@ -117,9 +123,9 @@ public:
     }
 
 private:
-    static void split_sample(PixelAccum& p, const FirstHit& first, const vec3& reflected) {
-        p.reflected_hits += dvec3(reflected);
-        if (p.hits == 0) {
+    static void split_sample(SplitAccum& p, bool first_hit, const FirstHit& first, const vec3& reflected) {
+        p.reflected_hits += reflected;
+        if (first_hit) {
             p.first_normal = first.normal;
             p.first_position = first.position;
             p.first_depth = first.depth;
@@ -127,21 +133,22 @@ private:
         }
         if (same_surface(p.first_normal, p.first_position, p.first_depth, first)) return;
         ++p.hits1;
-        p.albedo1 += dvec3(first.albedo);
-        p.normal1 += dvec3(first.normal);
-        p.position1 += dvec3(first.position);
-        p.reflected1 += dvec3(reflected);
+        p.albedo1 += first.albedo;
+        p.normal1 += first.normal;
+        p.position1 += first.position;
+        p.reflected1 += reflected;
     }
 
     friend class Film;
     FilmTile(int x0, int y0, int x1, int y1, bool half_buffers, bool adaptive)
         : m_x0(x0), m_y0(y0), m_x1(x1), m_y1(y1), m_half_buffers(half_buffers), m_adaptive(adaptive),
-          m_pixels(size_t(x1 - x0) * size_t(y1 - y0)) {}
+          m_pixels(size_t(x1 - x0) * size_t(y1 - y0)), m_split(half_buffers ? m_pixels.size() : 0) {}
     size_t index(int x, int y) const { return size_t(y - m_y0) * size_t(m_x1 - m_x0) + size_t(x - m_x0); }
 
     int m_x0, m_y0, m_x1, m_y1;
     bool m_half_buffers, m_adaptive;
     std::vector<PixelAccum> m_pixels;  // row-major within the tile
+    std::vector<SplitAccum> m_split;   // the same pixels' surface split, with the half-buffers only
     uint64_t m_nonfinite = 0;
     int m_first_bad_x = -1, m_first_bad_y = -1, m_first_bad_sample = -1;
 };
@@ -182,11 +189,12 @@ public:
     RenderOutput develop();
 
 private:
-    void develop_pixel(size_t i, const PixelAccum& p);
+    void develop_pixel(size_t i, const PixelAccum& p, const SplitAccum* split);
 
     FilmOptions m_options;
     RenderOutput m_out;
     std::vector<PixelAccum> m_sums;  // adaptive sampling: every pixel's sums; empty otherwise
+    std::vector<SplitAccum> m_split_sums;  // adaptive sampling with the half-buffers: their surface split
     std::atomic<uint64_t> m_samples{0}, m_nonfinite{0};
     std::mutex m_report_mutex;  // the first non-finite sample, in m_out.stats
 };

@@ -38,6 +38,13 @@ void expect_identical(const RenderOutput& a, const RenderOutput& b) {
     EXPECT_TRUE(same_bytes(a.half[1], b.half[1]));
     EXPECT_TRUE(same_bytes(a.emitted, b.emitted));
     EXPECT_TRUE(same_bytes(a.spp, b.spp));
+    EXPECT_TRUE(same_bytes(a.split, b.split));
+    for (int g = 0; g < 2; ++g) {
+        EXPECT_TRUE(same_bytes(a.split_albedo[size_t(g)], b.split_albedo[size_t(g)]));
+        EXPECT_TRUE(same_bytes(a.split_normal[size_t(g)], b.split_normal[size_t(g)]));
+        EXPECT_TRUE(same_bytes(a.split_position[size_t(g)], b.split_position[size_t(g)]));
+        EXPECT_TRUE(same_bytes(a.split_reflected[size_t(g)], b.split_reflected[size_t(g)]));
+    }
     EXPECT_EQ(a.stats.camera_rays, b.stats.camera_rays);
     EXPECT_EQ(a.stats.nonfinite_samples, b.stats.nonfinite_samples);
     EXPECT_EQ(a.stats.first_nonfinite_x, b.stats.first_nonfinite_x);
@@ -218,6 +225,41 @@ TEST(Film, AdaptivePassesSumWhatOnePassSums) {
     EXPECT_EQ(a.rgba[2], b.rgba[2]);
     EXPECT_EQ(b.spp, (std::vector<float>{8.0f, 4.0f, 8.0f}));
     EXPECT_EQ(b.stats.camera_rays, 20u);
+}
+
+// The surface split: a pixel whose hits fall on two surfaces (a wall facing +Z, a floor facing +Y)
+// keeps each part's share and means, across adaptive passes as in one; without the half-buffers
+// there is none.
+TEST(Film, SurfaceSplitKeepsEachPartAcrossAdaptivePasses) {
+    auto hit = [](int s) {
+        return s % 3 == 1 ? hit_at(vec3(0.8f), vec3(0.0f, 1.0f, 0.0f), vec3(0.0f, -1.0f, -2.0f), 2.0f)   // the floor
+                          : hit_at(vec3(0.2f), vec3(0.0f, 0.0f, 1.0f), vec3(0.0f, 0.0f, -2.0f), 2.0f);  // the wall
+    };
+    auto light = [](int s) { return s % 3 == 1 ? vec3(0.5f) : vec3(0.1f * float(s)); };
+    Film one({.width = 1, .height = 1, .aovs = true, .half_buffers = true, .adaptive = true});
+    FilmTile t = one.make_tile(0, 0, 1, 1);
+    for (int s = 0; s < 9; ++s) t.add_sample(0, 0, s, light(s), hit(s));
+    one.merge(t);
+    Film two({.width = 1, .height = 1, .aovs = true, .half_buffers = true, .adaptive = true});
+    for (const auto& [s0, s1] : {std::pair{0, 4}, std::pair{4, 9}}) {
+        FilmTile pass = two.make_tile(0, 0, 1, 1);
+        for (int s = s0; s < s1; ++s) pass.add_sample(0, 0, s, light(s), hit(s));
+        two.merge(pass);
+    }
+    const RenderOutput a = one.develop(), b = two.develop();
+    expect_identical(a, b);
+    ASSERT_EQ(a.split.size(), 1u);
+    EXPECT_FLOAT_EQ(a.split[0], 3.0f / 9.0f);  // samples 1, 4, 7 on the floor
+    EXPECT_EQ(a.split_albedo[1][0], vec3(0.8f));
+    EXPECT_EQ(a.split_normal[1][0], vec3(0.0f, 1.0f, 0.0f));
+    EXPECT_NEAR(a.split_albedo[0][0].x, 0.2f, 1e-6f);
+    EXPECT_NEAR(a.split_reflected[1][0].x, 0.5f, 1e-6f);
+    EXPECT_NEAR(a.split_reflected[0][0].x, 0.1f * (0 + 2 + 3 + 5 + 6 + 8) / 6.0f, 1e-6f);
+    Film plain({.width = 1, .height = 1, .aovs = true});
+    FilmTile p = plain.make_tile(0, 0, 1, 1);
+    for (int s = 0; s < 9; ++s) p.add_sample(0, 0, s, light(s), hit(s));
+    plain.merge(p);
+    EXPECT_TRUE(plain.develop().split.empty());
 }
 
 // The stopping rule: a flat region is converged, a noisy pixel keeps itself and its 3x3
