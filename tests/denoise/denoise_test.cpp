@@ -319,6 +319,67 @@ TEST(Denoise, StraightOutlineAgainstASkyGetsItsCoverageFromTheEdgeFit) {
     EXPECT_EQ(refined_coverage(in), coverage);
 }
 
+TEST(Denoise, AnEmittersOutlineInItsSurfaceGetsItsShareFromTheEdgeFit) {
+    // A lamp of 10 set into a ceiling (coplanar, every pixel covered) behind a straight edge at 25
+    // degrees; each pixel's emitted light is the lamp's times the share of 16 stratified samples
+    // on it, its truth from 256x256 regular ones; the reflected light is the same everywhere.
+    constexpr int w = 48, h = 48, n = w * h;
+    const float ca = std::cos(0.436f), sa = std::sin(0.436f), t = ca * 24.0f + sa * 24.0f + 0.37f;
+    auto on_lamp = [&](float x, float y) { return ca * x + sa * y > t; };
+    const vec3 reflected(0.2f), lamp(10.0f);
+    std::vector<vec3> half(n, reflected), albedo(n, vec3(0.5f)), normal(n, vec3(0.0f, 0.0f, 1.0f)), position(n), emitted(n), truth(n);
+    std::vector<float> coverage(n, 1.0f), share(n), true_share(n);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const size_t i = size_t(y) * w + x;
+            int hits = 0;
+            for (int k = 0; k < 16; ++k) {
+                const float jx = to_unit_float(hash_combine(uint32_t(i), uint32_t(2 * k))), jy = to_unit_float(hash_combine(uint32_t(i), uint32_t(2 * k + 1)));
+                hits += on_lamp(float(x) + (float(k % 4) + jx) / 4.0f, float(y) + (float(k / 4) + jy) / 4.0f);
+            }
+            int exact = 0;
+            for (int sy = 0; sy < 64; ++sy)
+                for (int sx = 0; sx < 64; ++sx) exact += on_lamp(float(x) + (float(sx) + 0.5f) / 64.0f, float(y) + (float(sy) + 0.5f) / 64.0f);
+            share[i] = float(hits) / 16.0f;
+            true_share[i] = float(exact) / 4096.0f;
+            position[i] = vec3(0.01f * float(x), -0.01f * float(y), -1.0f);
+            emitted[i] = share[i] * lamp;
+            truth[i] = reflected + true_share[i] * lamp;
+        }
+    DenoiseInput in;
+    in.width = w;
+    in.height = h;
+    in.half[0] = in.half[1] = half;
+    in.albedo = albedo;
+    in.normal = normal;
+    in.position = position;
+    in.coverage = coverage;
+    in.emitted = emitted;
+    in.samples = 16.0f;
+    DenoiseSettings off;
+    off.emitter_edges = false;
+    const std::vector<vec3> fitted = denoise(in), kept = denoise(in, off);
+    double raw_px = 0.0, den_px = 0.0, kept_px = 0.0;
+    int count = 0;
+    for (int y = 2; y < h - 2; ++y)
+        for (int x = 2; x < w - 2; ++x) {
+            const size_t i = size_t(y) * w + x;
+            if (!(share[i] > 0.0f && share[i] < 1.0f)) continue;
+            const vec3 raw = half[i] + emitted[i];
+            raw_px += double(raw.x - truth[i].x) * (raw.x - truth[i].x);
+            den_px += double(fitted[i].x - truth[i].x) * (fitted[i].x - truth[i].x);
+            kept_px += double(kept[i].x - truth[i].x) * (kept[i].x - truth[i].x);
+            ++count;
+        }
+    ASSERT_GT(count, 40);
+    std::printf("a lamp's outline, %d pixels: squared error raw %.4f, its share kept %.4f, fitted %.4f\n", count, raw_px, kept_px, den_px);
+    EXPECT_LT(den_px, 0.6 * raw_px);  // 0.39 measured
+    EXPECT_GT(kept_px, 0.9 * raw_px);  // without the fit the emission is the pixel's own
+    // The lamp's inside and the ceiling away from it are untouched.
+    EXPECT_NEAR(fitted[size_t(h - 1) * w + (w - 1)].x, (reflected + lamp).x, 1e-4f);
+    EXPECT_NEAR(fitted[0].x, reflected.x, 1e-4f);
+}
+
 TEST(Denoise, NormalMappedPlaneKeepsItsDetail) {
     // A flat plane whose shading normal a normal map tilts from pixel to pixel (by up to ~35
     // degrees, at random), lit by a directional light: the radiance detail is the normal's, not
@@ -367,6 +428,128 @@ TEST(Denoise, FallsBackToTheRawPixelWhereEveryFilterIsBiased) {
     EXPECT_LT(with_raw, 1.05 * raw);
 }
 
+TEST(Denoise, PixelsStraddlingADepthEdgeAreMixedFromEachSidesFilteredLight) {
+    // A near plane (depth 1, light 1) left of x = 24, a far one (depth 2, light 0.2) from x = 25 on;
+    // column 24 straddles the depth edge, 60 % near and 40 % far (its truth the mix), its mean
+    // position and normal a mix of both that no neighbour shares: the filter leaves it its noise.
+    constexpr float kFar = 0.4f;
+    SyntheticFrame f([](int x, int) { return x < 25 ? 1.0f : 2.0f; }, [](int, int) { return 0.5f; },
+                     [](int x, int) { return x < 25 ? 1.0f : 0.2f; }, 0.6f);
+    std::vector<float> split(f.truth.size(), 0.0f);
+    std::vector<vec3> albedo[2], normal[2], position[2];
+    for (int g = 0; g < 2; ++g) {
+        albedo[g] = f.albedo;
+        normal[g] = f.normal;
+        position[g] = f.position;
+    }
+    for (int y = 0; y < f.h; ++y) {
+        const size_t i = size_t(y) * f.w + 24;
+        split[i] = kFar;
+        position[1][i] = vec3(0.01f * 24 * 2.0f, -0.01f * y * 2.0f, -2.0f);  // the far part, on the far plane
+        f.position[i] = (1.0f - kFar) * position[0][i] + kFar * position[1][i];
+        f.normal[i] = glm::normalize(vec3(0.6f, 0.0f, 0.8f));  // a mix of hits at the edge's side faces
+        f.truth[i] = vec3(0.5f * ((1.0f - kFar) * 1.0f + kFar * 0.2f));
+        for (int k = 0; k < 2; ++k) f.half[k][i] = f.truth[i] * noise(uint32_t(i), 17u + uint32_t(k), 0.6f);
+    }
+    DenoiseInput in = f.input();
+    DenoiseSettings off;
+    off.split_radius = 0;
+    const std::vector<vec3> before = denoise(in, off);
+    in.split = split;
+    for (int g = 0; g < 2; ++g) {
+        in.split_albedo[g] = albedo[g];
+        in.split_normal[g] = normal[g];
+        in.split_position[g] = position[g];
+    }
+    const std::vector<vec3> after = denoise(in);
+    double err_before = 0.0, err_after = 0.0, bias = 0.0;
+    for (int y = 0; y < f.h; ++y) {
+        const size_t i = size_t(y) * f.w + 24;
+        err_before += double(glm::length2(before[i] - f.truth[i]));
+        err_after += double(glm::length2(after[i] - f.truth[i]));
+        bias += double(after[i].y - f.truth[i].y) / f.truth[i].y;
+    }
+    std::printf("straddling column: squared error %.5f before, %.5f with the split; mean relative error %+.4f\n", err_before,
+                err_after, bias / f.h);
+    EXPECT_LT(err_after, 0.4 * err_before);  // 0.27 measured: what is left is the neighbours' filtered noise
+    EXPECT_LT(std::abs(bias / f.h), 0.02);
+    // Everything else is as filtered without the split.
+    for (size_t i = 0; i < after.size(); ++i)
+        if (split[i] == 0.0f) {
+            ASSERT_EQ(after[i], before[i]) << i;
+        }
+    // Where the parts meet (a crease: both parts' positions within a footprint) it is left alone.
+    for (int y = 0; y < f.h; ++y) position[1][size_t(y) * f.w + 24] = position[0][size_t(y) * f.w + 24];
+    EXPECT_EQ(denoise(in), before);
+}
+
+TEST(Denoise, PixelsOnACreaseTakeTheirPartsFromTheSplitPixelsAlongIt) {
+    // Two surfaces meeting at column 24 (a crease: the parts' positions coincide), the left one
+    // facing the camera with light 1, the right one turned 37 degrees with light 0.3; column 24 is
+    // 70 % left, 30 % right, and the film measured each part's own light with noise of +-60 %.
+    constexpr float kRight = 0.3f;
+    const vec3 turned = glm::normalize(vec3(0.6f, 0.0f, 0.8f)), facing(0.0f, 0.0f, 1.0f);
+    SyntheticFrame f([](int, int) { return 1.0f; }, [](int, int) { return 0.5f; },
+                     [](int x, int) { return x < 25 ? 1.0f : 0.3f; }, 0.6f);
+    std::vector<float> split(f.truth.size(), 0.0f);
+    std::vector<vec3> albedo[2], normal[2], position[2], reflected[2];
+    for (int g = 0; g < 2; ++g) {
+        albedo[g] = f.albedo;
+        position[g] = f.position;
+        reflected[g] = f.noisy();
+    }
+    for (size_t i = 0; i < f.truth.size(); ++i)
+        if (int(i % size_t(f.w)) > 24) f.normal[i] = turned;
+    normal[0] = normal[1] = f.normal;
+    for (int y = 0; y < f.h; ++y) {
+        const size_t i = size_t(y) * f.w + 24;
+        split[i] = kRight;
+        normal[0][i] = facing;
+        normal[1][i] = turned;
+        f.normal[i] = glm::normalize((1.0f - kRight) * facing + kRight * turned);
+        f.truth[i] = vec3(0.5f * ((1.0f - kRight) * 1.0f + kRight * 0.3f));
+        reflected[0][i] = vec3(0.5f) * noise(uint32_t(i), 41u, 0.6f);
+        reflected[1][i] = vec3(0.5f * 0.3f) * noise(uint32_t(i), 43u, 0.6f);
+        for (int k = 0; k < 2; ++k) f.half[k][i] = f.truth[i] * noise(uint32_t(i), 17u + uint32_t(k), 0.6f);
+    }
+    DenoiseInput in = f.input();
+    in.split = split;
+    for (int g = 0; g < 2; ++g) {
+        in.split_albedo[g] = albedo[g];
+        in.split_normal[g] = normal[g];
+        in.split_position[g] = position[g];
+    }
+    const std::vector<vec3> filtered = denoise(in);  // no part radiance: the crease is left as filtered
+    DenoiseSettings off;
+    off.split_radius = 0;
+    EXPECT_EQ(filtered, denoise(in, off));
+    for (int g = 0; g < 2; ++g) in.split_reflected[g] = reflected[g];
+    DenoiseSettings all;
+    all.crease_blend = 1.0f;
+    const std::vector<vec3> crease = denoise(in, all), blended = denoise(in);
+    double err_raw = 0.0, err_crease = 0.0, bias = 0.0;
+    for (int y = 0; y < f.h; ++y) {
+        const size_t i = size_t(y) * f.w + 24;
+        const vec3 raw = (1.0f - kRight) * reflected[0][i] + kRight * reflected[1][i];
+        err_raw += double(glm::length2(raw - f.truth[i]));
+        err_crease += double(glm::length2(crease[i] - f.truth[i]));
+        bias += double(crease[i].y - f.truth[i].y) / f.truth[i].y;
+        // the default mixes the crease's estimate with the filtered value
+        const vec3 mix = DenoiseSettings{}.crease_blend * crease[i] + (1.0f - DenoiseSettings{}.crease_blend) * filtered[i];
+        EXPECT_NEAR(blended[i].y, mix.y, 1e-5f * mix.y);
+    }
+    std::printf("crease column: squared error of its own parts %.5f, of the parts along the crease %.5f; mean relative error %+.4f\n",
+                err_raw, err_crease, bias / f.h);
+    // 0.21 and +0.048 measured: about 10 rows' parts are averaged (a Gaussian of 3 px), and the rows'
+    // estimates share most of their samples, so the column's mean error is their noise's mean.
+    EXPECT_LT(err_crease, 0.3 * err_raw);
+    EXPECT_LT(std::abs(bias / f.h), 0.08);
+    for (size_t i = 0; i < crease.size(); ++i)
+        if (split[i] == 0.0f) {
+            ASSERT_EQ(crease[i], filtered[i]) << i;
+        }
+}
+
 TEST(Denoise, BitIdenticalForAnyThreadCount) {
     const RenderOutput frame = render_cornell(4, true);
     std::vector<float> coverage(frame.rgba.size());
@@ -383,6 +566,22 @@ TEST(Denoise, BitIdenticalForAnyThreadCount) {
     in.samples = 4.0f;  // the outline's coverage re-estimate is on, and has pixels to refit
     const std::vector<float> fitted = refined_coverage(in);
     EXPECT_NE(fitted, coverage);
+    // The surface split too (the boxes' outlines against the walls are depth edges it changes).
+    in.split = frame.split;
+    for (int g = 0; g < 2; ++g) {
+        in.split_albedo[g] = frame.split_albedo[size_t(g)];
+        in.split_normal[g] = frame.split_normal[size_t(g)];
+        in.split_position[g] = frame.split_position[size_t(g)];
+        in.split_reflected[g] = frame.split_reflected[size_t(g)];
+    }
+    {
+        DenoiseSettings no_split;
+        no_split.split_radius = 0;
+        no_split.threads = 1;
+        DenoiseSettings one_thread;
+        one_thread.threads = 1;
+        EXPECT_NE(denoise(in, no_split), denoise(in, one_thread));
+    }
     // The defaults, and four candidate filters (bandwidths, feature gates, a spatial kernel) chosen
     // per pixel by SURE.
     DenoiseSettings four;
@@ -428,6 +627,40 @@ TEST(HalfBuffers, ChangeNoPixelAndSplitTheSamples) {
         differ += std::abs(halves.half[0][i].y - halves.half[1][i].y);
     }
     EXPECT_GT(differ, 0.0);
+}
+
+TEST(HalfBuffers, SplitAPixelStraddlingTwoSurfacesIntoItsParts) {
+    const RenderOutput frame = render_cornell(16, true);
+    int split = 0;
+    for (size_t i = 0; i < frame.rgba.size(); ++i) {
+        const float f = frame.split[i];
+        ASSERT_GE(f, 0.0f);
+        ASSERT_LT(f, 1.0f);  // the first hit is always on the first surface
+        if (f == 0.0f) {
+            if (frame.rgba[i].a > 0.0f) {
+                ASSERT_EQ(frame.split_albedo[0][i], frame.albedo[i]) << i;
+            }
+            continue;
+        }
+        ++split;
+        // The parts add up to the pixel's means, and they are two surfaces: normals apart, or
+        // one part off the other's plane.
+        const vec3 mix = (1.0f - f) * frame.split_albedo[0][i] + f * frame.split_albedo[1][i];
+        EXPECT_NEAR(mix.x, frame.albedo[i].x, 1e-4f) << i;
+        const vec3 p = (1.0f - f) * frame.split_position[0][i] + f * frame.split_position[1][i];
+        EXPECT_NEAR(glm::length(p - frame.position[i]), 0.0f, 1e-4f) << i;
+        if (frame.rgba[i].a >= 1.0f) {  // every sample hit: the parts' light is the halves' mean
+            const vec3 light = (1.0f - f) * frame.split_reflected[0][i] + f * frame.split_reflected[1][i];
+            const vec3 halves = 0.5f * (frame.half[0][i] + frame.half[1][i]);
+            EXPECT_NEAR(light.y, halves.y, 1e-4f * (1.0f + halves.y)) << i;
+        }
+        const bool apart = glm::dot(frame.split_normal[0][i], frame.split_normal[1][i]) < 0.9f ||
+                           std::abs(glm::dot(frame.split_position[1][i] - frame.split_position[0][i], frame.split_normal[0][i])) > 1e-3f;
+        EXPECT_TRUE(apart) << i;
+    }
+    // The boxes' and walls' edges, a few per cent of the pixels; not the walls' insides.
+    EXPECT_GT(split, 64);
+    EXPECT_LT(split, 64 * 64 / 5);
 }
 
 TEST(SeedMode, FixedGivesEveryFrameTheSamePattern) {
