@@ -23,15 +23,18 @@ cp tests/golden/golden.json build-fuzz/corpus/golden_manifest/
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 export LSAN_OPTIONS=suppressions=$PWD/fuzz/lsan.supp  # third-party leaks, by function name
 # The two parsers of files from strangers get the full time; the EXR reader and the manifest
-# parser half of it each.
-for target in camera_path gltf exr golden_manifest; do
-    t=$seconds
+# parser half of it each. Each fuzzer is one process on one core, so they run $(nproc) at a time
+# (the two long ones together, then the two short ones): the same inputs, half the wall time.
+fuzz_one() {
+    local target=$1 t=$seconds
     case $target in exr|golden_manifest) t=$(( (seconds + 1) / 2 )) ;; esac
-    dict=()
+    local dict=()
     [ -f "fuzz/$target.dict" ] && dict=(-dict="fuzz/$target.dict")
-    echo "fuzz_$target: ${t} s"
     build-fuzz/fuzz/fuzz_$target build-fuzz/corpus/$target -max_total_time="$t" -max_len=65536 \
         "${dict[@]}" -seed="${ORBITRACE_FUZZ_SEED:-1}" -timeout=10 -rss_limit_mb=4096 -artifact_prefix=build-fuzz/findings/$target- -print_final_stats=1 \
-        2>build-fuzz/fuzz_$target.log || { tail -40 build-fuzz/fuzz_$target.log; echo "fuzz_$target found a bug: build-fuzz/findings/"; exit 1; }
-    grep -E "stat::number_of_executed_units|stat::peak_rss_mb" build-fuzz/fuzz_$target.log || true
-done
+        2>build-fuzz/fuzz_$target.log || { tail -40 build-fuzz/fuzz_$target.log; echo "fuzz_$target found a bug: build-fuzz/findings/"; return 1; }
+    echo "fuzz_$target: ${t} s, $(grep -E "stat::number_of_executed_units|stat::peak_rss_mb" build-fuzz/fuzz_$target.log | tr -s ' ' | tr '\n' ' ')"
+}
+export -f fuzz_one
+export seconds
+printf '%s\n' camera_path gltf exr golden_manifest | xargs -P "$(nproc)" -I{} bash -c 'fuzz_one {}'
