@@ -122,6 +122,9 @@ add_library(orbitrace::orbitrace ALIAS orbitrace_library)
 
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/renderer/cli/*.cpp)
 add_executable(orbitrace ${cli_srcs})
+# The commands share CLI11 and nlohmann::json, most of each command file's compile time: they are
+# compiled in two batches (a clean build's CLI 130 -> 45 s CPU).
+set_target_properties(orbitrace PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 6)
 # --version names the commit it was built from (when built from a git checkout).
 execute_process(COMMAND git -C ${PROJECT_SOURCE_DIR} describe --always --dirty --abbrev=12
                 OUTPUT_VARIABLE ORBITRACE_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)

@@ -14,6 +14,11 @@ function(orbitrace_test_module module)
     endif()
     file(GLOB helpers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
     add_executable(test_${module} ${srcs} ${helpers})
+    # Compiled in batches of 8 files: GoogleTest, nlohmann::json and the renderer's headers are most
+    # of a test file's compile time (a clean build's tests ~470 -> 230 s CPU). So a test file's
+    # helpers must not clash with another file's in its module: where they would, they live in a
+    # namespace named after the file (e.g. bsdf_tests) instead of an anonymous one.
+    set_target_properties(test_${module} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
     target_link_libraries(test_${module} PRIVATE ${T_DEPS} GTest::gtest GTest::gmock GTest::gtest_main orbitrace_warnings)
     target_include_directories(test_${module} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
     target_compile_definitions(test_${module} PRIVATE

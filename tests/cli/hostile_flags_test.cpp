@@ -9,7 +9,7 @@
 #include <fstream>
 
 namespace orbitrace::test {
-namespace {
+namespace hostile_flags_tests {  // named: the test files of a module are compiled in batches
 
 namespace fs = std::filesystem;
 
@@ -84,5 +84,5 @@ TEST(HostileFlags, PixelAndSampleTraceOneSample) {
     expect_refused(cmd + " --pixel 1,1 --sample 4", "--sample: out of range");
 }
 
-}  // namespace
+}  // namespace hostile_flags_tests
 }  // namespace orbitrace::test

@@ -11,7 +11,7 @@
 #include <string>
 
 namespace orbitrace::test {
-namespace {
+namespace startup_tests {  // named: the test files of a module are compiled in batches
 
 namespace fs = std::filesystem;
 
@@ -106,5 +106,5 @@ TEST(Startup, TextureCacheHitsGiveTheSamePixelsAndProcessesShareIt) {
     EXPECT_EQ(meshes, 1u);
 }
 
-}  // namespace
+}  // namespace startup_tests
 }  // namespace orbitrace::test

@@ -113,7 +113,9 @@ TEST(ReadImage, ExrThroughOpenExrGivesOpenImageIosPixels) {
     for (const int channels : {1, 2, 3, 4})
         for (const OIIO::TypeDesc type : {OIIO::TypeDesc::HALF, OIIO::TypeDesc::FLOAT}) {
             SCOPED_TRACE(std::to_string(channels) + " channels, " + type.c_str());
-            const auto file = dir / ("c" + std::to_string(channels) + type.c_str() + ".exr");
+            std::string name = "c";  // built piecewise: GCC 12's false -Wrestrict on "literal" + std::string
+            name += std::to_string(channels) + type.c_str() + ".exr";
+            const auto file = dir / name;
             const auto px = gradient(5, 3, channels);
             write_with_oiio(file, 5, 3, channels, px, type);
             const Image from_file = read_image(file);

@@ -14,7 +14,7 @@
 #include <vector>
 
 namespace orbitrace::test {
-namespace {
+namespace bsdf_tests {  // named: the test files of a module are compiled in batches
 
 struct Lobe {
     float metallic = 0.0f;
@@ -270,5 +270,5 @@ TEST(Bsdf, EvalIsReciprocal) {
     }
 }
 
-}  // namespace
+}  // namespace bsdf_tests
 }  // namespace orbitrace::test

@@ -18,7 +18,7 @@
 #include <vector>
 
 namespace orbitrace::test {
-namespace {
+namespace iridescence_tests {  // named: the test files of a module are compiled in batches
 
 vec3 view_at(float cos_o) { return {std::sqrt(std::max(0.0f, 1.0f - cos_o * cos_o)), 0.0f, cos_o}; }
 
@@ -322,5 +322,5 @@ TEST(Iridescence, SampledDirectionsFollowPdfByChiSquare) {
     }
 }
 
-}  // namespace
+}  // namespace iridescence_tests
 }  // namespace orbitrace::test

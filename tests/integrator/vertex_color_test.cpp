@@ -69,13 +69,13 @@ public:
     }
     std::string write(const std::filesystem::path& dir, const std::string& meshes_and_nodes) {
         std::ofstream(dir / "scene.bin", std::ios::binary) << m_bin;
-        std::string json = R"({"asset": {"version": "2.0"}, "scene": 0, )" + meshes_and_nodes +
+        std::string text = R"({"asset": {"version": "2.0"}, "scene": 0, )" + meshes_and_nodes +
                            R"(, "buffers": [{"byteLength": )" + std::to_string(m_bin.size()) + R"(, "uri": "scene.bin"}], "bufferViews": [)";
-        for (size_t i = 0; i < m_views.size(); ++i) json += (i ? ", " : "") + m_views[i];
-        json += R"(], "accessors": [)";
-        for (size_t i = 0; i < m_accessors.size(); ++i) json += (i ? ", " : "") + m_accessors[i];
-        json += "]}";
-        std::ofstream(dir / "scene.gltf") << json;
+        for (size_t i = 0; i < m_views.size(); ++i) text += (i ? ", " : "") + m_views[i];
+        text += R"(], "accessors": [)";
+        for (size_t i = 0; i < m_accessors.size(); ++i) text += (i ? ", " : "") + m_accessors[i];
+        text += "]}";
+        std::ofstream(dir / "scene.gltf") << text;
         return (dir / "scene.gltf").string();
     }
 

@@ -15,7 +15,7 @@
 #include <unistd.h>
 
 namespace orbitrace {
-namespace {
+namespace loader_tests {  // named: the test files of a module are compiled in batches
 
 namespace fs = std::filesystem;
 
@@ -315,11 +315,11 @@ TEST(LoaderErrors, UnsupportedUsedExtensionWarnsOnce) {
     EXPECT_THAT(w[0], ::testing::HasSubstr("extension EXT_fancy is not supported; it is ignored"));
 }
 
-}  // namespace
+}  // namespace loader_tests
 }  // namespace orbitrace
 
 namespace orbitrace {
-namespace {
+namespace loader_tests {
 
 TEST(LoaderRegressions, EveryReproducerGivesAnInputErrorOrAValidScene) {
     int files = 0;
@@ -367,11 +367,11 @@ TEST(LoaderErrors, UnparsableFileNamesTheRequiredExtension) {
     }
 }
 
-}  // namespace
+}  // namespace loader_tests
 }  // namespace orbitrace
 
 namespace orbitrace {
-namespace {
+namespace loader_tests {
 
 // Issue 23: 8-bit images stay 8 bits a channel, held once however many textures use them (here
 // as sRGB base colour and as linear metallic-roughness), and decode at lookup to what the
@@ -415,5 +415,5 @@ TEST(Loader, TexturesKeepTheirSourcePrecisionAndShareOneCopy) {
     EXPECT_NEAR(emissive.texel(1, 0).b, srgb(58982.0f / 65535.0f), 1e-6f);
 }
 
-}  // namespace
+}  // namespace loader_tests
 }  // namespace orbitrace

@@ -21,7 +21,7 @@
 #include <vector>
 
 namespace orbitrace {
-namespace {
+namespace mesh_cache_tests {  // named: the test files of a module are compiled in batches
 
 namespace fs = std::filesystem;
 
@@ -330,5 +330,5 @@ TEST(MeshCache, MaterialVariantsShareOneEntry) {
     EXPECT_EQ(identities(files), before);
 }
 
-}  // namespace
+}  // namespace mesh_cache_tests
 }  // namespace orbitrace
