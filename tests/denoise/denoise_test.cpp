@@ -76,6 +76,18 @@ struct SyntheticFrame {
     }
 };
 
+// How many of pixel i's (x, y) 16 stratified jittered samples (4x4 strata, as the film's sampler
+// lays them out) fall where inside(px, py) holds.
+template <class Inside>
+int stratified_hits(size_t i, int x, int y, const Inside& inside) {
+    int hits = 0;
+    for (int k = 0; k < 16; ++k) {
+        const float jx = to_unit_float(hash_combine(uint32_t(i), uint32_t(2 * k))), jy = to_unit_float(hash_combine(uint32_t(i), uint32_t(2 * k + 1)));
+        hits += inside(float(x) + (float(k % 4) + jx) / 4.0f, float(y) + (float(k / 4) + jy) / 4.0f);
+    }
+    return hits;
+}
+
 }  // namespace
 
 TEST(Denoise, CornellAt16sppBeatsRawAt64spp) {
@@ -252,11 +264,7 @@ TEST(Denoise, StraightOutlineAgainstASkyGetsItsCoverageFromTheEdgeFit) {
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
             const size_t i = size_t(y) * w + x;
-            int hits = 0;
-            for (int k = 0; k < 16; ++k) {
-                const float jx = to_unit_float(hash_combine(uint32_t(i), uint32_t(2 * k))), jy = to_unit_float(hash_combine(uint32_t(i), uint32_t(2 * k + 1)));
-                hits += covered(float(x) + (float(k % 4) + jx) / 4.0f, float(y) + (float(k / 4) + jy) / 4.0f);
-            }
+            const int hits = stratified_hits(i, x, y, covered);
             int exact = 0;
             const float d = ca * (float(x) + 0.5f) + sa * (float(y) + 0.5f) - t;
             if (std::abs(d) < 1.0f)
@@ -332,11 +340,7 @@ TEST(Denoise, AnEmittersOutlineInItsSurfaceGetsItsShareFromTheEdgeFit) {
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
             const size_t i = size_t(y) * w + x;
-            int hits = 0;
-            for (int k = 0; k < 16; ++k) {
-                const float jx = to_unit_float(hash_combine(uint32_t(i), uint32_t(2 * k))), jy = to_unit_float(hash_combine(uint32_t(i), uint32_t(2 * k + 1)));
-                hits += on_lamp(float(x) + (float(k % 4) + jx) / 4.0f, float(y) + (float(k / 4) + jy) / 4.0f);
-            }
+            const int hits = stratified_hits(i, x, y, on_lamp);
             int exact = 0;
             for (int sy = 0; sy < 64; ++sy)
                 for (int sx = 0; sx < 64; ++sx) exact += on_lamp(float(x) + (float(sx) + 0.5f) / 64.0f, float(y) + (float(sy) + 0.5f) / 64.0f);

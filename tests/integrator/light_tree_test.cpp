@@ -324,19 +324,23 @@ TEST(LightSamplerTree, IrradianceEstimateAgreesWithThePowerSamplerAndHasLessVari
     }
 }
 
-// Images: the tree and the power sampler agree within noise on the many-quads floor (both are
-// unbiased), block by block against the noise each render measures in its own half-buffers,
-// and the tree's noise is the lower.
-// The two renders of `scene` under `env`, tree and power, compared block by block; the tree's
-// variance must be below max_variance_ratio x the power sampler's.
-void expect_images_agree(const Scene& scene, const Environment& env, int spp, double max_variance_ratio) {
-    const Renderer r(scene, env);
+// A w x h camera looking down across the many-quads floor.
+FrameCamera floor_camera(int w, int h) {
     FrameCamera cam;
     cam.pose.position = dvec3(0.0, 3.0, 7.0);
     cam.pose.orientation = glm::angleAxis(-0.45, dvec3(1.0, 0.0, 0.0));
-    cam.projection.width = 32;
-    cam.projection.height = 24;
+    cam.projection.width = w;
+    cam.projection.height = h;
     cam.projection.yfov_rad = 0.9;
+    return cam;
+}
+
+// Images: the tree and the power sampler agree within noise (both are unbiased): the two renders
+// of `scene` under `env` compared block by block against the noise each render measures in its
+// own half-buffers; the tree's variance must be below max_variance_ratio x the power sampler's.
+void expect_images_agree(const Scene& scene, const Environment& env, int spp, double max_variance_ratio) {
+    const Renderer r(scene, env);
+    const FrameCamera cam = floor_camera(32, 24);
     RenderSettings st = settings(32, 24, spp, 2);
     st.half_buffers = true;
     st.light_selection = LightSelection::tree;
@@ -400,12 +404,7 @@ TEST(LightSamplerTree, DeterministicAndBatchedEqualsOnePath) {
     const Scene scene = many_quads(5);
     const Environment env = Environment::constant(vec3(0.0f));
     const Renderer r(scene, env);
-    FrameCamera cam;
-    cam.pose.position = dvec3(0.0, 3.0, 7.0);
-    cam.pose.orientation = glm::angleAxis(-0.45, dvec3(1.0, 0.0, 0.0));
-    cam.projection.width = 16;
-    cam.projection.height = 12;
-    cam.projection.yfov_rad = 0.9;
+    const FrameCamera cam = floor_camera(16, 12);
     RenderSettings st = settings(16, 12, 4, 3);
     st.threads = 1;
     const RenderOutput one = r.render(cam, st);
