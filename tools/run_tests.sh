@@ -2,7 +2,7 @@
 # Installs what is missing, builds orbitrace and runs every test. CI runs exactly this.
 #   1. the unit tests of the libraries under AddressSanitizer + UndefinedBehaviorSanitizer,
 #   2. the libFuzzer targets for 30 s each, EXR and golden manifest 15 s (ORBITRACE_FUZZ_SECONDS;
-#      CI's whole run must stay near 15 minutes on 2 cores: fuzz longer locally),
+#      CI's whole run must stay well under 15 minutes on 2 cores (10.5 now): fuzz longer locally),
 #   3. the whole suite on the Release build through ctest (labels unit, golden, farm).
 # Arguments go to the final ctest, e.g. `bash tools/run_tests.sh -L unit`.
 # ORBITRACE_QUICK=1 skips steps 1 and 2.
