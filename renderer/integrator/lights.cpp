@@ -339,17 +339,16 @@ LightSampler::LightSampler(const Scene& scene, const Environment* environment)
     double total = 0.0, infinite = 0.0;
     for (float p : power) total += std::max(0.0, double(p));
     for (uint32_t i : m_infinite) infinite += std::max(0.0, double(power[i]));
-    if (total > 0.0) {
-        m_tree_probability = m_tree.empty() ? 0.0f : float((total - infinite) / total);
-        double run = 0.0;
-        for (uint32_t i : m_infinite) {
-            const double w = std::max(0.0, double(power[i]));
-            run += w;
-            m_infinite_probability.push_back(float(w / total));
-            m_infinite_cdf.push_back(infinite > 0.0 ? float(run / infinite) : 1.0f);
-        }
-        if (!m_infinite_cdf.empty()) m_infinite_cdf.back() = 1.0f;
+    // One share per infinite light even when nothing has power (all zero then: never chosen).
+    m_tree_probability = total > 0.0 && !m_tree.empty() ? float((total - infinite) / total) : 0.0f;
+    double run = 0.0;
+    for (uint32_t i : m_infinite) {
+        const double w = std::max(0.0, double(power[i]));
+        run += w;
+        m_infinite_probability.push_back(total > 0.0 ? float(w / total) : 0.0f);
+        m_infinite_cdf.push_back(infinite > 0.0 ? float(run / infinite) : 1.0f);
     }
+    if (!m_infinite_cdf.empty()) m_infinite_cdf.back() = 1.0f;
 }
 
 bool LightSampler::sample(LightSelection selection, const vec3& p, const vec3& n, float u_select, vec2 u, LightSample& out) const {
@@ -453,7 +452,7 @@ float LightSampler::pdf_emissive(LightSelection selection, const Hit& hit, const
 
 float LightSampler::pdf_environment(LightSelection selection, const vec3& dir) const {
     if (!m_env) return 0.0f;
-    const float p_select = selection == LightSelection::power ? m_select.probability(m_env_index) : m_infinite_probability.back();
+    const float p_select = selection == LightSelection::power ? m_select.probability(m_env_index) : m_infinite_probability.back();  // the environment is the last infinite light
     return p_select * m_env->pdf(dir);
 }
 
