@@ -5,6 +5,7 @@
 #include "core/hash.h"
 #include "scene/gltf_loader.h"
 #include "scene/mesh_cache.h"
+#include "scene/variants_scene.h"
 
 #include <gtest/gtest.h>
 
@@ -296,27 +297,15 @@ TEST(MeshCache, UnwritableFolderWarnsOnceAndLoads) {
     EXPECT_NE(warnings[0].find("mesh cache not written"), std::string::npos) << warnings[0];
 }
 
-// One triangle with material 0 by default, 1 in variant "red" and 2 in "blue" (variants_test.cpp).
-const std::string kVariants = R"({"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_materials_variants"],
-  "extensions": {"KHR_materials_variants": {"variants": [{"name": "red"}, {"name": "blue"}]}},
-  "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
-  "materials": [{"name": "default"}, {"name": "red"}, {"name": "blue"}],
-  "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "material": 0,
-    "extensions": {"KHR_materials_variants": {"mappings": [{"material": 1, "variants": [0]}, {"material": 2, "variants": [1]}]}}}]}],
-  "buffers": [{"byteLength": 44, "uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAAAAABAAIAAAA="}],
-  "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 36}, {"buffer": 0, "byteOffset": 36, "byteLength": 6}],
-  "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3"},
-                {"bufferView": 1, "componentType": 5123, "count": 3, "type": "SCALAR"}]})";
-
 // The variant is not in the key: materials are applied after the cache, so every variant reads
-// the one entry and still gets its own materials.
+// the one entry and still gets its own materials (the scene: scene/variants_scene.h).
 TEST(MeshCache, MaterialVariantsShareOneEntry) {
     const fs::path dir = test::scratch_dir("mesh_cache_variants");
     auto load_variant = [&](const std::string& variant) {
         LoadOptions options;
         options.variant = variant;
         options.mesh_cache_dir = dir;
-        const std::span<const uint8_t> bytes(reinterpret_cast<const uint8_t*>(kVariants.data()), kVariants.size());
+        const std::span<const uint8_t> bytes(reinterpret_cast<const uint8_t*>(test::kVariants.data()), test::kVariants.size());
         const Scene s = load_gltf_memory(bytes, {}, "variants.gltf", options);
         return s.materials.at(s.meshes.at(0).triangle_material.at(0)).name;
     };
