@@ -125,13 +125,16 @@ add_executable(orbitrace ${cli_srcs})
 # The commands share CLI11 and nlohmann::json, most of each command file's compile time: they are
 # compiled in two batches (a clean build's CLI 130 -> 45 s CPU).
 set_target_properties(orbitrace PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 6)
-# --version names the commit it was built from (when built from a git checkout).
-execute_process(COMMAND git -C ${PROJECT_SOURCE_DIR} describe --always --dirty --abbrev=12
-                OUTPUT_VARIABLE ORBITRACE_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT ORBITRACE_GIT_COMMIT)
-    set(ORBITRACE_GIT_COMMIT unknown)
-endif()
-target_compile_definitions(orbitrace PRIVATE ORBITRACE_GIT_COMMIT="${ORBITRACE_GIT_COMMIT}")
+# --version names the commit it was built from: cmake/git_commit.cmake runs at every build and
+# rewrites build/generated/git_commit.cpp only when `git describe` changed (a configure-time value
+# would go stale at the next commit, a definition on the target would recompile every CLI file).
+set(git_commit_cpp ${PROJECT_BINARY_DIR}/generated/git_commit.cpp)
+add_custom_target(orbitrace_git_commit
+    COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUT=${git_commit_cpp} -P ${PROJECT_SOURCE_DIR}/cmake/git_commit.cmake
+    BYPRODUCTS ${git_commit_cpp} VERBATIM)
+target_sources(orbitrace PRIVATE ${git_commit_cpp})
+set_source_files_properties(${git_commit_cpp} PROPERTIES GENERATED ON SKIP_UNITY_BUILD_INCLUSION ON)
+add_dependencies(orbitrace orbitrace_git_commit)
 target_link_libraries(orbitrace PRIVATE orbitrace_golden orbitrace_sequence orbitrace_output orbitrace_denoise orbitrace_scene orbitrace_camera CLI11::CLI11 nlohmann_json::nlohmann_json orbitrace_warnings)
 set_target_properties(orbitrace PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 

@@ -48,4 +48,8 @@ void add_golden_command(CLI::App& app, CommandList& commands);
 void add_denoise_command(CLI::App& app, CommandList& commands);
 void add_cache_command(CLI::App& app, CommandList& commands);
 
+// `git describe` of the checkout this executable was built from ("unknown" outside git), defined
+// in a file cmake/git_commit.cmake writes at build time.
+const char* git_commit();
+
 }  // namespace orbitrace::cli

@@ -1,6 +1,7 @@
 // orbitrace: path trace glTF scenes along quaternion camera paths.
 #include "cli/commands.h"
 #include "core/error.h"
+#include "core/image_revision.h"
 
 #include <csignal>
 #include <cstdio>
@@ -24,7 +25,8 @@ int main(int argc, char** argv) {
     std::signal(SIGXFSZ, SIG_IGN);
     CLI::App app{"orbitrace " ORBITRACE_VERSION
                  ": a CPU path tracer that renders glTF scenes along quaternion camera paths"};
-    app.set_version_flag("--version", "orbitrace " ORBITRACE_VERSION " (commit " ORBITRACE_GIT_COMMIT ")");
+    app.set_version_flag("--version", std::string("orbitrace " ORBITRACE_VERSION " (commit ") + git_commit() + ", image revision " +
+                                          std::to_string(orbitrace::kImageRevision) + ")");
     app.require_subcommand(1);
     CommandList commands;
     add_path_command(app, commands);

@@ -29,12 +29,16 @@ const std::string* find_setting(const std::vector<std::pair<std::string, std::st
 }  // namespace
 
 std::string Fingerprint::digest() const {
-    return ContentHash().add(scene).add(camera).add(environment).add(settings).add(version).hex();
+    ContentHash h;
+    h.add(scene).add(camera).add(environment).add(settings).add(version);
+    if (image_revision != 1) h.add(uint64_t(image_revision));  // revision 1: the digest before the number existed
+    return h.hex();
 }
 
 std::vector<std::pair<std::string, std::string>> Fingerprint::attributes() const {
     return {{"fingerprint", digest()}, {"sceneHash", scene}, {"camera", camera},
-            {"environment", environment}, {"settings", settings}};  // orbitrace:version is written for every frame
+            {"environment", environment}, {"settings", settings},
+            {"imageRevision", std::to_string(image_revision)}};  // orbitrace:version is written for every frame
 }
 
 std::optional<Fingerprint> Fingerprint::from_header(const ExrImage& image) {
@@ -47,6 +51,15 @@ std::optional<Fingerprint> Fingerprint::from_header(const ExrImage& image) {
     const auto digest = text("fingerprint"), scene = text("sceneHash"), camera = text("camera"),
                env = text("environment"), settings = text("settings"), version = text("version");
     if (!digest || !scene || !camera || !env || !settings || !version) return std::nullopt;
+    if (const auto revision = text("imageRevision")) {
+        // A positive decimal number, or the header is not one orbitrace wrote.
+        if (revision->empty() || revision->size() > 9 || revision->find_first_not_of("0123456789") != std::string::npos)
+            return std::nullopt;
+        fp.image_revision = std::stoi(*revision);
+        if (fp.image_revision < 1) return std::nullopt;
+    } else {
+        fp.image_revision = 1;  // a build before orbitrace:imageRevision
+    }
     fp.scene = *scene;
     fp.camera = *camera;
     fp.environment = *env;
@@ -72,6 +85,9 @@ std::string Fingerprint::differences_from(const Fingerprint& before) const {
     for (const auto& [key, value] : then)
         if (!find_setting(now, key)) d.push_back(key + " " + value + " -> unset");
     if (version != before.version) d.push_back("orbitrace version " + before.version + " -> " + version);
+    if (image_revision != before.image_revision)
+        d.push_back("orbitrace's image revision " + std::to_string(before.image_revision) + " -> " + std::to_string(image_revision) +
+                    " (a build that renders these inputs differently)");
     std::string out;
     for (const std::string& s : d) out += (out.empty() ? "" : ", ") + s;
     return out;

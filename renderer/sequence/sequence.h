@@ -15,6 +15,7 @@
 #pragma once
 
 #include "camera/camera_path.h"
+#include "core/image_revision.h"
 #include "output/frame_output.h"
 #include "imageio/exr.h"
 #include "integrator/lights.h"
@@ -126,6 +127,7 @@ struct Fingerprint {
     std::string environment;  // "rgb 0.5,0.5,0.5" or "map <content hash>"
     std::string settings;     // "width=64;height=48;spp=8;..."
     std::string version = ORBITRACE_VERSION;
+    int image_revision = kImageRevision;  // 1 for a frame of a build before the number existed
 
     std::string digest() const;  // one hash of all the parts, hex
     // The header attributes that store it, and the parts read back from a header (empty when

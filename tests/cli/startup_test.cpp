@@ -35,6 +35,9 @@ TEST(Startup, ExecutableDoesNotLinkOpenImageIO) {
 TEST(Startup, ExrOnlyCommandsRunWithoutThePlugin) {
     const fs::path dir = fresh_dir("startup_no_plugin");
     EXPECT_EQ(run_without_plugin("--help").exit_code, 0);
+    const ProcessResult version = run_without_plugin("--version");
+    EXPECT_EQ(version.exit_code, 0) << version.err;
+    EXPECT_NE(version.out.find("image revision "), std::string::npos) << version.out;  // what --resume compares
     const ProcessResult path = run_without_plugin("path " + quoted(kSourceDir + "/camera_paths/blog_orbit_y.json"));
     EXPECT_EQ(path.exit_code, 0) << path.err;
     EXPECT_NE(path.out.find("frame"), std::string::npos);

@@ -157,6 +157,46 @@ TEST(RenderSequence, WritesResumesRefusesAndOverwrites) {
     EXPECT_EQ(r.skipped, 0);
 }
 
+// A frame an older build made for the same inputs: its header has the fingerprint of those days
+// (no orbitrace:imageRevision, the digest without it). Resume re-renders it and says why, since
+// the same settings now give other pixels; a frame of this build resumes.
+TEST(RenderSequence, FramesOfAnOlderImageRevisionAreStale) {
+    const fs::path dir = test::scratch_dir("seq_revision");
+    SequenceSpec spec = small_spec(dir);
+    spec.frames = "0";
+    const SequenceJob job = prepare_sequence(spec, kQuiet);
+    SequenceCallbacks cb;
+    cb.warning = kQuiet;
+    render_sequence(job, ExistingFrames::refuse, nullptr, cb);
+    const fs::path file = job.output_for(0);
+    ExrImage img = read_exr(file);
+    ASSERT_NE(img.find_attribute("orbitrace:imageRevision"), nullptr);
+    EXPECT_EQ(std::get<std::string>(*img.find_attribute("orbitrace:imageRevision")), std::to_string(kImageRevision));
+    std::string why;
+    EXPECT_EQ(inspect_output(job, 0, &why), OutputState::complete) << why;
+
+    Fingerprint legacy = job.fingerprint;
+    legacy.image_revision = 1;
+    std::erase_if(img.attributes, [](const auto& a) { return a.first == "orbitrace:imageRevision"; });
+    for (auto& [key, value] : img.attributes)
+        if (key == "orbitrace:fingerprint") value = legacy.digest();
+    ExrImage tampered = img;  // the revision claimed without the digest that goes with it
+    write_exr(file, img, ExrPixelType::half, ExrCompression::zip);
+    EXPECT_EQ(inspect_output(job, 0, &why), OutputState::stale);
+    EXPECT_NE(why.find("image revision 1 -> " + std::to_string(kImageRevision)), std::string::npos) << why;
+    EXPECT_NE(input_error_of([&] { render_sequence(job, ExistingFrames::resume_strict, nullptr, cb); }).find("image revision 1"),
+              std::string::npos);
+
+    tampered.attributes.emplace_back("orbitrace:imageRevision", std::to_string(kImageRevision));
+    write_exr(file, tampered, ExrPixelType::half, ExrCompression::zip);
+    EXPECT_EQ(inspect_output(job, 0, &why), OutputState::stale);
+    EXPECT_NE(why.find("no valid fingerprint"), std::string::npos) << why;
+
+    const SequenceResult r = render_sequence(job, ExistingFrames::resume, nullptr, cb);
+    EXPECT_EQ(r.rendered, 1);
+    EXPECT_EQ(inspect_output(job, 0, &why), OutputState::complete) << why;
+}
+
 TEST(RenderSequence, CancelledBeforeTheFirstFrameWritesNothing) {
     const fs::path dir = test::scratch_dir("seq_cancel");
     const SequenceJob job = prepare_sequence(small_spec(dir), kQuiet);

@@ -1,0 +1,18 @@
+// Which images this build renders: one number for every change that makes the same scene, camera
+// and settings give other pixels (a default changed, a shading or loading fix, a new sampler).
+// It is part of every frame's fingerprint (orbitrace:imageRevision), so `--resume` re-renders the
+// frames an older build made instead of mixing the two builds' frames in one sequence. Changes
+// that keep every pixel (speed, bit-identical refactors, new options off by default) leave it.
+//
+//   1  every build before the number existed (no orbitrace:imageRevision in the header)
+//   2  the light tree became the default emitter sampler (--light-sampler tree), and every
+//      image-changing fix up to then that the version number (0.1.0 throughout) did not mark
+//
+// The denoiser's own revision is in the fingerprint's settings (denoise=nforN) as well.
+#pragma once
+
+namespace orbitrace {
+
+inline constexpr int kImageRevision = 2;
+
+}  // namespace orbitrace
