@@ -31,6 +31,7 @@
 #include <atomic>
 #include <cerrno>
 #include <cstring>
+#include <fstream>
 #include <map>
 #include <set>
 #include <stdexcept>
@@ -274,6 +275,132 @@ int channel_rank(const std::string& c) {
     return 4;
 }
 
+// OpenEXR sizes its buffers from the header before it reads anything else: a string attribute
+// claiming 2 GB is a 2 GB zero-filled std::string, a data window of 65536^2 one-pixel tiles a 32 GB
+// offset table, each refused only when the bytes run out. An 8 KB file then costs seconds and
+// gigabytes (the EXR fuzzer found it), and --resume reads whatever file is at a frame's path. So
+// the headers are walked here first, with nothing allocated from what they claim: every
+// attribute must fit in the file, and the offset table (8 bytes a chunk) too.
+class HeaderWalk {
+public:
+    HeaderWalk(const std::filesystem::path& file, const std::string& where) : m_in(file, std::ios::binary), m_where(where) {
+        std::error_code ec;
+        m_size = int64_t(std::filesystem::file_size(file, ec));
+        if (ec || !m_in) throw input_error(where, "cannot read OpenEXR file: cannot be opened");
+    }
+
+    void check() {
+        uint8_t magic[4];
+        read(magic, 4);
+        if (!(magic[0] == 0x76 && magic[1] == 0x2f && magic[2] == 0x31 && magic[3] == 0x01))
+            throw input_error(m_where, "cannot read OpenEXR file: not an OpenEXR file (no magic number)");
+        const uint32_t version = u32();
+        const size_t max_name = (version & 0x400) ? 255 : 31;  // "long names" flag
+        const bool multipart = version & 0x1000, single_tiled = version & 0x200;
+        int64_t chunks = 0;
+        for (int part = 0;; ++part) {
+            Part p;
+            p.tiled = single_tiled;
+            for (;;) {
+                const std::string name = text(max_name, "attribute name");
+                if (name.empty()) break;  // the end of this header
+                const std::string type = text(max_name, "type of attribute '" + name + "'");
+                const int32_t size = int32_t(u32());
+                const int64_t left = m_size - int64_t(m_in.tellg());
+                if (size < 0 || size > left)
+                    throw input_error(m_where, "cannot read OpenEXR file: attribute '" + name + "' claims " + std::to_string(size) +
+                                                   " bytes, the file has " + std::to_string(left) + " after it");
+                p.note(name, type, size, *this);
+            }
+            if (p.empty) break;  // a multi-part file's list of headers ends with an empty one
+            chunks += p.chunk_count(m_where);
+            if (!multipart) break;
+        }
+        if (chunks > m_size / 8)
+            throw input_error(m_where, "cannot read OpenEXR file: its headers claim " + std::to_string(chunks) +
+                                           " chunks, more than the file's " + std::to_string(m_size) + " bytes can index");
+    }
+
+private:
+    struct Part {
+        bool empty = true, tiled = false;
+        int64_t width = 0, height = 0, tile_x = 0, tile_y = 0, chunk_attr = -1;
+        int compression = 0;
+        void note(const std::string& name, const std::string& type, int32_t size, HeaderWalk& walk) {
+            empty = false;
+            if (name == "dataWindow" && type == "box2i" && size == 16) {
+                const int64_t x0 = int32_t(walk.u32()), y0 = int32_t(walk.u32()), x1 = int32_t(walk.u32()), y1 = int32_t(walk.u32());
+                width = x1 - x0 + 1;
+                height = y1 - y0 + 1;
+            } else if (name == "compression" && type == "compression" && size == 1) {
+                compression = walk.byte();
+            } else if (name == "tiles" && type == "tiledesc" && size == 9) {
+                tile_x = walk.u32();
+                tile_y = walk.u32();
+                walk.byte();
+            } else if (name == "chunkCount" && type == "int" && size == 4) {
+                chunk_attr = int32_t(walk.u32());
+            } else if (name == "type" && type == "string") {
+                const std::string t = walk.text(size_t(size), "type", size);
+                tiled = t == "tiledimage" || t == "deeptile";
+            } else {
+                walk.skip(size);
+            }
+        }
+        // The chunks of this part, at least: tiles of level 0 only (mip and rip levels add fewer).
+        int64_t chunk_count(const std::string& where) const {
+            if (width < 1 || height < 1 || width > 65536 || height > 65536)
+                throw input_error(where, "data window out of range", "1 to 65536 pixels a side",
+                                  std::to_string(width) + " x " + std::to_string(height));
+            if (chunk_attr >= 0) return chunk_attr;
+            if (tiled) {
+                if (tile_x < 1 || tile_y < 1) throw input_error(where, "cannot read OpenEXR file: tile size out of range");
+                return ((width + tile_x - 1) / tile_x) * ((height + tile_y - 1) / tile_y);
+            }
+            static const int kLines[] = {1, 1, 1, 16, 32, 16, 32, 32, 32, 256};  // per compression, OpenEXR's table
+            const int lines = compression >= 0 && compression < 10 ? kLines[compression] : 1;
+            return (height + lines - 1) / lines;
+        }
+    };
+
+    void read(void* to, size_t n) {
+        if (!m_in.read(static_cast<char*>(to), std::streamsize(n)))
+            throw input_error(m_where, "cannot read OpenEXR file: the header ends early");
+    }
+    void skip(int64_t n) {
+        m_in.seekg(n, std::ios::cur);
+        if (!m_in) throw input_error(m_where, "cannot read OpenEXR file: the header ends early");
+    }
+    uint8_t byte() {
+        uint8_t b;
+        read(&b, 1);
+        return b;
+    }
+    uint32_t u32() {
+        uint8_t b[4];
+        read(b, 4);
+        return uint32_t(b[0]) | uint32_t(b[1]) << 8 | uint32_t(b[2]) << 16 | uint32_t(b[3]) << 24;
+    }
+    // A NUL-terminated string of at most `max` characters (or, with `exact`, a value of that many bytes).
+    std::string text(size_t max, const std::string& what, int32_t exact = -1) {
+        std::string s;
+        if (exact >= 0) {
+            s.resize(size_t(exact));  // exact <= the bytes left in the file: checked by the caller
+            read(s.data(), s.size());
+            return s;
+        }
+        for (char c; (c = char(byte())) != 0;) {
+            if (s.size() == max) throw input_error(m_where, "cannot read OpenEXR file: " + what + " longer than " + std::to_string(max) + " characters");
+            s.push_back(c);
+        }
+        return s;
+    }
+
+    std::ifstream m_in;
+    std::string m_where;
+    int64_t m_size = 0;
+};
+
 }  // namespace
 
 std::vector<std::filesystem::path> remove_abandoned_temp_files(const std::filesystem::path& file,
@@ -377,6 +504,7 @@ ExrImage read_exr(const std::filesystem::path& file, int64_t max_values) {
     if (!std::filesystem::is_regular_file(file, ec))
         throw input_error(where, std::filesystem::exists(file, ec) ? "not a regular file"
                                                                   : "EXR file does not exist");
+    HeaderWalk(file, where).check();
     try {
         Imf::InputFile in(file.c_str());
         const Imf::Header& header = in.header();

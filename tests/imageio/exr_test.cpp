@@ -86,6 +86,54 @@ TEST(Exr, HeadersClaimingMoreThanTheLimitAreRefusedBeforeReading) {
     }
 }
 
+// A header whose sizes the file cannot hold is refused before OpenEXR allocates what it claims:
+// an 8 KB file whose string attribute said 1 GB took OpenEXR 11 s and a 1 GB zero-filled string to
+// reject (found by fuzz_exr), and a data window too tall for the file's offset table is the same
+// trick with the table. The message names the attribute and the sizes.
+TEST(Exr, HeaderSizesTheFileCannotHoldAreRefusedBeforeOpenExrAllocates) {
+    ScratchDir dir;
+    ExrImage frame = make_frame();
+    frame.attributes.emplace_back("note", std::string("a string attribute"));
+    write_exr(dir / "f.exr", frame, ExrPixelType::half, ExrCompression::zip);
+    std::string bytes;
+    {
+        std::ifstream in(dir / "f.exr", std::ios::binary);
+        bytes.assign(std::istreambuf_iterator<char>(in), {});
+    }
+    // The file with 4 bytes at `offset` after attribute's "name\0type\0" replaced by `value`:
+    // offset 0 is its size field, 4 + k the k-th byte of its value.
+    auto patched = [&](const std::string& attribute, size_t offset, uint32_t value) {
+        std::string b = bytes;
+        const size_t at = b.find(attribute);
+        EXPECT_NE(at, std::string::npos) << attribute;
+        for (size_t i = 0; i < 4; ++i) b[at + attribute.size() + offset + i] = char((value >> (8 * i)) & 0xff);
+        const std::filesystem::path file = dir / "patched.exr";
+        std::ofstream(file, std::ios::binary) << b;
+        return file;
+    };
+    const std::string note("note\0string\0", 12);
+    const std::string window("dataWindow\0box2i\0", 17);
+    try {
+        read_exr(patched(note, 0, 1u << 30));
+        FAIL() << "a 1 GB string attribute in a small file was read";
+    } catch (const InputError& e) {
+        EXPECT_THAT(e.what(), HasSubstr("attribute 'note' claims 1073741824 bytes, the file has "));
+    }
+    try {
+        read_exr(patched(window, 4 + 12, 65535));  // yMax: 65536 rows, 4096 ZIP chunks of 16 rows
+        FAIL() << "a data window with more chunks than the file can index was read";
+    } catch (const InputError& e) {
+        EXPECT_THAT(e.what(), HasSubstr("its headers claim 4096 chunks, more than the file's"));
+    }
+    try {
+        read_exr(patched(note, 0, uint32_t(-5)));
+        FAIL();
+    } catch (const InputError& e) {
+        EXPECT_THAT(e.what(), HasSubstr("attribute 'note' claims -5 bytes"));
+    }
+    EXPECT_EQ(read_exr(patched(note, 0, 18)).width, 7);  // the true size: the walk reads a good file
+}
+
 TEST(Exr, HalfRoundTripIsWithinHalfPrecision) {
     ScratchDir dir;
     const ExrImage frame = make_frame(1e-3f, 6e4f);  // normal half range
