@@ -32,6 +32,9 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <istream>
+#include <span>
+#include <streambuf>
 #include <map>
 #include <set>
 #include <stdexcept>
@@ -283,11 +286,8 @@ int channel_rank(const std::string& c) {
 // attribute must fit in the file, and the offset table (8 bytes a chunk) too.
 class HeaderWalk {
 public:
-    HeaderWalk(const std::filesystem::path& file, const std::string& where) : m_in(file, std::ios::binary), m_where(where) {
-        std::error_code ec;
-        m_size = int64_t(std::filesystem::file_size(file, ec));
-        if (ec || !m_in) throw input_error(where, "cannot read OpenEXR file: cannot be opened");
-    }
+    // `in` holds the whole file, `size` bytes.
+    HeaderWalk(std::istream& in, int64_t size, const std::string& where) : m_in(in), m_where(where), m_size(size) {}
 
     void check() {
         uint8_t magic[4];
@@ -396,9 +396,28 @@ private:
         return s;
     }
 
-    std::ifstream m_in;
+    std::istream& m_in;
     std::string m_where;
     int64_t m_size = 0;
+};
+
+// An istream over bytes in memory, without a copy (std::spanstream is C++23).
+class MemoryBuffer : public std::streambuf {
+public:
+    explicit MemoryBuffer(std::span<const uint8_t> bytes) {
+        char* p = const_cast<char*>(reinterpret_cast<const char*>(bytes.data()));  // read only: no put area
+        setg(p, p, p + bytes.size());
+    }
+
+protected:
+    pos_type seekoff(off_type off, std::ios_base::seekdir dir, std::ios_base::openmode) override {
+        const off_type base = dir == std::ios_base::beg ? 0 : dir == std::ios_base::end ? egptr() - eback() : gptr() - eback();
+        const off_type to = base + off;
+        if (to < 0 || to > egptr() - eback()) return pos_type(off_type(-1));
+        setg(eback(), eback() + to, egptr());
+        return pos_type(to);
+    }
+    pos_type seekpos(pos_type pos, std::ios_base::openmode which) override { return seekoff(off_type(pos), std::ios_base::beg, which); }
 };
 
 }  // namespace
@@ -498,13 +517,24 @@ void write_exr(const std::filesystem::path& file, const ExrImage& image, ExrPixe
     temp.commit();
 }
 
+void check_exr_headers(std::span<const uint8_t> bytes, const std::string& where) {
+    MemoryBuffer buffer(bytes);
+    std::istream in(&buffer);
+    HeaderWalk(in, int64_t(bytes.size()), where).check();
+}
+
 ExrImage read_exr(const std::filesystem::path& file, int64_t max_values) {
     const std::string where = file.string();
     std::error_code ec;
     if (!std::filesystem::is_regular_file(file, ec))
         throw input_error(where, std::filesystem::exists(file, ec) ? "not a regular file"
                                                                   : "EXR file does not exist");
-    HeaderWalk(file, where).check();
+    {
+        std::ifstream in(file, std::ios::binary);
+        const int64_t size = int64_t(std::filesystem::file_size(file, ec));
+        if (ec || !in) throw input_error(where, "cannot read OpenEXR file: cannot be opened");
+        HeaderWalk(in, size, where).check();
+    }
     try {
         Imf::InputFile in(file.c_str());
         const Imf::Header& header = in.header();

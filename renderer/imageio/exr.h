@@ -5,7 +5,9 @@
 
 #include "core/math.h"
 
+#include <cstdint>
 #include <filesystem>
+#include <span>
 #include <string>
 #include <utility>
 #include <variant>
@@ -77,6 +79,12 @@ std::vector<std::filesystem::path> remove_abandoned_temp_files(const std::filesy
 // float) or a side beyond 65536: a 1 KB file must not make the reader allocate gigabytes.
 inline constexpr int64_t kMaxExrValues = int64_t(1) << 31;
 ExrImage read_exr(const std::filesystem::path& file, int64_t max_values = kMaxExrValues);
+
+// The checks read_exr makes of an OpenEXR file's headers before OpenEXR reads them, for EXR bytes
+// in memory that another reader decodes (OpenImageIO, for an EXR texture of a glTF): every
+// attribute fits in the bytes, the data window is 1..65536 a side, the offset table fits.
+// Throws InputError naming `where`.
+void check_exr_headers(std::span<const uint8_t> bytes, const std::string& where);
 
 // "none", "zip", "piz" or "dwaa"; InputError otherwise.
 ExrCompression parse_exr_compression(const std::string& name);

@@ -46,6 +46,13 @@ std::optional<Image> read_exr_image(const std::filesystem::path& file) {
     return image;
 }
 
+// OpenImageIO decodes EXR bytes through OpenEXR, which allocates what the headers claim before
+// it reads: the same walk read_exr makes first (imageio/exr.h).
+void check_exr_memory(std::span<const uint8_t> bytes, const std::string& name) {
+    if (bytes.size() >= 4 && bytes[0] == 0x76 && bytes[1] == 0x2f && bytes[2] == 0x31 && bytes[3] == 0x01)
+        check_exr_headers(bytes, name);
+}
+
 }  // namespace
 
 // Decoding itself is OpenImageIO's, in the plugin (imageio/oiio/oiio_plugin.cpp); what needs no
@@ -65,6 +72,7 @@ Image read_image(const std::filesystem::path& file) {
 
 Image read_image_memory(std::span<const uint8_t> bytes, const std::string& name) {
     if (bytes.empty()) throw input_error(name, "cannot decode image: the data is empty");
+    check_exr_memory(bytes, name);
     Image image;
     oiio_call(oiio_plugin().read_image_memory, bytes, name, image);
     return image;
@@ -72,6 +80,7 @@ Image read_image_memory(std::span<const uint8_t> bytes, const std::string& name)
 
 TextureImage read_texture_memory(std::span<const uint8_t> bytes, const std::string& name) {
     if (bytes.empty()) throw input_error(name, "cannot decode image: the data is empty");
+    check_exr_memory(bytes, name);
     TextureImage image;
     oiio_call(oiio_plugin().read_texture_memory, bytes, name, image);
     return image;

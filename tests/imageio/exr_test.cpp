@@ -2,6 +2,7 @@
 
 #include "core/error.h"
 #include "imageio/test_util.h"
+#include "imageio/texture_image.h"
 
 #include <ImfChannelList.h>
 #include <ImfHeader.h>
@@ -118,6 +119,20 @@ TEST(Exr, HeaderSizesTheFileCannotHoldAreRefusedBeforeOpenExrAllocates) {
         FAIL() << "a 1 GB string attribute in a small file was read";
     } catch (const InputError& e) {
         EXPECT_THAT(e.what(), HasSubstr("attribute 'note' claims 1073741824 bytes, the file has "));
+    }
+    {  // the same bytes as a texture in memory (a glTF's), which OpenImageIO would decode
+        std::ifstream in(patched(note, 0, 1u << 30), std::ios::binary);
+        const std::string b((std::istreambuf_iterator<char>(in)), {});
+        const std::span<const uint8_t> span(reinterpret_cast<const uint8_t*>(b.data()), b.size());
+        EXPECT_THROW(check_exr_headers(span, "tex.exr"), InputError);
+        try {
+            read_texture_memory(span, "tex.exr");
+            FAIL() << "the texture was decoded";
+        } catch (const InputError& e) {
+            EXPECT_THAT(e.what(), HasSubstr("tex.exr: cannot read OpenEXR file: attribute 'note' claims 1073741824 bytes"));
+        }
+        const std::span<const uint8_t> good(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
+        EXPECT_NO_THROW(check_exr_headers(good, "good.exr"));
     }
     try {
         read_exr(patched(window, 4 + 12, 65535));  // yMax: 65536 rows, 4096 ZIP chunks of 16 rows
