@@ -434,8 +434,12 @@ double box_coverage(double ca, double sa, double t) {
 // +-1 px), then 6 rounds of halving coordinate steps. False where the window does not look like
 // one edge: the weighted residual per degree of freedom above coverage_residual times one pixel's
 // binomial variance.
+struct Edge {
+    double angle = 0.0, offset = 0.0;  // covered side: cos(angle) px + sin(angle) py <= offset, p from the pixel's centre
+};
+
 bool fit_edge(const DenoiseInput& in, const DenoiseSettings& st, int x, int y, const std::vector<double>& wt, float& result,
-              std::span<const float> field, float divisor = 1.0f) {
+              std::span<const float> field, float divisor = 1.0f, Edge* line = nullptr) {
     const int r = st.coverage_radius, w = in.width, h = in.height, side = 2 * r + 1;
     auto cov = [&](int dx, int dy) {
         return std::min(1.0, double(field[size_t(std::clamp(y + dy, 0, h - 1)) * size_t(w) + size_t(std::clamp(x + dx, 0, w - 1))]) /
@@ -488,6 +492,120 @@ bool fit_edge(const DenoiseInput& in, const DenoiseSettings& st, int x, int y, c
     const double noise = std::max(c * (1.0 - c), one * (1.0 - one)) * one;
     if (!(residual <= double(st.coverage_residual) * noise)) return false;
     result = float(c);
+    if (line) *line = {bt, bd};
+    return true;
+}
+
+// The area of the unit pixel centred at o on the side n_k.p <= t_k of both lines k (a convex
+// corner): the square clipped by each half-plane in turn (Sutherland-Hodgman), then its area.
+double corner_area(const double n[2][2], const double t[2], double ox, double oy) {
+    double px[8] = {ox - 0.5, ox + 0.5, ox + 0.5, ox - 0.5}, py[8] = {oy - 0.5, oy - 0.5, oy + 0.5, oy + 0.5};
+    int m = 4;
+    for (int k = 0; k < 2 && m > 0; ++k) {
+        double qx[8], qy[8];
+        int mq = 0;
+        for (int a = 0; a < m; ++a) {
+            const int b = (a + 1) % m;
+            const double sa = n[k][0] * px[a] + n[k][1] * py[a] - t[k], sb = n[k][0] * px[b] + n[k][1] * py[b] - t[k];
+            if (sa <= 0.0) {
+                qx[mq] = px[a];
+                qy[mq++] = py[a];
+            }
+            if ((sa < 0.0) != (sb < 0.0) && sa != sb) {
+                const double u = sa / (sa - sb);
+                qx[mq] = px[a] + u * (px[b] - px[a]);
+                qy[mq++] = py[a] + u * (py[b] - py[a]);
+            }
+        }
+        m = mq;
+        for (int a = 0; a < m; ++a) {
+            px[a] = qx[a];
+            py[a] = qy[a];
+        }
+    }
+    double area = 0.0;
+    for (int a = 0; a < m; ++a) {
+        const int b = (a + 1) % m;
+        area += px[a] * py[b] - px[b] * py[a];
+    }
+    return std::clamp(0.5 * std::abs(area), 0.0, 1.0);
+}
+
+// Where fit_edge finds no one straight edge (a corner of the outline), the corner of two lines
+// that best explains the (2r+1)^2 window: the region inside both (convex) or inside either
+// (concave: one minus the convex corner of the two outer sides). The search starts from every
+// pair of the lines fitted at the neighbours (lines, in this pixel's coordinates, at least 20
+// degrees apart), refined by halving coordinate steps on the four parameters; the same residual
+// test as fit_edge's, with four parameters instead of two.
+bool fit_corner(const DenoiseInput& in, const DenoiseSettings& st, int x, int y, const std::vector<double>& wt, float& result,
+                std::span<const float> field, float divisor, const std::vector<Edge>& lines) {
+    const int r = st.coverage_radius, w = in.width, h = in.height;
+    const int side = 2 * r + 1;
+    if (lines.size() < 2) return false;
+    double target[64];
+    for (int dy = -r; dy <= r; ++dy)
+        for (int dx = -r; dx <= r; ++dx)
+            target[(dy + r) * side + dx + r] = std::min(1.0, double(field[size_t(std::clamp(y + dy, 0, h - 1)) * size_t(w) +
+                                                                            size_t(std::clamp(x + dx, 0, w - 1))]) / double(divisor));
+    auto coverage = [&](const double p[4], bool concave, double ox, double oy) {
+        const double sign = concave ? -1.0 : 1.0;
+        const double n[2][2] = {{sign * std::cos(p[0]), sign * std::sin(p[0])}, {sign * std::cos(p[2]), sign * std::sin(p[2])}};
+        const double t[2] = {sign * p[1], sign * p[3]};
+        const double a = corner_area(n, t, ox, oy);
+        return concave ? 1.0 - a : a;
+    };
+    auto cost = [&](const double p[4], bool concave) {
+        double e = 0.0;
+        for (int dy = -r; dy <= r; ++dy)
+            for (int dx = -r; dx <= r; ++dx) {
+                const int k = (dy + r) * side + dx + r;
+                if (wt[size_t(k)] <= 0.0) continue;
+                const double f = coverage(p, concave, dx, dy) - target[k];
+                e += wt[size_t(k)] * f * f;
+            }
+        return e;
+    };
+    double best = std::numeric_limits<double>::infinity(), bp[4] = {}, bc = 0.0;
+    for (size_t a = 0; a < lines.size(); ++a)
+        for (size_t b = a + 1; b < lines.size(); ++b) {
+            const double turn = std::abs(std::remainder(lines[a].angle - lines[b].angle, 2.0 * 3.14159265358979323846));
+            if (turn < 0.35 || turn > 3.14159265358979323846 - 0.35) continue;
+            for (const bool concave : {false, true}) {
+                double p[4] = {lines[a].angle, lines[a].offset, lines[b].angle, lines[b].offset};
+                double e = cost(p, concave);
+                double step[4] = {0.05, 0.1, 0.05, 0.1};
+                for (int it = 0; it < 6; ++it) {
+                    for (int k = 0; k < 4; ++k)
+                        for (const double sgn : {1.0, -1.0}) {
+                            double q[4] = {p[0], p[1], p[2], p[3]};
+                            q[k] += sgn * step[k];
+                            const double eq = cost(q, concave);
+                            if (eq < e) {
+                                e = eq;
+                                std::copy(q, q + 4, p);
+                            }
+                        }
+                    for (double& v : step) v *= 0.5;
+                }
+                if (e < best) {
+                    best = e;
+                    std::copy(p, p + 4, bp);
+                    bc = concave ? 1.0 : 0.0;
+                }
+            }
+        }
+    if (!std::isfinite(best)) return false;
+    const double c = coverage(bp, bc > 0.0, 0.0, 0.0);
+    double wsum = 0.0, count = 0.0;
+    for (const double q : wt) {
+        wsum += q;
+        count += q > 0.0 ? 1.0 : 0.0;
+    }
+    const double residual = best / wsum * count / std::max(1.0, count - 4.0);
+    const double one = 1.0 / double(in.samples);
+    const double noise = std::max(c * (1.0 - c), one * (1.0 - one)) * one;
+    if (!(residual <= double(st.corner_residual) * noise)) return false;
+    result = float(c);
     return true;
 }
 
@@ -522,6 +640,24 @@ std::vector<float> refine_coverage(const DenoiseInput& in, const DenoiseSettings
                          c(-1, 1) + 2.0f * c(0, 1) + c(1, 1) - c(-1, -1) - 2.0f * c(0, -1) - c(1, -1));
             if (glm::dot(g, g) > 0.0f) towards[size_t(y) * w + x] = glm::normalize(g);
         }
+    // Order 0: 1 where the straight edge was fitted (lines), 2 where it was tried and failed.
+    std::vector<uint8_t> state(out.size(), 0);
+    std::vector<Edge> lines(out.size());
+    auto edge_weights = [&](int x, int y) {
+        const size_t i = size_t(y) * w + x;
+        std::vector<double> wts(size_t(2 * r + 1) * size_t(2 * r + 1), 0.0);
+        for (int dy = -r; dy <= r; ++dy)
+            for (int dx = -r; dx <= r; ++dx) {
+                const int qx = x + dx, qy = y + dy;
+                if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
+                const size_t j = size_t(qy) * w + qx;
+                // a covered neighbour of another surface (another outline) is not this edge's
+                const double q = (in.coverage[j] > 0.0f ? double(exp_neg(-(1.0f - glm::dot(in.normal[i], in.normal[j])) / st.coverage_normal_sigma)) : 1.0) *
+                                 (st.coverage_spatial > 0.0f ? std::exp(-double(dx * dx + dy * dy) / (2.0 * st.coverage_spatial * st.coverage_spatial)) : 1.0);
+                wts[size_t(dy + r) * size_t(2 * r + 1) + size_t(dx + r)] = q;
+            }
+        return wts;
+    };
     // Rows in parallel: each pixel's fit reads only the input's coverages and writes only its own
     // (bit-identical for any thread count).
     tbb::task_arena arena(st.threads > 0 ? st.threads : tbb::task_arena::automatic);
@@ -569,19 +705,13 @@ std::vector<float> refine_coverage(const DenoiseInput& in, const DenoiseSettings
             // per sky sample is well above its sky neighbours', it keeps its own coverage.
             if (mean3(in.emitted[i]) / (1.0f - in.coverage[i]) > 1.25f * sky_max + 1e-3f) continue;
             if (st.coverage_order == 0) {  // a straight edge through the window, all its pixels
-                std::vector<double> wts(size_t(2 * r + 1) * size_t(2 * r + 1), 0.0);
-                for (int dy = -r; dy <= r; ++dy)
-                    for (int dx = -r; dx <= r; ++dx) {
-                        const int qx = x + dx, qy = y + dy;
-                        if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
-                        const size_t j = size_t(qy) * w + qx;
-                        // a covered neighbour of another surface (another outline) is not this edge's
-                        const double q = (in.coverage[j] > 0.0f ? double(exp_neg(-(1.0f - glm::dot(in.normal[i], in.normal[j])) / st.coverage_normal_sigma)) : 1.0) *
-                                         (st.coverage_spatial > 0.0f ? std::exp(-double(dx * dx + dy * dy) / (2.0 * st.coverage_spatial * st.coverage_spatial)) : 1.0);
-                        wts[size_t(dy + r) * size_t(2 * r + 1) + size_t(dx + r)] = q;
-                    }
+                const std::vector<double> wts = edge_weights(x, y);
                 float c = 0.0f;
-                if (fit_edge(in, st, x, y, wts, c, in.coverage)) out[i] = c;
+                state[i] = 2;
+                if (fit_edge(in, st, x, y, wts, c, in.coverage, 1.0f, &lines[i])) {
+                    out[i] = c;
+                    state[i] = 1;
+                }
                 continue;
             }
             if (count < m + 2) continue;
@@ -630,6 +760,29 @@ std::vector<float> refine_coverage(const DenoiseInput& in, const DenoiseSettings
                 out[i] = float(std::clamp(coef[0], 0.0, 1.0));
         }
     }); });
+    if (!st.coverage_corners || st.coverage_order != 0) return out;
+    // Where no straight edge fits (a corner of the outline), a corner of two of the lines fitted
+    // within 2 px (fit_corner); from the first pass's results alone, deterministic.
+    const int cr = 2;
+    arena.execute([&] { tbb::parallel_for(0, h, [&](int y) {
+        std::vector<Edge> near;
+        for (int x = 0; x < w; ++x) {
+            const size_t i = size_t(y) * w + x;
+            if (state[i] != 2) continue;
+            near.clear();
+            for (int dy = -cr; dy <= cr; ++dy)
+                for (int dx = -cr; dx <= cr; ++dx) {
+                    const int qx = x + dx, qy = y + dy;
+                    if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
+                    const size_t j = size_t(qy) * w + qx;
+                    if (state[j] != 1) continue;
+                    const Edge e = lines[j];
+                    near.push_back({e.angle, e.offset + std::cos(e.angle) * dx + std::sin(e.angle) * dy});
+                }
+            float c = 0.0f;
+            if (fit_corner(in, st, x, y, edge_weights(x, y), c, in.coverage, 1.0f, near)) out[i] = c;
+        }
+    }); });
     return out;
 }
 
@@ -644,27 +797,61 @@ std::vector<float> emitter_edge_scale(const DenoiseInput& in, const DenoiseSetti
     const int w = in.width, h = in.height, r = st.coverage_radius;
     std::vector<float> scale(size_t(w) * size_t(h), 1.0f);
     if (!st.emitter_edges || r <= 0 || !(in.samples > 0.0f) || in.emitted.empty()) return scale;
-    std::vector<float> emission(scale.size());
+    std::vector<float> emission(scale.size()), top(scale.size(), 0.0f);
     for (size_t i = 0; i < scale.size(); ++i) emission[i] = mean3(in.emitted[i]);
+    // 0: not an outline pixel, 1: its straight edge fitted (lines[i]), 2: not fitted
+    std::vector<uint8_t> state(scale.size(), 0);
+    std::vector<Edge> lines(scale.size());
     tbb::task_arena arena(st.threads > 0 ? st.threads : tbb::task_arena::automatic);
     arena.execute([&] { tbb::parallel_for(0, h, [&](int y) {
         std::vector<double> wts(size_t(2 * r + 1) * size_t(2 * r + 1), 1.0);
         for (int x = 0; x < w; ++x) {
             const size_t i = size_t(y) * w + x;
             if (!(emission[i] > 0.0f) || in.coverage[i] < 1.0f) continue;
-            float top = 0.0f;
+            float brightest = 0.0f;
             bool dark = false, covered = true;
             for (int dy = -r; dy <= r; ++dy)
                 for (int dx = -r; dx <= r; ++dx) {
                     const size_t j = size_t(std::clamp(y + dy, 0, h - 1)) * w + size_t(std::clamp(x + dx, 0, w - 1));
-                    top = std::max(top, emission[j]);
+                    brightest = std::max(brightest, emission[j]);
                     dark = dark || emission[j] <= 0.0f;
                     covered = covered && in.coverage[j] >= 1.0f;
                 }
-            const float own = emission[i] / top;
+            const float own = emission[i] / brightest;
             if (!dark || !covered || !(own < 0.999f)) continue;
+            top[i] = brightest;
             float c = 0.0f;
-            if (fit_edge(in, st, x, y, wts, c, emission, top) && c > 0.0f) scale[i] = c / own;
+            state[i] = 2;
+            if (fit_edge(in, st, x, y, wts, c, emission, brightest, &lines[i]) && c > 0.0f) {
+                scale[i] = c / own;
+                state[i] = 1;
+            }
+        }
+    }); });
+    if (!st.emitter_corners) return scale;
+    // The pixels with no straight edge (the lamp's corners): a corner of two of the lines fitted
+    // within 2 px (fit_corner). Reads only the first pass's results: deterministic.
+    const int cr = 2;
+    arena.execute([&] { tbb::parallel_for(0, h, [&](int y) {
+        std::vector<double> wts(size_t(2 * r + 1) * size_t(2 * r + 1), 1.0);
+        std::vector<Edge> near;
+        for (int x = 0; x < w; ++x) {
+            const size_t i = size_t(y) * w + x;
+            if (state[i] != 2) continue;
+            near.clear();
+            for (int dy = -cr; dy <= cr; ++dy)
+                for (int dx = -cr; dx <= cr; ++dx) {
+                    const int qx = x + dx, qy = y + dy;
+                    if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
+                    const size_t j = size_t(qy) * w + qx;
+                    if (state[j] != 1) continue;
+                    // its line n.p' <= d about its own centre is n.p <= d + n.o about this one
+                    const Edge e = lines[j];
+                    near.push_back({e.angle, e.offset + std::cos(e.angle) * dx + std::sin(e.angle) * dy});
+                }
+            float c = 0.0f;
+            const float own = emission[i] / top[i];
+            if (fit_corner(in, st, x, y, wts, c, emission, top[i], near) && c > 0.0f) scale[i] = c / own;
         }
     }); });
     return scale;

@@ -57,6 +57,7 @@ struct DenoiseSettings {
     float coverage_normal_sigma = 0.3f;    // neighbour weight exp(-(1 - n.n') / sigma): one surface's outline
     float coverage_gradient_sigma = 0.3f;  // orders 1, 2: the same on the direction to the covered side
     float coverage_residual = 0.3f;
+    bool coverage_corners = false;  // order 0: where no straight edge fits, a corner of two lines (fit_corner; ~1 %, bench)
     float coverage_spatial = 0.0f;  // order 0: a Gaussian of this sigma (px) on the neighbour's distance; 0 = none
     // A pixel straddling a crease or a depth edge (DenoiseInput::split: its hits on two surfaces)
     // is two parts: each part's radiance is taken from the filtered pixels of its own surface
@@ -76,6 +77,9 @@ struct DenoiseSettings {
     // The outline of an emitter set into a surface: its pixels' share of samples on the emitter
     // re-estimated by the coverage's straight-edge fit (needs DenoiseInput::samples).
     bool emitter_edges = true;
+    // Its corners, where no straight edge fits: a corner of two of the lines fitted beside them.
+    bool emitter_corners = true;
+    float corner_residual = 0.3f;  // fit_corner's residual test, as coverage_residual is fit_edge's
     int threads = 0;           // 0 = all cores
 };
 

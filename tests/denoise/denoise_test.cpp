@@ -384,6 +384,78 @@ TEST(Denoise, AnEmittersOutlineInItsSurfaceGetsItsShareFromTheEdgeFit) {
     EXPECT_NEAR(fitted[0].x, reflected.x, 1e-4f);
 }
 
+TEST(Denoise, AnEmittersCornersGetTheirShareFromACornerOfTheLinesBeside) {
+    // A rectangular lamp of 10, turned by 12 degrees, set into a ceiling: along its sides the
+    // straight-edge fit re-estimates each pixel's share on the lamp; at its four corners no one
+    // edge fits, and the corner of two of the lines fitted beside them does.
+    constexpr int w = 48, h = 48, n = w * h;
+    const float ca = std::cos(0.21f), sa = std::sin(0.21f);
+    const vec2 centre(24.3f, 23.8f), half_size(11.2f, 6.7f);
+    auto on_lamp = [&](float x, float y) {
+        const float u = ca * (x - centre.x) + sa * (y - centre.y), v = -sa * (x - centre.x) + ca * (y - centre.y);
+        return std::abs(u) < half_size.x && std::abs(v) < half_size.y;
+    };
+    std::vector<vec2> corners;
+    for (const float su : {-1.0f, 1.0f})
+        for (const float sv : {-1.0f, 1.0f}) {
+            const float u = su * half_size.x, v = sv * half_size.y;
+            corners.push_back(centre + vec2(ca * u - sa * v, sa * u + ca * v));
+        }
+    const vec3 reflected(0.2f), lamp(10.0f);
+    std::vector<vec3> half(n, reflected), albedo(n, vec3(0.5f)), normal(n, vec3(0.0f, 0.0f, 1.0f)), position(n), emitted(n), truth(n);
+    std::vector<float> coverage(n, 1.0f), share(n);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const size_t i = size_t(y) * w + x;
+            int exact = 0;
+            for (int sy = 0; sy < 64; ++sy)
+                for (int sx = 0; sx < 64; ++sx) exact += on_lamp(float(x) + (float(sx) + 0.5f) / 64.0f, float(y) + (float(sy) + 0.5f) / 64.0f);
+            share[i] = float(stratified_hits(i, x, y, on_lamp)) / 16.0f;
+            position[i] = vec3(0.01f * float(x), -0.01f * float(y), -1.0f);
+            emitted[i] = share[i] * lamp;
+            truth[i] = reflected + float(exact) / 4096.0f * lamp;
+        }
+    DenoiseInput in;
+    in.width = w;
+    in.height = h;
+    in.half[0] = in.half[1] = half;
+    in.albedo = albedo;
+    in.normal = normal;
+    in.position = position;
+    in.coverage = coverage;
+    in.emitted = emitted;
+    in.samples = 16.0f;
+    DenoiseSettings off;
+    off.emitter_corners = false;
+    const std::vector<vec3> fitted = denoise(in), kept = denoise(in, off);
+    double raw_px = 0.0, den_px = 0.0, kept_px = 0.0;
+    int count = 0;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const size_t i = size_t(y) * w + x;
+            bool near = false;  // within 1.5 px of a corner
+            for (const vec2& c : corners) near = near || std::max(std::abs(float(x) + 0.5f - c.x), std::abs(float(y) + 0.5f - c.y)) < 1.5f;
+            if (!near) continue;
+            const vec3 raw = half[i] + emitted[i];
+            raw_px += double(raw.x - truth[i].x) * (raw.x - truth[i].x);
+            den_px += double(fitted[i].x - truth[i].x) * (fitted[i].x - truth[i].x);
+            kept_px += double(kept[i].x - truth[i].x) * (kept[i].x - truth[i].x);
+            ++count;
+        }
+    ASSERT_GE(count, 16);
+    std::printf("a lamp's corners, %d pixels: squared error raw %.4f, edges only %.4f, with the corners %.4f\n", count, raw_px, kept_px, den_px);
+    // 0.89 measured: 16 stratified samples already place a corner well; the Cornell box's lamp
+    // gains more (its corner pixels' straight fits fail in a row; docs/denoising.md)
+    EXPECT_LT(den_px, 0.95 * kept_px);
+    // Away from the corners the two agree: only the pixels the straight edge left are refitted.
+    for (size_t i = 0; i < size_t(n); ++i) {
+        const int x = int(i % w), y = int(i / w);
+        bool near = false;
+        for (const vec2& c : corners) near = near || std::max(std::abs(float(x) + 0.5f - c.x), std::abs(float(y) + 0.5f - c.y)) < 3.0f;
+        if (!near) { EXPECT_EQ(fitted[i].x, kept[i].x) << x << ", " << y; }
+    }
+}
+
 TEST(Denoise, NormalMappedPlaneKeepsItsDetail) {
     // A flat plane whose shading normal a normal map tilts from pixel to pixel (by up to ~35
     // degrees, at random), lit by a directional light: the radiance detail is the normal's, not
