@@ -261,6 +261,9 @@ int main(int argc, char** argv) {
             ds.spatial[size_t(argv[i][9] - '0')] = float(std::atof(argv[i + 1]));
         else if (!std::strcmp(argv[i], "--select")) ds.selection_radius = std::atoi(argv[i + 1]);
         else if (!std::strcmp(argv[i], "--sure")) ds.sure = std::atoi(argv[i + 1]) != 0;
+        else if (!std::strcmp(argv[i], "--combine")) ds.combine = std::atoi(argv[i + 1]) != 0;
+        else if (!std::strcmp(argv[i], "--combine-margin")) ds.combine_margin = float(std::atof(argv[i + 1]));
+        else if (!std::strcmp(argv[i], "--combine-ridge")) ds.combine_ridge = float(std::atof(argv[i + 1]));
         else if (!std::strcmp(argv[i], "--raw-factor")) ds.raw_factor = float(std::atof(argv[i + 1]));
         else if (!std::strcmp(argv[i], "--one-way")) ds.coverage_one_way = std::atoi(argv[i + 1]) != 0;
         else if (!std::strcmp(argv[i], "--raw")) ds.raw_candidate = std::atoi(argv[i + 1]) != 0;

@@ -977,6 +977,118 @@ void split_pixels(const DenoiseInput& in, const DenoiseSettings& st, const Buffe
     }); });
 }
 
+// Instead of one candidate per pixel, the convex combination of the candidates whose filtered
+// halves agree best with the other half's raw values over the selection window: with r_c the
+// residuals F_c,h - u_(1-h), the box-summed Gram matrix G_cd = sum r_c . r_d, and the weights
+// a >= 0, sum a = 1, that minimise a^T G a (the cross-half error of the combined filter; every
+// subset of the candidates is solved, the best one with all weights positive kept). Where the
+// raw candidate was chosen (best[i] and choice[i] from the selection) the pixel keeps it when
+// its error is still below the combination's. Each pixel from the box sums alone: deterministic.
+void combine_candidates(const Buffers& b, const DenoiseSettings& st, int candidates, const std::vector<vec3>* filtered,
+                        const std::vector<float>* raw_best, const std::vector<uint8_t>& choice, int no_filter, std::vector<vec3>& out) {
+    const int w = b.w, h = b.h, sr = std::max(0, st.selection_radius);
+    const size_t n = size_t(w) * size_t(h);
+    int pairs = 0;
+    int pair_of[kMaxCandidates][kMaxCandidates];
+    for (int c = 0; c < candidates; ++c)
+        for (int d = c; d < candidates; ++d) pair_of[c][d] = pair_of[d][c] = pairs++;
+    std::vector<float> gram(n * size_t(pairs)), rows(n), point(n);
+    for (int c = 0; c < candidates; ++c)
+        for (int d = c; d < candidates; ++d) {
+            for (size_t i = 0; i < n; ++i) {
+                float s = 0.0f;
+                for (int hh = 0; hh < 2; ++hh) {
+                    const vec3 rc = filtered[2 * c + hh][i] - b.u[1 - hh][i], rd = filtered[2 * d + hh][i] - b.u[1 - hh][i];
+                    s += mean3(rc * rd);
+                }
+                point[i] = s;
+            }
+            for (int y = 0; y < h; ++y)
+                for (int x = 0; x < w; ++x) {
+                    float s = 0.0f;
+                    for (int dx = -sr; dx <= sr; ++dx) s += point[b.at(std::clamp(x + dx, 0, w - 1), y)];
+                    rows[b.at(x, y)] = s;
+                }
+            const int pc = pair_of[c][d];
+            for (int y = 0; y < h; ++y)
+                for (int x = 0; x < w; ++x) {
+                    float s = 0.0f;
+                    for (int dy = -sr; dy <= sr; ++dy) s += rows[b.at(x, std::clamp(y + dy, 0, h - 1))];
+                    gram[b.at(x, y) * size_t(pairs) + size_t(pc)] = s;
+                }
+        }
+    tbb::task_arena arena(st.threads > 0 ? st.threads : tbb::task_arena::automatic);
+    arena.execute([&] { tbb::parallel_for(0, h, [&](int y) {
+        for (int x = 0; x < w; ++x) {
+            const size_t i = b.at(x, y);
+            double g[kMaxCandidates][kMaxCandidates];
+            double scale = 0.0;
+            for (int c = 0; c < candidates; ++c)
+                for (int d = 0; d < candidates; ++d) g[c][d] = double(gram[i * size_t(pairs) + size_t(pair_of[c][d])]);
+            double least = std::numeric_limits<double>::infinity();
+            for (int c = 0; c < candidates; ++c) {
+                scale = std::max(scale, g[c][c]);
+                least = std::min(least, g[c][c]);
+            }
+            if (!(scale > 0.0)) continue;
+            for (int c = 0; c < candidates; ++c) g[c][c] += double(st.combine_ridge) * scale;
+            // Only candidates whose own error is within combine_margin of the best one's enter: the
+            // weights are fitted to noisy sums, and a far worse candidate (one that hardly filters)
+            // took a share it did not earn.
+            int allowed = 0;
+            for (int c = 0; c < candidates; ++c)
+                if (g[c][c] <= (1.0 + double(st.combine_margin)) * least + double(st.combine_ridge) * scale) allowed |= 1 << c;
+            double best_err = std::numeric_limits<double>::infinity(), best_a[kMaxCandidates] = {};
+            for (int mask = 1; mask < (1 << candidates); ++mask) {
+                if (mask & ~allowed) continue;
+                int idx[kMaxCandidates], m = 0;
+                for (int c = 0; c < candidates; ++c)
+                    if (mask & (1 << c)) idx[m++] = c;
+                // a = G_s^-1 1 / (1^T G_s^-1 1): Gaussian elimination on the m x m block
+                double a[kMaxCandidates][kMaxCandidates + 1];
+                for (int p = 0; p < m; ++p) {
+                    for (int q = 0; q < m; ++q) a[p][q] = g[idx[p]][idx[q]];
+                    a[p][m] = 1.0;
+                }
+                bool ok = true;
+                for (int p = 0; p < m && ok; ++p) {
+                    if (!(a[p][p] > 1e-12 * scale)) {
+                        ok = false;
+                        break;
+                    }
+                    for (int q = p + 1; q < m; ++q) {
+                        const double f = a[q][p] / a[p][p];
+                        for (int k = p; k <= m; ++k) a[q][k] -= f * a[p][k];
+                    }
+                }
+                if (!ok) continue;
+                double z[kMaxCandidates], sum = 0.0;
+                for (int p = m - 1; p >= 0; --p) {
+                    double s = a[p][m];
+                    for (int k = p + 1; k < m; ++k) s -= a[p][k] * z[k];
+                    z[p] = s / a[p][p];
+                    sum += z[p];
+                }
+                bool positive = sum > 0.0;
+                for (int p = 0; p < m && positive; ++p) positive = z[p] > 0.0;
+                if (!positive) continue;
+                const double err = 1.0 / sum;  // a^T G a at the optimum
+                if (err < best_err) {
+                    best_err = err;
+                    for (int c = 0; c < candidates; ++c) best_a[c] = 0.0;
+                    for (int p = 0; p < m; ++p) best_a[idx[p]] = z[p] / sum;
+                }
+            }
+            if (!std::isfinite(best_err)) continue;
+            if (raw_best && choice[i] == no_filter && double((*raw_best)[i]) <= best_err) continue;
+            vec3 v(0.0f);
+            for (int c = 0; c < candidates; ++c)
+                v += float(best_a[c]) * 0.5f * (filtered[2 * c][i] + filtered[2 * c + 1][i]);
+            out[i] = v * b.divisor[i];
+        }
+    }); });
+}
+
 }  // namespace
 
 std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& st) {
@@ -1086,6 +1198,7 @@ std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& st) {
         out[i] = c == no_filter ? 0.5f * (in.half[0][i] + in.half[1][i])  // exactly the raw value
                                 : 0.5f * (filtered[2 * c][i] + filtered[2 * c + 1][i]) * b.divisor[i];
     }
+    if (st.combine && candidates > 1) combine_candidates(b, st, candidates, filtered, no_filter >= 0 ? &best : nullptr, choice, no_filter, out);
     split_pixels(in, st, b, out);
     // A partly covered pixel's reflected light is its coverage times its surface's, its emitted
     // light (against the sky) the sky's share: both rescaled to the re-estimated coverage.

@@ -36,6 +36,13 @@ struct DenoiseSettings {
     bool coverage_demodulate = true;
     bool coverage_one_way = true;
     int selection_radius = 6;  // px: a candidate's error is compared over (2r+1)^2 pixels
+    // Per pixel the convex combination of the candidates that minimises their summed cross-half
+    // error over the same window, instead of the one candidate with the least (combine_candidates);
+    // combine_ridge, a share of the largest error added to the Gram matrix's diagonal; candidates
+    // whose own error is more than (1 + combine_margin) times the best one's are left out.
+    bool combine = true;
+    float combine_ridge = 0.0f;
+    float combine_margin = 0.5f;  // only candidates whose own error is at most (1 + margin) times the least
     bool sure = false;         // the error by SURE on each half, else by the other half's raw values
                                // (SURE with its own fit's divergence measured worse: bench/)
     float alpha = 1.0f;        // NL-means variance cancellation (Rousselle 2012)

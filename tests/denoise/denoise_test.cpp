@@ -113,6 +113,30 @@ TEST(Denoise, CornellAt16sppBeatsRawAt64spp) {
     EXPECT_DOUBLE_EQ(rel_mse(low.noisy, ref), raw16);
 }
 
+TEST(Denoise, CombiningTheCandidatesBeatsChoosingOne) {
+    // The Cornell box at 16 spp, three sample patterns, against the 4096-spp reference: per pixel
+    // the convex combination of the candidate filters (DenoiseSettings::combine) has a lower
+    // relMSE than the one candidate the cross-half error chooses, summed over the three frames.
+    const ExrImage ref_img = read_exr(source_path("tests/data/denoise/cornell_64_4096spp.exr"));
+    std::vector<vec3> ref(64 * 64);
+    const ExrLayer& main = ref_img.layers.at(0);
+    for (size_t i = 0; i < ref.size(); ++i) ref[i] = vec3(main.pixels[i * 4], main.pixels[i * 4 + 1], main.pixels[i * 4 + 2]);
+    DenoiseSettings chosen;
+    chosen.combine = false;
+    double combined_sum = 0.0, chosen_sum = 0.0;
+    for (const uint32_t seed : {0u, 7u, 11u}) {
+        const RenderOutput frame = render_cornell(16, true, seed);
+        RenderOutput a = frame, b = frame;
+        denoise_render_output(a);
+        denoise_render_output(b, chosen);
+        const double ea = rel_mse(rgb(a), ref), eb = rel_mse(rgb(b), ref);
+        std::printf("seed %u: relMSE combined %.6f, one candidate chosen %.6f\n", seed, ea, eb);
+        combined_sum += ea;
+        chosen_sum += eb;
+    }
+    EXPECT_LT(combined_sum, chosen_sum);
+}
+
 TEST(Denoise, KeepsDepthEdges) {
     // Left half a near wall (depth 1) lit at 1, right half a far wall (depth 3) lit at 0.1, same
     // albedo and normal: only position tells them apart. Heavy noise (+-60 %).
