@@ -285,6 +285,7 @@ int main(int argc, char** argv) {
         else if (!std::strcmp(argv[i], "--cov-corners")) ds.coverage_corners = std::atoi(argv[i + 1]) != 0;
         else if (!std::strcmp(argv[i], "--corner-residual")) ds.corner_residual = float(std::atof(argv[i + 1]));
         else if (!std::strcmp(argv[i], "--emitter-corners")) ds.emitter_corners = std::atoi(argv[i + 1]) != 0;
+        else if (!std::strcmp(argv[i], "--emitter-dark")) ds.emitter_dark = std::atoi(argv[i + 1]) != 0;
         else if (!std::strcmp(argv[i], "--split-order")) ds.split_order = std::atoi(argv[i + 1]);
         else if (!std::strcmp(argv[i], "--window")) ds.window_radius = std::atoi(argv[i + 1]);
         else if (!std::strcmp(argv[i], "--patch")) ds.patch_radius = std::atoi(argv[i + 1]);

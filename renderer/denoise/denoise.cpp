@@ -792,43 +792,64 @@ std::vector<float> refine_coverage(const DenoiseInput& in, const DenoiseSettings
 // a fully covered pixel's emission is between 0 and the brightest in its 3x3 window (which holds a
 // pixel that emits nothing), that share is re-estimated by the same straight-edge fit as the
 // coverage's (fit_edge, on each neighbour's emission over the window's brightest, all weighted
-// alike), and the pixel's emitted light is scaled to it. Returns the factor per pixel (1: left).
-std::vector<float> emitter_edge_scale(const DenoiseInput& in, const DenoiseSettings& st) {
+// alike), and the pixel's emitted light is scaled to it; where none fits (a corner), a corner of
+// two of the lines fitted beside it (fit_corner). With emitter_dark the pixels of the window that
+// saw none of the emitter (their share below 1 / 16) are fitted too, and get the share times their
+// brightest neighbour's emitted light. Returns each pixel's emitted light.
+std::vector<vec3> emitter_edge_light(const DenoiseInput& in, const DenoiseSettings& st) {
     const int w = in.width, h = in.height, r = st.coverage_radius;
-    std::vector<float> scale(size_t(w) * size_t(h), 1.0f);
-    if (!st.emitter_edges || r <= 0 || !(in.samples > 0.0f) || in.emitted.empty()) return scale;
-    std::vector<float> emission(scale.size()), top(scale.size(), 0.0f);
-    for (size_t i = 0; i < scale.size(); ++i) emission[i] = mean3(in.emitted[i]);
+    std::vector<vec3> light(in.emitted.begin(), in.emitted.end());
+    std::vector<float> share(size_t(w) * size_t(h), -1.0f);  // the fitted share on the emitter; < 0: none
+    if (!st.emitter_edges || r <= 0 || !(in.samples > 0.0f) || in.emitted.empty()) return light;
+    std::vector<float> emission(share.size()), top(share.size(), 0.0f);
+    std::vector<size_t> top_at(share.size(), 0);  // where the window's brightest is
+    for (size_t i = 0; i < share.size(); ++i) emission[i] = mean3(in.emitted[i]);
     // 0: not an outline pixel, 1: its straight edge fitted (lines[i]), 2: not fitted
-    std::vector<uint8_t> state(scale.size(), 0);
-    std::vector<Edge> lines(scale.size());
+    std::vector<uint8_t> state(share.size(), 0);
+    std::vector<Edge> lines(share.size());
     tbb::task_arena arena(st.threads > 0 ? st.threads : tbb::task_arena::automatic);
     arena.execute([&] { tbb::parallel_for(0, h, [&](int y) {
         std::vector<double> wts(size_t(2 * r + 1) * size_t(2 * r + 1), 1.0);
         for (int x = 0; x < w; ++x) {
             const size_t i = size_t(y) * w + x;
-            if (!(emission[i] > 0.0f) || in.coverage[i] < 1.0f) continue;
+            if (!(emission[i] > 0.0f || st.emitter_dark) || in.coverage[i] < 1.0f) continue;
             float brightest = 0.0f;
+            size_t at = i;
             bool dark = false, covered = true;
             for (int dy = -r; dy <= r; ++dy)
                 for (int dx = -r; dx <= r; ++dx) {
                     const size_t j = size_t(std::clamp(y + dy, 0, h - 1)) * w + size_t(std::clamp(x + dx, 0, w - 1));
-                    brightest = std::max(brightest, emission[j]);
+                    if (emission[j] > brightest) {
+                        brightest = emission[j];
+                        at = j;
+                    }
                     dark = dark || emission[j] <= 0.0f;
                     covered = covered && in.coverage[j] >= 1.0f;
                 }
+            if (!(brightest > 0.0f)) continue;
             const float own = emission[i] / brightest;
             if (!dark || !covered || !(own < 0.999f)) continue;
             top[i] = brightest;
+            top_at[i] = at;
             float c = 0.0f;
             state[i] = 2;
             if (fit_edge(in, st, x, y, wts, c, emission, brightest, &lines[i]) && c > 0.0f) {
-                scale[i] = c / own;
+                share[i] = c;
                 state[i] = 1;
             }
         }
     }); });
-    if (!st.emitter_corners) return scale;
+    // The fitted share c of a pixel's samples on the emitter: its emitted light scaled to it, or
+    // for a pixel that saw none of it, c times its brightest neighbour's.
+    auto finish = [&] {
+        for (size_t i = 0; i < light.size(); ++i) {
+            if (share[i] < 0.0f) continue;
+            light[i] = emission[i] > 0.0f ? in.emitted[i] * (share[i] * top[i] / emission[i])
+                                            : in.emitted[top_at[i]] * (share[i] * top[i] / emission[top_at[i]]);
+        }
+        return light;
+    };
+    if (!st.emitter_corners) return finish();
     // The pixels with no straight edge (the lamp's corners): a corner of two of the lines fitted
     // within 2 px (fit_corner). Reads only the first pass's results: deterministic.
     const int cr = 2;
@@ -850,11 +871,10 @@ std::vector<float> emitter_edge_scale(const DenoiseInput& in, const DenoiseSetti
                     near.push_back({e.angle, e.offset + std::cos(e.angle) * dx + std::sin(e.angle) * dy});
                 }
             float c = 0.0f;
-            const float own = emission[i] / top[i];
-            if (fit_corner(in, st, x, y, wts, c, emission, top[i], near) && c > 0.0f) scale[i] = c / own;
+            if (fit_corner(in, st, x, y, wts, c, emission, top[i], near) && c > 0.0f) share[i] = c;
         }
     }); });
-    return scale;
+    return finish();
 }
 
 // Pixels straddling a crease or a depth edge: the film says which share f of a pixel's hits was on
@@ -1203,11 +1223,11 @@ std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& st) {
     // A partly covered pixel's reflected light is its coverage times its surface's, its emitted
     // light (against the sky) the sky's share: both rescaled to the re-estimated coverage.
     const std::vector<float> cover = refine_coverage(in, st);
-    const std::vector<float> emitter = emitter_edge_scale(in, st);
+    const std::vector<vec3> emitter = emitter_edge_light(in, st);
     if (!in.emitted.empty())
         for (size_t i = 0; i < n; ++i) {
             if (cover[i] == in.coverage[i]) {
-                out[i] += in.emitted[i] * emitter[i];
+                out[i] += emitter[i];
                 continue;
             }
             out[i] = out[i] * (cover[i] / in.coverage[i]) + in.emitted[i] * ((1.0f - cover[i]) / (1.0f - in.coverage[i]));

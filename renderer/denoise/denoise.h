@@ -86,6 +86,8 @@ struct DenoiseSettings {
     bool emitter_edges = true;
     // Its corners, where no straight edge fits: a corner of two of the lines fitted beside them.
     bool emitter_corners = true;
+    // And the pixels beside its outline that saw none of it (an edge's share below 1/16).
+    bool emitter_dark = true;
     float corner_residual = 0.3f;  // fit_corner's residual test, as coverage_residual is fit_edge's
     int threads = 0;           // 0 = all cores
 };

@@ -403,6 +403,22 @@ TEST(Denoise, AnEmittersOutlineInItsSurfaceGetsItsShareFromTheEdgeFit) {
     std::printf("a lamp's outline, %d pixels: squared error raw %.4f, its share kept %.4f, fitted %.4f\n", count, raw_px, kept_px, den_px);
     EXPECT_LT(den_px, 0.6 * raw_px);  // 0.39 measured
     EXPECT_GT(kept_px, 0.9 * raw_px);  // without the fit the emission is the pixel's own
+    // The pixels beside the outline that saw none of the lamp (a share below 1/16): fitted too
+    // (DenoiseSettings::emitter_dark), they get the lamp's light times the fitted share.
+    DenoiseSettings no_dark;
+    no_dark.emitter_dark = false;
+    const std::vector<vec3> without_dark = denoise(in, no_dark);
+    double dark_px = 0.0, dark_kept_px = 0.0;
+    int dark_count = 0;
+    for (size_t i = 0; i < size_t(n); ++i) {
+        if (share[i] > 0.0f || !(true_share[i] > 0.0f)) continue;
+        dark_px += double(fitted[i].x - truth[i].x) * (fitted[i].x - truth[i].x);
+        dark_kept_px += double(without_dark[i].x - truth[i].x) * (without_dark[i].x - truth[i].x);
+        ++dark_count;
+    }
+    ASSERT_GE(dark_count, 5);
+    std::printf("%d pixels beside it that saw none of it: squared error %.4f, fitted %.4f\n", dark_count, dark_kept_px, dark_px);
+    EXPECT_LT(dark_px, 0.6 * dark_kept_px);
     // The lamp's inside and the ceiling away from it are untouched.
     EXPECT_NEAR(fitted[size_t(h - 1) * w + (w - 1)].x, (reflected + lamp).x, 1e-4f);
     EXPECT_NEAR(fitted[0].x, reflected.x, 1e-4f);
