@@ -760,6 +760,31 @@ std::vector<float> refine_coverage(const DenoiseInput& in, const DenoiseSettings
                 out[i] = float(std::clamp(coef[0], 0.0, 1.0));
         }
     }); });
+    // With coverage_whole, the pixels beside an outline whose samples all hit or all missed (a
+    // sliver of sky or surface below 1/16 of the pixel) are fitted too: a covered pixel with a
+    // sky pixel in its window (weighted as above; not an emitting surface), a sky pixel with a
+    // surface in its window (every neighbour alike: it has no normal; no emitting surface there).
+    if (st.coverage_whole && st.coverage_order == 0)
+        arena.execute([&] { tbb::parallel_for(0, h, [&](int y) {
+            for (int x = 0; x < w; ++x) {
+                const size_t i = size_t(y) * w + x;
+                const float own = in.coverage[i];
+                if (partial(own)) continue;
+                bool other = false, emits = own >= 1.0f && mean3(in.emitted[i]) > 0.0f;
+                for (int dy = -r; dy <= r; ++dy)
+                    for (int dx = -r; dx <= r; ++dx) {
+                        const int qx = x + dx, qy = y + dy;
+                        if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
+                        const size_t j = size_t(qy) * w + qx;
+                        other = other || (own >= 1.0f ? in.coverage[j] <= 0.0f : in.coverage[j] > 0.0f);
+                        emits = emits || (own <= 0.0f && in.coverage[j] >= 1.0f && mean3(in.emitted[j]) > 0.0f);
+                    }
+                if (!other || emits) continue;
+                const std::vector<double> wts = own >= 1.0f ? edge_weights(x, y) : std::vector<double>(size_t(2 * r + 1) * size_t(2 * r + 1), 1.0);
+                float c = 0.0f;
+                if (fit_edge(in, st, x, y, wts, c, in.coverage) && c != own) out[i] = c;
+            }
+        }); });
     if (!st.coverage_corners || st.coverage_order != 0) return out;
     // Where no straight edge fits (a corner of the outline), a corner of two of the lines fitted
     // within 2 px (fit_corner); from the first pass's results alone, deterministic.
@@ -1224,13 +1249,38 @@ std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& st) {
     // light (against the sky) the sky's share: both rescaled to the re-estimated coverage.
     const std::vector<float> cover = refine_coverage(in, st);
     const std::vector<vec3> emitter = emitter_edge_light(in, st);
+    const std::vector<vec3> reflected = st.coverage_whole ? out : std::vector<vec3>();
     if (!in.emitted.empty())
         for (size_t i = 0; i < n; ++i) {
             if (cover[i] == in.coverage[i]) {
                 out[i] += emitter[i];
                 continue;
             }
-            out[i] = out[i] * (cover[i] / in.coverage[i]) + in.emitted[i] * ((1.0f - cover[i]) / (1.0f - in.coverage[i]));
+            if (in.coverage[i] > 0.0f && in.coverage[i] < 1.0f) {
+                out[i] = out[i] * (cover[i] / in.coverage[i]) + in.emitted[i] * ((1.0f - cover[i]) / (1.0f - in.coverage[i]));
+                continue;
+            }
+            // A pixel all of whose samples hit (or missed) given a share of sky (of surface): the
+            // sky's light from its sky neighbours, the surface's from its hit neighbours' reflected
+            // light per hit, weighted by their coverage (coverage_whole).
+            const int x = int(i % size_t(in.width)), y = int(i / size_t(in.width)), r = st.coverage_radius;
+            vec3 sum(0.0f);
+            float wsum = 0.0f;
+            for (int dy = -r; dy <= r; ++dy)
+                for (int dx = -r; dx <= r; ++dx) {
+                    const int qx = x + dx, qy = y + dy;
+                    if (qx < 0 || qy < 0 || qx >= in.width || qy >= in.height) continue;
+                    const size_t j = size_t(qy) * size_t(in.width) + size_t(qx);
+                    if (in.coverage[i] >= 1.0f && in.coverage[j] <= 0.0f) {
+                        sum += in.emitted[j];
+                        wsum += 1.0f;
+                    } else if (in.coverage[i] <= 0.0f && in.coverage[j] > 0.0f) {
+                        sum += reflected[j];  // its coverage times its light per hit
+                        wsum += in.coverage[j];
+                    }
+                }
+            const vec3 other = wsum > 0.0f ? sum / wsum : vec3(0.0f);
+            out[i] = in.coverage[i] >= 1.0f ? out[i] * cover[i] + other * (1.0f - cover[i]) : other * cover[i] + in.emitted[i] * (1.0f - cover[i]);
         }
     return out;
 }

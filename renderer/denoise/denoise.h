@@ -64,6 +64,7 @@ struct DenoiseSettings {
     float coverage_normal_sigma = 0.3f;    // neighbour weight exp(-(1 - n.n') / sigma): one surface's outline
     float coverage_gradient_sigma = 0.3f;  // orders 1, 2: the same on the direction to the covered side
     float coverage_residual = 0.3f;
+    bool coverage_whole = true;     // order 0: also the all-hit / all-sky pixels beside an outline (a sliver below 1/16)
     bool coverage_corners = false;  // order 0: where no straight edge fits, a corner of two lines (fit_corner; ~1 %, bench)
     float coverage_spatial = 0.0f;  // order 0: a Gaussian of this sigma (px) on the neighbour's distance; 0 = none
     // A pixel straddling a crease or a depth edge (DenoiseInput::split: its hits on two surfaces)

@@ -340,7 +340,27 @@ TEST(Denoise, StraightOutlineAgainstASkyGetsItsCoverageFromTheEdgeFit) {
     EXPECT_LT(fit_err, 0.6 * raw_err);
     EXPECT_NEAR(bias, 0.0, 0.01);
     EXPECT_LT(den_px, 0.6 * raw_px);
-    // Covered pixels and the sky are not touched: the sky stays exactly the sky.
+    // The pixels beside the outline whose 16 samples all hit or all missed while the edge crosses
+    // them (DenoiseSettings::coverage_whole): fitted too, the sky's light from the sky beside them,
+    // the surface's from the surface beside them.
+    DenoiseSettings no_whole;
+    no_whole.coverage_whole = false;
+    const std::vector<vec3> out_partial_only = denoise(in, no_whole);
+    double whole_px = 0.0, whole_kept_px = 0.0;
+    int whole_count = 0;
+    for (int y = 2; y < h - 2; ++y)
+        for (int x = 2; x < w - 2; ++x) {
+            const size_t i = size_t(y) * w + x;
+            if ((coverage[i] > 0.0f && coverage[i] < 1.0f) || !(true_coverage[i] > 0.0f && true_coverage[i] < 1.0f)) continue;
+            whole_px += double(out[i].x - truth[i].x) * (out[i].x - truth[i].x);
+            whole_kept_px += double(out_partial_only[i].x - truth[i].x) * (out_partial_only[i].x - truth[i].x);
+            ++whole_count;
+        }
+    ASSERT_GE(whole_count, 5);
+    std::printf("%d pixels the edge crosses, all their samples on one side: squared error %.5f, fitted %.5f\n", whole_count,
+                whole_kept_px, whole_px);
+    EXPECT_LT(whole_px, 0.6 * whole_kept_px);
+    // Away from the outline the covered pixels and the sky are not touched: the sky stays exactly the sky.
     EXPECT_EQ(out[0], sky);
     EXPECT_EQ(fitted[size_t(h - 1) * w + (w - 1)], 1.0f);
     // A surface that emits: its emitted light is not the sky's share alone, so the outline keeps
