@@ -137,7 +137,10 @@ double coverage_floor(const RenderOutput& frame, const std::vector<vec4>& ref, c
     double sum = 0.0;
     for (size_t i = 0; i < ref.size(); ++i) {
         const float a = cover[i], c = ref[i].a;
-        if (!(a > 0.0f && a < 1.0f) || !(c > 0.01f && c < 0.99f)) continue;
+        // over the pixels partly covered in the frame (the re-estimate also gives some all-hit or
+        // all-sky pixels a coverage: DenoiseSettings::coverage_whole; they are not counted here)
+        const float raw = frame.rgba[i].a;
+        if (!(a > 0.0f && a < 1.0f) || !(raw > 0.0f && raw < 1.0f) || !(c > 0.01f && c < 0.99f)) continue;
         const vec3 sky = frame.emitted[i] / (1.0f - frame.rgba[i].a);
         const vec3 r(ref[i]);
         const vec3 s = (r - (1.0f - c) * sky) / c;
