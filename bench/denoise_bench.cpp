@@ -406,6 +406,16 @@ int main(int argc, char** argv) {
             ++cover_count;
         }
         const int n_cover = std::max(1, cover_count);
+        int whole = 0;  // all-hit / all-sky pixels the re-estimate gave a coverage (coverage_whole)
+        double whole_err[2] = {0.0, 0.0};
+        for (size_t i = 0; i < ref.size(); ++i) {
+            if ((raw_cover[i] > 0.0f && raw_cover[i] < 1.0f) || cover[i] == raw_cover[i]) continue;
+            ++whole;
+            whole_err[0] += double(raw_cover[i] - ref_rgba[i].a) * (raw_cover[i] - ref_rgba[i].a);
+            whole_err[1] += double(cover[i] - ref_rgba[i].a) * (cover[i] - ref_rgba[i].a);
+        }
+        std::fprintf(stderr, "%s: %d all-hit / all-sky pixels given a coverage by the edge fit: coverage MSE raw %.5f, re-estimated %.5f\n",
+                     stem.c_str(), whole, whole_err[0] / std::max(1, whole), whole_err[1] / std::max(1, whole));
         if (!images.empty()) {  // |c - c_ref| x 5 in R for the raw coverage, in G for the re-estimated one
             std::vector<vec3> m(ref.size());
             for (size_t i = 0; i < ref.size(); ++i)
