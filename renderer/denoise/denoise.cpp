@@ -542,10 +542,10 @@ bool fit_corner(const DenoiseInput& in, const DenoiseSettings& st, int x, int y,
     const int r = st.coverage_radius, w = in.width, h = in.height;
     const int side = 2 * r + 1;
     if (lines.size() < 2) return false;
-    double target[64];
+    std::vector<double> target(size_t(side) * size_t(side));
     for (int dy = -r; dy <= r; ++dy)
         for (int dx = -r; dx <= r; ++dx)
-            target[(dy + r) * side + dx + r] = std::min(1.0, double(field[size_t(std::clamp(y + dy, 0, h - 1)) * size_t(w) +
+            target[size_t((dy + r) * side + dx + r)] = std::min(1.0, double(field[size_t(std::clamp(y + dy, 0, h - 1)) * size_t(w) +
                                                                             size_t(std::clamp(x + dx, 0, w - 1))]) / double(divisor));
     auto coverage = [&](const double p[4], bool concave, double ox, double oy) {
         const double sign = concave ? -1.0 : 1.0;
@@ -560,7 +560,7 @@ bool fit_corner(const DenoiseInput& in, const DenoiseSettings& st, int x, int y,
             for (int dx = -r; dx <= r; ++dx) {
                 const int k = (dy + r) * side + dx + r;
                 if (wt[size_t(k)] <= 0.0) continue;
-                const double f = coverage(p, concave, dx, dy) - target[k];
+                const double f = coverage(p, concave, dx, dy) - target[size_t(k)];
                 e += wt[size_t(k)] * f * f;
             }
         return e;
