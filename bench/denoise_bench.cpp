@@ -137,7 +137,10 @@ double coverage_floor(const RenderOutput& frame, const std::vector<vec4>& ref, c
     double sum = 0.0;
     for (size_t i = 0; i < ref.size(); ++i) {
         const float a = cover[i], c = ref[i].a;
-        if (!(a > 0.0f && a < 1.0f) || !(c > 0.01f && c < 0.99f)) continue;
+        // over the pixels partly covered in the frame (the re-estimate also gives some all-hit or
+        // all-sky pixels a coverage: DenoiseSettings::coverage_whole; they are not counted here)
+        const float raw = frame.rgba[i].a;
+        if (!(a > 0.0f && a < 1.0f) || !(raw > 0.0f && raw < 1.0f) || !(c > 0.01f && c < 0.99f)) continue;
         const vec3 sky = frame.emitted[i] / (1.0f - frame.rgba[i].a);
         const vec3 r(ref[i]);
         const vec3 s = (r - (1.0f - c) * sky) / c;
@@ -261,6 +264,9 @@ int main(int argc, char** argv) {
             ds.spatial[size_t(argv[i][9] - '0')] = float(std::atof(argv[i + 1]));
         else if (!std::strcmp(argv[i], "--select")) ds.selection_radius = std::atoi(argv[i + 1]);
         else if (!std::strcmp(argv[i], "--sure")) ds.sure = std::atoi(argv[i + 1]) != 0;
+        else if (!std::strcmp(argv[i], "--combine")) ds.combine = std::atoi(argv[i + 1]) != 0;
+        else if (!std::strcmp(argv[i], "--combine-margin")) ds.combine_margin = float(std::atof(argv[i + 1]));
+        else if (!std::strcmp(argv[i], "--combine-ridge")) ds.combine_ridge = float(std::atof(argv[i + 1]));
         else if (!std::strcmp(argv[i], "--raw-factor")) ds.raw_factor = float(std::atof(argv[i + 1]));
         else if (!std::strcmp(argv[i], "--one-way")) ds.coverage_one_way = std::atoi(argv[i + 1]) != 0;
         else if (!std::strcmp(argv[i], "--raw")) ds.raw_candidate = std::atoi(argv[i + 1]) != 0;
@@ -279,6 +285,11 @@ int main(int argc, char** argv) {
         else if (!std::strcmp(argv[i], "--crease-spatial")) ds.crease_spatial = float(std::atof(argv[i + 1]));
         else if (!std::strcmp(argv[i], "--crease-blend")) ds.crease_blend = float(std::atof(argv[i + 1]));
         else if (!std::strcmp(argv[i], "--emitter-edges")) ds.emitter_edges = std::atoi(argv[i + 1]) != 0;
+        else if (!std::strcmp(argv[i], "--cov-corners")) ds.coverage_corners = std::atoi(argv[i + 1]) != 0;
+        else if (!std::strcmp(argv[i], "--cov-whole")) ds.coverage_whole = std::atoi(argv[i + 1]) != 0;
+        else if (!std::strcmp(argv[i], "--corner-residual")) ds.corner_residual = float(std::atof(argv[i + 1]));
+        else if (!std::strcmp(argv[i], "--emitter-corners")) ds.emitter_corners = std::atoi(argv[i + 1]) != 0;
+        else if (!std::strcmp(argv[i], "--emitter-dark")) ds.emitter_dark = std::atoi(argv[i + 1]) != 0;
         else if (!std::strcmp(argv[i], "--split-order")) ds.split_order = std::atoi(argv[i + 1]);
         else if (!std::strcmp(argv[i], "--window")) ds.window_radius = std::atoi(argv[i + 1]);
         else if (!std::strcmp(argv[i], "--patch")) ds.patch_radius = std::atoi(argv[i + 1]);
@@ -395,6 +406,16 @@ int main(int argc, char** argv) {
             ++cover_count;
         }
         const int n_cover = std::max(1, cover_count);
+        int whole = 0;  // all-hit / all-sky pixels the re-estimate gave a coverage (coverage_whole)
+        double whole_err[2] = {0.0, 0.0};
+        for (size_t i = 0; i < ref.size(); ++i) {
+            if ((raw_cover[i] > 0.0f && raw_cover[i] < 1.0f) || cover[i] == raw_cover[i]) continue;
+            ++whole;
+            whole_err[0] += double(raw_cover[i] - ref_rgba[i].a) * (raw_cover[i] - ref_rgba[i].a);
+            whole_err[1] += double(cover[i] - ref_rgba[i].a) * (cover[i] - ref_rgba[i].a);
+        }
+        std::fprintf(stderr, "%s: %d all-hit / all-sky pixels given a coverage by the edge fit: coverage MSE raw %.5f, re-estimated %.5f\n",
+                     stem.c_str(), whole, whole_err[0] / std::max(1, whole), whole_err[1] / std::max(1, whole));
         if (!images.empty()) {  // |c - c_ref| x 5 in R for the raw coverage, in G for the re-estimated one
             std::vector<vec3> m(ref.size());
             for (size_t i = 0; i < ref.size(); ++i)

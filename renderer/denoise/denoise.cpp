@@ -434,8 +434,12 @@ double box_coverage(double ca, double sa, double t) {
 // +-1 px), then 6 rounds of halving coordinate steps. False where the window does not look like
 // one edge: the weighted residual per degree of freedom above coverage_residual times one pixel's
 // binomial variance.
+struct Edge {
+    double angle = 0.0, offset = 0.0;  // covered side: cos(angle) px + sin(angle) py <= offset, p from the pixel's centre
+};
+
 bool fit_edge(const DenoiseInput& in, const DenoiseSettings& st, int x, int y, const std::vector<double>& wt, float& result,
-              std::span<const float> field, float divisor = 1.0f) {
+              std::span<const float> field, float divisor = 1.0f, Edge* line = nullptr) {
     const int r = st.coverage_radius, w = in.width, h = in.height, side = 2 * r + 1;
     auto cov = [&](int dx, int dy) {
         return std::min(1.0, double(field[size_t(std::clamp(y + dy, 0, h - 1)) * size_t(w) + size_t(std::clamp(x + dx, 0, w - 1))]) /
@@ -488,6 +492,120 @@ bool fit_edge(const DenoiseInput& in, const DenoiseSettings& st, int x, int y, c
     const double noise = std::max(c * (1.0 - c), one * (1.0 - one)) * one;
     if (!(residual <= double(st.coverage_residual) * noise)) return false;
     result = float(c);
+    if (line) *line = {bt, bd};
+    return true;
+}
+
+// The area of the unit pixel centred at o on the side n_k.p <= t_k of both lines k (a convex
+// corner): the square clipped by each half-plane in turn (Sutherland-Hodgman), then its area.
+double corner_area(const double n[2][2], const double t[2], double ox, double oy) {
+    double px[8] = {ox - 0.5, ox + 0.5, ox + 0.5, ox - 0.5}, py[8] = {oy - 0.5, oy - 0.5, oy + 0.5, oy + 0.5};
+    int m = 4;
+    for (int k = 0; k < 2 && m > 0; ++k) {
+        double qx[8], qy[8];
+        int mq = 0;
+        for (int a = 0; a < m; ++a) {
+            const int b = (a + 1) % m;
+            const double sa = n[k][0] * px[a] + n[k][1] * py[a] - t[k], sb = n[k][0] * px[b] + n[k][1] * py[b] - t[k];
+            if (sa <= 0.0) {
+                qx[mq] = px[a];
+                qy[mq++] = py[a];
+            }
+            if ((sa < 0.0) != (sb < 0.0) && sa != sb) {
+                const double u = sa / (sa - sb);
+                qx[mq] = px[a] + u * (px[b] - px[a]);
+                qy[mq++] = py[a] + u * (py[b] - py[a]);
+            }
+        }
+        m = mq;
+        for (int a = 0; a < m; ++a) {
+            px[a] = qx[a];
+            py[a] = qy[a];
+        }
+    }
+    double area = 0.0;
+    for (int a = 0; a < m; ++a) {
+        const int b = (a + 1) % m;
+        area += px[a] * py[b] - px[b] * py[a];
+    }
+    return std::clamp(0.5 * std::abs(area), 0.0, 1.0);
+}
+
+// Where fit_edge finds no one straight edge (a corner of the outline), the corner of two lines
+// that best explains the (2r+1)^2 window: the region inside both (convex) or inside either
+// (concave: one minus the convex corner of the two outer sides). The search starts from every
+// pair of the lines fitted at the neighbours (lines, in this pixel's coordinates, at least 20
+// degrees apart), refined by halving coordinate steps on the four parameters; the same residual
+// test as fit_edge's, with four parameters instead of two.
+bool fit_corner(const DenoiseInput& in, const DenoiseSettings& st, int x, int y, const std::vector<double>& wt, float& result,
+                std::span<const float> field, float divisor, const std::vector<Edge>& lines) {
+    const int r = st.coverage_radius, w = in.width, h = in.height;
+    const int side = 2 * r + 1;
+    if (lines.size() < 2) return false;
+    std::vector<double> target(size_t(side) * size_t(side));
+    for (int dy = -r; dy <= r; ++dy)
+        for (int dx = -r; dx <= r; ++dx)
+            target[size_t((dy + r) * side + dx + r)] = std::min(1.0, double(field[size_t(std::clamp(y + dy, 0, h - 1)) * size_t(w) +
+                                                                            size_t(std::clamp(x + dx, 0, w - 1))]) / double(divisor));
+    auto coverage = [&](const double p[4], bool concave, double ox, double oy) {
+        const double sign = concave ? -1.0 : 1.0;
+        const double n[2][2] = {{sign * std::cos(p[0]), sign * std::sin(p[0])}, {sign * std::cos(p[2]), sign * std::sin(p[2])}};
+        const double t[2] = {sign * p[1], sign * p[3]};
+        const double a = corner_area(n, t, ox, oy);
+        return concave ? 1.0 - a : a;
+    };
+    auto cost = [&](const double p[4], bool concave) {
+        double e = 0.0;
+        for (int dy = -r; dy <= r; ++dy)
+            for (int dx = -r; dx <= r; ++dx) {
+                const int k = (dy + r) * side + dx + r;
+                if (wt[size_t(k)] <= 0.0) continue;
+                const double f = coverage(p, concave, dx, dy) - target[size_t(k)];
+                e += wt[size_t(k)] * f * f;
+            }
+        return e;
+    };
+    double best = std::numeric_limits<double>::infinity(), bp[4] = {}, bc = 0.0;
+    for (size_t a = 0; a < lines.size(); ++a)
+        for (size_t b = a + 1; b < lines.size(); ++b) {
+            const double turn = std::abs(std::remainder(lines[a].angle - lines[b].angle, 2.0 * 3.14159265358979323846));
+            if (turn < 0.35 || turn > 3.14159265358979323846 - 0.35) continue;
+            for (const bool concave : {false, true}) {
+                double p[4] = {lines[a].angle, lines[a].offset, lines[b].angle, lines[b].offset};
+                double e = cost(p, concave);
+                double step[4] = {0.05, 0.1, 0.05, 0.1};
+                for (int it = 0; it < 6; ++it) {
+                    for (int k = 0; k < 4; ++k)
+                        for (const double sgn : {1.0, -1.0}) {
+                            double q[4] = {p[0], p[1], p[2], p[3]};
+                            q[k] += sgn * step[k];
+                            const double eq = cost(q, concave);
+                            if (eq < e) {
+                                e = eq;
+                                std::copy(q, q + 4, p);
+                            }
+                        }
+                    for (double& v : step) v *= 0.5;
+                }
+                if (e < best) {
+                    best = e;
+                    std::copy(p, p + 4, bp);
+                    bc = concave ? 1.0 : 0.0;
+                }
+            }
+        }
+    if (!std::isfinite(best)) return false;
+    const double c = coverage(bp, bc > 0.0, 0.0, 0.0);
+    double wsum = 0.0, count = 0.0;
+    for (const double q : wt) {
+        wsum += q;
+        count += q > 0.0 ? 1.0 : 0.0;
+    }
+    const double residual = best / wsum * count / std::max(1.0, count - 4.0);
+    const double one = 1.0 / double(in.samples);
+    const double noise = std::max(c * (1.0 - c), one * (1.0 - one)) * one;
+    if (!(residual <= double(st.corner_residual) * noise)) return false;
+    result = float(c);
     return true;
 }
 
@@ -522,6 +640,24 @@ std::vector<float> refine_coverage(const DenoiseInput& in, const DenoiseSettings
                          c(-1, 1) + 2.0f * c(0, 1) + c(1, 1) - c(-1, -1) - 2.0f * c(0, -1) - c(1, -1));
             if (glm::dot(g, g) > 0.0f) towards[size_t(y) * w + x] = glm::normalize(g);
         }
+    // Order 0: 1 where the straight edge was fitted (lines), 2 where it was tried and failed.
+    std::vector<uint8_t> state(out.size(), 0);
+    std::vector<Edge> lines(out.size());
+    auto edge_weights = [&](int x, int y) {
+        const size_t i = size_t(y) * w + x;
+        std::vector<double> wts(size_t(2 * r + 1) * size_t(2 * r + 1), 0.0);
+        for (int dy = -r; dy <= r; ++dy)
+            for (int dx = -r; dx <= r; ++dx) {
+                const int qx = x + dx, qy = y + dy;
+                if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
+                const size_t j = size_t(qy) * w + qx;
+                // a covered neighbour of another surface (another outline) is not this edge's
+                const double q = (in.coverage[j] > 0.0f ? double(exp_neg(-(1.0f - glm::dot(in.normal[i], in.normal[j])) / st.coverage_normal_sigma)) : 1.0) *
+                                 (st.coverage_spatial > 0.0f ? std::exp(-double(dx * dx + dy * dy) / (2.0 * st.coverage_spatial * st.coverage_spatial)) : 1.0);
+                wts[size_t(dy + r) * size_t(2 * r + 1) + size_t(dx + r)] = q;
+            }
+        return wts;
+    };
     // Rows in parallel: each pixel's fit reads only the input's coverages and writes only its own
     // (bit-identical for any thread count).
     tbb::task_arena arena(st.threads > 0 ? st.threads : tbb::task_arena::automatic);
@@ -569,19 +705,13 @@ std::vector<float> refine_coverage(const DenoiseInput& in, const DenoiseSettings
             // per sky sample is well above its sky neighbours', it keeps its own coverage.
             if (mean3(in.emitted[i]) / (1.0f - in.coverage[i]) > 1.25f * sky_max + 1e-3f) continue;
             if (st.coverage_order == 0) {  // a straight edge through the window, all its pixels
-                std::vector<double> wts(size_t(2 * r + 1) * size_t(2 * r + 1), 0.0);
-                for (int dy = -r; dy <= r; ++dy)
-                    for (int dx = -r; dx <= r; ++dx) {
-                        const int qx = x + dx, qy = y + dy;
-                        if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
-                        const size_t j = size_t(qy) * w + qx;
-                        // a covered neighbour of another surface (another outline) is not this edge's
-                        const double q = (in.coverage[j] > 0.0f ? double(exp_neg(-(1.0f - glm::dot(in.normal[i], in.normal[j])) / st.coverage_normal_sigma)) : 1.0) *
-                                         (st.coverage_spatial > 0.0f ? std::exp(-double(dx * dx + dy * dy) / (2.0 * st.coverage_spatial * st.coverage_spatial)) : 1.0);
-                        wts[size_t(dy + r) * size_t(2 * r + 1) + size_t(dx + r)] = q;
-                    }
+                const std::vector<double> wts = edge_weights(x, y);
                 float c = 0.0f;
-                if (fit_edge(in, st, x, y, wts, c, in.coverage)) out[i] = c;
+                state[i] = 2;
+                if (fit_edge(in, st, x, y, wts, c, in.coverage, 1.0f, &lines[i])) {
+                    out[i] = c;
+                    state[i] = 1;
+                }
                 continue;
             }
             if (count < m + 2) continue;
@@ -630,6 +760,54 @@ std::vector<float> refine_coverage(const DenoiseInput& in, const DenoiseSettings
                 out[i] = float(std::clamp(coef[0], 0.0, 1.0));
         }
     }); });
+    // With coverage_whole, the pixels beside an outline whose samples all hit or all missed (a
+    // sliver of sky or surface below 1/16 of the pixel) are fitted too: a covered pixel with a
+    // sky pixel in its window (weighted as above; not an emitting surface), a sky pixel with a
+    // surface in its window (every neighbour alike: it has no normal; no emitting surface there).
+    if (st.coverage_whole && st.coverage_order == 0)
+        arena.execute([&] { tbb::parallel_for(0, h, [&](int y) {
+            for (int x = 0; x < w; ++x) {
+                const size_t i = size_t(y) * w + x;
+                const float own = in.coverage[i];
+                if (partial(own)) continue;
+                bool other = false, emits = own >= 1.0f && mean3(in.emitted[i]) > 0.0f;
+                for (int dy = -r; dy <= r; ++dy)
+                    for (int dx = -r; dx <= r; ++dx) {
+                        const int qx = x + dx, qy = y + dy;
+                        if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
+                        const size_t j = size_t(qy) * w + qx;
+                        other = other || (own >= 1.0f ? in.coverage[j] <= 0.0f : in.coverage[j] > 0.0f);
+                        emits = emits || (own <= 0.0f && in.coverage[j] >= 1.0f && mean3(in.emitted[j]) > 0.0f);
+                    }
+                if (!other || emits) continue;
+                const std::vector<double> wts = own >= 1.0f ? edge_weights(x, y) : std::vector<double>(size_t(2 * r + 1) * size_t(2 * r + 1), 1.0);
+                float c = 0.0f;
+                if (fit_edge(in, st, x, y, wts, c, in.coverage) && c != own) out[i] = c;
+            }
+        }); });
+    if (!st.coverage_corners || st.coverage_order != 0) return out;
+    // Where no straight edge fits (a corner of the outline), a corner of two of the lines fitted
+    // within 2 px (fit_corner); from the first pass's results alone, deterministic.
+    const int cr = 2;
+    arena.execute([&] { tbb::parallel_for(0, h, [&](int y) {
+        std::vector<Edge> near;
+        for (int x = 0; x < w; ++x) {
+            const size_t i = size_t(y) * w + x;
+            if (state[i] != 2) continue;
+            near.clear();
+            for (int dy = -cr; dy <= cr; ++dy)
+                for (int dx = -cr; dx <= cr; ++dx) {
+                    const int qx = x + dx, qy = y + dy;
+                    if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
+                    const size_t j = size_t(qy) * w + qx;
+                    if (state[j] != 1) continue;
+                    const Edge e = lines[j];
+                    near.push_back({e.angle, e.offset + std::cos(e.angle) * dx + std::sin(e.angle) * dy});
+                }
+            float c = 0.0f;
+            if (fit_corner(in, st, x, y, edge_weights(x, y), c, in.coverage, 1.0f, near)) out[i] = c;
+        }
+    }); });
     return out;
 }
 
@@ -639,35 +817,89 @@ std::vector<float> refine_coverage(const DenoiseInput& in, const DenoiseSettings
 // a fully covered pixel's emission is between 0 and the brightest in its 3x3 window (which holds a
 // pixel that emits nothing), that share is re-estimated by the same straight-edge fit as the
 // coverage's (fit_edge, on each neighbour's emission over the window's brightest, all weighted
-// alike), and the pixel's emitted light is scaled to it. Returns the factor per pixel (1: left).
-std::vector<float> emitter_edge_scale(const DenoiseInput& in, const DenoiseSettings& st) {
+// alike), and the pixel's emitted light is scaled to it; where none fits (a corner), a corner of
+// two of the lines fitted beside it (fit_corner). With emitter_dark the pixels of the window that
+// saw none of the emitter (their share below 1 / 16) are fitted too, and get the share times their
+// brightest neighbour's emitted light. Returns each pixel's emitted light.
+std::vector<vec3> emitter_edge_light(const DenoiseInput& in, const DenoiseSettings& st) {
     const int w = in.width, h = in.height, r = st.coverage_radius;
-    std::vector<float> scale(size_t(w) * size_t(h), 1.0f);
-    if (!st.emitter_edges || r <= 0 || !(in.samples > 0.0f) || in.emitted.empty()) return scale;
-    std::vector<float> emission(scale.size());
-    for (size_t i = 0; i < scale.size(); ++i) emission[i] = mean3(in.emitted[i]);
+    std::vector<vec3> light(in.emitted.begin(), in.emitted.end());
+    std::vector<float> share(size_t(w) * size_t(h), -1.0f);  // the fitted share on the emitter; < 0: none
+    if (!st.emitter_edges || r <= 0 || !(in.samples > 0.0f) || in.emitted.empty()) return light;
+    std::vector<float> emission(share.size()), top(share.size(), 0.0f);
+    std::vector<size_t> top_at(share.size(), 0);  // where the window's brightest is
+    for (size_t i = 0; i < share.size(); ++i) emission[i] = mean3(in.emitted[i]);
+    // 0: not an outline pixel, 1: its straight edge fitted (lines[i]), 2: not fitted
+    std::vector<uint8_t> state(share.size(), 0);
+    std::vector<Edge> lines(share.size());
     tbb::task_arena arena(st.threads > 0 ? st.threads : tbb::task_arena::automatic);
     arena.execute([&] { tbb::parallel_for(0, h, [&](int y) {
         std::vector<double> wts(size_t(2 * r + 1) * size_t(2 * r + 1), 1.0);
         for (int x = 0; x < w; ++x) {
             const size_t i = size_t(y) * w + x;
-            if (!(emission[i] > 0.0f) || in.coverage[i] < 1.0f) continue;
-            float top = 0.0f;
+            if (!(emission[i] > 0.0f || st.emitter_dark) || in.coverage[i] < 1.0f) continue;
+            float brightest = 0.0f;
+            size_t at = i;
             bool dark = false, covered = true;
             for (int dy = -r; dy <= r; ++dy)
                 for (int dx = -r; dx <= r; ++dx) {
                     const size_t j = size_t(std::clamp(y + dy, 0, h - 1)) * w + size_t(std::clamp(x + dx, 0, w - 1));
-                    top = std::max(top, emission[j]);
+                    if (emission[j] > brightest) {
+                        brightest = emission[j];
+                        at = j;
+                    }
                     dark = dark || emission[j] <= 0.0f;
                     covered = covered && in.coverage[j] >= 1.0f;
                 }
-            const float own = emission[i] / top;
+            if (!(brightest > 0.0f)) continue;
+            const float own = emission[i] / brightest;
             if (!dark || !covered || !(own < 0.999f)) continue;
+            top[i] = brightest;
+            top_at[i] = at;
             float c = 0.0f;
-            if (fit_edge(in, st, x, y, wts, c, emission, top) && c > 0.0f) scale[i] = c / own;
+            state[i] = 2;
+            if (fit_edge(in, st, x, y, wts, c, emission, brightest, &lines[i]) && c > 0.0f) {
+                share[i] = c;
+                state[i] = 1;
+            }
         }
     }); });
-    return scale;
+    // The fitted share c of a pixel's samples on the emitter: its emitted light scaled to it, or
+    // for a pixel that saw none of it, c times its brightest neighbour's.
+    auto finish = [&] {
+        for (size_t i = 0; i < light.size(); ++i) {
+            if (share[i] < 0.0f) continue;
+            light[i] = emission[i] > 0.0f ? in.emitted[i] * (share[i] * top[i] / emission[i])
+                                            : in.emitted[top_at[i]] * (share[i] * top[i] / emission[top_at[i]]);
+        }
+        return light;
+    };
+    if (!st.emitter_corners) return finish();
+    // The pixels with no straight edge (the lamp's corners): a corner of two of the lines fitted
+    // within 2 px (fit_corner). Reads only the first pass's results: deterministic.
+    const int cr = 2;
+    arena.execute([&] { tbb::parallel_for(0, h, [&](int y) {
+        std::vector<double> wts(size_t(2 * r + 1) * size_t(2 * r + 1), 1.0);
+        std::vector<Edge> near;
+        for (int x = 0; x < w; ++x) {
+            const size_t i = size_t(y) * w + x;
+            if (state[i] != 2) continue;
+            near.clear();
+            for (int dy = -cr; dy <= cr; ++dy)
+                for (int dx = -cr; dx <= cr; ++dx) {
+                    const int qx = x + dx, qy = y + dy;
+                    if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
+                    const size_t j = size_t(qy) * w + qx;
+                    if (state[j] != 1) continue;
+                    // its line n.p' <= d about its own centre is n.p <= d + n.o about this one
+                    const Edge e = lines[j];
+                    near.push_back({e.angle, e.offset + std::cos(e.angle) * dx + std::sin(e.angle) * dy});
+                }
+            float c = 0.0f;
+            if (fit_corner(in, st, x, y, wts, c, emission, top[i], near) && c > 0.0f) share[i] = c;
+        }
+    }); });
+    return finish();
 }
 
 // Pixels straddling a crease or a depth edge: the film says which share f of a pixel's hits was on
@@ -790,6 +1022,118 @@ void split_pixels(const DenoiseInput& in, const DenoiseSettings& st, const Buffe
     }); });
 }
 
+// Instead of one candidate per pixel, the convex combination of the candidates whose filtered
+// halves agree best with the other half's raw values over the selection window: with r_c the
+// residuals F_c,h - u_(1-h), the box-summed Gram matrix G_cd = sum r_c . r_d, and the weights
+// a >= 0, sum a = 1, that minimise a^T G a (the cross-half error of the combined filter; every
+// subset of the candidates is solved, the best one with all weights positive kept). Where the
+// raw candidate was chosen (best[i] and choice[i] from the selection) the pixel keeps it when
+// its error is still below the combination's. Each pixel from the box sums alone: deterministic.
+void combine_candidates(const Buffers& b, const DenoiseSettings& st, int candidates, const std::vector<vec3>* filtered,
+                        const std::vector<float>* raw_best, const std::vector<uint8_t>& choice, int no_filter, std::vector<vec3>& out) {
+    const int w = b.w, h = b.h, sr = std::max(0, st.selection_radius);
+    const size_t n = size_t(w) * size_t(h);
+    int pairs = 0;
+    int pair_of[kMaxCandidates][kMaxCandidates];
+    for (int c = 0; c < candidates; ++c)
+        for (int d = c; d < candidates; ++d) pair_of[c][d] = pair_of[d][c] = pairs++;
+    std::vector<float> gram(n * size_t(pairs)), rows(n), point(n);
+    for (int c = 0; c < candidates; ++c)
+        for (int d = c; d < candidates; ++d) {
+            for (size_t i = 0; i < n; ++i) {
+                float s = 0.0f;
+                for (int hh = 0; hh < 2; ++hh) {
+                    const vec3 rc = filtered[2 * c + hh][i] - b.u[1 - hh][i], rd = filtered[2 * d + hh][i] - b.u[1 - hh][i];
+                    s += mean3(rc * rd);
+                }
+                point[i] = s;
+            }
+            for (int y = 0; y < h; ++y)
+                for (int x = 0; x < w; ++x) {
+                    float s = 0.0f;
+                    for (int dx = -sr; dx <= sr; ++dx) s += point[b.at(std::clamp(x + dx, 0, w - 1), y)];
+                    rows[b.at(x, y)] = s;
+                }
+            const int pc = pair_of[c][d];
+            for (int y = 0; y < h; ++y)
+                for (int x = 0; x < w; ++x) {
+                    float s = 0.0f;
+                    for (int dy = -sr; dy <= sr; ++dy) s += rows[b.at(x, std::clamp(y + dy, 0, h - 1))];
+                    gram[b.at(x, y) * size_t(pairs) + size_t(pc)] = s;
+                }
+        }
+    tbb::task_arena arena(st.threads > 0 ? st.threads : tbb::task_arena::automatic);
+    arena.execute([&] { tbb::parallel_for(0, h, [&](int y) {
+        for (int x = 0; x < w; ++x) {
+            const size_t i = b.at(x, y);
+            double g[kMaxCandidates][kMaxCandidates];
+            double scale = 0.0;
+            for (int c = 0; c < candidates; ++c)
+                for (int d = 0; d < candidates; ++d) g[c][d] = double(gram[i * size_t(pairs) + size_t(pair_of[c][d])]);
+            double least = std::numeric_limits<double>::infinity();
+            for (int c = 0; c < candidates; ++c) {
+                scale = std::max(scale, g[c][c]);
+                least = std::min(least, g[c][c]);
+            }
+            if (!(scale > 0.0)) continue;
+            for (int c = 0; c < candidates; ++c) g[c][c] += double(st.combine_ridge) * scale;
+            // Only candidates whose own error is within combine_margin of the best one's enter: the
+            // weights are fitted to noisy sums, and a far worse candidate (one that hardly filters)
+            // took a share it did not earn.
+            int allowed = 0;
+            for (int c = 0; c < candidates; ++c)
+                if (g[c][c] <= (1.0 + double(st.combine_margin)) * least + double(st.combine_ridge) * scale) allowed |= 1 << c;
+            double best_err = std::numeric_limits<double>::infinity(), best_a[kMaxCandidates] = {};
+            for (int mask = 1; mask < (1 << candidates); ++mask) {
+                if (mask & ~allowed) continue;
+                int idx[kMaxCandidates], m = 0;
+                for (int c = 0; c < candidates; ++c)
+                    if (mask & (1 << c)) idx[m++] = c;
+                // a = G_s^-1 1 / (1^T G_s^-1 1): Gaussian elimination on the m x m block
+                double a[kMaxCandidates][kMaxCandidates + 1];
+                for (int p = 0; p < m; ++p) {
+                    for (int q = 0; q < m; ++q) a[p][q] = g[idx[p]][idx[q]];
+                    a[p][m] = 1.0;
+                }
+                bool ok = true;
+                for (int p = 0; p < m && ok; ++p) {
+                    if (!(a[p][p] > 1e-12 * scale)) {
+                        ok = false;
+                        break;
+                    }
+                    for (int q = p + 1; q < m; ++q) {
+                        const double f = a[q][p] / a[p][p];
+                        for (int k = p; k <= m; ++k) a[q][k] -= f * a[p][k];
+                    }
+                }
+                if (!ok) continue;
+                double z[kMaxCandidates], sum = 0.0;
+                for (int p = m - 1; p >= 0; --p) {
+                    double s = a[p][m];
+                    for (int k = p + 1; k < m; ++k) s -= a[p][k] * z[k];
+                    z[p] = s / a[p][p];
+                    sum += z[p];
+                }
+                bool positive = sum > 0.0;
+                for (int p = 0; p < m && positive; ++p) positive = z[p] > 0.0;
+                if (!positive) continue;
+                const double err = 1.0 / sum;  // a^T G a at the optimum
+                if (err < best_err) {
+                    best_err = err;
+                    for (int c = 0; c < candidates; ++c) best_a[c] = 0.0;
+                    for (int p = 0; p < m; ++p) best_a[idx[p]] = z[p] / sum;
+                }
+            }
+            if (!std::isfinite(best_err)) continue;
+            if (raw_best && choice[i] == no_filter && double((*raw_best)[i]) <= best_err) continue;
+            vec3 v(0.0f);
+            for (int c = 0; c < candidates; ++c)
+                v += float(best_a[c]) * 0.5f * (filtered[2 * c][i] + filtered[2 * c + 1][i]);
+            out[i] = v * b.divisor[i];
+        }
+    }); });
+}
+
 }  // namespace
 
 std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& st) {
@@ -899,18 +1243,44 @@ std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& st) {
         out[i] = c == no_filter ? 0.5f * (in.half[0][i] + in.half[1][i])  // exactly the raw value
                                 : 0.5f * (filtered[2 * c][i] + filtered[2 * c + 1][i]) * b.divisor[i];
     }
+    if (st.combine && candidates > 1) combine_candidates(b, st, candidates, filtered, no_filter >= 0 ? &best : nullptr, choice, no_filter, out);
     split_pixels(in, st, b, out);
     // A partly covered pixel's reflected light is its coverage times its surface's, its emitted
     // light (against the sky) the sky's share: both rescaled to the re-estimated coverage.
     const std::vector<float> cover = refine_coverage(in, st);
-    const std::vector<float> emitter = emitter_edge_scale(in, st);
+    const std::vector<vec3> emitter = emitter_edge_light(in, st);
+    const std::vector<vec3> reflected = st.coverage_whole ? out : std::vector<vec3>();
     if (!in.emitted.empty())
         for (size_t i = 0; i < n; ++i) {
             if (cover[i] == in.coverage[i]) {
-                out[i] += in.emitted[i] * emitter[i];
+                out[i] += emitter[i];
                 continue;
             }
-            out[i] = out[i] * (cover[i] / in.coverage[i]) + in.emitted[i] * ((1.0f - cover[i]) / (1.0f - in.coverage[i]));
+            if (in.coverage[i] > 0.0f && in.coverage[i] < 1.0f) {
+                out[i] = out[i] * (cover[i] / in.coverage[i]) + in.emitted[i] * ((1.0f - cover[i]) / (1.0f - in.coverage[i]));
+                continue;
+            }
+            // A pixel all of whose samples hit (or missed) given a share of sky (of surface): the
+            // sky's light from its sky neighbours, the surface's from its hit neighbours' reflected
+            // light per hit, weighted by their coverage (coverage_whole).
+            const int x = int(i % size_t(in.width)), y = int(i / size_t(in.width)), r = st.coverage_radius;
+            vec3 sum(0.0f);
+            float wsum = 0.0f;
+            for (int dy = -r; dy <= r; ++dy)
+                for (int dx = -r; dx <= r; ++dx) {
+                    const int qx = x + dx, qy = y + dy;
+                    if (qx < 0 || qy < 0 || qx >= in.width || qy >= in.height) continue;
+                    const size_t j = size_t(qy) * size_t(in.width) + size_t(qx);
+                    if (in.coverage[i] >= 1.0f && in.coverage[j] <= 0.0f) {
+                        sum += in.emitted[j];
+                        wsum += 1.0f;
+                    } else if (in.coverage[i] <= 0.0f && in.coverage[j] > 0.0f) {
+                        sum += reflected[j];  // its coverage times its light per hit
+                        wsum += in.coverage[j];
+                    }
+                }
+            const vec3 other = wsum > 0.0f ? sum / wsum : vec3(0.0f);
+            out[i] = in.coverage[i] >= 1.0f ? out[i] * cover[i] + other * (1.0f - cover[i]) : other * cover[i] + in.emitted[i] * (1.0f - cover[i]);
         }
     return out;
 }

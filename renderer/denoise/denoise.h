@@ -36,6 +36,13 @@ struct DenoiseSettings {
     bool coverage_demodulate = true;
     bool coverage_one_way = true;
     int selection_radius = 6;  // px: a candidate's error is compared over (2r+1)^2 pixels
+    // Per pixel the convex combination of the candidates that minimises their summed cross-half
+    // error over the same window, instead of the one candidate with the least (combine_candidates);
+    // combine_ridge, a share of the largest error added to the Gram matrix's diagonal; candidates
+    // whose own error is more than (1 + combine_margin) times the best one's are left out.
+    bool combine = true;
+    float combine_ridge = 0.0f;
+    float combine_margin = 0.5f;  // only candidates whose own error is at most (1 + margin) times the least
     bool sure = false;         // the error by SURE on each half, else by the other half's raw values
                                // (SURE with its own fit's divergence measured worse: bench/)
     float alpha = 1.0f;        // NL-means variance cancellation (Rousselle 2012)
@@ -57,6 +64,8 @@ struct DenoiseSettings {
     float coverage_normal_sigma = 0.3f;    // neighbour weight exp(-(1 - n.n') / sigma): one surface's outline
     float coverage_gradient_sigma = 0.3f;  // orders 1, 2: the same on the direction to the covered side
     float coverage_residual = 0.3f;
+    bool coverage_whole = true;     // order 0: also the all-hit / all-sky pixels beside an outline (a sliver below 1/16)
+    bool coverage_corners = false;  // order 0: where no straight edge fits, a corner of two lines (fit_corner; ~1 %, bench)
     float coverage_spatial = 0.0f;  // order 0: a Gaussian of this sigma (px) on the neighbour's distance; 0 = none
     // A pixel straddling a crease or a depth edge (DenoiseInput::split: its hits on two surfaces)
     // is two parts: each part's radiance is taken from the filtered pixels of its own surface
@@ -76,6 +85,11 @@ struct DenoiseSettings {
     // The outline of an emitter set into a surface: its pixels' share of samples on the emitter
     // re-estimated by the coverage's straight-edge fit (needs DenoiseInput::samples).
     bool emitter_edges = true;
+    // Its corners, where no straight edge fits: a corner of two of the lines fitted beside them.
+    bool emitter_corners = true;
+    // And the pixels beside its outline that saw none of it (an edge's share below 1/16).
+    bool emitter_dark = true;
+    float corner_residual = 0.3f;  // fit_corner's residual test, as coverage_residual is fit_edge's
     int threads = 0;           // 0 = all cores
 };
 

@@ -113,6 +113,30 @@ TEST(Denoise, CornellAt16sppBeatsRawAt64spp) {
     EXPECT_DOUBLE_EQ(rel_mse(low.noisy, ref), raw16);
 }
 
+TEST(Denoise, CombiningTheCandidatesBeatsChoosingOne) {
+    // The Cornell box at 16 spp, three sample patterns, against the 4096-spp reference: per pixel
+    // the convex combination of the candidate filters (DenoiseSettings::combine) has a lower
+    // relMSE than the one candidate the cross-half error chooses, summed over the three frames.
+    const ExrImage ref_img = read_exr(source_path("tests/data/denoise/cornell_64_4096spp.exr"));
+    std::vector<vec3> ref(64 * 64);
+    const ExrLayer& main = ref_img.layers.at(0);
+    for (size_t i = 0; i < ref.size(); ++i) ref[i] = vec3(main.pixels[i * 4], main.pixels[i * 4 + 1], main.pixels[i * 4 + 2]);
+    DenoiseSettings chosen;
+    chosen.combine = false;
+    double combined_sum = 0.0, chosen_sum = 0.0;
+    for (const uint32_t seed : {0u, 7u, 11u}) {
+        const RenderOutput frame = render_cornell(16, true, seed);
+        RenderOutput a = frame, b = frame;
+        denoise_render_output(a);
+        denoise_render_output(b, chosen);
+        const double ea = rel_mse(rgb(a), ref), eb = rel_mse(rgb(b), ref);
+        std::printf("seed %u: relMSE combined %.6f, one candidate chosen %.6f\n", seed, ea, eb);
+        combined_sum += ea;
+        chosen_sum += eb;
+    }
+    EXPECT_LT(combined_sum, chosen_sum);
+}
+
 TEST(Denoise, KeepsDepthEdges) {
     // Left half a near wall (depth 1) lit at 1, right half a far wall (depth 3) lit at 0.1, same
     // albedo and normal: only position tells them apart. Heavy noise (+-60 %).
@@ -316,7 +340,27 @@ TEST(Denoise, StraightOutlineAgainstASkyGetsItsCoverageFromTheEdgeFit) {
     EXPECT_LT(fit_err, 0.6 * raw_err);
     EXPECT_NEAR(bias, 0.0, 0.01);
     EXPECT_LT(den_px, 0.6 * raw_px);
-    // Covered pixels and the sky are not touched: the sky stays exactly the sky.
+    // The pixels beside the outline whose 16 samples all hit or all missed while the edge crosses
+    // them (DenoiseSettings::coverage_whole): fitted too, the sky's light from the sky beside them,
+    // the surface's from the surface beside them.
+    DenoiseSettings no_whole;
+    no_whole.coverage_whole = false;
+    const std::vector<vec3> out_partial_only = denoise(in, no_whole);
+    double whole_px = 0.0, whole_kept_px = 0.0;
+    int whole_count = 0;
+    for (int y = 2; y < h - 2; ++y)
+        for (int x = 2; x < w - 2; ++x) {
+            const size_t i = size_t(y) * w + x;
+            if ((coverage[i] > 0.0f && coverage[i] < 1.0f) || !(true_coverage[i] > 0.0f && true_coverage[i] < 1.0f)) continue;
+            whole_px += double(out[i].x - truth[i].x) * (out[i].x - truth[i].x);
+            whole_kept_px += double(out_partial_only[i].x - truth[i].x) * (out_partial_only[i].x - truth[i].x);
+            ++whole_count;
+        }
+    ASSERT_GE(whole_count, 5);
+    std::printf("%d pixels the edge crosses, all their samples on one side: squared error %.5f, fitted %.5f\n", whole_count,
+                whole_kept_px, whole_px);
+    EXPECT_LT(whole_px, 0.6 * whole_kept_px);
+    // Away from the outline the covered pixels and the sky are not touched: the sky stays exactly the sky.
     EXPECT_EQ(out[0], sky);
     EXPECT_EQ(fitted[size_t(h - 1) * w + (w - 1)], 1.0f);
     // A surface that emits: its emitted light is not the sky's share alone, so the outline keeps
@@ -379,9 +423,97 @@ TEST(Denoise, AnEmittersOutlineInItsSurfaceGetsItsShareFromTheEdgeFit) {
     std::printf("a lamp's outline, %d pixels: squared error raw %.4f, its share kept %.4f, fitted %.4f\n", count, raw_px, kept_px, den_px);
     EXPECT_LT(den_px, 0.6 * raw_px);  // 0.39 measured
     EXPECT_GT(kept_px, 0.9 * raw_px);  // without the fit the emission is the pixel's own
+    // The pixels beside the outline that saw none of the lamp (a share below 1/16): fitted too
+    // (DenoiseSettings::emitter_dark), they get the lamp's light times the fitted share.
+    DenoiseSettings no_dark;
+    no_dark.emitter_dark = false;
+    const std::vector<vec3> without_dark = denoise(in, no_dark);
+    double dark_px = 0.0, dark_kept_px = 0.0;
+    int dark_count = 0;
+    for (size_t i = 0; i < size_t(n); ++i) {
+        if (share[i] > 0.0f || !(true_share[i] > 0.0f)) continue;
+        dark_px += double(fitted[i].x - truth[i].x) * (fitted[i].x - truth[i].x);
+        dark_kept_px += double(without_dark[i].x - truth[i].x) * (without_dark[i].x - truth[i].x);
+        ++dark_count;
+    }
+    ASSERT_GE(dark_count, 5);
+    std::printf("%d pixels beside it that saw none of it: squared error %.4f, fitted %.4f\n", dark_count, dark_kept_px, dark_px);
+    EXPECT_LT(dark_px, 0.6 * dark_kept_px);
     // The lamp's inside and the ceiling away from it are untouched.
     EXPECT_NEAR(fitted[size_t(h - 1) * w + (w - 1)].x, (reflected + lamp).x, 1e-4f);
     EXPECT_NEAR(fitted[0].x, reflected.x, 1e-4f);
+}
+
+TEST(Denoise, AnEmittersCornersGetTheirShareFromACornerOfTheLinesBeside) {
+    // A rectangular lamp of 10, turned by 12 degrees, set into a ceiling: along its sides the
+    // straight-edge fit re-estimates each pixel's share on the lamp; at its four corners no one
+    // edge fits, and the corner of two of the lines fitted beside them does.
+    constexpr int w = 48, h = 48, n = w * h;
+    const float ca = std::cos(0.21f), sa = std::sin(0.21f);
+    const vec2 centre(24.3f, 23.8f), half_size(11.2f, 6.7f);
+    auto on_lamp = [&](float x, float y) {
+        const float u = ca * (x - centre.x) + sa * (y - centre.y), v = -sa * (x - centre.x) + ca * (y - centre.y);
+        return std::abs(u) < half_size.x && std::abs(v) < half_size.y;
+    };
+    std::vector<vec2> corners;
+    for (const float su : {-1.0f, 1.0f})
+        for (const float sv : {-1.0f, 1.0f}) {
+            const float u = su * half_size.x, v = sv * half_size.y;
+            corners.push_back(centre + vec2(ca * u - sa * v, sa * u + ca * v));
+        }
+    const vec3 reflected(0.2f), lamp(10.0f);
+    std::vector<vec3> half(n, reflected), albedo(n, vec3(0.5f)), normal(n, vec3(0.0f, 0.0f, 1.0f)), position(n), emitted(n), truth(n);
+    std::vector<float> coverage(n, 1.0f), share(n);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const size_t i = size_t(y) * w + x;
+            int exact = 0;
+            for (int sy = 0; sy < 64; ++sy)
+                for (int sx = 0; sx < 64; ++sx) exact += on_lamp(float(x) + (float(sx) + 0.5f) / 64.0f, float(y) + (float(sy) + 0.5f) / 64.0f);
+            share[i] = float(stratified_hits(i, x, y, on_lamp)) / 16.0f;
+            position[i] = vec3(0.01f * float(x), -0.01f * float(y), -1.0f);
+            emitted[i] = share[i] * lamp;
+            truth[i] = reflected + float(exact) / 4096.0f * lamp;
+        }
+    DenoiseInput in;
+    in.width = w;
+    in.height = h;
+    in.half[0] = in.half[1] = half;
+    in.albedo = albedo;
+    in.normal = normal;
+    in.position = position;
+    in.coverage = coverage;
+    in.emitted = emitted;
+    in.samples = 16.0f;
+    DenoiseSettings off;
+    off.emitter_corners = false;
+    const std::vector<vec3> fitted = denoise(in), kept = denoise(in, off);
+    double raw_px = 0.0, den_px = 0.0, kept_px = 0.0;
+    int count = 0;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const size_t i = size_t(y) * w + x;
+            bool near = false;  // within 1.5 px of a corner
+            for (const vec2& c : corners) near = near || std::max(std::abs(float(x) + 0.5f - c.x), std::abs(float(y) + 0.5f - c.y)) < 1.5f;
+            if (!near) continue;
+            const vec3 raw = half[i] + emitted[i];
+            raw_px += double(raw.x - truth[i].x) * (raw.x - truth[i].x);
+            den_px += double(fitted[i].x - truth[i].x) * (fitted[i].x - truth[i].x);
+            kept_px += double(kept[i].x - truth[i].x) * (kept[i].x - truth[i].x);
+            ++count;
+        }
+    ASSERT_GE(count, 16);
+    std::printf("a lamp's corners, %d pixels: squared error raw %.4f, edges only %.4f, with the corners %.4f\n", count, raw_px, kept_px, den_px);
+    // 0.89 measured: 16 stratified samples already place a corner well; the Cornell box's lamp
+    // gains more (its corner pixels' straight fits fail in a row; docs/denoising.md)
+    EXPECT_LT(den_px, 0.95 * kept_px);
+    // Away from the corners the two agree: only the pixels the straight edge left are refitted.
+    for (size_t i = 0; i < size_t(n); ++i) {
+        const int x = int(i % w), y = int(i / w);
+        bool near = false;
+        for (const vec2& c : corners) near = near || std::max(std::abs(float(x) + 0.5f - c.x), std::abs(float(y) + 0.5f - c.y)) < 3.0f;
+        if (!near) { EXPECT_EQ(fitted[i].x, kept[i].x) << x << ", " << y; }
+    }
 }
 
 TEST(Denoise, NormalMappedPlaneKeepsItsDetail) {
