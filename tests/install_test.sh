@@ -17,8 +17,16 @@ for f in bin/orbitrace include/orbitrace/sequence/sequence.h include/orbitrace/c
     [ -e "$prefix/$f" ] || { echo "install_test: $f was not installed" >&2; exit 1; }
 done
 if [ -e "$prefix/include/orbitrace/cli" ]; then echo "install_test: the CLI's private headers were installed" >&2; exit 1; fi
-"$prefix/bin/orbitrace" --version | grep -Eq '^orbitrace [0-9.]+ \(commit [0-9a-z-]+\)$' ||
-    { echo "install_test: --version does not name the commit: $("$prefix/bin/orbitrace" --version)" >&2; exit 1; }
+version=$("$prefix/bin/orbitrace" --version)
+echo "$version" | grep -Eq '^orbitrace [0-9.]+ \(commit [0-9a-z-]+, image revision [0-9]+\)$' ||
+    { echo "install_test: --version does not name the commit and image revision: $version" >&2; exit 1; }
+# The commit is the checkout's HEAD, not the one CMake was configured at (it is written at build
+# time; "-dirty" is left out of the comparison: edits since the build do not count here).
+if now=$(git -C "$src" describe --always --abbrev=12 2>/dev/null); then
+    case "$version" in *"(commit $now,"* | *"(commit $now-dirty,"*) ;;
+        *) echo "install_test: --version names another commit than HEAD ($now; rebuilt since?): $version" >&2; exit 1 ;;
+    esac
+fi
 
 generator=()
 command -v ninja >/dev/null && generator=(-G Ninja)
