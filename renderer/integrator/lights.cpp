@@ -279,6 +279,11 @@ LightSampler::LightSampler(const Scene& scene, const Environment* environment)
             };
             EmissiveTriangle tri{i, t, world(0), world(1) - world(0), world(2) - world(0), vec3(0.0f), 0.0f, m.double_sided,
                                  m.emissive_texture.valid() || (m.unlit && m.vertex_color) ? &m : nullptr, m.emissive};
+            if (m.emissive_texture.valid() && !(m.unlit && m.vertex_color)) {
+                tri.only_uv = true;
+                const std::vector<vec2>& uvs = m.emissive_texture.texcoord == 0 ? mesh.uv0 : mesh.uv1;
+                if (!uvs.empty()) tri.uv[0] = uvs[i0], tri.uv[1] = uvs[i1], tri.uv[2] = uvs[i2];
+            }
             const vec3 c = glm::cross(tri.e1, tri.e2);
             tri.area = 0.5f * glm::length(c);
             if (!(tri.area > 0.0f)) continue;  // a zero-area emitter emits nothing
@@ -389,7 +394,14 @@ bool LightSampler::sample(LightSelection selection, const vec3& p, const vec3& n
         // The power sampler's precomputed probability / area keeps its images those of before.
         const float pdf_scale = selection == LightSelection::power ? tri.pdf_scale : p_select / tri.area;
         out.pdf = pdf_scale * dist2 / std::abs(cos_l);
-        if (tri.textured) {  // only textured emitters need the point's UVs
+        if (tri.only_uv) {
+            // The point's UV interpolated as make_surface_point does (the same expression, so the
+            // same bits), and eval_emission's lookup of it.
+            SurfaceHit s;
+            const float b0 = 1.0f - b.x - b.y;
+            s.uv[tri.textured->emissive_texture.texcoord] = b0 * tri.uv[0] + b.x * tri.uv[1] + b.y * tri.uv[2];
+            out.radiance = eval_emission(m_scene, *tri.textured, s);
+        } else if (tri.textured) {  // an unlit vertex-coloured emitter: the point's colour too
             const SurfaceHit s = make_surface_point(m_scene, tri.instance, tri.prim, b.x, b.y);
             out.radiance = eval_emission(m_scene, *tri.textured, s);
         } else {

@@ -126,6 +126,12 @@ private:
         const Material* textured;  // set when the emission needs a texture lookup
         vec3 emission;             // the material's emissive radiance (times the texture where textured)
         float pdf_scale = 0.0f;    // selection probability / area: pdf = pdf_scale * dist^2 / |cos|
+        // The emissive texture's TEXCOORD at the three vertices (zero where the mesh has none), so
+        // that a light sample finds its UV without reconstructing the surface point (whose index
+        // and vertex loads were cache misses in every sample); only_uv: the emission needs nothing
+        // else of the point (no vertex colour).
+        vec2 uv[3]{};
+        bool only_uv = false;
     };
     static uint64_t key(uint32_t instance, uint32_t prim) { return (uint64_t(instance) << 32) | prim; }
 

@@ -128,5 +128,53 @@ TEST(EmitterSelection, LargeFootprintsUseTilesAndStayConservative) {
     EXPECT_EQ(lights.emissive_triangle_count(), 2u);
 }
 
+// A light sample on a textured emitter reads the emission at its UV from the emitter's own copy
+// of the vertex UVs (issue 23: no surface reconstruction per light sample); the radiance is what
+// eval_emission gives at make_surface_point of the same barycentrics, bit for bit, for either
+// texture coordinate set and under a texture transform.
+TEST(EmitterSelection, LightSampleEmissionIsThePointsEmissionExactly) {
+    for (const uint8_t texcoord : {uint8_t(0), uint8_t(1)}) {
+        Scene scene = two_quads();
+        Texture grad;  // a gradient: every UV reads a different value
+        grad.width = grad.height = 16;
+        std::shared_ptr<uint8_t[]> px(new uint8_t[16 * 16 * 4]);
+        for (int y = 0; y < 16; ++y)
+            for (int x = 0; x < 16; ++x) {
+                uint8_t* p = px.get() + (y * 16 + x) * 4;
+                p[0] = uint8_t(16 * x + 7), p[1] = uint8_t(16 * y + 3), p[2] = uint8_t(255 - 9 * x - 5 * y), p[3] = 255;
+            }
+        grad.rgba8 = make_tiled_rgba8(px.get(), 16, 16);
+        grad.srgb = true;
+        scene.textures[0] = grad;
+        Mesh& mesh = scene.meshes[0];
+        for (const vec2& uv : mesh.uv0) mesh.uv1.push_back(vec2(0.9f - 0.7f * uv.y, 0.1f + 0.8f * uv.x));
+        scene.materials[0].emissive_texture.texcoord = texcoord;
+        scene.materials[0].emissive_texture.uv_transform =
+            mat3(vec3(0.8f, 0.1f, 0.0f), vec3(-0.2f, 0.9f, 0.0f), vec3(0.05f, 0.02f, 1.0f));
+        // One emitting triangle (the other three get a material that does not emit) so the test
+        // knows which one a sample took.
+        Material dark = scene.materials[0];
+        dark.emissive = vec3(0.0f);
+        scene.materials.push_back(dark);
+        mesh.triangle_material = {0u, 1u, 1u, 1u};
+        const Material& m = scene.materials[0];
+        const LightSampler lights(scene, nullptr);
+        ASSERT_EQ(lights.emissive_triangle_count(), 1u);
+        std::mt19937 rng(5);
+        std::uniform_real_distribution<float> u(0.0f, 1.0f);
+        int checked = 0;
+        for (int i = 0; i < 2000; ++i) {
+            const vec2 uu(u(rng), u(rng));
+            LightSample ls;
+            if (!lights.sample(vec3(-0.7f, 0.0f, 0.0f), u(rng), uu, ls)) continue;
+            const vec2 b = sample_triangle(uu);
+            const vec3 expected = eval_emission(scene, m, make_surface_point(scene, 0, 0, b.x, b.y));
+            ASSERT_EQ(ls.radiance, expected) << "texcoord " << int(texcoord) << ", u " << uu.x << " " << uu.y;
+            ++checked;
+        }
+        EXPECT_GT(checked, 1000);
+    }
+}
+
 }  // namespace
 }  // namespace orbitrace::test
