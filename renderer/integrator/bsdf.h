@@ -40,6 +40,7 @@
 #include "integrator/iridescence.h"
 
 #include <algorithm>
+#include <limits>
 
 namespace orbitrace {
 
@@ -93,9 +94,10 @@ public:
     vec3 eval(const vec3& wo, const vec3& wi) const {
         if (wo.z <= 0.0f || wi.z <= 0.0f) return vec3(0.0f);
         if (m_lambert) return m_base * kInvPi;
+        const View& v = view(wo);
         const vec3 h = glm::normalize(wo + wi);
         const float voh = std::max(glm::dot(wo, h), 0.0f);
-        const float spec = m_aniso ? m_aggx.brdf(to_aniso(wo), to_aniso(wi), to_aniso(h)) : m_ggx.brdf(wo, wi, h);
+        const float spec = m_aniso ? m_aggx.brdf(to_aniso(wo), to_aniso(wi), to_aniso(h)) : m_ggx.brdf(v.lambda_o, wo, wi, h);
         const float s5 = schlick_weight(voh);
         vec3 f_dielectric = m_f0_dielectric + (vec3(m_f90_dielectric) - m_f0_dielectric) * s5;
         vec3 f_metal = m_base + (vec3(1.0f) - m_base) * s5;
@@ -104,7 +106,7 @@ public:
             if (m_metallic > 0.0f) f_metal = glm::mix(f_metal, thin_film::fresnel(m_film.ior, m_base, m_film.thickness_nm, voh), m_film.factor);
         }
         if (m_metallic >= 1.0f) return f_metal * spec;  // what the mix below gives, without the table
-        const vec3 diffuse = m_diffuse * (vec3(1.0f) - dielectric_albedo(wo.z)) * (vec3(1.0f) - dielectric_albedo(wi.z));
+        const vec3 diffuse = m_diffuse * (vec3(1.0f) - v.albedo_o) * (vec3(1.0f) - dielectric_albedo(wi.z));
         const vec3 dielectric = diffuse + f_dielectric * spec;
         const vec3 metal = f_metal * spec;
         return glm::mix(dielectric, metal, m_metallic);
@@ -113,7 +115,7 @@ public:
     float pdf(const vec3& wo, const vec3& wi) const {
         if (wo.z <= 0.0f || wi.z <= 0.0f) return 0.0f;
         if (m_lambert) return pdf_cosine_hemisphere(wi.z);
-        return pdf_mixture(specular_probability(wo.z), wo, wi);
+        return pdf_mixture(view(wo).ps, wo, wi);
     }
 
     // u_lobe picks the lobe, u the direction; cosine_wi must be sample_cosine_hemisphere(u), the
@@ -128,7 +130,7 @@ public:
             out.weight = m_base;  // (base / pi) * cos / (cos / pi)
             return out.pdf > 0.0f;
         }
-        const float ps = specular_probability(wo.z);
+        const float ps = view(wo).ps;
         vec3 wi;
         if (u_lobe < ps) {
             const vec3 h = m_aniso ? from_aniso(m_aggx.sample_visible_normal(to_aniso(wo), u)) : m_ggx.sample_visible_normal(wo, u);
@@ -155,7 +157,7 @@ private:
     // pdf() for a specular-lobe probability ps already computed at wo.
     float pdf_mixture(float ps, const vec3& wo, const vec3& wi) const {
         const vec3 h = glm::normalize(wo + wi);
-        const float spec = m_aniso ? m_aggx.pdf_reflected(to_aniso(wo), to_aniso(h)) : m_ggx.pdf_reflected(wo, h);
+        const float spec = m_aniso ? m_aggx.pdf_reflected(to_aniso(wo), to_aniso(h)) : m_ggx.pdf_reflected(view(wo).g1_o, wo, h);
         return ps * spec + (1.0f - ps) * pdf_cosine_hemisphere(wi.z);
     }
     // KHR_materials_anisotropy: the direction of increased roughness has alpha
@@ -219,6 +221,28 @@ private:
     Iridescence m_film;
     bool m_iridescent = false;
     vec3 m_diffuse{0.0f};  // base / (pi (1 - E_avg)): the coupled diffuse lobe's constant
+    // What eval, pdf and sample compute from wo.z alone, kept for the last wo.z they saw: the
+    // integrator evaluates one view several times (the light sample's eval and pdf, the sampled
+    // direction's pdf and eval, folded lobes'), and these were a fifth of each evaluation's
+    // square roots and divisions. Each is the function it replaces of the same number, so the
+    // results are the same; cos_o starts as NaN, which equals nothing.
+    struct View {
+        float cos_o = std::numeric_limits<float>::quiet_NaN();
+        float lambda_o = 0.0f, g1_o = 0.0f;  // Ggx::lambda(cos_o), Ggx::g1(cos_o) (isotropic lobe)
+        vec3 albedo_o{0.0f};                 // dielectric_albedo(cos_o)
+        float ps = 0.0f;                     // specular_probability(cos_o)
+    };
+    mutable View m_view;
+    const View& view(const vec3& wo) const {
+        if (!(m_view.cos_o == wo.z)) {
+            m_view.cos_o = wo.z;
+            m_view.lambda_o = m_ggx.lambda(wo.z);
+            m_view.g1_o = 1.0f / (1.0f + m_view.lambda_o);  // Ggx::g1's expression
+            m_view.albedo_o = dielectric_albedo(wo.z);
+            m_view.ps = specular_probability(wo.z);
+        }
+        return m_view;
+    }
     ggx_albedo::Row m_albedo{};
     bool m_lambert = false;
 };

@@ -46,13 +46,17 @@ public:
     float g1(float cos_t) const { return 1.0f / (1.0f + lambda(cos_t)); }
     float g2(float cos_o, float cos_i) const { return 1.0f / (1.0f + lambda(cos_o) + lambda(cos_i)); }
     // D * G2 / (4 cos_o cos_i): the specular BRDF without Fresnel.
-    float brdf(const vec3& wo, const vec3& wi, const vec3& h) const {
-        return d(h.z) * g2(wo.z, wi.z) / (4.0f * wo.z * wi.z);
+    float brdf(const vec3& wo, const vec3& wi, const vec3& h) const { return brdf(lambda(wo.z), wo, wi, h); }
+    // The same with lambda(wo.z) already known (GltfBsdf keeps it for its view): the same numbers.
+    float brdf(float lambda_o, const vec3& wo, const vec3& wi, const vec3& h) const {
+        return d(h.z) * (1.0f / (1.0f + lambda_o + lambda(wi.z))) / (4.0f * wo.z * wi.z);
     }
     // D_wo(h) / (4 wo.h) = G1(wo) D(h) / (4 wo.z): the density of wi = reflect(-wo, h).
-    float pdf_reflected(const vec3& wo, const vec3& h) const {
+    float pdf_reflected(const vec3& wo, const vec3& h) const { return pdf_reflected(g1(wo.z), wo, h); }
+    // The same with g1(wo.z) already known.
+    float pdf_reflected(float g1_o, const vec3& wo, const vec3& h) const {
         if (h.z <= 0.0f || glm::dot(wo, h) <= 0.0f) return 0.0f;
-        return g1(wo.z) * d(h.z) / (4.0f * wo.z);
+        return g1_o * d(h.z) / (4.0f * wo.z);
     }
     vec3 sample_visible_normal(const vec3& wo, vec2 u) const { return ggx_visible_normal(wo, m_alpha, m_alpha, u); }
 

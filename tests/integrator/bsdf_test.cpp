@@ -270,5 +270,44 @@ TEST(Bsdf, EvalIsReciprocal) {
     }
 }
 
+// GltfBsdf keeps what it computes from wo.z for the last view it saw (GltfBsdf::View): one
+// object asked about several views in turn answers as a fresh object does for each, bit for bit,
+// and a metal's eval is the GGX lobe's formula without the kept terms.
+TEST(Bsdf, KeptViewTermsChangeNoAnswer) {
+    std::mt19937 rng(17);
+    std::uniform_real_distribution<float> u01(0.0f, 1.0f);
+    auto direction = [&] { return sample_cosine_hemisphere(vec2(u01(rng), u01(rng))); };
+    for (const Lobe& l : {Lobe{0.0f, 0.3f, 1.0f}, Lobe{0.5f, 0.7f, 0.8f}, Lobe{1.0f, 0.2f, 1.0f}}) {
+        const vec3 base(0.8f, 0.5f, 0.3f);
+        auto make = [&] { return GltfBsdf(base, l.metallic, l.roughness, 1.5f, l.specular, vec3(1.0f)); };
+        const GltfBsdf kept = make();
+        const vec3 views[3] = {direction(), direction(), direction()};
+        for (int i = 0; i < 60; ++i) {
+            const vec3& wo = views[i % 3 == 2 ? 0 : i % 3];  // views 0, 1, 0, 0, 1, 0, ...
+            const vec3 wi = direction();
+            const float u_lobe = u01(rng);
+            const vec2 u(u01(rng), u01(rng));
+            const GltfBsdf fresh_eval = make(), fresh_pdf = make(), fresh_sample = make();
+            EXPECT_EQ(kept.eval(wo, wi), fresh_eval.eval(wo, wi)) << i;
+            EXPECT_EQ(kept.pdf(wo, wi), fresh_pdf.pdf(wo, wi)) << i;
+            BsdfSample a, b;
+            const bool ok_a = kept.sample(wo, u_lobe, u, sample_cosine_hemisphere(u), a);
+            const bool ok_b = fresh_sample.sample(wo, u_lobe, u, sample_cosine_hemisphere(u), b);
+            ASSERT_EQ(ok_a, ok_b) << i;
+            if (ok_a) {
+                EXPECT_EQ(a.wi, b.wi) << i;
+                EXPECT_EQ(a.weight, b.weight) << i;
+                EXPECT_EQ(a.pdf, b.pdf) << i;
+            }
+            if (l.metallic >= 1.0f) {
+                const vec3 h = glm::normalize(wo + wi);
+                const float s5 = schlick_weight(std::max(glm::dot(wo, h), 0.0f));
+                const vec3 expected = (base + (vec3(1.0f) - base) * s5) * Ggx(ggx_alpha(l.roughness)).brdf(wo, wi, h);
+                EXPECT_EQ(kept.eval(wo, wi), expected) << i;
+            }
+        }
+    }
+}
+
 }  // namespace bsdf_tests
 }  // namespace orbitrace::test
