@@ -214,6 +214,24 @@ public:
         return count > 0.0 ? vec3(sum / count) : vec3(0.0f);
     }
 
+    // Whether every texel a lookup inside the UV triangle can read is one value (then in
+    // `value`): the bounding box of mean()'s texels one texel wider still on each side, for the
+    // rounding of a transformed, interpolated UV; footprints of more than kDirect texels are
+    // not looked at (false).
+    bool uniform(vec2 a, vec2 b, vec2 c, vec4& value) const {
+        const float w = float(m_t.width), h = float(m_t.height);
+        const std::vector<int> xs = texels_read(std::min({a.x, b.x, c.x}) * w - 1.5f, std::max({a.x, b.x, c.x}) * w + 0.5f,
+                                                m_t.width, m_t.wrap_s);
+        const std::vector<int> ys = texels_read(std::min({a.y, b.y, c.y}) * h - 1.5f, std::max({a.y, b.y, c.y}) * h + 0.5f,
+                                                m_t.height, m_t.wrap_t);
+        if (xs.empty() || ys.empty() || xs.size() * ys.size() > kDirect) return false;
+        value = m_t.texel(xs[0], ys[0]);
+        for (int y : ys)
+            for (int x : xs)
+                if (m_t.texel(x, y) != value) return false;
+        return true;
+    }
+
 private:
     static constexpr size_t kDirect = 4096;
     static constexpr int kTile = 16;
@@ -260,6 +278,8 @@ LightSampler::LightSampler(const Scene& scene, const Environment* environment)
             const Material& m = scene.materials[scene.material_of(i, t)];
             if (!m.is_emissive()) continue;
             vec3 scale(1.0f);
+            EmissionFootprint* footprint_of = nullptr;  // the emissive texture's, and the triangle's UVs in it
+            vec2 footprint_uv[3];
             const uint32_t i0 = mesh.indices[3 * t], i1 = mesh.indices[3 * t + 1], i2 = mesh.indices[3 * t + 2];
             if (m.emissive_texture.valid() && !scene.textures[m.emissive_texture.texture].empty()) {
                 const TextureRef& ref = m.emissive_texture;
@@ -267,7 +287,9 @@ LightSampler::LightSampler(const Scene& scene, const Environment* environment)
                 if (!f) f = std::make_unique<EmissionFootprint>(scene.textures[ref.texture]);
                 const std::vector<vec2>& uvs = ref.texcoord == 0 ? mesh.uv0 : mesh.uv1;
                 auto uv = [&](uint32_t v) { return ref.apply(uvs.empty() ? vec2(0.0f) : uvs[v]); };
-                scale = f->mean(uv(i0), uv(i1), uv(i2));
+                footprint_of = f.get();
+                footprint_uv[0] = uv(i0), footprint_uv[1] = uv(i1), footprint_uv[2] = uv(i2);
+                scale = f->mean(footprint_uv[0], footprint_uv[1], footprint_uv[2]);
             }
             // Unlit with COLOR_0: the vertex colour multiplies the emission; its mean over the
             // triangle is the mean of the three vertices' (interpolation is linear).
@@ -290,6 +312,8 @@ LightSampler::LightSampler(const Scene& scene, const Environment* environment)
             tri.n = glm::normalize(inst.mirrored ? -c : c);
             const float p = luminance(glm::abs(m.emissive) * scale) * tri.area * kPi * (m.double_sided ? 2.0f : 1.0f);
             if (!(p > 0.0f)) continue;
+            if (tri.only_uv && footprint_of)
+                tri.uniform = footprint_of->uniform(footprint_uv[0], footprint_uv[1], footprint_uv[2], tri.texel);
             m_triangle_of[key(i, t)] = uint32_t(m_triangles.size());
             m_triangles.push_back(tri);
             power.push_back(p);
@@ -400,7 +424,14 @@ bool LightSampler::sample(LightSelection selection, const vec3& p, const vec3& n
             SurfaceHit s;
             const float b0 = 1.0f - b.x - b.y;
             s.uv[tri.textured->emissive_texture.texcoord] = b0 * tri.uv[0] + b.x * tri.uv[1] + b.y * tri.uv[2];
-            out.radiance = eval_emission(m_scene, *tri.textured, s);
+            if (tri.uniform) {
+                // eval_emission's arithmetic with the lookup's texels known (Texture::sample_uniform).
+                const TextureRef& ref = tri.textured->emissive_texture;
+                out.radiance = tri.textured->emissive;
+                out.radiance *= vec3(m_scene.textures[ref.texture].sample_uniform(ref.apply(s.uv[ref.texcoord]), tri.texel));
+            } else {
+                out.radiance = eval_emission(m_scene, *tri.textured, s);
+            }
         } else if (tri.textured) {  // an unlit vertex-coloured emitter: the point's colour too
             const SurfaceHit s = make_surface_point(m_scene, tri.instance, tri.prim, b.x, b.y);
             out.radiance = eval_emission(m_scene, *tri.textured, s);

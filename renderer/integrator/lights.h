@@ -132,6 +132,11 @@ private:
         // else of the point (no vertex colour).
         vec2 uv[3]{};
         bool only_uv = false;
+        // Every texel a lookup on the triangle can read is `texel` (say a lit tile of a mostly
+        // black emissive texture): the emission needs no texel load, which missed the cache in
+        // most light samples on such emitters.
+        bool uniform = false;
+        vec4 texel{0.0f};
     };
     static uint64_t key(uint32_t instance, uint32_t prim) { return (uint64_t(instance) << 32) | prim; }
 

@@ -80,27 +80,43 @@ int wrap_texel(int i, int n, WrapMode mode) {
     }
 }
 
-vec4 Texture::sample(vec2 uv) const {
-    if (empty()) return vec4(1.0f);
+namespace {
+
+// Texture::sample's filter, the texels read through texel_of(x, y): one body for sample() and
+// sample_uniform(), so both do the same arithmetic on the same weights.
+template <class TexelOf>
+[[gnu::always_inline]] inline vec4 filter_level0(const Texture& t, vec2 uv, const TexelOf& texel_of) {
     // Texel centres sit at half-integer coordinates; glTF UV (0,0) is the image's top-left corner.
     // fmax / fmin rather than clamp: a NaN coordinate becomes -kMaxCoord, not an int conversion
     // of NaN (undefined).
-    const float x = std::fmin(std::fmax(uv.x * float(width) - 0.5f, -kMaxCoord), kMaxCoord);
-    const float y = std::fmin(std::fmax(uv.y * float(height) - 0.5f, -kMaxCoord), kMaxCoord);
-    if (nearest) {
-        const int ix = wrap_fast(int(std::floor(x + 0.5f)), width, wrap_s);
-        const int iy = wrap_fast(int(std::floor(y + 0.5f)), height, wrap_t);
-        return texel(ix, iy);
+    const float x = std::fmin(std::fmax(uv.x * float(t.width) - 0.5f, -kMaxCoord), kMaxCoord);
+    const float y = std::fmin(std::fmax(uv.y * float(t.height) - 0.5f, -kMaxCoord), kMaxCoord);
+    if (t.nearest) {
+        const int ix = wrap_fast(int(std::floor(x + 0.5f)), t.width, t.wrap_s);
+        const int iy = wrap_fast(int(std::floor(y + 0.5f)), t.height, t.wrap_t);
+        return texel_of(ix, iy);
     }
     const float fx = std::floor(x), fy = std::floor(y);
     const float tx = x - fx, ty = y - fy;
     const int ix = int(fx), iy = int(fy);
     int x0, x1, y0, y1;
-    wrap_pair(ix, width, wrap_s, x0, x1);
-    wrap_pair(iy, height, wrap_t, y0, y1);
-    const vec4 a = texel(x0, y0), b = texel(x1, y0);
-    const vec4 c = texel(x0, y1), d = texel(x1, y1);
+    wrap_pair(ix, t.width, t.wrap_s, x0, x1);
+    wrap_pair(iy, t.height, t.wrap_t, y0, y1);
+    const vec4 a = texel_of(x0, y0), b = texel_of(x1, y0);
+    const vec4 c = texel_of(x0, y1), d = texel_of(x1, y1);
     return glm::mix(glm::mix(a, b, tx), glm::mix(c, d, tx), ty);
+}
+
+}  // namespace
+
+vec4 Texture::sample(vec2 uv) const {
+    if (empty()) return vec4(1.0f);
+    return filter_level0(*this, uv, [this](int x, int y) { return texel(x, y); });
+}
+
+vec4 Texture::sample_uniform(vec2 uv, const vec4& value) const {
+    if (empty()) return vec4(1.0f);
+    return filter_level0(*this, uv, [&value](int, int) { return value; });
 }
 
 int Texture::mip_level(float blur) const {

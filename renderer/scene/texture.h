@@ -71,6 +71,11 @@ struct Texture {
     }
     // Bilinear (or nearest) lookup with the sampler's wrap modes; white for an empty texture.
     vec4 sample(vec2 uv) const;
+    // What sample(uv) gives where every texel it can read is `value` (a lookup inside a region
+    // of one colour), without reading a texel: the same weights and the same arithmetic, so the
+    // same bits (a bilinear mix of four equal values need not be exactly that value in floating
+    // point). The light sampler's emitters over one colour of their emissive texture use it.
+    vec4 sample_uniform(vec2 uv, const vec4& value) const;
     // The same at the MIP level of a footprint `blur` wide, as a fraction of the image (0: level
     // 0, exactly sample(uv)): the coarsest stored level whose texels are no wider than the
     // footprint, bilinear there; level 0 below kFirstMipLevel, without a chain, or for NEAREST.

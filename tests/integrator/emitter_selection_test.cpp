@@ -132,16 +132,22 @@ TEST(EmitterSelection, LargeFootprintsUseTilesAndStayConservative) {
 // of the vertex UVs (issue 23: no surface reconstruction per light sample); the radiance is what
 // eval_emission gives at make_surface_point of the same barycentrics, bit for bit, for either
 // texture coordinate set and under a texture transform.
+// With a texture of one colour (a bilinear mix of which is not always that colour exactly), the
+// sample takes its emission without a texel load (Texture::sample_uniform), bit for bit the same.
 TEST(EmitterSelection, LightSampleEmissionIsThePointsEmissionExactly) {
+    for (const bool uniform : {false, true})
     for (const uint8_t texcoord : {uint8_t(0), uint8_t(1)}) {
         Scene scene = two_quads();
-        Texture grad;  // a gradient: every UV reads a different value
+        Texture grad;  // a gradient: every UV reads a different value; or one colour
         grad.width = grad.height = 16;
         std::shared_ptr<uint8_t[]> px(new uint8_t[16 * 16 * 4]);
         for (int y = 0; y < 16; ++y)
             for (int x = 0; x < 16; ++x) {
                 uint8_t* p = px.get() + (y * 16 + x) * 4;
-                p[0] = uint8_t(16 * x + 7), p[1] = uint8_t(16 * y + 3), p[2] = uint8_t(255 - 9 * x - 5 * y), p[3] = 255;
+                if (uniform)
+                    p[0] = 230, p[1] = 181, p[2] = 97, p[3] = 255;
+                else
+                    p[0] = uint8_t(16 * x + 7), p[1] = uint8_t(16 * y + 3), p[2] = uint8_t(255 - 9 * x - 5 * y), p[3] = 255;
             }
         grad.rgba8 = make_tiled_rgba8(px.get(), 16, 16);
         grad.srgb = true;

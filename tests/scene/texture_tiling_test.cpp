@@ -83,5 +83,43 @@ TEST(TextureWrap, BilinearLookupsReadTheWrappedTexels) {
     }
 }
 
+// sample_uniform(uv, v) is what sample(uv) gives on a texture all of whose texels are v, bit for
+// bit, for bilinear and nearest lookups, every wrap mode, 8-bit (sRGB or not) and float texels
+// (a bilinear mix of four equal values is often not that value exactly: a test that compared
+// with v itself would fail).
+TEST(TextureWrap, UniformLookupsAreTheLookupsOfAUniformTexture) {
+    int inexact = 0;
+    for (const auto& [w, h] : {std::pair{16, 8}, {13, 7}}) {
+        for (const uint8_t code : {uint8_t(230), uint8_t(179), uint8_t(255), uint8_t(7)}) {
+            std::unique_ptr<uint8_t[]> rows(new uint8_t[size_t(w) * h * 4]);
+            for (size_t i = 0; i < size_t(w) * h * 4; ++i) rows[i] = uint8_t(code - uint8_t(i % 4 == 1 ? 40 : 0));
+            Texture t8;
+            t8.width = w, t8.height = h;
+            t8.rgba8 = make_tiled_rgba8(rows.get(), w, h);
+            Texture t32;
+            t32.width = w, t32.height = h;
+            std::shared_ptr<float[]> f(new float[size_t(w) * h * 4]);
+            for (size_t i = 0; i < size_t(w) * h * 4; ++i) f[i] = 0.3f + 0.1f * float(i % 4);
+            t32.rgba32f = f;
+            for (Texture* t : {&t8, &t32})
+                for (bool srgb : {false, true})
+                    for (bool nearest : {false, true})
+                        for (WrapMode mode : {WrapMode::repeat, WrapMode::clamp_to_edge, WrapMode::mirrored_repeat}) {
+                            t->srgb = srgb && t->rgba8;
+                            t->nearest = nearest;
+                            t->wrap_s = t->wrap_t = mode;
+                            const vec4 v = t->texel(0, 0);
+                            for (int k = 0; k < 2000; ++k) {
+                                const vec2 uv(-3.3f + 0.00491f * float(k), 4.1f - 0.00377f * float(k));
+                                const vec4 a = t->sample(uv);
+                                ASSERT_EQ(t->sample_uniform(uv, v), a) << w << " x " << h << " uv " << uv.x << "," << uv.y;
+                                inexact += a != v;
+                            }
+                        }
+        }
+    }
+    EXPECT_GT(inexact, 0);  // the case the exact arithmetic is for occurs
+}
+
 }  // namespace
 }  // namespace orbitrace
