@@ -2,8 +2,9 @@
 # Where a 1-thread courtyard render spends its time (issue 23), and Embree's share of it:
 #   bash bench/profile_textured.sh [ORBITRACE_BINARY] [RUNS]
 # perf samples one `orbitrace render` of bench/data/textured (320x240, 16 spp, black sky) per run;
-# a warm --cache-dir (bench/data/textured.cache, made by the first run) keeps the load to about a
-# second, so nearly all samples are the render's. Prints, per run, Embree's share of the samples
+# a warm --cache-dir ($ORBITRACE_PROFILE_CACHE, else build/profile-cache: several hundred MB,
+# kept out of the source tree's 4 MiB check; filled first) keeps the load to about a second, so
+# nearly all samples are the render's. Prints, per run, Embree's share of the samples
 # that are Embree's or the renderer's own: about the renderer / raw-Embree ratio of
 # orbitrace_bench (the replay costs what the render's own Embree calls cost), but measured within
 # one run, where Embree and the renderer see the same machine (on a shared machine the bench's
@@ -17,15 +18,16 @@ here=$(cd "$(dirname "$0")/.." && pwd)
 bin=${1:-$here/build/orbitrace}
 runs=${2:-1}
 scene=$here/bench/data/textured/textured.gltf
+cache=${ORBITRACE_PROFILE_CACHE:-$here/build/profile-cache}
 [ -f "$scene" ] || { echo "profile_textured.sh: $scene not found (python3 bench/make_textured_scene.py makes it)" >&2; exit 2; }
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 # Fill the cache first (a tiny render), so that every profiled run loads from it.
-"$bin" render "$scene" --allow-outside-uris --cache-dir "$here/bench/data/textured.cache" --out "$out/warm.exr" \
+"$bin" render "$scene" --allow-outside-uris --cache-dir "$cache" --out "$out/warm.exr" \
     --width 8 --height 6 --spp 1 --overwrite --quiet 2>/dev/null
 for r in $(seq 1 "$runs"); do
     perf record -q -o "$out/perf.data" -F 1999 "$bin" render "$scene" --allow-outside-uris \
-        --cache-dir "$here/bench/data/textured.cache" --out "$out/f.exr" --width 320 --height 240 --spp 16 \
+        --cache-dir "$cache" --out "$out/f.exr" --width 320 --height 240 --spp 16 \
         --threads 1 --overwrite --quiet 2>/dev/null
     perf report -i "$out/perf.data" --no-children --sort dso,symbol 2>/dev/null | grep -v '^#' | grep -v '^$' > "$out/report.txt"
     python3 - "$out/report.txt" "$(basename "$bin")" <<'PY'
