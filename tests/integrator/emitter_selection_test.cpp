@@ -135,8 +135,9 @@ TEST(EmitterSelection, LargeFootprintsUseTilesAndStayConservative) {
 // With a texture of one colour (a bilinear mix of which is not always that colour exactly), the
 // sample takes its emission without a texel load (Texture::sample_uniform), bit for bit the same.
 TEST(EmitterSelection, LightSampleEmissionIsThePointsEmissionExactly) {
-    for (const bool uniform : {false, true})
-    for (const uint8_t texcoord : {uint8_t(0), uint8_t(1)}) {
+    for (int variant = 0; variant < 4; ++variant) {
+        const bool uniform = variant >= 2;
+        const uint8_t texcoord = uint8_t(variant % 2);
         Scene scene = two_quads();
         Texture grad;  // a gradient: every UV reads a different value; or one colour
         grad.width = grad.height = 16;
