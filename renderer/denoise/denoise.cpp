@@ -438,6 +438,38 @@ struct Edge {
     double angle = 0.0, offset = 0.0;  // covered side: cos(angle) px + sin(angle) py <= offset, p from the pixel's centre
 };
 
+// The lines fitted (state 1) at pixels within `cr` of (x, y), each moved to this pixel's centre
+// (a line n.p' <= d about its own centre is n.p <= d + n.o about this one), into `near`.
+void nearby_lines(const std::vector<uint8_t>& state, const std::vector<Edge>& lines, int w, int h, int x, int y, int cr,
+                  std::vector<Edge>& near) {
+    near.clear();
+    for (int dy = -cr; dy <= cr; ++dy)
+        for (int dx = -cr; dx <= cr; ++dx) {
+            const int qx = x + dx, qy = y + dy;
+            if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
+            const size_t j = size_t(qy) * size_t(w) + size_t(qx);
+            if (state[j] != 1) continue;
+            const Edge e = lines[j];
+            near.push_back({e.angle, e.offset + std::cos(e.angle) * dx + std::sin(e.angle) * dy});
+        }
+}
+
+// Whether a fit of `parameters` unknowns whose least weighted squared residual over the window
+// (weights `wt`) is `best` explains the window within `limit` times the binomial noise of one
+// pixel's coverage c from `samples` samples, at least that of one sample's flip (a pixel near 0
+// is not exact): the residual per degree of freedom against that variance.
+bool fit_within_noise(const std::vector<double>& wt, double best, int parameters, double c, float samples, float limit) {
+    double wsum = 0.0, count = 0.0;
+    for (const double q : wt) {
+        wsum += q;
+        count += q > 0.0 ? 1.0 : 0.0;
+    }
+    const double residual = best / wsum * count / std::max(1.0, count - double(parameters));
+    const double one = 1.0 / double(samples);
+    const double noise = std::max(c * (1.0 - c), one * (1.0 - one)) * one;
+    return residual <= double(limit) * noise;
+}
+
 bool fit_edge(const DenoiseInput& in, const DenoiseSettings& st, int x, int y, const std::vector<double>& wt, float& result,
               std::span<const float> field, float divisor = 1.0f, Edge* line = nullptr) {
     const int r = st.coverage_radius, w = in.width, h = in.height, side = 2 * r + 1;
@@ -481,16 +513,7 @@ bool fit_edge(const DenoiseInput& in, const DenoiseSettings& st, int x, int y, c
             }
         }
     const double c = box_coverage(std::cos(bt), std::sin(bt), bd);
-    double wsum = 0.0, count = 0.0;
-    for (const double q : wt) {
-        wsum += q;
-        count += q > 0.0 ? 1.0 : 0.0;
-    }
-    const double residual = best / wsum * count / std::max(1.0, count - 2.0);
-    // One pixel's binomial variance, at least that of one sample's flip (a pixel near 0 is not exact).
-    const double one = 1.0 / double(in.samples);
-    const double noise = std::max(c * (1.0 - c), one * (1.0 - one)) * one;
-    if (!(residual <= double(st.coverage_residual) * noise)) return false;
+    if (!fit_within_noise(wt, best, 2, c, in.samples, st.coverage_residual)) return false;
     result = float(c);
     if (line) *line = {bt, bd};
     return true;
@@ -596,15 +619,7 @@ bool fit_corner(const DenoiseInput& in, const DenoiseSettings& st, int x, int y,
         }
     if (!std::isfinite(best)) return false;
     const double c = coverage(bp, bc > 0.0, 0.0, 0.0);
-    double wsum = 0.0, count = 0.0;
-    for (const double q : wt) {
-        wsum += q;
-        count += q > 0.0 ? 1.0 : 0.0;
-    }
-    const double residual = best / wsum * count / std::max(1.0, count - 4.0);
-    const double one = 1.0 / double(in.samples);
-    const double noise = std::max(c * (1.0 - c), one * (1.0 - one)) * one;
-    if (!(residual <= double(st.corner_residual) * noise)) return false;
+    if (!fit_within_noise(wt, best, 4, c, in.samples, st.corner_residual)) return false;
     result = float(c);
     return true;
 }
@@ -794,16 +809,7 @@ std::vector<float> refine_coverage(const DenoiseInput& in, const DenoiseSettings
         for (int x = 0; x < w; ++x) {
             const size_t i = size_t(y) * w + x;
             if (state[i] != 2) continue;
-            near.clear();
-            for (int dy = -cr; dy <= cr; ++dy)
-                for (int dx = -cr; dx <= cr; ++dx) {
-                    const int qx = x + dx, qy = y + dy;
-                    if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
-                    const size_t j = size_t(qy) * w + qx;
-                    if (state[j] != 1) continue;
-                    const Edge e = lines[j];
-                    near.push_back({e.angle, e.offset + std::cos(e.angle) * dx + std::sin(e.angle) * dy});
-                }
+            nearby_lines(state, lines, w, h, x, y, cr, near);
             float c = 0.0f;
             if (fit_corner(in, st, x, y, edge_weights(x, y), c, in.coverage, 1.0f, near)) out[i] = c;
         }
@@ -884,17 +890,7 @@ std::vector<vec3> emitter_edge_light(const DenoiseInput& in, const DenoiseSettin
         for (int x = 0; x < w; ++x) {
             const size_t i = size_t(y) * w + x;
             if (state[i] != 2) continue;
-            near.clear();
-            for (int dy = -cr; dy <= cr; ++dy)
-                for (int dx = -cr; dx <= cr; ++dx) {
-                    const int qx = x + dx, qy = y + dy;
-                    if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
-                    const size_t j = size_t(qy) * w + qx;
-                    if (state[j] != 1) continue;
-                    // its line n.p' <= d about its own centre is n.p <= d + n.o about this one
-                    const Edge e = lines[j];
-                    near.push_back({e.angle, e.offset + std::cos(e.angle) * dx + std::sin(e.angle) * dy});
-                }
+            nearby_lines(state, lines, w, h, x, y, cr, near);
             float c = 0.0f;
             if (fit_corner(in, st, x, y, wts, c, emission, top[i], near) && c > 0.0f) share[i] = c;
         }

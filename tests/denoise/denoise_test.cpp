@@ -28,6 +28,24 @@ RenderOutput render_cornell(int spp, bool for_denoise, uint32_t seed = 0) {
     return renderer.render(scene_camera(scene, 64, 64), s);
 }
 
+// A frame whose two half-buffers are the same `half` (noise-free: only the outline's sampling is
+// under test), with its features, coverage and emitted light; `samples` per pixel (0: unknown).
+DenoiseInput outline_frame(int w, int h, const std::vector<vec3>& half, const std::vector<vec3>& albedo,
+                           const std::vector<vec3>& normal, const std::vector<vec3>& position,
+                           const std::vector<float>& coverage, const std::vector<vec3>& emitted, float samples) {
+    DenoiseInput in;
+    in.width = w;
+    in.height = h;
+    in.half[0] = in.half[1] = half;
+    in.albedo = albedo;
+    in.normal = normal;
+    in.position = position;
+    in.coverage = coverage;
+    in.emitted = emitted;
+    in.samples = samples;
+    return in;
+}
+
 // A deterministic noise factor with mean 1: uniform in [1 - a, 1 + a].
 float noise(uint32_t i, uint32_t salt, float a) { return 1.0f + a * (2.0f * to_unit_float(hash_combine(salt, i)) - 1.0f); }
 
@@ -306,15 +324,7 @@ TEST(Denoise, StraightOutlineAgainstASkyGetsItsCoverageFromTheEdgeFit) {
             emitted[i] = (1.0f - coverage[i]) * sky;
             truth[i] = true_coverage[i] * surface + (1.0f - true_coverage[i]) * sky;
         }
-    DenoiseInput in;
-    in.width = w;
-    in.height = h;
-    in.half[0] = in.half[1] = half;
-    in.albedo = albedo;
-    in.normal = normal;
-    in.position = position;
-    in.coverage = coverage;
-    in.emitted = emitted;
+    DenoiseInput in = outline_frame(w, h, half, albedo, normal, position, coverage, emitted, 0.0f);
     EXPECT_EQ(refined_coverage(in), coverage);  // samples unknown: the coverage is taken as it is
     in.samples = 16.0f;
     const std::vector<float> fitted = refined_coverage(in);
@@ -394,16 +404,7 @@ TEST(Denoise, AnEmittersOutlineInItsSurfaceGetsItsShareFromTheEdgeFit) {
             emitted[i] = share[i] * lamp;
             truth[i] = reflected + true_share[i] * lamp;
         }
-    DenoiseInput in;
-    in.width = w;
-    in.height = h;
-    in.half[0] = in.half[1] = half;
-    in.albedo = albedo;
-    in.normal = normal;
-    in.position = position;
-    in.coverage = coverage;
-    in.emitted = emitted;
-    in.samples = 16.0f;
+    DenoiseInput in = outline_frame(w, h, half, albedo, normal, position, coverage, emitted, 16.0f);
     DenoiseSettings off;
     off.emitter_edges = false;
     const std::vector<vec3> fitted = denoise(in), kept = denoise(in, off);
@@ -475,16 +476,7 @@ TEST(Denoise, AnEmittersCornersGetTheirShareFromACornerOfTheLinesBeside) {
             emitted[i] = share[i] * lamp;
             truth[i] = reflected + float(exact) / 4096.0f * lamp;
         }
-    DenoiseInput in;
-    in.width = w;
-    in.height = h;
-    in.half[0] = in.half[1] = half;
-    in.albedo = albedo;
-    in.normal = normal;
-    in.position = position;
-    in.coverage = coverage;
-    in.emitted = emitted;
-    in.samples = 16.0f;
+    DenoiseInput in = outline_frame(w, h, half, albedo, normal, position, coverage, emitted, 16.0f);
     DenoiseSettings off;
     off.emitter_corners = false;
     const std::vector<vec3> fitted = denoise(in), kept = denoise(in, off);
