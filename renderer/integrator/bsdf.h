@@ -225,7 +225,8 @@ private:
     // integrator evaluates one view several times (the light sample's eval and pdf, the sampled
     // direction's pdf and eval, folded lobes'), and these were a fifth of each evaluation's
     // square roots and divisions. Each is the function it replaces of the same number, so the
-    // results are the same; cos_o starts as NaN, which equals nothing.
+    // results are the same; cos_o starts as NaN, which equals nothing. So a GltfBsdf (made per
+    // shading point, on one thread's stack) is not to be shared between threads.
     struct View {
         float cos_o = std::numeric_limits<float>::quiet_NaN();
         float lambda_o = 0.0f, g1_o = 0.0f;  // Ggx::lambda(cos_o), Ggx::g1(cos_o) (isotropic lobe)
