@@ -470,13 +470,16 @@ bool fit_within_noise(const std::vector<double>& wt, double best, int parameters
     return residual <= double(limit) * noise;
 }
 
+// What the edge and corner fits explain at pixel (x, y), clamped to the image: the field over
+// `divisor`, at most 1 (a coverage, or an emission over the window's brightest).
+double field_share(std::span<const float> field, int w, int h, int x, int y, float divisor) {
+    return std::min(1.0, double(field[size_t(std::clamp(y, 0, h - 1)) * size_t(w) + size_t(std::clamp(x, 0, w - 1))]) / double(divisor));
+}
+
 bool fit_edge(const DenoiseInput& in, const DenoiseSettings& st, int x, int y, const std::vector<double>& wt, float& result,
               std::span<const float> field, float divisor = 1.0f, Edge* line = nullptr) {
     const int r = st.coverage_radius, w = in.width, h = in.height, side = 2 * r + 1;
-    auto cov = [&](int dx, int dy) {
-        return std::min(1.0, double(field[size_t(std::clamp(y + dy, 0, h - 1)) * size_t(w) + size_t(std::clamp(x + dx, 0, w - 1))]) /
-                                 double(divisor));
-    };
+    auto cov = [&](int dx, int dy) { return field_share(field, w, h, x + dx, y + dy, divisor); };
     auto cost = [&](double th, double d) {
         const double ca = std::cos(th), sa = std::sin(th);
         double e = 0.0;
@@ -568,8 +571,7 @@ bool fit_corner(const DenoiseInput& in, const DenoiseSettings& st, int x, int y,
     std::vector<double> target(size_t(side) * size_t(side));
     for (int dy = -r; dy <= r; ++dy)
         for (int dx = -r; dx <= r; ++dx)
-            target[size_t((dy + r) * side + dx + r)] = std::min(1.0, double(field[size_t(std::clamp(y + dy, 0, h - 1)) * size_t(w) +
-                                                                            size_t(std::clamp(x + dx, 0, w - 1))]) / double(divisor));
+            target[size_t((dy + r) * side + dx + r)] = field_share(field, w, h, x + dx, y + dy, divisor);
     auto coverage = [&](const double p[4], bool concave, double ox, double oy) {
         const double sign = concave ? -1.0 : 1.0;
         const double n[2][2] = {{sign * std::cos(p[0]), sign * std::sin(p[0])}, {sign * std::cos(p[2]), sign * std::sin(p[2])}};

@@ -421,15 +421,16 @@ bool LightSampler::sample(LightSelection selection, const vec3& p, const vec3& n
         if (tri.only_uv) {
             // The point's UV interpolated as make_surface_point does (the same expression, so the
             // same bits), and eval_emission's lookup of it.
-            SurfaceHit s;
+            const TextureRef& ref = tri.textured->emissive_texture;
             const float b0 = 1.0f - b.x - b.y;
-            s.uv[tri.textured->emissive_texture.texcoord] = b0 * tri.uv[0] + b.x * tri.uv[1] + b.y * tri.uv[2];
+            const vec2 uv = b0 * tri.uv[0] + b.x * tri.uv[1] + b.y * tri.uv[2];
             if (tri.uniform) {
                 // eval_emission's arithmetic with the lookup's texels known (Texture::sample_uniform).
-                const TextureRef& ref = tri.textured->emissive_texture;
                 out.radiance = tri.textured->emissive;
-                out.radiance *= vec3(m_scene.textures[ref.texture].sample_uniform(ref.apply(s.uv[ref.texcoord]), tri.texel));
+                out.radiance *= vec3(m_scene.textures[ref.texture].sample_uniform(ref.apply(uv), tri.texel));
             } else {
+                SurfaceHit s;
+                s.uv[ref.texcoord] = uv;
                 out.radiance = eval_emission(m_scene, *tri.textured, s);
             }
         } else if (tri.textured) {  // an unlit vertex-coloured emitter: the point's colour too
