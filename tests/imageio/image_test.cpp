@@ -1,4 +1,5 @@
 #include "imageio/image.h"
+#include "imageio/texture_image.h"
 
 #include "core/error.h"
 #include "imageio/test_util.h"
@@ -6,6 +7,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 
@@ -103,6 +105,52 @@ TEST(ReadImageMemory, PngJpegExrHdrMatchTheFileReader) {
         EXPECT_EQ(from_memory.height, from_file.height);
         EXPECT_EQ(from_memory.channels, from_file.channels);
         EXPECT_EQ(from_memory.pixels, from_file.pixels);
+    }
+}
+
+// 8-bit textures (read_texture_memory: RGBA8 in 4 x 4 blocks, decoded a strip of native rows at
+// a time) hold exactly what the float reader gives, times 255, expanded to RGBA: every channel
+// count, formats with and without an IOProxy (SGI goes through a temporary file), a tiled TIFF
+// (no native scanlines), sizes with partial blocks and more rows than one strip.
+TEST(ReadTextureMemory, EightBitTexelsAreTheImageReadersInTheirBlocks) {
+    ScratchDir dir;
+    struct Case { const char* ext; int channels; int tile; };
+    for (const Case c : {Case{"png", 1, 0}, {"png", 2, 0}, {"png", 3, 0}, {"png", 4, 0}, {"jpg", 1, 0}, {"jpg", 3, 0},
+                         {"tif", 3, 0}, {"tif", 4, 16}, {"sgi", 3, 0}, {"bmp", 3, 0}, {"tga", 4, 0}}) {
+        const int w = 37, h = 70;
+        std::string name = "t";  // built piecewise: GCC 12's false -Wrestrict on "literal" + std::string
+        name += std::to_string(c.channels) + "_" + std::to_string(c.tile) + "." + c.ext;
+        SCOPED_TRACE(name);
+        const auto file = dir / name;
+        const auto px = gradient(w, h, c.channels);
+        if (c.tile) {
+            auto out = OIIO::ImageOutput::create(file.string());
+            ASSERT_TRUE(out);
+            OIIO::ImageSpec spec(w, h, c.channels, OIIO::TypeDesc::UINT8);
+            spec.tile_width = spec.tile_height = c.tile;
+            spec.attribute("oiio:UnassociatedAlpha", 1);
+            ASSERT_TRUE(out->open(file.string(), spec)) << out->geterror();
+            ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, px.data())) << out->geterror();
+            ASSERT_TRUE(out->close());
+        } else {
+            write_with_oiio(file, w, h, c.channels, px);
+        }
+        const Image image = read_image(file);
+        const TextureImage texture = read_texture_memory(test::file_bytes(file), name);  // formats without a magic number go by the name
+        ASSERT_TRUE(texture.rgba8) << "an 8-bit source stays 8-bit";
+        ASSERT_EQ(texture.width, w);
+        ASSERT_EQ(texture.height, h);
+        ASSERT_EQ(texture.source_channels, image.channels);
+        const int nc = image.channels;
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                const float* v = image.pixels.data() + (size_t(y) * w + x) * size_t(nc);
+                const auto code = [&](int ch) { return int(std::lround(v[ch] * 255.0f)); };
+                const int want[4] = {code(0), code(nc >= 3 ? 1 : 0), code(nc >= 3 ? 2 : 0),
+                                     nc == 2 ? code(1) : nc == 4 ? code(3) : 255};
+                const uint8_t* got = texture.rgba8.get() + 4 * tiled_texel_index(x, y, w);
+                for (int ch = 0; ch < 4; ++ch) ASSERT_EQ(int(got[ch]), want[ch]) << x << "," << y << " channel " << ch;
+            }
     }
 }
 

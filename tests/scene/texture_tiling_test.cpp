@@ -5,8 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <memory>
+#include <vector>
 
 namespace orbitrace {
 namespace {
@@ -32,6 +34,40 @@ TEST(TextureTiling, EveryTexelAtItsBlockAddressPaddingZero) {
             for (int c = 0; c < 4; ++c) ASSERT_EQ(tiled[t * 4 + c], 0) << "padding texel " << t;
         }
     }
+}
+
+// From a decoder's rows of 1, 2, 3 or 5 channels: each texel's first four at most expanded as
+// TextureImage says (grey into RGB, grey-alpha into RGB and A, a missing alpha 255), at its block
+// address; padding zero.
+TEST(TextureTiling, RowsOfFewerChannelsExpandIntoTheirBlocks) {
+    for (int stride : {1, 2, 3, 4, 5})  // 5: a fifth channel, left out
+        for (const auto& [w, h] : {std::pair{1, 1}, {4, 4}, {7, 5}, {13, 9}}) {
+            SCOPED_TRACE(std::to_string(stride) + " channels, " + std::to_string(w) + " x " + std::to_string(h));
+            const int channels = std::min(stride, 4);
+            std::vector<uint8_t> rows(size_t(w) * h * stride);
+            for (size_t i = 0; i < rows.size(); ++i) rows[i] = uint8_t(1 + (i * 97 + i / 5) % 254);  // never 0 or 255
+            std::vector<uint8_t> tiled(tiled_rgba8_bytes(w, h), uint8_t(0xab));
+            for (int y = 0; y < h; y += 4)
+                tile_rows_to_rgba8(rows.data() + size_t(y) * w * stride, std::min(stride, 4), stride, y, std::min(4, h - y), w,
+                                   tiled.data());
+            std::vector<bool> used(tiled.size() / 4, false);
+            for (int y = 0; y < h; ++y)
+                for (int x = 0; x < w; ++x) {
+                    const uint8_t* src = rows.data() + (size_t(y) * w + x) * stride;
+                    const uint8_t grey = src[0];
+                    const std::array<uint8_t, 4> want = channels == 1   ? std::array<uint8_t, 4>{grey, grey, grey, 255}
+                                                        : channels == 2 ? std::array<uint8_t, 4>{grey, grey, grey, src[1]}
+                                                        : channels == 3 ? std::array<uint8_t, 4>{src[0], src[1], src[2], 255}
+                                                                        : std::array<uint8_t, 4>{src[0], src[1], src[2], src[3]};
+                    const size_t t = tiled_texel_index(x, y, w);
+                    used[t] = true;
+                    for (int c = 0; c < 4; ++c) ASSERT_EQ(tiled[t * 4 + c], want[size_t(c)]) << x << "," << y << " channel " << c;
+                }
+            for (size_t t = 0; t < used.size(); ++t) {
+                if (used[t]) continue;
+                for (int c = 0; c < 4; ++c) ASSERT_EQ(tiled[t * 4 + c], 0) << "padding texel " << t;
+            }
+        }
 }
 
 // The glTF wrap modes, written out without texture.cpp's shortcuts (repeat's power-of-two mask,

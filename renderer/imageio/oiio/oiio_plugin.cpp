@@ -23,6 +23,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string_view>
+#include <vector>
 
 namespace orbitrace {
 namespace {
@@ -91,7 +92,8 @@ void expand_to_rgba(T* p, size_t n, int nc, T one) {
 std::shared_ptr<float[]> read_rgba32f(OIIO::ImageInput& in, const std::string& where) {
     const OIIO::ImageSpec& spec = in.spec();
     const size_t n = size_t(spec.width) * size_t(spec.height);
-    std::shared_ptr<float[]> rgba(new float[n * 4]);  // default-initialised: no zero fill
+    const std::shared_ptr<uint8_t[]> storage = allocate_texels(n * 4 * sizeof(float));
+    std::shared_ptr<float[]> rgba(storage, reinterpret_cast<float*>(storage.get()));
     const int nc = std::min(spec.nchannels, 4);
     if (!in.read_image(0, 0, 0, nc, OIIO::TypeDesc::FLOAT, rgba.get(), OIIO::stride_t(4 * sizeof(float))))
         throw input_error(where, "cannot decode image: " + in.geterror());
@@ -99,24 +101,39 @@ std::shared_ptr<float[]> read_rgba32f(OIIO::ImageInput& in, const std::string& w
     return rgba;
 }
 
-// 8-bit images decoded four rows at a time into a strip that stays in cache, expanded to RGBA
-// there and copied into their 4 x 4 blocks (texture_image.h): no whole-image row-major copy to
-// allocate, fault in and re-lay out (a quarter of a textured scene's load CPU went to that).
+// 8-bit images decoded a strip of rows at a time, as stored, into a buffer that stays in cache
+// and from there expanded to RGBA in their 4 x 4 blocks (texture_image.h) in one pass: no
+// whole-image row-major copy to allocate, fault in and re-lay out (a quarter of a textured
+// scene's load CPU went to that). The strip is read with read_native_scanlines: OIIO 2.4's
+// read_scanlines allocates a 64 MB conversion buffer on every call, even when it converts
+// nothing, faults in what it uses of it, copies from it and unmaps it (2,500 times for the
+// courtyard of docs/performance.md).
 std::shared_ptr<uint8_t[]> read_rgba8_tiled(OIIO::ImageInput& in, const std::string& where) {
     const OIIO::ImageSpec& spec = in.spec();
-    const int nc = std::min(spec.nchannels, 4);
-    std::shared_ptr<uint8_t[]> tiled(new uint8_t[tiled_rgba8_bytes(spec.width, spec.height)]);
-    constexpr int kStripRows = 32;  // a multiple of 4; 256 KB a strip at 2048 texels a row
-    std::unique_ptr<uint8_t[]> strip(new uint8_t[size_t(spec.width) * 4 * kStripRows]);
+    const int stride = spec.nchannels, nc = std::min(stride, 4);
+    std::shared_ptr<uint8_t[]> tiled = allocate_texels(tiled_rgba8_bytes(spec.width, spec.height));
+    const size_t row_bytes = size_t(spec.width) * size_t(stride);
+    auto tile = [&](const uint8_t* rows, int y, int count) {
+        for (int r = 0; r < count; r += 4)
+            tile_rows_to_rgba8(rows + size_t(r) * row_bytes, nc, stride, y + r, std::min(4, count - r), spec.width, tiled.get());
+    };
+    if (spec.tile_width > 0) {
+        // A tiled file (TIFF) has no native scanlines, and OIIO 2.4.7's read_scanlines divides by
+        // zero on one (SIGFPE: a texture could kill the process); read_image reads its tiles.
+        std::vector<uint8_t> whole(row_bytes * size_t(spec.height));
+        if (!in.read_image(0, 0, 0, stride, OIIO::TypeDesc::UINT8, whole.data()))
+            throw input_error(where, "cannot decode image: " + in.geterror());
+        tile(whole.data(), 0, spec.height);
+        return tiled;
+    }
+    constexpr int kStripRows = 32;  // a multiple of 4; 192 KB at 2048 RGB texels a row
+    thread_local std::vector<uint8_t> strip;  // kept between images: no fresh pages to fault in
+    strip.resize(std::max(strip.size(), row_bytes * kStripRows));
     for (int y = 0; y < spec.height; y += kStripRows) {
         const int rows = std::min(kStripRows, spec.height - y);
-        if (!in.read_scanlines(0, 0, spec.y + y, spec.y + y + rows, 0, 0, nc, OIIO::TypeDesc::UINT8, strip.get(),
-                               OIIO::stride_t(4)))
+        if (!in.read_native_scanlines(0, 0, spec.y + y, spec.y + y + rows, 0, strip.data()))
             throw input_error(where, "cannot decode image: " + in.geterror());
-        expand_to_rgba(strip.get(), size_t(spec.width) * size_t(rows), nc, uint8_t(255));
-        for (int r = 0; r < rows; r += 4)
-            tile_rgba8_rows(strip.get() + size_t(r) * size_t(spec.width) * 4, y + r, std::min(4, rows - r), spec.width,
-                            tiled.get());
+        tile(strip.data(), y, rows);
     }
     return tiled;
 }
@@ -126,7 +143,8 @@ TextureImage read_opened_texture(OIIO::ImageInput& in, const std::string& where)
     check_shape(spec, where);
     TextureImage image{spec.width, spec.height, spec.nchannels, {}, {}};
     // Integer formats are normalised by OIIO (8-bit v -> v / 255, 16-bit v -> v / 65535).
-    if (spec.format.basetype == OIIO::TypeDesc::UINT8)
+    // Native 8-bit texels, the same type in every channel (read_rgba8_tiled reads them as stored).
+    if (spec.format == OIIO::TypeDesc::UINT8 && spec.channelformats.empty())
         image.rgba8 = read_rgba8_tiled(in, where);
     else
         image.rgba32f = read_rgba32f(in, where);
