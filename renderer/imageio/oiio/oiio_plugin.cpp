@@ -127,8 +127,14 @@ std::shared_ptr<uint8_t[]> read_rgba8_tiled(OIIO::ImageInput& in, const std::str
         return tiled;
     }
     constexpr int kStripRows = 32;  // a multiple of 4; 192 KB at 2048 RGB texels a row
-    thread_local std::vector<uint8_t> strip;  // kept between images: no fresh pages to fault in
-    strip.resize(std::max(strip.size(), row_bytes * kStripRows));
+    // Kept between images (no fresh pages to fault in), up to 1 MB: a strip of a stranger's image
+    // of many channels may be far larger, and is freed after it.
+    constexpr size_t kKeptStrip = size_t(1) << 20;
+    thread_local std::vector<uint8_t> kept;
+    std::vector<uint8_t> own;
+    const size_t strip_bytes = row_bytes * size_t(std::min(kStripRows, spec.height));
+    std::vector<uint8_t>& strip = strip_bytes <= kKeptStrip ? kept : own;
+    if (strip.size() < strip_bytes) strip.resize(strip_bytes);
     for (int y = 0; y < spec.height; y += kStripRows) {
         const int rows = std::min(kStripRows, spec.height - y);
         if (!in.read_native_scanlines(0, 0, spec.y + y, spec.y + y + rows, 0, strip.data()))
