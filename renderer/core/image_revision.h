@@ -7,12 +7,14 @@
 //   1  every build before the number existed (no orbitrace:imageRevision in the header)
 //   2  the light tree became the default emitter sampler (--light-sampler tree), and every
 //      image-changing fix up to then that the version number (0.1.0 throughout) did not mark
+//   3  the albedo AOV is the first hit's directional albedo (specular, clearcoat and sheen
+//      included), not its diffuse part: the AOV and every --denoise beauty change
 //
 // The denoiser's own revision is in the fingerprint's settings (denoise=nforN) as well.
 #pragma once
 
 namespace orbitrace {
 
-inline constexpr int kImageRevision = 2;
+inline constexpr int kImageRevision = 3;
 
 }  // namespace orbitrace

@@ -148,8 +148,18 @@ public:
         return true;
     }
 
-    // Fresnel-weighted diffuse albedo estimate (the "albedo" AOV).
-    vec3 albedo() const { return glm::mix(m_base * (vec3(1.0f) - m_f0_dielectric), m_base, m_metallic); }
+    // The "albedo" AOV at wo (local, wo.z > 0): a dielectric's directional albedo, what it reflects
+    // of a uniform white sky (the coupled diffuse lobe's base (1 - E(wo)) plus the specular layer's
+    // E(wo)), and a metal's colour (its F0). What OIDN and Cycles' denoising albedo mean: a glossy
+    // surface's albedo includes its specular reflectance. The denoiser divides by it; the diffuse
+    // part alone (0 in a channel of a pure green paint) magnified that channel's specular
+    // reflection a hundredfold and made bright dots where such a surface met another
+    // (docs/denoising.md).
+    vec3 albedo(const vec3& wo) const {
+        if (m_lambert) return m_base;
+        const vec3 e = dielectric_albedo(std::clamp(wo.z, 0.0f, 1.0f));
+        return glm::mix(m_base * (vec3(1.0f) - e) + e, m_base, m_metallic);
+    }
 
     float alpha() const { return m_ggx.alpha(); }
 

@@ -328,8 +328,32 @@ public:
     }
 
     bool transmits() const { return m_w_trans > 0.0f; }
-    // The "albedo" AOV: the base's, with the transmitted part's tint.
-    vec3 albedo() const { return m_w_base * m_base.albedo() + m_w_trans * m_base_color; }
+    // The "albedo" AOV (GltfBsdf::albedo): an estimate of the layers' directional albedo at wo, as
+    // eval stacks them: the coat's E(wo) over what it lets through both ways (at wo, and on
+    // average over the light's directions) of the sheen's and of the base's, the transmitted
+    // part by its tint (tests/integrator/layers_test.cpp compares it with sample()).
+    vec3 albedo(const vec3& wo) const {
+        vec3 under(0.0f);
+        if (m_w_base > 0.0f) under += m_w_base * m_base.albedo(wo);
+        if (m_w_trans > 0.0f) under += m_w_trans * m_base_color;
+        const float mu = std::clamp(wo.z, 0.0f, 1.0f);
+        // eval lets min(sheen_pass(wo), sheen_pass(wi)) of the base through: averaged over
+        // cosine-weighted light directions (8 midpoints in cos^2), for the AOV alone.
+        float through = 1.0f;
+        if (m_sheen_max > 0.0f) {
+            const float at_view = sheen_pass(mu);
+            through = 0.0f;
+            for (int k = 0; k < 8; ++k) through += std::min(at_view, sheen_pass(std::sqrt((float(k) + 0.5f) / 8.0f)));
+            through /= 8.0f;
+        }
+        vec3 a = through * under;
+        if (m_sheen_max > 0.0f) a += m_sheen_color * sheen::albedo(m_sheen_roughness, mu);
+        if (m_coat_weight > 0.0f) {
+            const float coat_avg = 0.04f * m_coat_albedo.avg.a + 0.96f * m_coat_albedo.avg.b;
+            a = a * (coat_pass(wo) * (1.0f - m_coat_weight * coat_avg)) + vec3(m_coat_weight * coat_albedo(wo));
+        }
+        return a;
+    }
 
 private:
     struct Probabilities {

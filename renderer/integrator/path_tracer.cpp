@@ -212,10 +212,12 @@ bool PathTracer::shade(PathState& path, int bounce, bool found, const Hit& hit, 
         radiance += beta * sp.emission * w;
         if (bounce == 0) first.emitted = sp.emission;
     }
-    const auto write_first = [&](const vec3& albedo) {
+    // The first hit's AOVs; albedo_at(wo in the frame the BSDF shades in, as scatter makes it).
+    const auto write_first = [&](const auto& albedo_at) {
         first.hit = true;  // the coverage (alpha) is always needed, the rest with AOVs only
         if (st.aovs) {
-            first.albedo = albedo;
+            const Frame frame = Frame::from_normal(mat.normal_texture.valid() ? ensure_valid_reflection(ng, wo, ns) : ns);
+            first.albedo = albedo_at(frame.to_local(wo));
             first.normal = ns;
             first.position = s.p;
             first.depth = float(glm::dot(dvec3(s.p) - basis.origin_d, basis.forward_d));
@@ -243,14 +245,14 @@ bool PathTracer::shade(PathState& path, int bounce, bool found, const Hit& hit, 
         p.iridescence = {sp.iridescence, mat.iridescence_ior, sp.iridescence_thickness};
         p.anisotropy = local_anisotropy(sp, mat, ng, ns, wo);
         const LayeredBsdf bsdf(sp.base_color, sp.metallic, sp.roughness, mat.ior, sp.specular, sp.specular_color, p);
-        if (bounce == 0) write_first(bsdf.albedo());
+        if (bounce == 0) write_first([&](const vec3& w) { return bsdf.albedo(w); });
         if (bounce == st.max_depth + 1) return false;
         return scatter(path, bounce, s, mat, ng, ns, wo, bsdf, bsdf.transmits(), p.thin, st, shadow, numbers);
     }
     const GltfBsdf bsdf(sp.base_color, sp.metallic, sp.roughness, mat.ior, sp.specular, sp.specular_color,
                         {sp.iridescence, mat.iridescence_ior, sp.iridescence_thickness},
                         local_anisotropy(sp, mat, ng, ns, wo));
-    if (bounce == 0) write_first(bsdf.albedo());
+    if (bounce == 0) write_first([&](const vec3& w) { return bsdf.albedo(w); });
     if (bounce == st.max_depth + 1) return false;
     return scatter(path, bounce, s, mat, ng, ns, wo, bsdf, false, true, st, shadow, numbers);
 }

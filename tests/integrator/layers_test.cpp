@@ -411,5 +411,60 @@ TEST(Layers, SheenAlbedoTableMatchesTheLobe) {
     }
 }
 
+// The albedo AOV (the denoiser's divisor) is the directional albedo toward the view: what the
+// BSDF reflects of a uniform white sky, per channel, by its own sampling. A dielectric's exactly
+// (base (1 - E) + E: the coupled diffuse lobe integrates to base (1 - E(wo))), specular included,
+// so a pure green paint's red channel is its specular layer's E, not 0 (ToyCar's paint, whose 0
+// made the denoiser's bright dots: docs/denoising.md); the layers' within a few per cent (the
+// coat's attenuation is taken at the view only). A metal's albedo is its colour.
+template <class B>
+vec3 reflected_by_sampling(const B& b, const vec3& wo, int n, uint32_t seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u01(0.0f, 1.0f);
+    dvec3 sum(0.0);
+    for (int i = 0; i < n; ++i) {
+        const float u_lobe = u01(rng);
+        const vec2 u(u01(rng), u01(rng));
+        BsdfSample s;
+        if (b.sample(wo, u_lobe, u, sample_cosine_hemisphere(u), s) && s.wi.z > 0.0f) sum += dvec3(s.weight);
+    }
+    return vec3(sum / double(n));
+}
+
+TEST(AlbedoAov, IsTheDirectionalAlbedoTowardTheView) {
+    constexpr int n = 1 << 16;
+    uint32_t seed = 7;
+    const vec3 green(0.0f, 0.6f, 0.05f);
+    float worst = 0.0f, worst_layered = 0.0f;
+    for (float roughness : {0.2f, 0.5f, 1.0f})
+        for (float cos_o : {0.3f, 0.7f, 1.0f}) {
+            const vec3 wo(std::sqrt(1.0f - cos_o * cos_o), 0.0f, cos_o);
+            const std::string where = "roughness " + std::to_string(roughness) + " cos_o " + std::to_string(cos_o);
+            const GltfBsdf paint(green, 0.0f, roughness, 1.5f, 1.0f, vec3(1.0f));
+            const vec3 a = paint.albedo(wo), e = reflected_by_sampling(paint, wo, n, seed++);
+            EXPECT_GT(e.r, 0.01f) << where;  // the specular layer's reflectance, which the AOV must have
+            for (int c = 0; c < 3; ++c) EXPECT_NEAR(a[c], e[c], 0.002f + 0.02f * e[c]) << where << " channel " << c;
+            worst = std::max(worst, max_component(glm::abs(a - e)));
+            EXPECT_EQ(GltfBsdf(green, 1.0f, roughness, 1.5f, 1.0f, vec3(1.0f)).albedo(wo), green) << where;
+
+            LayerParams p;
+            p.clearcoat = 1.0f;
+            p.clearcoat_roughness = 0.1f;
+            const LayeredBsdf coated(green, 0.0f, roughness, 1.5f, 1.0f, vec3(1.0f), p);
+            p.clearcoat = 0.0f;
+            p.sheen_color = vec3(0.9f, 0.2f, 0.1f);
+            p.sheen_roughness = 0.6f;
+            const LayeredBsdf sheen(green, 0.0f, roughness, 1.5f, 1.0f, vec3(1.0f), p);
+            for (const LayeredBsdf* b : {&coated, &sheen}) {
+                const vec3 la = b->albedo(wo), le = reflected_by_sampling(*b, wo, n, seed++);
+                EXPECT_GT(la.r, a.r + 0.01f) << where << ": the coat's or sheen's reflectance is missing";
+                for (int c = 0; c < 3; ++c) EXPECT_NEAR(la[c], le[c], 0.01f + 0.08f * le[c]) << where << " channel " << c;
+                worst_layered = std::max(worst_layered, max_component(glm::abs(la - le) / (le + vec3(0.01f))));
+            }
+        }
+    std::printf("albedo AOV against sample(): dielectric largest |difference| %.4f, layered largest relative %.3f\n", worst,
+                worst_layered);
+}
+
 }  // namespace
 }  // namespace orbitrace::test

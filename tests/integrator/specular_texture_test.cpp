@@ -1,7 +1,8 @@
 // KHR_materials_specular textures: specularTexture's alpha scales specularFactor, and
 // specularColorTexture's RGB (sRGB) scales specularColorFactor. The albedo AOV of a dielectric
-// is base x (1 - F0) with F0 = min(((ior - 1) / (ior + 1))^2 x specular colour, 1) x specular,
-// so each quad's AOV must be what GltfBsdf gives for the expected textured parameters.
+// is its directional albedo, base x (1 - E(wo)) + E(wo), with the specular layer's E from F0 =
+// min(((ior - 1) / (ior + 1))^2 x specular colour, 1) x specular, so each quad's AOV must be
+// what GltfBsdf gives for the expected textured parameters, seen from the camera.
 #include "integrator/bsdf.h"
 #include "render_util.h"
 #include "scratch.h"
@@ -64,8 +65,9 @@ std::string write_scene(const std::string& materials) {
 }
 
 TEST(SpecularTextures, StrengthAndColourTexturesScaleTheirFactors) {
-    // ior 3 makes the dielectric F0 0.25, so the textures move the albedo by up to a quarter.
-    const std::string common = R"("pbrMetallicRoughness": {"metallicFactor": 0, "roughnessFactor": 0.5}, "extensions": {"KHR_materials_ior": {"ior": 3}, )";
+    // ior 3 makes the dielectric F0 0.25, so the textures move the albedo by up to a quarter of
+    // (1 - base): a grey base, since a white one's albedo is 1 whatever the specular layer.
+    const std::string common = R"("pbrMetallicRoughness": {"baseColorFactor": [0.25, 0.25, 0.25, 1], "metallicFactor": 0, "roughnessFactor": 0.5}, "extensions": {"KHR_materials_ior": {"ior": 3}, )";
     const std::string file = write_scene(
         "{" + common + R"("KHR_materials_specular": {"specularTexture": {"index": 0}}}}, )" +
         "{" + common + R"("KHR_materials_specular": {"specularColorTexture": {"index": 1}, "specularColorFactor": [1, 1, 0.5]}}}, )" +
@@ -84,23 +86,27 @@ TEST(SpecularTextures, StrengthAndColourTexturesScaleTheirFactors) {
 
     const float a = 128.0f / 255.0f;
     const vec3 orange(1.0f, srgb_decode(128.0f / 255.0f), 0.0f);
-    const vec3 expected[3] = {
-        GltfBsdf(vec3(1.0f), 0.0f, 0.5f, 3.0f, a, vec3(1.0f)).albedo(),
-        GltfBsdf(vec3(1.0f), 0.0f, 0.5f, 3.0f, 1.0f, orange * vec3(1, 1, 0.5f)).albedo(),
-        GltfBsdf(vec3(1.0f), 0.0f, 0.5f, 3.0f, 0.8f * a, orange * vec3(0.5f, 1, 1)).albedo(),
+    const GltfBsdf expected[3] = {
+        GltfBsdf(vec3(0.25f), 0.0f, 0.5f, 3.0f, a, vec3(1.0f)),
+        GltfBsdf(vec3(0.25f), 0.0f, 0.5f, 3.0f, 1.0f, orange * vec3(1, 1, 0.5f)),
+        GltfBsdf(vec3(0.25f), 0.0f, 0.5f, 3.0f, 0.8f * a, orange * vec3(0.5f, 1, 1)),
     };
-    const vec3 untextured = GltfBsdf(vec3(1.0f), 0.0f, 0.5f, 3.0f, 1.0f, vec3(1.0f)).albedo();
+    const GltfBsdf untextured(vec3(0.25f), 0.0f, 0.5f, 3.0f, 1.0f, vec3(1.0f));
+    const vec3 head_on(0.0f, 0.0f, 1.0f);
     double worst[3] = {0, 0, 0};
     int pixels[3] = {0, 0, 0};
     for (size_t i = 0; i < out.rgba.size(); ++i) {
         if (out.rgba[i].a < 1.0f) continue;
         const int q = std::clamp(int(std::floor(out.position[i].x + 1.5f)), 0, 2);
-        worst[q] = std::max(worst[q], double(max_component(glm::abs(out.albedo[i] - expected[q]))));
+        // The quads face +z: the view's cosine is the direction to the camera's z.
+        const vec3 wo(0.0f, 0.0f, glm::normalize(vec3(eye) - out.position[i]).z);
+        worst[q] = std::max(worst[q], double(max_component(glm::abs(out.albedo[i] - expected[q].albedo(wo)))));
         ++pixels[q];
     }
     for (int q = 0; q < 3; ++q) {
         std::printf("quad %d: expected albedo (%.4f, %.4f, %.4f) (untextured %.4f), largest error %.3g over %d px\n", q,
-                    expected[q].x, expected[q].y, expected[q].z, untextured.x, worst[q], pixels[q]);
+                    expected[q].albedo(head_on).x, expected[q].albedo(head_on).y, expected[q].albedo(head_on).z,
+                    untextured.albedo(head_on).x, worst[q], pixels[q]);
         EXPECT_GT(pixels[q], 200);
         EXPECT_LT(worst[q], 1e-3);
     }
