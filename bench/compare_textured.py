@@ -94,6 +94,10 @@ def main():
     a = ap.parse_args()
     if not os.path.exists(a.scene):
         sys.exit("%s: not found; make it with bench/make_textured_scene.py" % a.scene)
+    # Blender resolves the scene's relative URIs (../../samples/...) without following a linked
+    # folder (bench/data/textured as a link), then renders the images it cannot find magenta;
+    # orbitrace follows links. Both read the scene from its real place.
+    a.scene = os.path.realpath(a.scene)
     out = a.out or tempfile.mkdtemp(prefix="orbitrace_textured_")
     os.makedirs(out, exist_ok=True)
 
