@@ -1,5 +1,7 @@
 #include "denoise/denoise.h"
 
+#include "core/simd.h"
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -39,6 +41,10 @@ struct Buffers {
     std::vector<uint8_t> hit;
     std::vector<vec3> position, normal, albedo;  // the features, prefiltered
     std::vector<float> coverage;
+    // The regression's features and values are finite at this pixel and its neighbours' (every
+    // position, normal, coverage and half-buffer value finite, positions within 1e15): a weight of
+    // 0 times any of them is 0 (denoise_tile's sums of every system at once rely on it).
+    std::vector<uint8_t> bounded;
     size_t at(int x, int y) const { return size_t(y) * w + x; }
 };
 
@@ -181,6 +187,14 @@ Buffers prepare(const DenoiseInput& in, const DenoiseSettings& st) {
             const float floor = 1e-6f * (1.0f + glm::length(b.position[i]));
             b.footprint[i] = std::isfinite(best) ? std::max(best, floor) : floor;
         }
+    b.bounded.resize(n);
+    for (size_t i = 0; i < n; ++i) {
+        bool ok = std::isfinite(b.coverage[i]);
+        for (int c = 0; c < 3; ++c)
+            ok = ok && std::abs(b.position[i][c]) < 1e15f && std::isfinite(b.normal[i][c]) && std::isfinite(b.u[0][i][c]) &&
+                 std::isfinite(b.u[1][i][c]);
+        b.bounded[i] = ok;
+    }
     return b;
 }
 
@@ -205,6 +219,47 @@ inline float exp_neg(float x) {
     return p * scale;
 }
 
+// Eight floats, one lane per system (candidate * 2 + half): the weights and regression sums of every
+// candidate and half for one neighbour at once, in the same operations, so the same bits, as one
+// system at a time. GCC / Clang vector extensions; denoise_tile is compiled for AVX-512, AVX2 and
+// baseline x86-64 (ORBITRACE_SIMD_CLONES), where a V8 is two SSE registers. Passed by reference
+// only: a 32-byte vector passed by value has another ABI with AVX than without (-Wpsabi). Aligned
+// to 32 explicitly: without AVX GCC gives the type 16, so its vectors would be allocated at 16 and
+// the AVX clones' aligned loads would fault.
+constexpr int kLanes = 2 * kMaxCandidates;
+using V8 = float __attribute__((vector_size(4 * kLanes), aligned(4 * kLanes)));
+using V8i = int32_t __attribute__((vector_size(4 * kLanes), aligned(4 * kLanes)));
+
+// One pixel's regression coefficients for every system: k[feature][channel], lane = system.
+struct LaneCoefficients {
+    V8 k[kFeatures][3];
+};
+
+// exp_neg of every lane, by the scalar one's operations in its order (the same bits): its floor is
+// the truncation, less one where that is above (exact within the clamped range).
+inline void exp_neg(const V8& x, V8& out) {
+    const V8 lo = V8{} - 87.0f;
+    const V8 t = (x < lo ? lo : x) * 1.44269504f;  // std::max(x, -87)
+    const V8 y = t + 0.5f;
+    V8i i = __builtin_convertvector(y, V8i);
+    V8 fi = __builtin_convertvector(i, V8);
+    const V8i above = fi > y;
+    fi = above ? fi - 1.0f : fi;
+    i += above;  // -1 where above
+    const V8 f = (t - fi) * 0.693147181f;
+    V8 p = V8{} + 1.0f / 720.0f;
+    p = p * f + 1.0f / 120.0f;
+    p = p * f + 1.0f / 24.0f;
+    p = p * f + 1.0f / 6.0f;
+    p = p * f + 0.5f;
+    p = p * f + 1.0f;
+    p = p * f + 1.0f;
+    const V8i bits = (i + 127) << 23;
+    V8 scale;
+    std::memcpy(&scale, &bits, sizeof scale);
+    out = p * scale;
+}
+
 // One tile of pixels: for every offset in the window, the NL-means distances of both half-buffers'
 // patches (once, for every bandwidth: a bandwidth k only divides the distance by k^2), and with
 // them the weights of every candidate bandwidth and half (the weights of one half filter the
@@ -212,51 +267,58 @@ inline float exp_neg(float x) {
 // feature weights, computed once. The first pass (predict = false) solves each pixel's weighted
 // least squares into coef; the second (NFOR's collaborative reconstruction) averages, for each
 // pixel, what the regressions of every window it lies in predict for it, with the same weights:
-// each pixel is estimated by up to (2r+1)^2 fits instead of one. coef and out are indexed
-// [candidate * 2 + half].
-void denoise_tile(const Buffers& b, const DenoiseSettings& st, int candidates, int x0, int y0, int x1, int y1,
-                  bool predict, std::vector<Coefficients>* coef, std::vector<float>* divergence, std::vector<vec3>* out) {
+// each pixel is estimated by up to (2r+1)^2 fits instead of one. coef's lanes and out are indexed
+// [candidate * 2 + half]. Every system's weight and sums for a neighbour are one V8 (a lane each).
+ORBITRACE_SIMD_CLONES void denoise_tile(const Buffers& b, const DenoiseSettings& st, int candidates, int x0, int y0, int x1,
+                                        int y1, bool predict, std::vector<LaneCoefficients>& coef,
+                                        std::vector<float>* divergence, std::vector<vec3>* out) {
     const int tw = x1 - x0, th = y1 - y0;
     const int R = st.window_radius, P = st.patch_radius;
     const int ew = tw + 2 * P, eh = th + 2 * P;  // the tile grown by the patch radius
     const int systems = 2 * candidates;
     // float sums: at most (2R+1)^2 terms of features within [-2, 2], far from float's limits; the
-    // solve is in double. The full 8x8 (not the upper triangle), as rows of two 4-float vectors
-    // (GCC / Clang vector extensions: the compiler did not vectorise the scalar loops).
+    // solve is in double. The upper triangle of X^T W X, row by row as solve_normal_equations packs
+    // it (its first element, the sum of w f_0 f_0 = w, is the weight sum), and X^T W y per channel.
     struct Fit {
-        V4 xtx[kFeatures][2];  // row i: sum of w f_i f_0..3, w f_i f_4..7
-        V4 xty[3][2];          // per channel: sum of w c f_0..3, w c f_4..7
-        float weight;
+        V8 xtx[kPairs];
+        V8 xty[3][kFeatures];
     };
     struct Prediction {
-        float sum[3];
-        float weight;
+        V8 sum[3];
+        V8 weight;
     };
     std::vector<Fit> fits;
     std::vector<Prediction> preds;
-    if (predict) preds.assign(size_t(tw) * th * systems, Prediction{});
-    else fits.assign(size_t(tw) * th * systems, Fit{});
+    if (predict) preds.assign(size_t(tw) * th, Prediction{});
+    else fits.assign(size_t(tw) * th, Fit{});
     std::vector<float> term(size_t(ew) * eh), rows(size_t(tw) * eh), dist[2];
     for (auto& d : dist) d.resize(size_t(tw) * th);
     auto clamp_x = [&](int x) { return std::clamp(x, 0, b.w - 1); };
     auto clamp_y = [&](int y) { return std::clamp(y, 0, b.h - 1); };
-    float inv_k2[kMaxCandidates];
-    float gate[kMaxCandidates], min_gate = 1.0f;
+    const float ln_min_weight = -9.2103404f;  // ln(1e-4): lighter neighbours are skipped
+    // Per lane: the candidate's 1 / k^2 and gate, and the least log weight it takes (above every
+    // weight in a lane without a system, so its weight is 0).
+    V8 inv_k2{}, gate{}, least = V8{} + std::numeric_limits<float>::infinity();
+    float min_gate = 1.0f;
     for (int c = 0; c < candidates; ++c) {
-        inv_k2[c] = 1.0f / (st.k[size_t(c)] * st.k[size_t(c)]);
-        gate[c] = st.gate[size_t(c)];
-        min_gate = std::min(min_gate, gate[c]);
+        const float ik = 1.0f / (st.k[size_t(c)] * st.k[size_t(c)]);
+        for (int h = 0; h < 2; ++h) {
+            inv_k2[2 * c + h] = ik;
+            gate[2 * c + h] = st.gate[size_t(c)];
+            least[2 * c + h] = ln_min_weight;
+        }
+        min_gate = std::min(min_gate, st.gate[size_t(c)]);
     }
     const float patch_area = float((2 * P + 1) * (2 * P + 1));
     const float cov_scale = st.coverage_sigma > 0.0f ? 1.0f / (2.0f * st.coverage_sigma * st.coverage_sigma) : 0.0f;
-    const float ln_min_weight = -9.2103404f;  // ln(1e-4): lighter neighbours are skipped
 
     for (int dy = -R; dy <= R; ++dy)
         for (int dx = -R; dx <= R; ++dx) {
-            float spatial_log_w[kMaxCandidates];  // a candidate's spatial kernel, if it has one
+            V8 spatial_log_w{};  // a candidate's spatial kernel, if it has one
             for (int c = 0; c < candidates; ++c) {
                 const float sigma = st.spatial[size_t(c)];
-                spatial_log_w[c] = sigma > 0.0f ? -float(dx * dx + dy * dy) / (2.0f * sigma * sigma) : 0.0f;
+                const float s = sigma > 0.0f ? -float(dx * dx + dy * dy) / (2.0f * sigma * sigma) : 0.0f;
+                spatial_log_w[2 * c] = spatial_log_w[2 * c + 1] = s;
             }
             // Patch distances (in units of k = 1), one half-buffer at a time.
             for (int h = 0; h < 2; ++h) {
@@ -330,44 +392,72 @@ void denoise_tile(const Buffers& b, const DenoiseSettings& st, int candidates, i
                         f[7] = dc;
                     }
                     const size_t t = size_t(ty) * tw + tx;
-                    const V4 f_lo = {f[0], f[1], f[2], f[3]}, f_hi = {f[4], f[5], f[6], f[7]};
-                    // In the second pass, p's features relative to q, in q's window units: the
-                    // input of q's regression that predicts p.
-                    float g[kFeatures] = {1.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
-                    if (predict && b.hit[p]) {
-                        for (int i = 1; i < kFeatures; ++i) g[i] = -f[i];
-                        const float rescale = b.footprint[p] / b.footprint[q];  // f is in p's window units
-                        for (int i = 1; i <= 3; ++i) g[i] *= rescale;
+                    // Every system's weight: half h's from the other half's patch distance.
+                    const float d1 = dist[1][t], d0 = dist[0][t];
+                    const V8 other_dist = {d1, d0, d1, d0, d1, d0, d1, d0};
+                    const V8 log_w = geometry_log_w * gate + material_log_w + spatial_log_w - other_dist * inv_k2;
+                    const V8i light = log_w < least;  // skipped: weight 0
+                    V8 w;
+                    exp_neg(log_w, w);
+                    w = light ? V8{} : w;
+                    if (predict) {
+                        // p's features relative to q, in q's window units: the input of q's
+                        // regression that predicts p.
+                        float g[kFeatures] = {1.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
+                        if (b.hit[p]) {
+                            for (int i = 1; i < kFeatures; ++i) g[i] = -f[i];
+                            const float rescale = b.footprint[p] / b.footprint[q];  // f is in p's window units
+                            for (int i = 1; i <= 3; ++i) g[i] *= rescale;
+                        }
+                        const LaneCoefficients& k = coef[q];
+                        Prediction& a = preds[t];
+                        for (int ch = 0; ch < 3; ++ch) {
+                            V8 v{};
+                            for (int i = 0; i < kFeatures; ++i) v += k.k[i][ch] * g[i];
+                            const V8 wv = w * v;
+                            a.sum[ch] += light ? V8{} : wv;  // a skipped lane's v may be anything
+                        }
+                        a.weight += w;
+                        continue;
                     }
-                    for (int c = 0; c < candidates; ++c)
-                        for (int h = 0; h < 2; ++h) {
-                            const float log_w = geometry_log_w * gate[c] + material_log_w + spatial_log_w[c] - dist[1 - h][t] * inv_k2[c];
-                            if (log_w < ln_min_weight) continue;
-                            const float w = exp_neg(log_w);
-                            const int sys = c * 2 + h;
-                            if (predict) {
-                                Prediction& a = preds[t * size_t(systems) + size_t(sys)];
-                                const Coefficients& k = coef[sys][q];
-                                vec3 v(0.0f);
-                                for (int i = 0; i < kFeatures; ++i) v += k[size_t(i)] * g[i];
-                                a.weight += w;
-                                for (int ch = 0; ch < 3; ++ch) a.sum[ch] += w * v[ch];
-                                continue;
+                    Fit& a = fits[t];
+                    if (!(b.bounded[p] && b.bounded[q])) {
+                        // A feature or value that is not finite (or near float's limit): a skipped
+                        // system's zero weight times it would not be zero. One system at a time,
+                        // the skipped ones left out.
+                        for (int s = 0; s < systems; ++s) {
+                            if (light[s]) continue;
+                            const vec3 col = b.u[s & 1][q];
+                            for (int i = 0, k = 0; i < kFeatures; ++i) {
+                                const float wi = w[s] * f[i];
+                                for (int j = i; j < kFeatures; ++j, ++k) a.xtx[k][s] += wi * f[j];
                             }
-                            Fit& a = fits[t * size_t(systems) + size_t(sys)];
-                            a.weight += w;
-                            for (int i = 0; i < kFeatures; ++i) {
-                                const float wi = w * f[i];
-                                a.xtx[i][0] += wi * f_lo;
-                                a.xtx[i][1] += wi * f_hi;
-                            }
-                            const vec3 col = b.u[h][q];
                             for (int ch = 0; ch < 3; ++ch) {
-                                const float wc = w * col[ch];
-                                a.xty[ch][0] += wc * f_lo;
-                                a.xty[ch][1] += wc * f_hi;
+                                const float wc = w[s] * col[ch];
+                                for (int j = 0; j < kFeatures; ++j) a.xty[ch][j][s] += wc * f[j];
                             }
                         }
+                        continue;
+                    }
+                    // With f_0 = 1, w f_0 f_j is w f_j; and for the sky every other feature is 0
+                    // (a term of +-0 changes no sum). A skipped system adds 0 (its weight's).
+                    const vec3 c0 = b.u[0][q], c1 = b.u[1][q];
+                    V8 wc[3];  // w times the value, each lane its half's
+                    for (int ch = 0; ch < 3; ++ch) {
+                        const V8 col = {c0[ch], c1[ch], c0[ch], c1[ch], c0[ch], c1[ch], c0[ch], c1[ch]};
+                        wc[ch] = w * col;
+                        a.xty[ch][0] += wc[ch];
+                    }
+                    a.xtx[0] += w;
+                    if (!b.hit[p]) continue;
+                    V8 wf[kFeatures];
+                    wf[0] = w;
+                    for (int i = 1; i < kFeatures; ++i) wf[i] = w * f[i];
+                    for (int j = 1; j < kFeatures; ++j) a.xtx[j] += wf[j];
+                    for (int i = 1, k = kFeatures; i < kFeatures; ++i)
+                        for (int j = i; j < kFeatures; ++j, ++k) a.xtx[k] += wf[i] * f[j];
+                    for (int ch = 0; ch < 3; ++ch)
+                        for (int j = 1; j < kFeatures; ++j) a.xty[ch][j] += wc[ch] * f[j];
                 }
             }
         }
@@ -375,37 +465,41 @@ void denoise_tile(const Buffers& b, const DenoiseSettings& st, int candidates, i
     for (int ty = 0; ty < th; ++ty)
         for (int tx = 0; tx < tw; ++tx) {
             const size_t t = size_t(ty) * tw + tx, p = b.at(x0 + tx, y0 + ty);
+            LaneCoefficients& lanes = coef[p];
             for (int sys = 0; sys < systems; ++sys) {
                 const int h = sys & 1;
                 if (predict) {
-                    const Prediction& a = preds[t * size_t(systems) + size_t(sys)];
-                    const vec3 est = a.weight > 0.0f ? vec3(a.sum[0], a.sum[1], a.sum[2]) / a.weight : coef[sys][p][0];
+                    const Prediction& a = preds[t];
+                    const vec3 est = a.weight[sys] > 0.0f ? vec3(a.sum[0][sys], a.sum[1][sys], a.sum[2][sys]) / a.weight[sys]
+                                                          : vec3(lanes.k[0][0][sys], lanes.k[0][1][sys], lanes.k[0][2][sys]);
                     out[sys][p] = glm::max(est, vec3(0.0f));  // demodulated
                     continue;
                 }
-                const Fit& a = fits[t * size_t(systems) + size_t(sys)];
-                Coefficients& c = coef[sys][p];
+                const Fit& a = fits[t];
+                const float weight = a.xtx[0][sys];
+                Coefficients c;
                 c.fill(vec3(0.0f));
                 c[0] = b.u[h][p];
                 divergence[sys][p] = 1.0f;
-                if (!(a.weight > 0.0f)) continue;
-                std::array<double, kPairs> packed;
-                std::array<dvec3, kFeatures> rhs;
-                for (int i = 0, k = 0; i < kFeatures; ++i) {
-                    rhs[size_t(i)] = dvec3(a.xty[0][i / 4][i % 4], a.xty[1][i / 4][i % 4], a.xty[2][i / 4][i % 4]);
-                    for (int j = i; j < kFeatures; ++j, ++k) packed[size_t(k)] = a.xtx[i][j / 4][j % 4];
+                if (weight > 0.0f) {
+                    std::array<double, kPairs> packed;
+                    std::array<dvec3, kFeatures> rhs;
+                    for (int k = 0; k < kPairs; ++k) packed[size_t(k)] = a.xtx[k][sys];
+                    for (int i = 0; i < kFeatures; ++i) rhs[size_t(i)] = dvec3(a.xty[0][i][sys], a.xty[1][i][sys], a.xty[2][i][sys]);
+                    // The ridge keeps features that do not vary in the window (a flat wall's normal)
+                    // from making the system singular; relative to the weight, so it is scale-free.
+                    // The pixel's own weight is 1 (no feature difference, a patch distance <= 0).
+                    double inverse00 = 0.0;
+                    if (solve_normal_equations(packed, rhs, 1e-3 * double(weight), c, inverse00)) {
+                        divergence[sys][p] = float(std::min(1.0, inverse00));
+                    } else {
+                        c.fill(vec3(0.0f));
+                        c[0] = vec3(rhs[0] / double(weight));  // the weighted mean
+                        divergence[sys][p] = 1.0f / weight;
+                    }
                 }
-                // The ridge keeps features that do not vary in the window (a flat wall's normal)
-                // from making the system singular; relative to the weight, so it is scale-free.
-                // The pixel's own weight is 1 (no feature difference, a patch distance <= 0).
-                double inverse00 = 0.0;
-                if (solve_normal_equations(packed, rhs, 1e-3 * double(a.weight), c, inverse00)) {
-                    divergence[sys][p] = float(std::min(1.0, inverse00));
-                } else {
-                    c.fill(vec3(0.0f));
-                    c[0] = vec3(rhs[0] / double(a.weight));  // the weighted mean
-                    divergence[sys][p] = 1.0f / a.weight;
-                }
+                for (int i = 0; i < kFeatures; ++i)
+                    for (int ch = 0; ch < 3; ++ch) lanes.k[i][ch][sys] = c[size_t(i)][ch];
             }
         }
 }
@@ -1175,10 +1269,9 @@ std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& st) {
     while (candidates < kMaxCandidates && st.k[size_t(candidates)] > 0.0f) ++candidates;
     const int systems = 2 * candidates;
     std::vector<vec3> filtered[2 * kMaxCandidates];
-    std::vector<Coefficients> coef[2 * kMaxCandidates];
+    std::vector<LaneCoefficients> coef(n);
     std::vector<float> divergence[2 * kMaxCandidates];
     for (int s = 0; s < systems; ++s) {
-        coef[s].resize(n);
         divergence[s].resize(n);
         filtered[s].resize(n);
     }
