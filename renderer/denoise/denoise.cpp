@@ -40,6 +40,9 @@ struct Buffers {
     std::vector<float> footprint;  // world distance between neighbouring pixels on the surface
     std::vector<uint8_t> hit;
     std::vector<vec3> position, normal, albedo;  // the features, prefiltered
+    std::vector<float> position_c[3], normal_c[3], albedo_c[3];  // the same, one plane per component
+    std::vector<float> u_c[2][3];  // u, one plane per channel
+    std::vector<int32_t> hit_c;  // hit, as wide as a float (for the loops the compiler vectorises)
     std::vector<float> coverage;
     // The regression's features and values are finite at this pixel and its neighbours' (every
     // position, normal, coverage and half-buffer value finite, positions within 1e15): a weight of
@@ -187,6 +190,22 @@ Buffers prepare(const DenoiseInput& in, const DenoiseSettings& st) {
             const float floor = 1e-6f * (1.0f + glm::length(b.position[i]));
             b.footprint[i] = std::isfinite(best) ? std::max(best, floor) : floor;
         }
+    for (int c = 0; c < 3; ++c) {
+        b.position_c[c].resize(n);
+        b.normal_c[c].resize(n);
+        b.albedo_c[c].resize(n);
+        for (size_t i = 0; i < n; ++i) {
+            b.position_c[c][i] = b.position[i][c];
+            b.normal_c[c][i] = b.normal[i][c];
+            b.albedo_c[c][i] = b.albedo[i][c];
+        }
+    }
+    for (int h = 0; h < 2; ++h)
+        for (int c = 0; c < 3; ++c) {
+            b.u_c[h][c].resize(n);
+            for (size_t i = 0; i < n; ++i) b.u_c[h][c][i] = b.u[h][i][c];
+        }
+    b.hit_c.assign(b.hit.begin(), b.hit.end());
     b.bounded.resize(n);
     for (size_t i = 0; i < n; ++i) {
         bool ok = std::isfinite(b.coverage[i]);
@@ -311,6 +330,18 @@ ORBITRACE_SIMD_CLONES void denoise_tile(const Buffers& b, const DenoiseSettings&
     }
     const float patch_area = float((2 * P + 1) * (2 * P + 1));
     const float cov_scale = st.coverage_sigma > 0.0f ? 1.0f / (2.0f * st.coverage_sigma * st.coverage_sigma) : 0.0f;
+    const float albedo_den = 2.0f * st.albedo_sigma * st.albedo_sigma;
+    const bool one_way = st.coverage_demodulate && st.coverage_one_way;
+    const float* pos[3] = {b.position_c[0].data(), b.position_c[1].data(), b.position_c[2].data()};
+    const float* nrm[3] = {b.normal_c[0].data(), b.normal_c[1].data(), b.normal_c[2].data()};
+    const float* alb[3] = {b.albedo_c[0].data(), b.albedo_c[1].data(), b.albedo_c[2].data()};
+    const int32_t* hit = b.hit_c.data();
+    // One row of the tile against one offset: per column, the feature weights' logs, the features
+    // (feature[0], 1, is not stored), whether the neighbour enters, and its systems' weights.
+    float geometry_log_w[kTile], material_log_w[kTile], feature[kFeatures][kTile], rescale[kTile];
+    int32_t keep[kTile];  // not bool: the compiler does not vectorise a loop that stores bools
+    V8i light[kTile];
+    V8 weight[kTile];
 
     for (int dy = -R; dy <= R; ++dy)
         for (int dx = -R; dx <= R; ++dx) {
@@ -322,17 +353,28 @@ ORBITRACE_SIMD_CLONES void denoise_tile(const Buffers& b, const DenoiseSettings&
             }
             // Patch distances (in units of k = 1), one half-buffer at a time.
             for (int h = 0; h < 2; ++h) {
-                const std::vector<vec3>& u = b.u[h];
+                const float* u[3] = {b.u_c[h][0].data(), b.u_c[h][1].data(), b.u_c[h][2].data()};
+                const float* variance = b.variance.data();
+                auto term_of = [&](size_t p, size_t q) {
+                    const float vp = variance[p], vq = variance[q];
+                    const float dr = u[0][p] - u[0][q], dg = u[1][p] - u[1][q], db = u[2][p] - u[2][q];
+                    const float num = ((dr * dr + dg * dg) + db * db) * (1.0f / 3.0f) - st.alpha * (vp + std::min(vp, vq));
+                    // Clamped: the running box sums below subtract, and inf - inf would be NaN.
+                    return std::min(num / (1e-10f + (vp + vq)), 1e6f);
+                };
+                // the columns whose pixel and neighbour need no clamping (a loop the compiler vectorises)
+                const int inner_lo = std::max({0, P - x0, P - x0 - dx}), inner_hi = std::min({ew, b.w - x0 + P, b.w - x0 + P - dx});
                 for (int ey = 0; ey < eh; ++ey) {
                     const int py = clamp_y(y0 + ey - P), qy = clamp_y(y0 + ey - P + dy);
+                    float* row = &term[size_t(ey) * ew];
                     for (int ex = 0; ex < ew; ++ex) {
-                        const size_t p = b.at(clamp_x(x0 + ex - P), py);
-                        const size_t q = b.at(clamp_x(x0 + ex - P + dx), qy);
-                        const float vp = b.variance[p], vq = b.variance[q];
-                        const vec3 d = u[p] - u[q];
-                        const float num = mean3(d * d) - st.alpha * (vp + std::min(vp, vq));
-                        // Clamped: the running box sums below subtract, and inf - inf would be NaN.
-                        term[size_t(ey) * ew + ex] = std::min(num / (1e-10f + (vp + vq)), 1e6f);
+                        if (ex == inner_lo && inner_lo < inner_hi) {
+                            const size_t p0 = b.at(x0 + ex - P, py), q0 = b.at(x0 + ex - P + dx, qy);
+                            for (int k = 0; k < inner_hi - inner_lo; ++k) row[inner_lo + k] = term_of(p0 + size_t(k), q0 + size_t(k));
+                            ex = inner_hi - 1;
+                            continue;
+                        }
+                        row[ex] = term_of(b.at(clamp_x(x0 + ex - P), py), b.at(clamp_x(x0 + ex - P + dx), qy));
                     }
                 }
                 for (int ey = 0; ey < eh; ++ey) {  // box filter: rows, then columns
@@ -343,71 +385,88 @@ ORBITRACE_SIMD_CLONES void denoise_tile(const Buffers& b, const DenoiseSettings&
                         if (tx + 1 < tw) s += term[size_t(ey) * ew + tx + 2 * P + 1] - term[size_t(ey) * ew + tx];
                     }
                 }
-                for (int tx = 0; tx < tw; ++tx) {
-                    float s = 0.0f;
-                    for (int ey = 0; ey < 2 * P + 1; ++ey) s += rows[size_t(ey) * tw + tx];
-                    for (int ty = 0; ty < th; ++ty) {
-                        dist[h][size_t(ty) * tw + tx] = std::max(0.0f, s / patch_area);
-                        if (ty + 1 < th) s += rows[size_t(ty + 2 * P + 1) * tw + tx] - rows[size_t(ty) * tw + tx];
-                    }
+                // the columns' running sums side by side (each the same sums in the same order)
+                float column[kTile];
+                for (int tx = 0; tx < tw; ++tx) column[tx] = 0.0f;
+                for (int ey = 0; ey < 2 * P + 1; ++ey)
+                    for (int tx = 0; tx < tw; ++tx) column[tx] += rows[size_t(ey) * tw + tx];
+                for (int ty = 0; ty < th; ++ty) {
+                    for (int tx = 0; tx < tw; ++tx) dist[h][size_t(ty) * tw + tx] = std::max(0.0f, column[tx] / patch_area);
+                    if (ty + 1 < th)
+                        for (int tx = 0; tx < tw; ++tx) column[tx] += rows[size_t(ty + 2 * P + 1) * tw + tx] - rows[size_t(ty) * tw + tx];
                 }
             }
-            // Feature weights and the regression sums.
+            // Feature weights and the regression sums, a row of the tile at a time: first every
+            // column's features and feature weights (a loop over planes of floats, which the
+            // compiler vectorises), then their systems' weights (independent exps, pipelined),
+            // then the sums.
             for (int ty = 0; ty < th; ++ty) {
                 const int y = y0 + ty, qy = y + dy;
                 if (qy < 0 || qy >= b.h) continue;
-                for (int tx = 0; tx < tw; ++tx) {
-                    const int x = x0 + tx, qx = x + dx;
-                    if (qx < 0 || qx >= b.w) continue;
-                    const size_t p = b.at(x, y), q = b.at(qx, qy);
-                    if (b.hit[p] != b.hit[q]) continue;  // never mix the sky and a surface
+                const int lo = std::max(0, -dx - x0), hi = std::min(tw, b.w - dx - x0);  // neighbours in the image
+                const size_t p0 = b.at(x0, y);
+                const ptrdiff_t to_q = ptrdiff_t(dy) * b.w + dx;
+                for (int tx = lo; tx < hi; ++tx) {
+                    const size_t p = p0 + size_t(tx), q = size_t(ptrdiff_t(p) + to_q);
                     // ln of the feature weight: of the geometry (depth, normal), scaled by each
-                    // candidate's gate, and of the material (albedo, coverage)
-                    float geometry_log_w = 0.0f, material_log_w = 0.0f;
-                    float f[kFeatures] = {1.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
-                    if (b.hit[p]) {
-                        const vec3 dp = b.position[q] - b.position[p];
-                        const vec3 np = b.normal[p], nq = b.normal[q];
-                        const float fp = b.footprint[p];
-                        // Distance from either pixel's tangent plane: an edge in depth, or a crease.
-                        const float plane = std::max(std::abs(glm::dot(dp, np)), std::abs(glm::dot(dp, nq))) / (fp * st.plane_sigma);
-                        const float bend = std::max(0.0f, 1.0f - glm::dot(np, nq)) / st.normal_sigma;
-                        const vec3 da = b.albedo[q] - b.albedo[p];
-                        const float albedo = glm::dot(da, da) / (2.0f * st.albedo_sigma * st.albedo_sigma);
-                        const float dc = b.coverage[q] - b.coverage[p];
-                        geometry_log_w = -(0.5f * plane * plane + bend);
-                        // With the coverage demodulated, a less covered pixel learns from a more
-                        // covered neighbour freely, not the other way round (its value is noisier
-                        // and its features a mix).
-                        const float gated_dc = st.coverage_demodulate && st.coverage_one_way ? std::min(dc, 0.0f) : dc;
-                        material_log_w = -(albedo + gated_dc * gated_dc * cov_scale);
-                        if (geometry_log_w * min_gate + material_log_w < ln_min_weight) continue;
-                        const float scale = 1.0f / (fp * float(R + 1));
-                        f[1] = dp.x * scale;
-                        f[2] = dp.y * scale;
-                        f[3] = dp.z * scale;
-                        f[4] = nq.x - np.x;
-                        f[5] = nq.y - np.y;
-                        f[6] = nq.z - np.z;
-                        f[7] = dc;
-                    }
-                    const size_t t = size_t(ty) * tw + tx;
+                    // candidate's gate, and of the material (albedo, coverage); the sky's are 0
+                    const float dpx = pos[0][q] - pos[0][p], dpy = pos[1][q] - pos[1][p], dpz = pos[2][q] - pos[2][p];
+                    const float npx = nrm[0][p], npy = nrm[1][p], npz = nrm[2][p];
+                    const float nqx = nrm[0][q], nqy = nrm[1][q], nqz = nrm[2][q];
+                    const float fp = b.footprint[p];
+                    // Distance from either pixel's tangent plane: an edge in depth, or a crease.
+                    const float along_p = (dpx * npx + dpy * npy) + dpz * npz, along_q = (dpx * nqx + dpy * nqy) + dpz * nqz;
+                    const float plane = std::max(std::abs(along_p), std::abs(along_q)) / (fp * st.plane_sigma);
+                    const float bend = std::max(0.0f, 1.0f - ((npx * nqx + npy * nqy) + npz * nqz)) / st.normal_sigma;
+                    const float dax = alb[0][q] - alb[0][p], day = alb[1][q] - alb[1][p], daz = alb[2][q] - alb[2][p];
+                    const float albedo = ((dax * dax + day * day) + daz * daz) / albedo_den;
+                    const float dc = b.coverage[q] - b.coverage[p];
+                    const float geometry = -(0.5f * plane * plane + bend);
+                    // With the coverage demodulated, a less covered pixel learns from a more
+                    // covered neighbour freely, not the other way round (its value is noisier
+                    // and its features a mix).
+                    const float gated_dc = one_way ? std::min(dc, 0.0f) : dc;
+                    const float material = -(albedo + gated_dc * gated_dc * cov_scale);
+                    const float scale = 1.0f / (fp * float(R + 1));
+                    const bool surface = hit[p] != 0;
+                    geometry_log_w[tx] = surface ? geometry : 0.0f;
+                    material_log_w[tx] = surface ? material : 0.0f;
+                    // never mix the sky and a surface
+                    keep[tx] = (hit[p] == hit[q]) & !(surface & (geometry * min_gate + material < ln_min_weight));
+                    feature[1][tx] = surface ? dpx * scale : 0.0f;
+                    feature[2][tx] = surface ? dpy * scale : 0.0f;
+                    feature[3][tx] = surface ? dpz * scale : 0.0f;
+                    feature[4][tx] = surface ? nqx - npx : 0.0f;
+                    feature[5][tx] = surface ? nqy - npy : 0.0f;
+                    feature[6][tx] = surface ? nqz - npz : 0.0f;
+                    feature[7][tx] = surface ? dc : 0.0f;
+                    rescale[tx] = fp / b.footprint[q];  // the prediction's: f is in p's window units
+                }
+                for (int tx = lo; tx < hi; ++tx) {
+                    if (!keep[tx]) continue;
                     // Every system's weight: half h's from the other half's patch distance.
+                    const size_t t = size_t(ty) * tw + tx;
                     const float d1 = dist[1][t], d0 = dist[0][t];
                     const V8 other_dist = {d1, d0, d1, d0, d1, d0, d1, d0};
-                    const V8 log_w = geometry_log_w * gate + material_log_w + spatial_log_w - other_dist * inv_k2;
-                    const V8i light = log_w < least;  // skipped: weight 0
-                    V8 w;
-                    exp_neg(log_w, w);
-                    w = light ? V8{} : w;
+                    const V8 log_w = geometry_log_w[tx] * gate + material_log_w[tx] + spatial_log_w - other_dist * inv_k2;
+                    light[tx] = log_w < least;  // skipped: weight 0
+                    exp_neg(log_w, weight[tx]);
+                    weight[tx] = light[tx] ? V8{} : weight[tx];
+                }
+                for (int tx = lo; tx < hi; ++tx) {
+                    if (!keep[tx]) continue;
+                    const size_t t = size_t(ty) * tw + tx, p = p0 + size_t(tx), q = size_t(ptrdiff_t(p) + to_q);
+                    const V8& w = weight[tx];
+                    float f[kFeatures];
+                    f[0] = 1.0f;
+                    for (int i = 1; i < kFeatures; ++i) f[i] = feature[i][tx];
                     if (predict) {
                         // p's features relative to q, in q's window units: the input of q's
                         // regression that predicts p.
                         float g[kFeatures] = {1.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
                         if (b.hit[p]) {
                             for (int i = 1; i < kFeatures; ++i) g[i] = -f[i];
-                            const float rescale = b.footprint[p] / b.footprint[q];  // f is in p's window units
-                            for (int i = 1; i <= 3; ++i) g[i] *= rescale;
+                            for (int i = 1; i <= 3; ++i) g[i] *= rescale[tx];
                         }
                         const LaneCoefficients& k = coef[q];
                         Prediction& a = preds[t];
@@ -415,7 +474,7 @@ ORBITRACE_SIMD_CLONES void denoise_tile(const Buffers& b, const DenoiseSettings&
                             V8 v{};
                             for (int i = 0; i < kFeatures; ++i) v += k.k[i][ch] * g[i];
                             const V8 wv = w * v;
-                            a.sum[ch] += light ? V8{} : wv;  // a skipped lane's v may be anything
+                            a.sum[ch] += light[tx] ? V8{} : wv;  // a skipped lane's v may be anything
                         }
                         a.weight += w;
                         continue;
@@ -426,7 +485,7 @@ ORBITRACE_SIMD_CLONES void denoise_tile(const Buffers& b, const DenoiseSettings&
                         // system's zero weight times it would not be zero. One system at a time,
                         // the skipped ones left out.
                         for (int s = 0; s < systems; ++s) {
-                            if (light[s]) continue;
+                            if (light[tx][s]) continue;
                             const vec3 col = b.u[s & 1][q];
                             for (int i = 0, k = 0; i < kFeatures; ++i) {
                                 const float wi = w[s] * f[i];
@@ -476,12 +535,12 @@ ORBITRACE_SIMD_CLONES void denoise_tile(const Buffers& b, const DenoiseSettings&
                     continue;
                 }
                 const Fit& a = fits[t];
-                const float weight = a.xtx[0][sys];
+                const float wsum = a.xtx[0][sys];
                 Coefficients c;
                 c.fill(vec3(0.0f));
                 c[0] = b.u[h][p];
                 divergence[sys][p] = 1.0f;
-                if (weight > 0.0f) {
+                if (wsum > 0.0f) {
                     std::array<double, kPairs> packed;
                     std::array<dvec3, kFeatures> rhs;
                     for (int k = 0; k < kPairs; ++k) packed[size_t(k)] = a.xtx[k][sys];
@@ -490,12 +549,12 @@ ORBITRACE_SIMD_CLONES void denoise_tile(const Buffers& b, const DenoiseSettings&
                     // from making the system singular; relative to the weight, so it is scale-free.
                     // The pixel's own weight is 1 (no feature difference, a patch distance <= 0).
                     double inverse00 = 0.0;
-                    if (solve_normal_equations(packed, rhs, 1e-3 * double(weight), c, inverse00)) {
+                    if (solve_normal_equations(packed, rhs, 1e-3 * double(wsum), c, inverse00)) {
                         divergence[sys][p] = float(std::min(1.0, inverse00));
                     } else {
                         c.fill(vec3(0.0f));
-                        c[0] = vec3(rhs[0] / double(weight));  // the weighted mean
-                        divergence[sys][p] = 1.0f / weight;
+                        c[0] = vec3(rhs[0] / double(wsum));  // the weighted mean
+                        divergence[sys][p] = 1.0f / wsum;
                     }
                 }
                 for (int i = 0; i < kFeatures; ++i)
