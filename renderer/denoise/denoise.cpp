@@ -53,52 +53,7 @@ struct Buffers {
 
 float mean3(const vec3& v) { return (v.x + v.y + v.z) * (1.0f / 3.0f); }
 
-// Solves (A + ridge) x = b for a symmetric positive definite A in packed upper-triangle form,
-// by Cholesky; false when it is not positive definite. inverse00 gets ((A + ridge)^-1)_00 =
-// |L^-1 e0|^2: the intercept's sensitivity to a unit-weight sample at the pixel (SURE's divergence).
 using Coefficients = std::array<vec3, kFeatures>;  // per colour channel, one per feature
-
-bool solve_normal_equations(const std::array<double, kPairs>& packed, const std::array<dvec3, kFeatures>& b,
-                            double ridge, Coefficients& coef, double& inverse00) {
-    double a[kFeatures][kFeatures];
-    for (int i = 0, k = 0; i < kFeatures; ++i)
-        for (int j = i; j < kFeatures; ++j, ++k) a[i][j] = a[j][i] = packed[size_t(k)];
-    for (int i = 1; i < kFeatures; ++i) a[i][i] += ridge;  // not on the intercept: no bias towards 0
-    double l[kFeatures][kFeatures] = {};
-    for (int j = 0; j < kFeatures; ++j) {
-        double d = a[j][j];
-        for (int k = 0; k < j; ++k) d -= l[j][k] * l[j][k];
-        if (!(d > 1e-300)) return false;
-        l[j][j] = std::sqrt(d);
-        for (int i = j + 1; i < kFeatures; ++i) {
-            double s = a[i][j];
-            for (int k = 0; k < j; ++k) s -= l[i][k] * l[j][k];
-            l[i][j] = s / l[j][j];
-        }
-    }
-    dvec3 y[kFeatures];
-    for (int i = 0; i < kFeatures; ++i) {
-        dvec3 s = b[size_t(i)];
-        for (int k = 0; k < i; ++k) s -= l[i][k] * y[k];
-        y[i] = s / l[i][i];
-    }
-    dvec3 x[kFeatures];
-    for (int i = kFeatures - 1; i >= 0; --i) {
-        dvec3 s = y[i];
-        for (int k = i + 1; k < kFeatures; ++k) s -= l[k][i] * x[k];
-        x[i] = s / l[i][i];
-    }
-    for (int i = 0; i < kFeatures; ++i) coef[size_t(i)] = vec3(x[i]);
-    double z[kFeatures];
-    inverse00 = 0.0;
-    for (int i = 0; i < kFeatures; ++i) {
-        double s = i == 0 ? 1.0 : 0.0;
-        for (int k = 0; k < i; ++k) s -= l[i][k] * z[k];
-        z[i] = s / l[i][i];
-        inverse00 += z[i] * z[i];
-    }
-    return true;
-}
 
 Buffers prepare(const DenoiseInput& in, const DenoiseSettings& st) {
     Buffers b;
@@ -253,6 +208,57 @@ using V8i = int32_t __attribute__((vector_size(4 * kLanes), aligned(4 * kLanes))
 struct LaneCoefficients {
     V8 k[kFeatures][3];
 };
+
+// Solves (A + ridge) x = b for a symmetric positive definite A (xtx: the upper triangle, row by
+// row), by Cholesky in double, for every lane's system at once: each lane's operations are one
+// scalar solve's in its order (so its bits). ok (all bits set) where A + ridge was positive
+// definite; a lane that was not goes on with NaNs, which nothing reads. inverse00 gets
+// ((A + ridge)^-1)_00 = |L^-1 e0|^2: the intercept's sensitivity to a unit-weight sample at the
+// pixel (SURE's divergence).
+using V8d = double __attribute__((vector_size(8 * kLanes), aligned(8 * kLanes)));
+using V8l = int64_t __attribute__((vector_size(8 * kLanes), aligned(8 * kLanes)));
+
+inline void solve_normal_equations(const V8 (&xtx)[kPairs], const V8 (&xty)[3][kFeatures], const V8d& ridge,
+                                   V8d (&x)[kFeatures][3], V8d& inverse00, V8l& ok) {
+    V8d a[kFeatures][kFeatures];
+    for (int i = 0, k = 0; i < kFeatures; ++i)
+        for (int j = i; j < kFeatures; ++j, ++k) a[i][j] = a[j][i] = __builtin_convertvector(xtx[k], V8d);
+    for (int i = 1; i < kFeatures; ++i) a[i][i] += ridge;  // not on the intercept: no bias towards 0
+    V8d l[kFeatures][kFeatures] = {};
+    ok = V8d{} == V8d{};
+    for (int j = 0; j < kFeatures; ++j) {
+        V8d d = a[j][j];
+        for (int k = 0; k < j; ++k) d -= l[j][k] * l[j][k];
+        ok &= d > 1e-300;
+        for (int lane = 0; lane < kLanes; ++lane) l[j][j][lane] = std::sqrt(d[lane]);
+        for (int i = j + 1; i < kFeatures; ++i) {
+            V8d s = a[i][j];
+            for (int k = 0; k < j; ++k) s -= l[i][k] * l[j][k];
+            l[i][j] = s / l[j][j];
+        }
+    }
+    V8d y[kFeatures][3];
+    for (int ch = 0; ch < 3; ++ch) {
+        for (int i = 0; i < kFeatures; ++i) {
+            V8d s = __builtin_convertvector(xty[ch][i], V8d);
+            for (int k = 0; k < i; ++k) s -= l[i][k] * y[k][ch];
+            y[i][ch] = s / l[i][i];
+        }
+        for (int i = kFeatures - 1; i >= 0; --i) {
+            V8d s = y[i][ch];
+            for (int k = i + 1; k < kFeatures; ++k) s -= l[k][i] * x[k][ch];
+            x[i][ch] = s / l[i][i];
+        }
+    }
+    V8d z[kFeatures];
+    inverse00 = V8d{};
+    for (int i = 0; i < kFeatures; ++i) {
+        V8d s = V8d{} + (i == 0 ? 1.0 : 0.0);
+        for (int k = 0; k < i; ++k) s -= l[i][k] * z[k];
+        z[i] = s / l[i][i];
+        inverse00 += z[i] * z[i];
+    }
+}
 
 // exp_neg of every lane, by the scalar one's operations in its order (the same bits): its floor is
 // the truncation, less one where that is above (exact within the clamped range).
@@ -525,6 +531,16 @@ ORBITRACE_SIMD_CLONES void denoise_tile(const Buffers& b, const DenoiseSettings&
         for (int tx = 0; tx < tw; ++tx) {
             const size_t t = size_t(ty) * tw + tx, p = b.at(x0 + tx, y0 + ty);
             LaneCoefficients& lanes = coef[p];
+            // Every system's solve at once (the lanes without a weight are not read).
+            // The ridge keeps features that do not vary in the window (a flat wall's normal)
+            // from making the system singular; relative to the weight, so it is scale-free.
+            // The pixel's own weight is 1 (no feature difference, a patch distance <= 0).
+            V8d x[kFeatures][3], inverse00;
+            V8l solved;
+            if (!predict) {
+                const V8d ridge = 1e-3 * __builtin_convertvector(fits[t].xtx[0], V8d);
+                solve_normal_equations(fits[t].xtx, fits[t].xty, ridge, x, inverse00, solved);
+            }
             for (int sys = 0; sys < systems; ++sys) {
                 const int h = sys & 1;
                 if (predict) {
@@ -541,19 +557,12 @@ ORBITRACE_SIMD_CLONES void denoise_tile(const Buffers& b, const DenoiseSettings&
                 c[0] = b.u[h][p];
                 divergence[sys][p] = 1.0f;
                 if (wsum > 0.0f) {
-                    std::array<double, kPairs> packed;
-                    std::array<dvec3, kFeatures> rhs;
-                    for (int k = 0; k < kPairs; ++k) packed[size_t(k)] = a.xtx[k][sys];
-                    for (int i = 0; i < kFeatures; ++i) rhs[size_t(i)] = dvec3(a.xty[0][i][sys], a.xty[1][i][sys], a.xty[2][i][sys]);
-                    // The ridge keeps features that do not vary in the window (a flat wall's normal)
-                    // from making the system singular; relative to the weight, so it is scale-free.
-                    // The pixel's own weight is 1 (no feature difference, a patch distance <= 0).
-                    double inverse00 = 0.0;
-                    if (solve_normal_equations(packed, rhs, 1e-3 * double(wsum), c, inverse00)) {
-                        divergence[sys][p] = float(std::min(1.0, inverse00));
+                    if (solved[sys]) {
+                        for (int i = 0; i < kFeatures; ++i) c[size_t(i)] = vec3(dvec3(x[i][0][sys], x[i][1][sys], x[i][2][sys]));
+                        divergence[sys][p] = float(std::min(1.0, inverse00[sys]));
                     } else {
-                        c.fill(vec3(0.0f));
-                        c[0] = vec3(rhs[0] / double(wsum));  // the weighted mean
+                        const dvec3 mean(a.xty[0][0][sys], a.xty[1][0][sys], a.xty[2][0][sys]);
+                        c[0] = vec3(mean / double(wsum));  // the weighted mean
                         divergence[sys][p] = 1.0f / wsum;
                     }
                 }
