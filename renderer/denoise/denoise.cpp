@@ -641,32 +641,38 @@ double field_share(std::span<const float> field, int w, int h, int x, int y, flo
 bool fit_edge(const DenoiseInput& in, const DenoiseSettings& st, int x, int y, const std::vector<double>& wt, float& result,
               std::span<const float> field, float divisor = 1.0f, Edge* line = nullptr) {
     const int r = st.coverage_radius, w = in.width, h = in.height, side = 2 * r + 1;
-    auto cov = [&](int dx, int dy) { return field_share(field, w, h, x + dx, y + dy, divisor); };
-    auto cost = [&](double th, double d) {
-        const double ca = std::cos(th), sa = std::sin(th);
+    // the window's shares, read once for the 1200-odd edges tried
+    std::vector<double> target(size_t(side) * size_t(side));
+    for (int dy = -r; dy <= r; ++dy)
+        for (int dx = -r; dx <= r; ++dx) target[size_t(dy + r) * size_t(side) + size_t(dx + r)] = field_share(field, w, h, x + dx, y + dy, divisor);
+    auto cost_at = [&](double ca, double sa, double d) {  // the edge's normal (cos, sin) and offset
         double e = 0.0;
         for (int dy = -r; dy <= r; ++dy)
             for (int dx = -r; dx <= r; ++dx) {
-                const double q = wt[size_t(dy + r) * size_t(side) + size_t(dx + r)];
+                const size_t k = size_t(dy + r) * size_t(side) + size_t(dx + r);
+                const double q = wt[k];
                 if (q <= 0.0) continue;
-                const double f = box_coverage(ca, sa, d - (ca * dx + sa * dy)) - cov(dx, dy);
+                const double f = box_coverage(ca, sa, d - (ca * dx + sa * dy)) - target[k];
                 e += q * f * f;
             }
         return e;
     };
+    auto cost = [&](double th, double d) { return cost_at(std::cos(th), std::sin(th), d); };
     constexpr int kAngles = 48, kOffsets = 25;
     const double pi = 3.14159265358979323846;
     double best = std::numeric_limits<double>::infinity(), bt = 0.0, bd = 0.0;
-    for (int k = 0; k < kAngles; ++k)
+    for (int k = 0; k < kAngles; ++k) {
+        const double th = 2.0 * pi * k / kAngles, ca = std::cos(th), sa = std::sin(th);  // once per direction
         for (int j = 0; j < kOffsets; ++j) {
-            const double th = 2.0 * pi * k / kAngles, d = -1.0 + 2.0 * j / (kOffsets - 1);
-            const double e = cost(th, d);
+            const double d = -1.0 + 2.0 * j / (kOffsets - 1);
+            const double e = cost_at(ca, sa, d);
             if (e < best) {
                 best = e;
                 bt = th;
                 bd = d;
             }
         }
+    }
     double sth = pi / kAngles, sd = 1.0 / (kOffsets - 1);
     for (int it = 0; it < 6; ++it, sth *= 0.5, sd *= 0.5)
         for (const auto& [a, b] : {std::pair{sth, 0.0}, std::pair{-sth, 0.0}, std::pair{0.0, sd}, std::pair{0.0, -sd}}) {
@@ -1189,6 +1195,32 @@ void split_pixels(const DenoiseInput& in, const DenoiseSettings& st, const Buffe
 // subset of the candidates is solved, the best one with all weights positive kept). Where the
 // raw candidate was chosen (best[i] and choice[i] from the selection) the pixel keeps it when
 // its error is still below the combination's. Each pixel from the box sums alone: deterministic.
+// dst(x, y) = the sum over dy of the sum over dx of src(clamp(x + dx), clamp(y + dy)), dx and dy
+// from -r to r, each sum from 0 in that order: the box sum of (2r + 1)^2 pixels, clamped at the
+// borders. The loops run along a row (per pixel the same additions in the same order), so the
+// compiler vectorises them; rows is scratch.
+void clamped_box_sum(const std::vector<float>& src, std::vector<float>& rows, std::vector<float>& dst, int w, int h, int r) {
+    for (int y = 0; y < h; ++y) {
+        const float* s = &src[size_t(y) * size_t(w)];
+        float* d = &rows[size_t(y) * size_t(w)];
+        for (int x = 0; x < w; ++x) d[x] = 0.0f;
+        for (int dx = -r; dx <= r; ++dx) {
+            const int lo = std::clamp(-dx, 0, w), hi = std::clamp(w - dx, 0, w);  // x + dx inside for x in [lo, hi)
+            for (int x = 0; x < lo; ++x) d[x] += s[0];
+            for (int x = lo; x < hi; ++x) d[x] += s[x + dx];
+            for (int x = hi; x < w; ++x) d[x] += s[w - 1];
+        }
+    }
+    for (int y = 0; y < h; ++y) {
+        float* d = &dst[size_t(y) * size_t(w)];
+        for (int x = 0; x < w; ++x) d[x] = 0.0f;
+        for (int dy = -r; dy <= r; ++dy) {
+            const float* s = &rows[size_t(std::clamp(y + dy, 0, h - 1)) * size_t(w)];
+            for (int x = 0; x < w; ++x) d[x] += s[x];
+        }
+    }
+}
+
 void combine_candidates(const Buffers& b, const DenoiseSettings& st, int candidates, const std::vector<vec3>* filtered,
                         const std::vector<float>* raw_best, const std::vector<uint8_t>& choice, int no_filter, std::vector<vec3>& out) {
     const int w = b.w, h = b.h, sr = std::max(0, st.selection_radius);
@@ -1197,7 +1229,7 @@ void combine_candidates(const Buffers& b, const DenoiseSettings& st, int candida
     int pair_of[kMaxCandidates][kMaxCandidates];
     for (int c = 0; c < candidates; ++c)
         for (int d = c; d < candidates; ++d) pair_of[c][d] = pair_of[d][c] = pairs++;
-    std::vector<float> gram(n * size_t(pairs)), rows(n), point(n);
+    std::vector<float> gram(n * size_t(pairs)), rows(n), point(n), box(n);
     for (int c = 0; c < candidates; ++c)
         for (int d = c; d < candidates; ++d) {
             for (size_t i = 0; i < n; ++i) {
@@ -1208,19 +1240,9 @@ void combine_candidates(const Buffers& b, const DenoiseSettings& st, int candida
                 }
                 point[i] = s;
             }
-            for (int y = 0; y < h; ++y)
-                for (int x = 0; x < w; ++x) {
-                    float s = 0.0f;
-                    for (int dx = -sr; dx <= sr; ++dx) s += point[b.at(std::clamp(x + dx, 0, w - 1), y)];
-                    rows[b.at(x, y)] = s;
-                }
+            clamped_box_sum(point, rows, box, w, h, sr);
             const int pc = pair_of[c][d];
-            for (int y = 0; y < h; ++y)
-                for (int x = 0; x < w; ++x) {
-                    float s = 0.0f;
-                    for (int dy = -sr; dy <= sr; ++dy) s += rows[b.at(x, std::clamp(y + dy, 0, h - 1))];
-                    gram[b.at(x, y) * size_t(pairs) + size_t(pc)] = s;
-                }
+            for (size_t i = 0; i < n; ++i) gram[i * size_t(pairs) + size_t(pc)] = box[i];
         }
     tbb::task_arena arena(st.threads > 0 ? st.threads : tbb::task_arena::automatic);
     arena.execute([&] { tbb::parallel_for(0, h, [&](int y) {
@@ -1356,7 +1378,7 @@ std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& st) {
     // Each candidate's cross-half squared error, box-summed over (2 selection_radius + 1)^2 pixels
     // (clamped at the borders), the smallest chosen.
     const int sr = std::max(0, st.selection_radius);
-    std::vector<float> error(n), rows(n), best(n, std::numeric_limits<float>::infinity());
+    std::vector<float> error(n), rows(n), box(n), best(n, std::numeric_limits<float>::infinity());
     std::vector<uint8_t> choice(n, 0);
     // The raw halves are a candidate too (the last, `no_filter`): where every filter's bias exceeds
     // the noise it removes, the pixel keeps its own value. Its error is the same formula with the
@@ -1380,21 +1402,11 @@ std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& st) {
                 error[i] = mean3(d0 * d0 + d1 * d1);
             }
         }
-        for (int y = 0; y < in.height; ++y)
-            for (int x = 0; x < in.width; ++x) {
-                float s = 0.0f;
-                for (int dx = -sr; dx <= sr; ++dx) s += error[b.at(std::clamp(x + dx, 0, in.width - 1), y)];
-                rows[b.at(x, y)] = s;
-            }
-        for (int y = 0; y < in.height; ++y)
-            for (int x = 0; x < in.width; ++x) {
-                float s = 0.0f;
-                for (int dy = -sr; dy <= sr; ++dy) s += rows[b.at(x, std::clamp(y + dy, 0, in.height - 1))];
-                const size_t i = b.at(x, y);
-                if (s < best[i]) {
-                    best[i] = s;
-                    choice[i] = uint8_t(c);
-                }
+        clamped_box_sum(error, rows, box, in.width, in.height, sr);
+        for (size_t i = 0; i < n; ++i)
+            if (box[i] < best[i]) {
+                best[i] = box[i];
+                choice[i] = uint8_t(c);
             }
     }
     for (size_t i = 0; i < n; ++i) {
