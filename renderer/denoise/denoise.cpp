@@ -458,6 +458,10 @@ ORBITRACE_SIMD_CLONES void denoise_tile(const Buffers& b, const DenoiseSettings&
                     light[tx] = log_w < least;  // skipped: weight 0
                     exp_neg(log_w, weight[tx]);
                     weight[tx] = light[tx] ? V8{} : weight[tx];
+                    // a neighbour every system skips adds nothing
+                    int32_t every = -1;
+                    for (int lane = 0; lane < kLanes; ++lane) every &= light[tx][lane];
+                    if (every) keep[tx] = 0;
                 }
                 for (int tx = lo; tx < hi; ++tx) {
                     if (!keep[tx]) continue;
