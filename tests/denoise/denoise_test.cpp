@@ -11,6 +11,7 @@
 #include <fstream>
 
 #include <cstring>
+#include <limits>
 
 namespace orbitrace::test {
 
@@ -727,6 +728,87 @@ TEST(Denoise, BitIdenticalForAnyThreadCount) {
             EXPECT_EQ(refined_coverage(in, st), fitted) << threads << " threads";
         }
     }
+}
+
+namespace {
+
+DenoiseInput cornell_input(const RenderOutput& frame, const std::vector<float>& coverage) {
+    DenoiseInput in;
+    in.width = frame.width;
+    in.height = frame.height;
+    in.half[0] = frame.half[0];
+    in.half[1] = frame.half[1];
+    in.albedo = frame.albedo;
+    in.normal = frame.normal;
+    in.position = frame.position;
+    in.coverage = coverage;
+    in.emitted = frame.emitted;
+    return in;
+}
+
+}  // namespace
+
+// The filter's systems (candidate x half) are the lanes of one vector in denoise_tile: four copies
+// of one candidate give its frame (the per-pixel choice and the combination keep the first of
+// equals), so no lane's sums, weights or solve depend on another's, and every lane computes what
+// the first does.
+TEST(Denoise, FourCopiesOfOneCandidateGiveThatCandidatesFrame) {
+    const RenderOutput frame = render_cornell(4, true);
+    std::vector<float> coverage(frame.rgba.size());
+    for (size_t i = 0; i < coverage.size(); ++i) coverage[i] = frame.rgba[i].a;
+    const DenoiseInput in = cornell_input(frame, coverage);
+    for (const float gate : {1.0f, 0.1f}) {
+        DenoiseSettings one;
+        one.k = {0.45f, 0.0f, 0.0f, 0.0f};
+        one.gate = {gate, 1.0f, 1.0f, 1.0f};
+        one.spatial = {4.0f, 0.0f, 0.0f, 0.0f};
+        DenoiseSettings four = one;
+        four.k = {0.45f, 0.45f, 0.45f, 0.45f};
+        four.gate = {gate, gate, gate, gate};
+        four.spatial = {4.0f, 4.0f, 4.0f, 4.0f};
+        const std::vector<vec3> a = denoise(in, one), b = denoise(in, four);
+        EXPECT_EQ(a, b) << "gate " << gate;  // == on floats: the combination may turn a -0 into +0
+        EXPECT_NE(a, rgb(frame));  // it filtered
+    }
+}
+
+// A value that is not finite (a NaN in a half-buffer, an infinite normal, a position of 1e30)
+// takes the one-system-at-a-time path of the sums (a zero weight times it is not zero): the frame
+// stays the same for any thread count, and pixels beyond the filter's reach are the clean frame's
+// (the same bits as before the systems became lanes: checked by hand against that build).
+TEST(Denoise, NonFiniteInputsStayLocalAndThreadIndependent) {
+    const RenderOutput frame = render_cornell(4, true);
+    std::vector<float> coverage(frame.rgba.size());
+    for (size_t i = 0; i < coverage.size(); ++i) coverage[i] = frame.rgba[i].a;
+    std::vector<vec3> half0 = frame.half[0], normal = frame.normal, position = frame.position;
+    const int w = frame.width;
+    half0[size_t(3) * w + 4].g = std::numeric_limits<float>::quiet_NaN();
+    normal[size_t(5) * w + 2].x = std::numeric_limits<float>::infinity();
+    position[size_t(2) * w + 6].z = 1e30f;
+    DenoiseInput in = cornell_input(frame, coverage);
+    DenoiseSettings st;
+    st.threads = 1;
+    const std::vector<vec3> clean = denoise(in, st);
+    in.half[0] = half0;
+    in.normal = normal;
+    in.position = position;
+    const std::vector<vec3> one = denoise(in, st);
+    st.threads = 3;
+    const std::vector<vec3> three = denoise(in, st);
+    EXPECT_EQ(std::memcmp(one.data(), three.data(), one.size() * sizeof(vec3)), 0);
+    int changed = 0, far_changed = 0;
+    for (int y = 0; y < frame.height; ++y)
+        for (int x = 0; x < w; ++x) {
+            const size_t i = size_t(y) * w + x;
+            const bool same = one[i] == clean[i];
+            changed += !same;
+            // A NaN's patch distances poison the running box sums of its 32 x 32 tile (they come
+            // out 0: max(0, NaN)), so its reach is the tile, then the window (8), the second pass
+            // (8), the choice's and the combination's boxes (6 + 6): changes end at 45 px here.
+            if (x >= 54 || y >= 54) far_changed += !same;
+        }
+    EXPECT_GT(changed, 0);
+    EXPECT_EQ(far_changed, 0);
 }
 
 TEST(Denoise, RefusesBuffersOfTheWrongSize) {
