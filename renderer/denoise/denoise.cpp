@@ -579,19 +579,26 @@ ORBITRACE_SIMD_CLONES void denoise_tile(const Buffers& b, const DenoiseSettings&
 // The fraction of a unit pixel (a box filter: the camera samples are uniform over it) on the side
 // n.p <= t of a straight edge, p relative to the pixel's centre, n = (ca, sa) a unit vector: the
 // distribution of n.p over the square is the convolution of two uniforms of widths |ca| and |sa|,
-// flat in the middle, linear at the ends.
-double box_coverage(double ca, double sa, double t) {
-    const double a = std::max(std::abs(ca), std::abs(sa)), b = std::min(std::abs(ca), std::abs(sa));
-    const double s = std::abs(t), lo = 0.5 * (a - b), hi = 0.5 * (a + b);
-    double half;  // the area between 0 and s
-    if (s >= hi) half = 0.5;
-    else if (s <= lo) half = s / a;
-    else {
-        const double u = hi - s;  // the tail beyond s is a triangle of area u^2 / (2ab)
-        half = 0.5 - (b > 1e-9 ? u * u / (2.0 * a * b) : 0.0);
+// flat in the middle, linear at the ends. BoxProfile holds what depends on the direction alone
+// (fit_edge tries 25 offsets and nine neighbours per direction).
+struct BoxProfile {
+    double a, b, lo, hi;
+    BoxProfile(double ca, double sa)
+        : a(std::max(std::abs(ca), std::abs(sa))), b(std::min(std::abs(ca), std::abs(sa))), lo(0.5 * (a - b)), hi(0.5 * (a + b)) {}
+    double at(double t) const {
+        const double s = std::abs(t);
+        double half;  // the area between 0 and s
+        if (s >= hi) half = 0.5;
+        else if (s <= lo) half = s / a;
+        else {
+            const double u = hi - s;  // the tail beyond s is a triangle of area u^2 / (2ab)
+            half = 0.5 - (b > 1e-9 ? u * u / (2.0 * a * b) : 0.0);
+        }
+        return t >= 0.0 ? 0.5 + half : 0.5 - half;
     }
-    return t >= 0.0 ? 0.5 + half : 0.5 - half;
-}
+};
+
+double box_coverage(double ca, double sa, double t) { return BoxProfile(ca, sa).at(t); }
 
 // The coverage of pixel (x, y) by the straight edge that best fits its (2r+1)^2 neighbours'
 // coverages, each predicted as box_coverage of the edge at the neighbour's offset (every
@@ -665,11 +672,21 @@ bool fit_edge(const DenoiseInput& in, const DenoiseSettings& st, int x, int y, c
     constexpr int kAngles = 48, kOffsets = 25;
     const double pi = 3.14159265358979323846;
     double best = std::numeric_limits<double>::infinity(), bt = 0.0, bd = 0.0;
+    std::vector<double> along(target.size());  // each neighbour's offset along the edge's normal
     for (int k = 0; k < kAngles; ++k) {
-        const double th = 2.0 * pi * k / kAngles, ca = std::cos(th), sa = std::sin(th);  // once per direction
+        // cost_at's arithmetic, with what depends on the direction alone taken once per direction
+        const double th = 2.0 * pi * k / kAngles, ca = std::cos(th), sa = std::sin(th);
+        const BoxProfile box(ca, sa);
+        for (int dy = -r; dy <= r; ++dy)
+            for (int dx = -r; dx <= r; ++dx) along[size_t(dy + r) * size_t(side) + size_t(dx + r)] = ca * dx + sa * dy;
         for (int j = 0; j < kOffsets; ++j) {
             const double d = -1.0 + 2.0 * j / (kOffsets - 1);
-            const double e = cost_at(ca, sa, d);
+            double e = 0.0;
+            for (size_t m = 0; m < target.size(); ++m) {
+                if (wt[m] <= 0.0) continue;
+                const double f = box.at(d - along[m]) - target[m];
+                e += wt[m] * f * f;
+            }
             if (e < best) {
                 best = e;
                 bt = th;
