@@ -316,8 +316,9 @@ ORBITRACE_SIMD_CLONES void denoise_tile(const Buffers& b, const DenoiseSettings&
     std::vector<Prediction> preds;
     if (predict) preds.assign(size_t(tw) * th, Prediction{});
     else fits.assign(size_t(tw) * th, Fit{});
-    std::vector<float> term(size_t(ew) * eh), rows(size_t(tw) * eh), dist[2];
-    for (auto& d : dist) d.resize(size_t(tw) * th);
+    std::vector<float> term(size_t(ew) * eh), rows(size_t(tw) * eh), dist[2][2];  // [offset of the pair][half]
+    for (auto& o : dist)
+        for (auto& d : o) d.resize(size_t(tw) * th);
     auto clamp_x = [&](int x) { return std::clamp(x, 0, b.w - 1); };
     auto clamp_y = [&](int y) { return std::clamp(y, 0, b.h - 1); };
     const float ln_min_weight = -9.2103404f;  // ln(1e-4): lighter neighbours are skipped
@@ -344,18 +345,24 @@ ORBITRACE_SIMD_CLONES void denoise_tile(const Buffers& b, const DenoiseSettings&
     const int32_t* hit = b.hit_c.data();
     // One row of the tile against one offset: per column, the feature weights' logs, the features
     // (feature[0], 1, is not stored), whether the neighbour enters, and its systems' weights.
-    float geometry_log_w[kTile], material_log_w[kTile], feature[kFeatures][kTile], rescale[kTile];
-    int32_t keep[kTile];  // not bool: the compiler does not vectorise a loop that stores bools
-    V8i light[kTile];
-    V8 weight[kTile];
+    // [0] and [1]: the pair of offsets below.
+    float geometry_log_w[2][kTile], material_log_w[2][kTile], feature[2][kFeatures][kTile], rescale[2][kTile];
+    int32_t keep[2][kTile];  // not bool: the compiler does not vectorise a loop that stores bools
+    V8i light[2][kTile];
+    V8 weight[2][kTile];
 
+    // The offsets two at a time (dx and dx + 1): a pixel's sums take both neighbours' terms in one
+    // visit, the first's added before the second's, as one offset at a time would.
     for (int dy = -R; dy <= R; ++dy)
-        for (int dx = -R; dx <= R; ++dx) {
-            V8 spatial_log_w{};  // a candidate's spatial kernel, if it has one
+        for (int dx0 = -R; dx0 <= R; dx0 += 2) {
+            const int pair = dx0 < R ? 2 : 1;
+            V8 spatial_log_w[2] = {};  // a candidate's spatial kernel, if it has one
+            for (int o = 0; o < pair; ++o) {
+            const int dx = dx0 + o;
             for (int c = 0; c < candidates; ++c) {
                 const float sigma = st.spatial[size_t(c)];
                 const float s = sigma > 0.0f ? -float(dx * dx + dy * dy) / (2.0f * sigma * sigma) : 0.0f;
-                spatial_log_w[2 * c] = spatial_log_w[2 * c + 1] = s;
+                spatial_log_w[o][2 * c] = spatial_log_w[o][2 * c + 1] = s;
             }
             // Patch distances (in units of k = 1), one half-buffer at a time.
             for (int h = 0; h < 2; ++h) {
@@ -397,10 +404,11 @@ ORBITRACE_SIMD_CLONES void denoise_tile(const Buffers& b, const DenoiseSettings&
                 for (int ey = 0; ey < 2 * P + 1; ++ey)
                     for (int tx = 0; tx < tw; ++tx) column[tx] += rows[size_t(ey) * tw + tx];
                 for (int ty = 0; ty < th; ++ty) {
-                    for (int tx = 0; tx < tw; ++tx) dist[h][size_t(ty) * tw + tx] = std::max(0.0f, column[tx] / patch_area);
+                    for (int tx = 0; tx < tw; ++tx) dist[o][h][size_t(ty) * tw + tx] = std::max(0.0f, column[tx] / patch_area);
                     if (ty + 1 < th)
                         for (int tx = 0; tx < tw; ++tx) column[tx] += rows[size_t(ty + 2 * P + 1) * tw + tx] - rows[size_t(ty) * tw + tx];
                 }
+            }
             }
             // Feature weights and the regression sums, a row of the tile at a time: first every
             // column's features and feature weights (a loop over planes of floats, which the
@@ -409,11 +417,16 @@ ORBITRACE_SIMD_CLONES void denoise_tile(const Buffers& b, const DenoiseSettings&
             for (int ty = 0; ty < th; ++ty) {
                 const int y = y0 + ty, qy = y + dy;
                 if (qy < 0 || qy >= b.h) continue;
-                const int lo = std::max(0, -dx - x0), hi = std::min(tw, b.w - dx - x0);  // neighbours in the image
                 const size_t p0 = b.at(x0, y);
-                const ptrdiff_t to_q = ptrdiff_t(dy) * b.w + dx;
+                ptrdiff_t to_q[2] = {};
+                for (int o = 0; o < 2; ++o)
+                    for (int tx = 0; tx < tw; ++tx) keep[o][tx] = 0;
+                for (int o = 0; o < pair; ++o) {
+                const int dx = dx0 + o;
+                const int lo = std::max(0, -dx - x0), hi = std::min(tw, b.w - dx - x0);  // neighbours in the image
+                to_q[o] = ptrdiff_t(dy) * b.w + dx;
                 for (int tx = lo; tx < hi; ++tx) {
-                    const size_t p = p0 + size_t(tx), q = size_t(ptrdiff_t(p) + to_q);
+                    const size_t p = p0 + size_t(tx), q = size_t(ptrdiff_t(p) + to_q[o]);
                     // ln of the feature weight: of the geometry (depth, normal), scaled by each
                     // candidate's gate, and of the material (albedo, coverage); the sky's are 0
                     const float dpx = pos[0][q] - pos[0][p], dpy = pos[1][q] - pos[1][p], dpz = pos[2][q] - pos[2][p];
@@ -435,48 +448,49 @@ ORBITRACE_SIMD_CLONES void denoise_tile(const Buffers& b, const DenoiseSettings&
                     const float material = -(albedo + gated_dc * gated_dc * cov_scale);
                     const float scale = 1.0f / (fp * float(R + 1));
                     const bool surface = hit[p] != 0;
-                    geometry_log_w[tx] = surface ? geometry : 0.0f;
-                    material_log_w[tx] = surface ? material : 0.0f;
+                    geometry_log_w[o][tx] = surface ? geometry : 0.0f;
+                    material_log_w[o][tx] = surface ? material : 0.0f;
                     // never mix the sky and a surface
-                    keep[tx] = (hit[p] == hit[q]) & !(surface & (geometry * min_gate + material < ln_min_weight));
-                    feature[1][tx] = surface ? dpx * scale : 0.0f;
-                    feature[2][tx] = surface ? dpy * scale : 0.0f;
-                    feature[3][tx] = surface ? dpz * scale : 0.0f;
-                    feature[4][tx] = surface ? nqx - npx : 0.0f;
-                    feature[5][tx] = surface ? nqy - npy : 0.0f;
-                    feature[6][tx] = surface ? nqz - npz : 0.0f;
-                    feature[7][tx] = surface ? dc : 0.0f;
-                    rescale[tx] = fp / b.footprint[q];  // the prediction's: f is in p's window units
+                    keep[o][tx] = (hit[p] == hit[q]) & !(surface & (geometry * min_gate + material < ln_min_weight));
+                    feature[o][1][tx] = surface ? dpx * scale : 0.0f;
+                    feature[o][2][tx] = surface ? dpy * scale : 0.0f;
+                    feature[o][3][tx] = surface ? dpz * scale : 0.0f;
+                    feature[o][4][tx] = surface ? nqx - npx : 0.0f;
+                    feature[o][5][tx] = surface ? nqy - npy : 0.0f;
+                    feature[o][6][tx] = surface ? nqz - npz : 0.0f;
+                    feature[o][7][tx] = surface ? dc : 0.0f;
+                    rescale[o][tx] = fp / b.footprint[q];  // the prediction's: f is in p's window units
                 }
                 for (int tx = lo; tx < hi; ++tx) {
-                    if (!keep[tx]) continue;
+                    if (!keep[o][tx]) continue;
                     // Every system's weight: half h's from the other half's patch distance.
                     const size_t t = size_t(ty) * tw + tx;
-                    const float d1 = dist[1][t], d0 = dist[0][t];
+                    const float d1 = dist[o][1][t], d0 = dist[o][0][t];
                     const V8 other_dist = {d1, d0, d1, d0, d1, d0, d1, d0};
-                    const V8 log_w = geometry_log_w[tx] * gate + material_log_w[tx] + spatial_log_w - other_dist * inv_k2;
-                    light[tx] = log_w < least;  // skipped: weight 0
-                    exp_neg(log_w, weight[tx]);
-                    weight[tx] = light[tx] ? V8{} : weight[tx];
+                    const V8 log_w = geometry_log_w[o][tx] * gate + material_log_w[o][tx] + spatial_log_w[o] - other_dist * inv_k2;
+                    light[o][tx] = log_w < least;  // skipped: weight 0
+                    exp_neg(log_w, weight[o][tx]);
+                    weight[o][tx] = light[o][tx] ? V8{} : weight[o][tx];
                     // a neighbour every system skips adds nothing
                     int32_t every = -1;
-                    for (int lane = 0; lane < kLanes; ++lane) every &= light[tx][lane];
-                    if (every) keep[tx] = 0;
+                    for (int lane = 0; lane < kLanes; ++lane) every &= light[o][tx][lane];
+                    if (every) keep[o][tx] = 0;
                 }
-                for (int tx = lo; tx < hi; ++tx) {
-                    if (!keep[tx]) continue;
-                    const size_t t = size_t(ty) * tw + tx, p = p0 + size_t(tx), q = size_t(ptrdiff_t(p) + to_q);
-                    const V8& w = weight[tx];
+                }
+                // One offset's terms, for the pair's offsets but one kept (or a value not finite).
+                auto add_one = [&](int o, int tx) __attribute__((always_inline)) {
+                    const size_t t = size_t(ty) * tw + tx, p = p0 + size_t(tx), q = size_t(ptrdiff_t(p) + to_q[o]);
+                    const V8& w = weight[o][tx];
                     float f[kFeatures];
                     f[0] = 1.0f;
-                    for (int i = 1; i < kFeatures; ++i) f[i] = feature[i][tx];
+                    for (int i = 1; i < kFeatures; ++i) f[i] = feature[o][i][tx];
                     if (predict) {
                         // p's features relative to q, in q's window units: the input of q's
                         // regression that predicts p.
                         float g[kFeatures] = {1.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
                         if (b.hit[p]) {
                             for (int i = 1; i < kFeatures; ++i) g[i] = -f[i];
-                            for (int i = 1; i <= 3; ++i) g[i] *= rescale[tx];
+                            for (int i = 1; i <= 3; ++i) g[i] *= rescale[o][tx];
                         }
                         const LaneCoefficients& k = coef[q];
                         Prediction& a = preds[t];
@@ -484,10 +498,10 @@ ORBITRACE_SIMD_CLONES void denoise_tile(const Buffers& b, const DenoiseSettings&
                             V8 v{};
                             for (int i = 0; i < kFeatures; ++i) v += k.k[i][ch] * g[i];
                             const V8 wv = w * v;
-                            a.sum[ch] += light[tx] ? V8{} : wv;  // a skipped lane's v may be anything
+                            a.sum[ch] += light[o][tx] ? V8{} : wv;  // a skipped lane's v may be anything
                         }
                         a.weight += w;
-                        continue;
+                        return;
                     }
                     Fit& a = fits[t];
                     if (!(b.bounded[p] && b.bounded[q])) {
@@ -495,7 +509,7 @@ ORBITRACE_SIMD_CLONES void denoise_tile(const Buffers& b, const DenoiseSettings&
                         // system's zero weight times it would not be zero. One system at a time,
                         // the skipped ones left out.
                         for (int s = 0; s < systems; ++s) {
-                            if (light[tx][s]) continue;
+                            if (light[o][tx][s]) continue;
                             const vec3 col = b.u[s & 1][q];
                             for (int i = 0, k = 0; i < kFeatures; ++i) {
                                 const float wi = w[s] * f[i];
@@ -506,7 +520,7 @@ ORBITRACE_SIMD_CLONES void denoise_tile(const Buffers& b, const DenoiseSettings&
                                 for (int j = 0; j < kFeatures; ++j) a.xty[ch][j][s] += wc * f[j];
                             }
                         }
-                        continue;
+                        return;
                     }
                     // With f_0 = 1, w f_0 f_j is w f_j; and for the sky every other feature is 0
                     // (a term of +-0 changes no sum). A skipped system adds 0 (its weight's).
@@ -518,7 +532,7 @@ ORBITRACE_SIMD_CLONES void denoise_tile(const Buffers& b, const DenoiseSettings&
                         a.xty[ch][0] += wc[ch];
                     }
                     a.xtx[0] += w;
-                    if (!b.hit[p]) continue;
+                    if (!b.hit[p]) return;
                     V8 wf[kFeatures];
                     wf[0] = w;
                     for (int i = 1; i < kFeatures; ++i) wf[i] = w * f[i];
@@ -527,6 +541,49 @@ ORBITRACE_SIMD_CLONES void denoise_tile(const Buffers& b, const DenoiseSettings&
                         for (int j = i; j < kFeatures; ++j, ++k) a.xtx[k] += wf[i] * f[j];
                     for (int ch = 0; ch < 3; ++ch)
                         for (int j = 1; j < kFeatures; ++j) a.xty[ch][j] += wc[ch] * f[j];
+                };
+                for (int tx = 0; tx < tw; ++tx) {
+                    const size_t p = p0 + size_t(tx);
+                    const bool both = keep[0][tx] && keep[1][tx] && !predict && b.bounded[p] &&
+                                      b.bounded[size_t(ptrdiff_t(p) + to_q[0])] && b.bounded[size_t(ptrdiff_t(p) + to_q[1])];
+                    if (!both) {
+                        for (int o = 0; o < pair; ++o)
+                            if (keep[o][tx]) add_one(o, tx);
+                        continue;
+                    }
+                    // Both: each sum is loaded and stored once for the two terms (the first added first).
+                    Fit& a = fits[size_t(ty) * tw + tx];
+                    const V8& w0 = weight[0][tx];
+                    const V8& w1 = weight[1][tx];
+                    const size_t q0 = size_t(ptrdiff_t(p) + to_q[0]), q1 = size_t(ptrdiff_t(p) + to_q[1]);
+                    V8 wc0[3], wc1[3];
+                    for (int ch = 0; ch < 3; ++ch) {
+                        const float a0 = b.u[0][q0][ch], a1 = b.u[1][q0][ch], b0 = b.u[0][q1][ch], b1 = b.u[1][q1][ch];
+                        const V8 col0 = {a0, a1, a0, a1, a0, a1, a0, a1}, col1 = {b0, b1, b0, b1, b0, b1, b0, b1};
+                        wc0[ch] = w0 * col0;
+                        wc1[ch] = w1 * col1;
+                        a.xty[ch][0] = (a.xty[ch][0] + wc0[ch]) + wc1[ch];
+                    }
+                    a.xtx[0] = (a.xtx[0] + w0) + w1;
+                    if (!b.hit[p]) continue;
+                    float f0[kFeatures], f1[kFeatures];
+                    f0[0] = f1[0] = 1.0f;
+                    for (int i = 1; i < kFeatures; ++i) {
+                        f0[i] = feature[0][i][tx];
+                        f1[i] = feature[1][i][tx];
+                    }
+                    V8 wf0[kFeatures], wf1[kFeatures];
+                    wf0[0] = w0;
+                    wf1[0] = w1;
+                    for (int i = 1; i < kFeatures; ++i) {
+                        wf0[i] = w0 * f0[i];
+                        wf1[i] = w1 * f1[i];
+                    }
+                    for (int j = 1; j < kFeatures; ++j) a.xtx[j] = (a.xtx[j] + wf0[j]) + wf1[j];
+                    for (int i = 1, k = kFeatures; i < kFeatures; ++i)
+                        for (int j = i; j < kFeatures; ++j, ++k) a.xtx[k] = (a.xtx[k] + wf0[i] * f0[j]) + wf1[i] * f1[j];
+                    for (int ch = 0; ch < 3; ++ch)
+                        for (int j = 1; j < kFeatures; ++j) a.xty[ch][j] = (a.xty[ch][j] + wc0[ch] * f0[j]) + wc1[ch] * f1[j];
                 }
             }
         }
