@@ -358,57 +358,57 @@ ORBITRACE_SIMD_CLONES void denoise_tile(const Buffers& b, const DenoiseSettings&
             const int pair = dx0 < R ? 2 : 1;
             V8 spatial_log_w[2] = {};  // a candidate's spatial kernel, if it has one
             for (int o = 0; o < pair; ++o) {
-            const int dx = dx0 + o;
-            for (int c = 0; c < candidates; ++c) {
-                const float sigma = st.spatial[size_t(c)];
-                const float s = sigma > 0.0f ? -float(dx * dx + dy * dy) / (2.0f * sigma * sigma) : 0.0f;
-                spatial_log_w[o][2 * c] = spatial_log_w[o][2 * c + 1] = s;
-            }
-            // Patch distances (in units of k = 1), one half-buffer at a time.
-            for (int h = 0; h < 2; ++h) {
-                const float* u[3] = {b.u_c[h][0].data(), b.u_c[h][1].data(), b.u_c[h][2].data()};
-                const float* variance = b.variance.data();
-                auto term_of = [&](size_t p, size_t q) {
-                    const float vp = variance[p], vq = variance[q];
-                    const float dr = u[0][p] - u[0][q], dg = u[1][p] - u[1][q], db = u[2][p] - u[2][q];
-                    const float num = ((dr * dr + dg * dg) + db * db) * (1.0f / 3.0f) - st.alpha * (vp + std::min(vp, vq));
-                    // Clamped: the running box sums below subtract, and inf - inf would be NaN.
-                    return std::min(num / (1e-10f + (vp + vq)), 1e6f);
-                };
-                // the columns whose pixel and neighbour need no clamping (a loop the compiler vectorises)
-                const int inner_lo = std::max({0, P - x0, P - x0 - dx}), inner_hi = std::min({ew, b.w - x0 + P, b.w - x0 + P - dx});
-                for (int ey = 0; ey < eh; ++ey) {
-                    const int py = clamp_y(y0 + ey - P), qy = clamp_y(y0 + ey - P + dy);
-                    float* row = &term[size_t(ey) * ew];
-                    for (int ex = 0; ex < ew; ++ex) {
-                        if (ex == inner_lo && inner_lo < inner_hi) {
-                            const size_t p0 = b.at(x0 + ex - P, py), q0 = b.at(x0 + ex - P + dx, qy);
-                            for (int k = 0; k < inner_hi - inner_lo; ++k) row[inner_lo + k] = term_of(p0 + size_t(k), q0 + size_t(k));
-                            ex = inner_hi - 1;
-                            continue;
+                const int dx = dx0 + o;
+                for (int c = 0; c < candidates; ++c) {
+                    const float sigma = st.spatial[size_t(c)];
+                    const float s = sigma > 0.0f ? -float(dx * dx + dy * dy) / (2.0f * sigma * sigma) : 0.0f;
+                    spatial_log_w[o][2 * c] = spatial_log_w[o][2 * c + 1] = s;
+                }
+                // Patch distances (in units of k = 1), one half-buffer at a time.
+                for (int h = 0; h < 2; ++h) {
+                    const float* u[3] = {b.u_c[h][0].data(), b.u_c[h][1].data(), b.u_c[h][2].data()};
+                    const float* variance = b.variance.data();
+                    auto term_of = [&](size_t p, size_t q) {
+                        const float vp = variance[p], vq = variance[q];
+                        const float dr = u[0][p] - u[0][q], dg = u[1][p] - u[1][q], db = u[2][p] - u[2][q];
+                        const float num = ((dr * dr + dg * dg) + db * db) * (1.0f / 3.0f) - st.alpha * (vp + std::min(vp, vq));
+                        // Clamped: the running box sums below subtract, and inf - inf would be NaN.
+                        return std::min(num / (1e-10f + (vp + vq)), 1e6f);
+                    };
+                    // the columns whose pixel and neighbour need no clamping (a loop the compiler vectorises)
+                    const int inner_lo = std::max({0, P - x0, P - x0 - dx}), inner_hi = std::min({ew, b.w - x0 + P, b.w - x0 + P - dx});
+                    for (int ey = 0; ey < eh; ++ey) {
+                        const int py = clamp_y(y0 + ey - P), qy = clamp_y(y0 + ey - P + dy);
+                        float* row = &term[size_t(ey) * ew];
+                        for (int ex = 0; ex < ew; ++ex) {
+                            if (ex == inner_lo && inner_lo < inner_hi) {
+                                const size_t p0 = b.at(x0 + ex - P, py), q0 = b.at(x0 + ex - P + dx, qy);
+                                for (int k = 0; k < inner_hi - inner_lo; ++k) row[inner_lo + k] = term_of(p0 + size_t(k), q0 + size_t(k));
+                                ex = inner_hi - 1;
+                                continue;
+                            }
+                            row[ex] = term_of(b.at(clamp_x(x0 + ex - P), py), b.at(clamp_x(x0 + ex - P + dx), qy));
                         }
-                        row[ex] = term_of(b.at(clamp_x(x0 + ex - P), py), b.at(clamp_x(x0 + ex - P + dx), qy));
+                    }
+                    for (int ey = 0; ey < eh; ++ey) {  // box filter: rows, then columns
+                        float s = 0.0f;
+                        for (int ex = 0; ex < 2 * P + 1; ++ex) s += term[size_t(ey) * ew + ex];
+                        for (int tx = 0; tx < tw; ++tx) {
+                            rows[size_t(ey) * tw + tx] = s;
+                            if (tx + 1 < tw) s += term[size_t(ey) * ew + tx + 2 * P + 1] - term[size_t(ey) * ew + tx];
+                        }
+                    }
+                    // the columns' running sums side by side (each the same sums in the same order)
+                    float column[kTile];
+                    for (int tx = 0; tx < tw; ++tx) column[tx] = 0.0f;
+                    for (int ey = 0; ey < 2 * P + 1; ++ey)
+                        for (int tx = 0; tx < tw; ++tx) column[tx] += rows[size_t(ey) * tw + tx];
+                    for (int ty = 0; ty < th; ++ty) {
+                        for (int tx = 0; tx < tw; ++tx) dist[o][h][size_t(ty) * tw + tx] = std::max(0.0f, column[tx] / patch_area);
+                        if (ty + 1 < th)
+                            for (int tx = 0; tx < tw; ++tx) column[tx] += rows[size_t(ty + 2 * P + 1) * tw + tx] - rows[size_t(ty) * tw + tx];
                     }
                 }
-                for (int ey = 0; ey < eh; ++ey) {  // box filter: rows, then columns
-                    float s = 0.0f;
-                    for (int ex = 0; ex < 2 * P + 1; ++ex) s += term[size_t(ey) * ew + ex];
-                    for (int tx = 0; tx < tw; ++tx) {
-                        rows[size_t(ey) * tw + tx] = s;
-                        if (tx + 1 < tw) s += term[size_t(ey) * ew + tx + 2 * P + 1] - term[size_t(ey) * ew + tx];
-                    }
-                }
-                // the columns' running sums side by side (each the same sums in the same order)
-                float column[kTile];
-                for (int tx = 0; tx < tw; ++tx) column[tx] = 0.0f;
-                for (int ey = 0; ey < 2 * P + 1; ++ey)
-                    for (int tx = 0; tx < tw; ++tx) column[tx] += rows[size_t(ey) * tw + tx];
-                for (int ty = 0; ty < th; ++ty) {
-                    for (int tx = 0; tx < tw; ++tx) dist[o][h][size_t(ty) * tw + tx] = std::max(0.0f, column[tx] / patch_area);
-                    if (ty + 1 < th)
-                        for (int tx = 0; tx < tw; ++tx) column[tx] += rows[size_t(ty + 2 * P + 1) * tw + tx] - rows[size_t(ty) * tw + tx];
-                }
-            }
             }
             // Feature weights and the regression sums, a row of the tile at a time: first every
             // column's features and feature weights (a loop over planes of floats, which the
@@ -422,60 +422,60 @@ ORBITRACE_SIMD_CLONES void denoise_tile(const Buffers& b, const DenoiseSettings&
                 for (int o = 0; o < 2; ++o)
                     for (int tx = 0; tx < tw; ++tx) keep[o][tx] = 0;
                 for (int o = 0; o < pair; ++o) {
-                const int dx = dx0 + o;
-                const int lo = std::max(0, -dx - x0), hi = std::min(tw, b.w - dx - x0);  // neighbours in the image
-                to_q[o] = ptrdiff_t(dy) * b.w + dx;
-                for (int tx = lo; tx < hi; ++tx) {
-                    const size_t p = p0 + size_t(tx), q = size_t(ptrdiff_t(p) + to_q[o]);
-                    // ln of the feature weight: of the geometry (depth, normal), scaled by each
-                    // candidate's gate, and of the material (albedo, coverage); the sky's are 0
-                    const float dpx = pos[0][q] - pos[0][p], dpy = pos[1][q] - pos[1][p], dpz = pos[2][q] - pos[2][p];
-                    const float npx = nrm[0][p], npy = nrm[1][p], npz = nrm[2][p];
-                    const float nqx = nrm[0][q], nqy = nrm[1][q], nqz = nrm[2][q];
-                    const float fp = b.footprint[p];
-                    // Distance from either pixel's tangent plane: an edge in depth, or a crease.
-                    const float along_p = (dpx * npx + dpy * npy) + dpz * npz, along_q = (dpx * nqx + dpy * nqy) + dpz * nqz;
-                    const float plane = std::max(std::abs(along_p), std::abs(along_q)) / (fp * st.plane_sigma);
-                    const float bend = std::max(0.0f, 1.0f - ((npx * nqx + npy * nqy) + npz * nqz)) / st.normal_sigma;
-                    const float dax = alb[0][q] - alb[0][p], day = alb[1][q] - alb[1][p], daz = alb[2][q] - alb[2][p];
-                    const float albedo = ((dax * dax + day * day) + daz * daz) / albedo_den;
-                    const float dc = b.coverage[q] - b.coverage[p];
-                    const float geometry = -(0.5f * plane * plane + bend);
-                    // With the coverage demodulated, a less covered pixel learns from a more
-                    // covered neighbour freely, not the other way round (its value is noisier
-                    // and its features a mix).
-                    const float gated_dc = one_way ? std::min(dc, 0.0f) : dc;
-                    const float material = -(albedo + gated_dc * gated_dc * cov_scale);
-                    const float scale = 1.0f / (fp * float(R + 1));
-                    const bool surface = hit[p] != 0;
-                    geometry_log_w[o][tx] = surface ? geometry : 0.0f;
-                    material_log_w[o][tx] = surface ? material : 0.0f;
-                    // never mix the sky and a surface
-                    keep[o][tx] = (hit[p] == hit[q]) & !(surface & (geometry * min_gate + material < ln_min_weight));
-                    feature[o][1][tx] = surface ? dpx * scale : 0.0f;
-                    feature[o][2][tx] = surface ? dpy * scale : 0.0f;
-                    feature[o][3][tx] = surface ? dpz * scale : 0.0f;
-                    feature[o][4][tx] = surface ? nqx - npx : 0.0f;
-                    feature[o][5][tx] = surface ? nqy - npy : 0.0f;
-                    feature[o][6][tx] = surface ? nqz - npz : 0.0f;
-                    feature[o][7][tx] = surface ? dc : 0.0f;
-                    rescale[o][tx] = fp / b.footprint[q];  // the prediction's: f is in p's window units
-                }
-                for (int tx = lo; tx < hi; ++tx) {
-                    if (!keep[o][tx]) continue;
-                    // Every system's weight: half h's from the other half's patch distance.
-                    const size_t t = size_t(ty) * tw + tx;
-                    const float d1 = dist[o][1][t], d0 = dist[o][0][t];
-                    const V8 other_dist = {d1, d0, d1, d0, d1, d0, d1, d0};
-                    const V8 log_w = geometry_log_w[o][tx] * gate + material_log_w[o][tx] + spatial_log_w[o] - other_dist * inv_k2;
-                    light[o][tx] = log_w < least;  // skipped: weight 0
-                    exp_neg(log_w, weight[o][tx]);
-                    weight[o][tx] = light[o][tx] ? V8{} : weight[o][tx];
-                    // a neighbour every system skips adds nothing
-                    int32_t every = -1;
-                    for (int lane = 0; lane < kLanes; ++lane) every &= light[o][tx][lane];
-                    if (every) keep[o][tx] = 0;
-                }
+                    const int dx = dx0 + o;
+                    const int lo = std::max(0, -dx - x0), hi = std::min(tw, b.w - dx - x0);  // neighbours in the image
+                    to_q[o] = ptrdiff_t(dy) * b.w + dx;
+                    for (int tx = lo; tx < hi; ++tx) {
+                        const size_t p = p0 + size_t(tx), q = size_t(ptrdiff_t(p) + to_q[o]);
+                        // ln of the feature weight: of the geometry (depth, normal), scaled by each
+                        // candidate's gate, and of the material (albedo, coverage); the sky's are 0
+                        const float dpx = pos[0][q] - pos[0][p], dpy = pos[1][q] - pos[1][p], dpz = pos[2][q] - pos[2][p];
+                        const float npx = nrm[0][p], npy = nrm[1][p], npz = nrm[2][p];
+                        const float nqx = nrm[0][q], nqy = nrm[1][q], nqz = nrm[2][q];
+                        const float fp = b.footprint[p];
+                        // Distance from either pixel's tangent plane: an edge in depth, or a crease.
+                        const float along_p = (dpx * npx + dpy * npy) + dpz * npz, along_q = (dpx * nqx + dpy * nqy) + dpz * nqz;
+                        const float plane = std::max(std::abs(along_p), std::abs(along_q)) / (fp * st.plane_sigma);
+                        const float bend = std::max(0.0f, 1.0f - ((npx * nqx + npy * nqy) + npz * nqz)) / st.normal_sigma;
+                        const float dax = alb[0][q] - alb[0][p], day = alb[1][q] - alb[1][p], daz = alb[2][q] - alb[2][p];
+                        const float albedo = ((dax * dax + day * day) + daz * daz) / albedo_den;
+                        const float dc = b.coverage[q] - b.coverage[p];
+                        const float geometry = -(0.5f * plane * plane + bend);
+                        // With the coverage demodulated, a less covered pixel learns from a more
+                        // covered neighbour freely, not the other way round (its value is noisier
+                        // and its features a mix).
+                        const float gated_dc = one_way ? std::min(dc, 0.0f) : dc;
+                        const float material = -(albedo + gated_dc * gated_dc * cov_scale);
+                        const float scale = 1.0f / (fp * float(R + 1));
+                        const bool surface = hit[p] != 0;
+                        geometry_log_w[o][tx] = surface ? geometry : 0.0f;
+                        material_log_w[o][tx] = surface ? material : 0.0f;
+                        // never mix the sky and a surface
+                        keep[o][tx] = (hit[p] == hit[q]) & !(surface & (geometry * min_gate + material < ln_min_weight));
+                        feature[o][1][tx] = surface ? dpx * scale : 0.0f;
+                        feature[o][2][tx] = surface ? dpy * scale : 0.0f;
+                        feature[o][3][tx] = surface ? dpz * scale : 0.0f;
+                        feature[o][4][tx] = surface ? nqx - npx : 0.0f;
+                        feature[o][5][tx] = surface ? nqy - npy : 0.0f;
+                        feature[o][6][tx] = surface ? nqz - npz : 0.0f;
+                        feature[o][7][tx] = surface ? dc : 0.0f;
+                        rescale[o][tx] = fp / b.footprint[q];  // the prediction's: f is in p's window units
+                    }
+                    for (int tx = lo; tx < hi; ++tx) {
+                        if (!keep[o][tx]) continue;
+                        // Every system's weight: half h's from the other half's patch distance.
+                        const size_t t = size_t(ty) * tw + tx;
+                        const float d1 = dist[o][1][t], d0 = dist[o][0][t];
+                        const V8 other_dist = {d1, d0, d1, d0, d1, d0, d1, d0};
+                        const V8 log_w = geometry_log_w[o][tx] * gate + material_log_w[o][tx] + spatial_log_w[o] - other_dist * inv_k2;
+                        light[o][tx] = log_w < least;  // skipped: weight 0
+                        exp_neg(log_w, weight[o][tx]);
+                        weight[o][tx] = light[o][tx] ? V8{} : weight[o][tx];
+                        // a neighbour every system skips adds nothing
+                        int32_t every = -1;
+                        for (int lane = 0; lane < kLanes; ++lane) every &= light[o][tx][lane];
+                        if (every) keep[o][tx] = 0;
+                    }
                 }
                 // One offset's terms, for the pair's offsets but one kept (or a value not finite).
                 auto add_one = [&](int o, int tx) __attribute__((always_inline)) {
