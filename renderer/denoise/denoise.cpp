@@ -1,5 +1,7 @@
 #include "denoise/denoise.h"
 
+#include "core/simd.h"
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -38,58 +40,20 @@ struct Buffers {
     std::vector<float> footprint;  // world distance between neighbouring pixels on the surface
     std::vector<uint8_t> hit;
     std::vector<vec3> position, normal, albedo;  // the features, prefiltered
+    std::vector<float> position_c[3], normal_c[3], albedo_c[3];  // the same, one plane per component
+    std::vector<float> u_c[2][3];  // u, one plane per channel
+    std::vector<int32_t> hit_c;  // hit, as wide as a float (for the loops the compiler vectorises)
     std::vector<float> coverage;
+    // The regression's features and values are finite at this pixel and its neighbours' (every
+    // position, normal, coverage and half-buffer value finite, positions within 1e15): a weight of
+    // 0 times any of them is 0 (denoise_tile's sums of every system at once rely on it).
+    std::vector<uint8_t> bounded;
     size_t at(int x, int y) const { return size_t(y) * w + x; }
 };
 
 float mean3(const vec3& v) { return (v.x + v.y + v.z) * (1.0f / 3.0f); }
 
-// Solves (A + ridge) x = b for a symmetric positive definite A in packed upper-triangle form,
-// by Cholesky; false when it is not positive definite. inverse00 gets ((A + ridge)^-1)_00 =
-// |L^-1 e0|^2: the intercept's sensitivity to a unit-weight sample at the pixel (SURE's divergence).
 using Coefficients = std::array<vec3, kFeatures>;  // per colour channel, one per feature
-
-bool solve_normal_equations(const std::array<double, kPairs>& packed, const std::array<dvec3, kFeatures>& b,
-                            double ridge, Coefficients& coef, double& inverse00) {
-    double a[kFeatures][kFeatures];
-    for (int i = 0, k = 0; i < kFeatures; ++i)
-        for (int j = i; j < kFeatures; ++j, ++k) a[i][j] = a[j][i] = packed[size_t(k)];
-    for (int i = 1; i < kFeatures; ++i) a[i][i] += ridge;  // not on the intercept: no bias towards 0
-    double l[kFeatures][kFeatures] = {};
-    for (int j = 0; j < kFeatures; ++j) {
-        double d = a[j][j];
-        for (int k = 0; k < j; ++k) d -= l[j][k] * l[j][k];
-        if (!(d > 1e-300)) return false;
-        l[j][j] = std::sqrt(d);
-        for (int i = j + 1; i < kFeatures; ++i) {
-            double s = a[i][j];
-            for (int k = 0; k < j; ++k) s -= l[i][k] * l[j][k];
-            l[i][j] = s / l[j][j];
-        }
-    }
-    dvec3 y[kFeatures];
-    for (int i = 0; i < kFeatures; ++i) {
-        dvec3 s = b[size_t(i)];
-        for (int k = 0; k < i; ++k) s -= l[i][k] * y[k];
-        y[i] = s / l[i][i];
-    }
-    dvec3 x[kFeatures];
-    for (int i = kFeatures - 1; i >= 0; --i) {
-        dvec3 s = y[i];
-        for (int k = i + 1; k < kFeatures; ++k) s -= l[k][i] * x[k];
-        x[i] = s / l[i][i];
-    }
-    for (int i = 0; i < kFeatures; ++i) coef[size_t(i)] = vec3(x[i]);
-    double z[kFeatures];
-    inverse00 = 0.0;
-    for (int i = 0; i < kFeatures; ++i) {
-        double s = i == 0 ? 1.0 : 0.0;
-        for (int k = 0; k < i; ++k) s -= l[i][k] * z[k];
-        z[i] = s / l[i][i];
-        inverse00 += z[i] * z[i];
-    }
-    return true;
-}
 
 Buffers prepare(const DenoiseInput& in, const DenoiseSettings& st) {
     Buffers b;
@@ -181,6 +145,30 @@ Buffers prepare(const DenoiseInput& in, const DenoiseSettings& st) {
             const float floor = 1e-6f * (1.0f + glm::length(b.position[i]));
             b.footprint[i] = std::isfinite(best) ? std::max(best, floor) : floor;
         }
+    for (int c = 0; c < 3; ++c) {
+        b.position_c[c].resize(n);
+        b.normal_c[c].resize(n);
+        b.albedo_c[c].resize(n);
+        for (size_t i = 0; i < n; ++i) {
+            b.position_c[c][i] = b.position[i][c];
+            b.normal_c[c][i] = b.normal[i][c];
+            b.albedo_c[c][i] = b.albedo[i][c];
+        }
+    }
+    for (int h = 0; h < 2; ++h)
+        for (int c = 0; c < 3; ++c) {
+            b.u_c[h][c].resize(n);
+            for (size_t i = 0; i < n; ++i) b.u_c[h][c][i] = b.u[h][i][c];
+        }
+    b.hit_c.assign(b.hit.begin(), b.hit.end());
+    b.bounded.resize(n);
+    for (size_t i = 0; i < n; ++i) {
+        bool ok = std::isfinite(b.coverage[i]);
+        for (int c = 0; c < 3; ++c)
+            ok = ok && std::abs(b.position[i][c]) < 1e15f && std::isfinite(b.normal[i][c]) && std::isfinite(b.u[0][i][c]) &&
+                 std::isfinite(b.u[1][i][c]);
+        b.bounded[i] = ok;
+    }
     return b;
 }
 
@@ -205,6 +193,98 @@ inline float exp_neg(float x) {
     return p * scale;
 }
 
+// Eight floats, one lane per system (candidate * 2 + half): the weights and regression sums of every
+// candidate and half for one neighbour at once, in the same operations, so the same bits, as one
+// system at a time. GCC / Clang vector extensions; denoise_tile is compiled for AVX-512, AVX2 and
+// baseline x86-64 (ORBITRACE_SIMD_CLONES), where a V8 is two SSE registers. Passed by reference
+// only: a 32-byte vector passed by value has another ABI with AVX than without (-Wpsabi). Aligned
+// to 32 explicitly: without AVX GCC gives the type 16, so its vectors would be allocated at 16 and
+// the AVX clones' aligned loads would fault.
+constexpr int kLanes = 2 * kMaxCandidates;
+using V8 = float __attribute__((vector_size(4 * kLanes), aligned(4 * kLanes)));
+using V8i = int32_t __attribute__((vector_size(4 * kLanes), aligned(4 * kLanes)));
+
+// One pixel's regression coefficients for every system: k[feature][channel], lane = system.
+struct LaneCoefficients {
+    V8 k[kFeatures][3];
+};
+
+// Solves (A + ridge) x = b for a symmetric positive definite A (xtx: the upper triangle, row by
+// row), by Cholesky in double, for every lane's system at once: each lane's operations are one
+// scalar solve's in its order (so its bits). ok (all bits set) where A + ridge was positive
+// definite; a lane that was not goes on with NaNs, which nothing reads. inverse00 gets
+// ((A + ridge)^-1)_00 = |L^-1 e0|^2: the intercept's sensitivity to a unit-weight sample at the
+// pixel (SURE's divergence).
+using V8d = double __attribute__((vector_size(8 * kLanes), aligned(8 * kLanes)));
+using V8l = int64_t __attribute__((vector_size(8 * kLanes), aligned(8 * kLanes)));
+
+inline void solve_normal_equations(const V8 (&xtx)[kPairs], const V8 (&xty)[3][kFeatures], const V8d& ridge,
+                                   V8d (&x)[kFeatures][3], V8d& inverse00, V8l& ok) {
+    V8d a[kFeatures][kFeatures];
+    for (int i = 0, k = 0; i < kFeatures; ++i)
+        for (int j = i; j < kFeatures; ++j, ++k) a[i][j] = a[j][i] = __builtin_convertvector(xtx[k], V8d);
+    for (int i = 1; i < kFeatures; ++i) a[i][i] += ridge;  // not on the intercept: no bias towards 0
+    V8d l[kFeatures][kFeatures] = {};
+    ok = V8d{} == V8d{};
+    for (int j = 0; j < kFeatures; ++j) {
+        V8d d = a[j][j];
+        for (int k = 0; k < j; ++k) d -= l[j][k] * l[j][k];
+        ok &= d > 1e-300;
+        for (int lane = 0; lane < kLanes; ++lane) l[j][j][lane] = std::sqrt(d[lane]);
+        for (int i = j + 1; i < kFeatures; ++i) {
+            V8d s = a[i][j];
+            for (int k = 0; k < j; ++k) s -= l[i][k] * l[j][k];
+            l[i][j] = s / l[j][j];
+        }
+    }
+    V8d y[kFeatures][3];
+    for (int ch = 0; ch < 3; ++ch) {
+        for (int i = 0; i < kFeatures; ++i) {
+            V8d s = __builtin_convertvector(xty[ch][i], V8d);
+            for (int k = 0; k < i; ++k) s -= l[i][k] * y[k][ch];
+            y[i][ch] = s / l[i][i];
+        }
+        for (int i = kFeatures - 1; i >= 0; --i) {
+            V8d s = y[i][ch];
+            for (int k = i + 1; k < kFeatures; ++k) s -= l[k][i] * x[k][ch];
+            x[i][ch] = s / l[i][i];
+        }
+    }
+    V8d z[kFeatures];
+    inverse00 = V8d{};
+    for (int i = 0; i < kFeatures; ++i) {
+        V8d s = V8d{} + (i == 0 ? 1.0 : 0.0);
+        for (int k = 0; k < i; ++k) s -= l[i][k] * z[k];
+        z[i] = s / l[i][i];
+        inverse00 += z[i] * z[i];
+    }
+}
+
+// exp_neg of every lane, by the scalar one's operations in its order (the same bits): its floor is
+// the truncation, less one where that is above (exact within the clamped range).
+inline void exp_neg(const V8& x, V8& out) {
+    const V8 lo = V8{} - 87.0f;
+    const V8 t = (x < lo ? lo : x) * 1.44269504f;  // std::max(x, -87)
+    const V8 y = t + 0.5f;
+    V8i i = __builtin_convertvector(y, V8i);
+    V8 fi = __builtin_convertvector(i, V8);
+    const V8i above = fi > y;
+    fi = above ? fi - 1.0f : fi;
+    i += above;  // -1 where above
+    const V8 f = (t - fi) * 0.693147181f;
+    V8 p = V8{} + 1.0f / 720.0f;
+    p = p * f + 1.0f / 120.0f;
+    p = p * f + 1.0f / 24.0f;
+    p = p * f + 1.0f / 6.0f;
+    p = p * f + 0.5f;
+    p = p * f + 1.0f;
+    p = p * f + 1.0f;
+    const V8i bits = (i + 127) << 23;
+    V8 scale;
+    std::memcpy(&scale, &bits, sizeof scale);
+    out = p * scale;
+}
+
 // One tile of pixels: for every offset in the window, the NL-means distances of both half-buffers'
 // patches (once, for every bandwidth: a bandwidth k only divides the distance by k^2), and with
 // them the weights of every candidate bandwidth and half (the weights of one half filter the
@@ -212,162 +292,298 @@ inline float exp_neg(float x) {
 // feature weights, computed once. The first pass (predict = false) solves each pixel's weighted
 // least squares into coef; the second (NFOR's collaborative reconstruction) averages, for each
 // pixel, what the regressions of every window it lies in predict for it, with the same weights:
-// each pixel is estimated by up to (2r+1)^2 fits instead of one. coef and out are indexed
-// [candidate * 2 + half].
-void denoise_tile(const Buffers& b, const DenoiseSettings& st, int candidates, int x0, int y0, int x1, int y1,
-                  bool predict, std::vector<Coefficients>* coef, std::vector<float>* divergence, std::vector<vec3>* out) {
+// each pixel is estimated by up to (2r+1)^2 fits instead of one. coef's lanes and out are indexed
+// [candidate * 2 + half]. Every system's weight and sums for a neighbour are one V8 (a lane each).
+ORBITRACE_SIMD_CLONES void denoise_tile(const Buffers& b, const DenoiseSettings& st, int candidates, int x0, int y0, int x1,
+                                        int y1, bool predict, std::vector<LaneCoefficients>& coef,
+                                        std::vector<float>* divergence, std::vector<vec3>* out) {
     const int tw = x1 - x0, th = y1 - y0;
     const int R = st.window_radius, P = st.patch_radius;
     const int ew = tw + 2 * P, eh = th + 2 * P;  // the tile grown by the patch radius
     const int systems = 2 * candidates;
     // float sums: at most (2R+1)^2 terms of features within [-2, 2], far from float's limits; the
-    // solve is in double. The full 8x8 (not the upper triangle), as rows of two 4-float vectors
-    // (GCC / Clang vector extensions: the compiler did not vectorise the scalar loops).
+    // solve is in double. The upper triangle of X^T W X, row by row as solve_normal_equations packs
+    // it (its first element, the sum of w f_0 f_0 = w, is the weight sum), and X^T W y per channel.
     struct Fit {
-        V4 xtx[kFeatures][2];  // row i: sum of w f_i f_0..3, w f_i f_4..7
-        V4 xty[3][2];          // per channel: sum of w c f_0..3, w c f_4..7
-        float weight;
+        V8 xtx[kPairs];
+        V8 xty[3][kFeatures];
     };
     struct Prediction {
-        float sum[3];
-        float weight;
+        V8 sum[3];
+        V8 weight;
     };
     std::vector<Fit> fits;
     std::vector<Prediction> preds;
-    if (predict) preds.assign(size_t(tw) * th * systems, Prediction{});
-    else fits.assign(size_t(tw) * th * systems, Fit{});
-    std::vector<float> term(size_t(ew) * eh), rows(size_t(tw) * eh), dist[2];
-    for (auto& d : dist) d.resize(size_t(tw) * th);
+    if (predict) preds.assign(size_t(tw) * th, Prediction{});
+    else fits.assign(size_t(tw) * th, Fit{});
+    std::vector<float> term(size_t(ew) * eh), rows(size_t(tw) * eh), dist[2][2];  // [offset of the pair][half]
+    for (auto& o : dist)
+        for (auto& d : o) d.resize(size_t(tw) * th);
     auto clamp_x = [&](int x) { return std::clamp(x, 0, b.w - 1); };
     auto clamp_y = [&](int y) { return std::clamp(y, 0, b.h - 1); };
-    float inv_k2[kMaxCandidates];
-    float gate[kMaxCandidates], min_gate = 1.0f;
+    const float ln_min_weight = -9.2103404f;  // ln(1e-4): lighter neighbours are skipped
+    // Per lane: the candidate's 1 / k^2 and gate, and the least log weight it takes (above every
+    // weight in a lane without a system, so its weight is 0).
+    V8 inv_k2{}, gate{}, least = V8{} + std::numeric_limits<float>::infinity();
+    float min_gate = 1.0f;
     for (int c = 0; c < candidates; ++c) {
-        inv_k2[c] = 1.0f / (st.k[size_t(c)] * st.k[size_t(c)]);
-        gate[c] = st.gate[size_t(c)];
-        min_gate = std::min(min_gate, gate[c]);
+        const float ik = 1.0f / (st.k[size_t(c)] * st.k[size_t(c)]);
+        for (int h = 0; h < 2; ++h) {
+            inv_k2[2 * c + h] = ik;
+            gate[2 * c + h] = st.gate[size_t(c)];
+            least[2 * c + h] = ln_min_weight;
+        }
+        min_gate = std::min(min_gate, st.gate[size_t(c)]);
     }
     const float patch_area = float((2 * P + 1) * (2 * P + 1));
     const float cov_scale = st.coverage_sigma > 0.0f ? 1.0f / (2.0f * st.coverage_sigma * st.coverage_sigma) : 0.0f;
-    const float ln_min_weight = -9.2103404f;  // ln(1e-4): lighter neighbours are skipped
+    const float albedo_den = 2.0f * st.albedo_sigma * st.albedo_sigma;
+    const bool one_way = st.coverage_demodulate && st.coverage_one_way;
+    const float* pos[3] = {b.position_c[0].data(), b.position_c[1].data(), b.position_c[2].data()};
+    const float* nrm[3] = {b.normal_c[0].data(), b.normal_c[1].data(), b.normal_c[2].data()};
+    const float* alb[3] = {b.albedo_c[0].data(), b.albedo_c[1].data(), b.albedo_c[2].data()};
+    const int32_t* hit = b.hit_c.data();
+    // One row of the tile against one offset: per column, the feature weights' logs, the features
+    // (feature[0], 1, is not stored), whether the neighbour enters, and its systems' weights.
+    // [0] and [1]: the pair of offsets below.
+    float geometry_log_w[2][kTile], material_log_w[2][kTile], feature[2][kFeatures][kTile], rescale[2][kTile];
+    int32_t keep[2][kTile];  // not bool: the compiler does not vectorise a loop that stores bools
+    V8i light[2][kTile];
+    V8 weight[2][kTile];
 
+    // The offsets two at a time (dx and dx + 1): a pixel's sums take both neighbours' terms in one
+    // visit, the first's added before the second's, as one offset at a time would.
     for (int dy = -R; dy <= R; ++dy)
-        for (int dx = -R; dx <= R; ++dx) {
-            float spatial_log_w[kMaxCandidates];  // a candidate's spatial kernel, if it has one
-            for (int c = 0; c < candidates; ++c) {
-                const float sigma = st.spatial[size_t(c)];
-                spatial_log_w[c] = sigma > 0.0f ? -float(dx * dx + dy * dy) / (2.0f * sigma * sigma) : 0.0f;
-            }
-            // Patch distances (in units of k = 1), one half-buffer at a time.
-            for (int h = 0; h < 2; ++h) {
-                const std::vector<vec3>& u = b.u[h];
-                for (int ey = 0; ey < eh; ++ey) {
-                    const int py = clamp_y(y0 + ey - P), qy = clamp_y(y0 + ey - P + dy);
-                    for (int ex = 0; ex < ew; ++ex) {
-                        const size_t p = b.at(clamp_x(x0 + ex - P), py);
-                        const size_t q = b.at(clamp_x(x0 + ex - P + dx), qy);
-                        const float vp = b.variance[p], vq = b.variance[q];
-                        const vec3 d = u[p] - u[q];
-                        const float num = mean3(d * d) - st.alpha * (vp + std::min(vp, vq));
+        for (int dx0 = -R; dx0 <= R; dx0 += 2) {
+            const int pair = dx0 < R ? 2 : 1;
+            V8 spatial_log_w[2] = {};  // a candidate's spatial kernel, if it has one
+            for (int o = 0; o < pair; ++o) {
+                const int dx = dx0 + o;
+                for (int c = 0; c < candidates; ++c) {
+                    const float sigma = st.spatial[size_t(c)];
+                    const float s = sigma > 0.0f ? -float(dx * dx + dy * dy) / (2.0f * sigma * sigma) : 0.0f;
+                    spatial_log_w[o][2 * c] = spatial_log_w[o][2 * c + 1] = s;
+                }
+                // Patch distances (in units of k = 1), one half-buffer at a time.
+                for (int h = 0; h < 2; ++h) {
+                    const float* u[3] = {b.u_c[h][0].data(), b.u_c[h][1].data(), b.u_c[h][2].data()};
+                    const float* variance = b.variance.data();
+                    auto term_of = [&](size_t p, size_t q) {
+                        const float vp = variance[p], vq = variance[q];
+                        const float dr = u[0][p] - u[0][q], dg = u[1][p] - u[1][q], db = u[2][p] - u[2][q];
+                        const float num = ((dr * dr + dg * dg) + db * db) * (1.0f / 3.0f) - st.alpha * (vp + std::min(vp, vq));
                         // Clamped: the running box sums below subtract, and inf - inf would be NaN.
-                        term[size_t(ey) * ew + ex] = std::min(num / (1e-10f + (vp + vq)), 1e6f);
+                        return std::min(num / (1e-10f + (vp + vq)), 1e6f);
+                    };
+                    // the columns whose pixel and neighbour need no clamping (a loop the compiler vectorises)
+                    const int inner_lo = std::max({0, P - x0, P - x0 - dx}), inner_hi = std::min({ew, b.w - x0 + P, b.w - x0 + P - dx});
+                    for (int ey = 0; ey < eh; ++ey) {
+                        const int py = clamp_y(y0 + ey - P), qy = clamp_y(y0 + ey - P + dy);
+                        float* row = &term[size_t(ey) * ew];
+                        for (int ex = 0; ex < ew; ++ex) {
+                            if (ex == inner_lo && inner_lo < inner_hi) {
+                                const size_t p0 = b.at(x0 + ex - P, py), q0 = b.at(x0 + ex - P + dx, qy);
+                                for (int k = 0; k < inner_hi - inner_lo; ++k) row[inner_lo + k] = term_of(p0 + size_t(k), q0 + size_t(k));
+                                ex = inner_hi - 1;
+                                continue;
+                            }
+                            row[ex] = term_of(b.at(clamp_x(x0 + ex - P), py), b.at(clamp_x(x0 + ex - P + dx), qy));
+                        }
                     }
-                }
-                for (int ey = 0; ey < eh; ++ey) {  // box filter: rows, then columns
-                    float s = 0.0f;
-                    for (int ex = 0; ex < 2 * P + 1; ++ex) s += term[size_t(ey) * ew + ex];
-                    for (int tx = 0; tx < tw; ++tx) {
-                        rows[size_t(ey) * tw + tx] = s;
-                        if (tx + 1 < tw) s += term[size_t(ey) * ew + tx + 2 * P + 1] - term[size_t(ey) * ew + tx];
+                    for (int ey = 0; ey < eh; ++ey) {  // box filter: rows, then columns
+                        float s = 0.0f;
+                        for (int ex = 0; ex < 2 * P + 1; ++ex) s += term[size_t(ey) * ew + ex];
+                        for (int tx = 0; tx < tw; ++tx) {
+                            rows[size_t(ey) * tw + tx] = s;
+                            if (tx + 1 < tw) s += term[size_t(ey) * ew + tx + 2 * P + 1] - term[size_t(ey) * ew + tx];
+                        }
                     }
-                }
-                for (int tx = 0; tx < tw; ++tx) {
-                    float s = 0.0f;
-                    for (int ey = 0; ey < 2 * P + 1; ++ey) s += rows[size_t(ey) * tw + tx];
+                    // the columns' running sums side by side (each the same sums in the same order)
+                    float column[kTile];
+                    for (int tx = 0; tx < tw; ++tx) column[tx] = 0.0f;
+                    for (int ey = 0; ey < 2 * P + 1; ++ey)
+                        for (int tx = 0; tx < tw; ++tx) column[tx] += rows[size_t(ey) * tw + tx];
                     for (int ty = 0; ty < th; ++ty) {
-                        dist[h][size_t(ty) * tw + tx] = std::max(0.0f, s / patch_area);
-                        if (ty + 1 < th) s += rows[size_t(ty + 2 * P + 1) * tw + tx] - rows[size_t(ty) * tw + tx];
+                        for (int tx = 0; tx < tw; ++tx) dist[o][h][size_t(ty) * tw + tx] = std::max(0.0f, column[tx] / patch_area);
+                        if (ty + 1 < th)
+                            for (int tx = 0; tx < tw; ++tx) column[tx] += rows[size_t(ty + 2 * P + 1) * tw + tx] - rows[size_t(ty) * tw + tx];
                     }
                 }
             }
-            // Feature weights and the regression sums.
+            // Feature weights and the regression sums, a row of the tile at a time: first every
+            // column's features and feature weights (a loop over planes of floats, which the
+            // compiler vectorises), then their systems' weights (independent exps, pipelined),
+            // then the sums.
             for (int ty = 0; ty < th; ++ty) {
                 const int y = y0 + ty, qy = y + dy;
                 if (qy < 0 || qy >= b.h) continue;
-                for (int tx = 0; tx < tw; ++tx) {
-                    const int x = x0 + tx, qx = x + dx;
-                    if (qx < 0 || qx >= b.w) continue;
-                    const size_t p = b.at(x, y), q = b.at(qx, qy);
-                    if (b.hit[p] != b.hit[q]) continue;  // never mix the sky and a surface
-                    // ln of the feature weight: of the geometry (depth, normal), scaled by each
-                    // candidate's gate, and of the material (albedo, coverage)
-                    float geometry_log_w = 0.0f, material_log_w = 0.0f;
-                    float f[kFeatures] = {1.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
-                    if (b.hit[p]) {
-                        const vec3 dp = b.position[q] - b.position[p];
-                        const vec3 np = b.normal[p], nq = b.normal[q];
+                const size_t p0 = b.at(x0, y);
+                ptrdiff_t to_q[2] = {};
+                for (int o = 0; o < 2; ++o)
+                    for (int tx = 0; tx < tw; ++tx) keep[o][tx] = 0;
+                for (int o = 0; o < pair; ++o) {
+                    const int dx = dx0 + o;
+                    const int lo = std::max(0, -dx - x0), hi = std::min(tw, b.w - dx - x0);  // neighbours in the image
+                    to_q[o] = ptrdiff_t(dy) * b.w + dx;
+                    for (int tx = lo; tx < hi; ++tx) {
+                        const size_t p = p0 + size_t(tx), q = size_t(ptrdiff_t(p) + to_q[o]);
+                        // ln of the feature weight: of the geometry (depth, normal), scaled by each
+                        // candidate's gate, and of the material (albedo, coverage); the sky's are 0
+                        const float dpx = pos[0][q] - pos[0][p], dpy = pos[1][q] - pos[1][p], dpz = pos[2][q] - pos[2][p];
+                        const float npx = nrm[0][p], npy = nrm[1][p], npz = nrm[2][p];
+                        const float nqx = nrm[0][q], nqy = nrm[1][q], nqz = nrm[2][q];
                         const float fp = b.footprint[p];
                         // Distance from either pixel's tangent plane: an edge in depth, or a crease.
-                        const float plane = std::max(std::abs(glm::dot(dp, np)), std::abs(glm::dot(dp, nq))) / (fp * st.plane_sigma);
-                        const float bend = std::max(0.0f, 1.0f - glm::dot(np, nq)) / st.normal_sigma;
-                        const vec3 da = b.albedo[q] - b.albedo[p];
-                        const float albedo = glm::dot(da, da) / (2.0f * st.albedo_sigma * st.albedo_sigma);
+                        const float along_p = (dpx * npx + dpy * npy) + dpz * npz, along_q = (dpx * nqx + dpy * nqy) + dpz * nqz;
+                        const float plane = std::max(std::abs(along_p), std::abs(along_q)) / (fp * st.plane_sigma);
+                        const float bend = std::max(0.0f, 1.0f - ((npx * nqx + npy * nqy) + npz * nqz)) / st.normal_sigma;
+                        const float dax = alb[0][q] - alb[0][p], day = alb[1][q] - alb[1][p], daz = alb[2][q] - alb[2][p];
+                        const float albedo = ((dax * dax + day * day) + daz * daz) / albedo_den;
                         const float dc = b.coverage[q] - b.coverage[p];
-                        geometry_log_w = -(0.5f * plane * plane + bend);
+                        const float geometry = -(0.5f * plane * plane + bend);
                         // With the coverage demodulated, a less covered pixel learns from a more
                         // covered neighbour freely, not the other way round (its value is noisier
                         // and its features a mix).
-                        const float gated_dc = st.coverage_demodulate && st.coverage_one_way ? std::min(dc, 0.0f) : dc;
-                        material_log_w = -(albedo + gated_dc * gated_dc * cov_scale);
-                        if (geometry_log_w * min_gate + material_log_w < ln_min_weight) continue;
+                        const float gated_dc = one_way ? std::min(dc, 0.0f) : dc;
+                        const float material = -(albedo + gated_dc * gated_dc * cov_scale);
                         const float scale = 1.0f / (fp * float(R + 1));
-                        f[1] = dp.x * scale;
-                        f[2] = dp.y * scale;
-                        f[3] = dp.z * scale;
-                        f[4] = nq.x - np.x;
-                        f[5] = nq.y - np.y;
-                        f[6] = nq.z - np.z;
-                        f[7] = dc;
+                        const bool surface = hit[p] != 0;
+                        geometry_log_w[o][tx] = surface ? geometry : 0.0f;
+                        material_log_w[o][tx] = surface ? material : 0.0f;
+                        // never mix the sky and a surface
+                        keep[o][tx] = (hit[p] == hit[q]) & !(surface & (geometry * min_gate + material < ln_min_weight));
+                        feature[o][1][tx] = surface ? dpx * scale : 0.0f;
+                        feature[o][2][tx] = surface ? dpy * scale : 0.0f;
+                        feature[o][3][tx] = surface ? dpz * scale : 0.0f;
+                        feature[o][4][tx] = surface ? nqx - npx : 0.0f;
+                        feature[o][5][tx] = surface ? nqy - npy : 0.0f;
+                        feature[o][6][tx] = surface ? nqz - npz : 0.0f;
+                        feature[o][7][tx] = surface ? dc : 0.0f;
+                        rescale[o][tx] = fp / b.footprint[q];  // the prediction's: f is in p's window units
                     }
-                    const size_t t = size_t(ty) * tw + tx;
-                    const V4 f_lo = {f[0], f[1], f[2], f[3]}, f_hi = {f[4], f[5], f[6], f[7]};
-                    // In the second pass, p's features relative to q, in q's window units: the
-                    // input of q's regression that predicts p.
-                    float g[kFeatures] = {1.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
-                    if (predict && b.hit[p]) {
-                        for (int i = 1; i < kFeatures; ++i) g[i] = -f[i];
-                        const float rescale = b.footprint[p] / b.footprint[q];  // f is in p's window units
-                        for (int i = 1; i <= 3; ++i) g[i] *= rescale;
+                    for (int tx = lo; tx < hi; ++tx) {
+                        if (!keep[o][tx]) continue;
+                        // Every system's weight: half h's from the other half's patch distance.
+                        const size_t t = size_t(ty) * tw + tx;
+                        const float d1 = dist[o][1][t], d0 = dist[o][0][t];
+                        const V8 other_dist = {d1, d0, d1, d0, d1, d0, d1, d0};
+                        const V8 log_w = geometry_log_w[o][tx] * gate + material_log_w[o][tx] + spatial_log_w[o] - other_dist * inv_k2;
+                        light[o][tx] = log_w < least;  // skipped: weight 0
+                        exp_neg(log_w, weight[o][tx]);
+                        weight[o][tx] = light[o][tx] ? V8{} : weight[o][tx];
+                        // a neighbour every system skips adds nothing
+                        int32_t every = -1;
+                        for (int lane = 0; lane < kLanes; ++lane) every &= light[o][tx][lane];
+                        if (every) keep[o][tx] = 0;
                     }
-                    for (int c = 0; c < candidates; ++c)
-                        for (int h = 0; h < 2; ++h) {
-                            const float log_w = geometry_log_w * gate[c] + material_log_w + spatial_log_w[c] - dist[1 - h][t] * inv_k2[c];
-                            if (log_w < ln_min_weight) continue;
-                            const float w = exp_neg(log_w);
-                            const int sys = c * 2 + h;
-                            if (predict) {
-                                Prediction& a = preds[t * size_t(systems) + size_t(sys)];
-                                const Coefficients& k = coef[sys][q];
-                                vec3 v(0.0f);
-                                for (int i = 0; i < kFeatures; ++i) v += k[size_t(i)] * g[i];
-                                a.weight += w;
-                                for (int ch = 0; ch < 3; ++ch) a.sum[ch] += w * v[ch];
-                                continue;
+                }
+                // One offset's terms, for the pair's offsets but one kept (or a value not finite).
+                auto add_one = [&](int o, int tx) __attribute__((always_inline)) {
+                    const size_t t = size_t(ty) * tw + tx, p = p0 + size_t(tx), q = size_t(ptrdiff_t(p) + to_q[o]);
+                    const V8& w = weight[o][tx];
+                    float f[kFeatures];
+                    f[0] = 1.0f;
+                    for (int i = 1; i < kFeatures; ++i) f[i] = feature[o][i][tx];
+                    if (predict) {
+                        // p's features relative to q, in q's window units: the input of q's
+                        // regression that predicts p.
+                        float g[kFeatures] = {1.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
+                        if (b.hit[p]) {
+                            for (int i = 1; i < kFeatures; ++i) g[i] = -f[i];
+                            for (int i = 1; i <= 3; ++i) g[i] *= rescale[o][tx];
+                        }
+                        const LaneCoefficients& k = coef[q];
+                        Prediction& a = preds[t];
+                        for (int ch = 0; ch < 3; ++ch) {
+                            V8 v{};
+                            for (int i = 0; i < kFeatures; ++i) v += k.k[i][ch] * g[i];
+                            const V8 wv = w * v;
+                            a.sum[ch] += light[o][tx] ? V8{} : wv;  // a skipped lane's v may be anything
+                        }
+                        a.weight += w;
+                        return;
+                    }
+                    Fit& a = fits[t];
+                    if (!(b.bounded[p] && b.bounded[q])) {
+                        // A feature or value that is not finite (or near float's limit): a skipped
+                        // system's zero weight times it would not be zero. One system at a time,
+                        // the skipped ones left out.
+                        for (int s = 0; s < systems; ++s) {
+                            if (light[o][tx][s]) continue;
+                            const vec3 col = b.u[s & 1][q];
+                            for (int i = 0, k = 0; i < kFeatures; ++i) {
+                                const float wi = w[s] * f[i];
+                                for (int j = i; j < kFeatures; ++j, ++k) a.xtx[k][s] += wi * f[j];
                             }
-                            Fit& a = fits[t * size_t(systems) + size_t(sys)];
-                            a.weight += w;
-                            for (int i = 0; i < kFeatures; ++i) {
-                                const float wi = w * f[i];
-                                a.xtx[i][0] += wi * f_lo;
-                                a.xtx[i][1] += wi * f_hi;
-                            }
-                            const vec3 col = b.u[h][q];
                             for (int ch = 0; ch < 3; ++ch) {
-                                const float wc = w * col[ch];
-                                a.xty[ch][0] += wc * f_lo;
-                                a.xty[ch][1] += wc * f_hi;
+                                const float wc = w[s] * col[ch];
+                                for (int j = 0; j < kFeatures; ++j) a.xty[ch][j][s] += wc * f[j];
                             }
                         }
+                        return;
+                    }
+                    // With f_0 = 1, w f_0 f_j is w f_j; and for the sky every other feature is 0
+                    // (a term of +-0 changes no sum). A skipped system adds 0 (its weight's).
+                    const vec3 c0 = b.u[0][q], c1 = b.u[1][q];
+                    V8 wc[3];  // w times the value, each lane its half's
+                    for (int ch = 0; ch < 3; ++ch) {
+                        const V8 col = {c0[ch], c1[ch], c0[ch], c1[ch], c0[ch], c1[ch], c0[ch], c1[ch]};
+                        wc[ch] = w * col;
+                        a.xty[ch][0] += wc[ch];
+                    }
+                    a.xtx[0] += w;
+                    if (!b.hit[p]) return;
+                    V8 wf[kFeatures];
+                    wf[0] = w;
+                    for (int i = 1; i < kFeatures; ++i) wf[i] = w * f[i];
+                    for (int j = 1; j < kFeatures; ++j) a.xtx[j] += wf[j];
+                    for (int i = 1, k = kFeatures; i < kFeatures; ++i)
+                        for (int j = i; j < kFeatures; ++j, ++k) a.xtx[k] += wf[i] * f[j];
+                    for (int ch = 0; ch < 3; ++ch)
+                        for (int j = 1; j < kFeatures; ++j) a.xty[ch][j] += wc[ch] * f[j];
+                };
+                for (int tx = 0; tx < tw; ++tx) {
+                    const size_t p = p0 + size_t(tx);
+                    const bool both = keep[0][tx] && keep[1][tx] && !predict && b.bounded[p] &&
+                                      b.bounded[size_t(ptrdiff_t(p) + to_q[0])] && b.bounded[size_t(ptrdiff_t(p) + to_q[1])];
+                    if (!both) {
+                        for (int o = 0; o < pair; ++o)
+                            if (keep[o][tx]) add_one(o, tx);
+                        continue;
+                    }
+                    // Both: each sum is loaded and stored once for the two terms (the first added first).
+                    Fit& a = fits[size_t(ty) * tw + tx];
+                    const V8& w0 = weight[0][tx];
+                    const V8& w1 = weight[1][tx];
+                    const size_t q0 = size_t(ptrdiff_t(p) + to_q[0]), q1 = size_t(ptrdiff_t(p) + to_q[1]);
+                    V8 wc0[3], wc1[3];
+                    for (int ch = 0; ch < 3; ++ch) {
+                        const float a0 = b.u[0][q0][ch], a1 = b.u[1][q0][ch], b0 = b.u[0][q1][ch], b1 = b.u[1][q1][ch];
+                        const V8 col0 = {a0, a1, a0, a1, a0, a1, a0, a1}, col1 = {b0, b1, b0, b1, b0, b1, b0, b1};
+                        wc0[ch] = w0 * col0;
+                        wc1[ch] = w1 * col1;
+                        a.xty[ch][0] = (a.xty[ch][0] + wc0[ch]) + wc1[ch];
+                    }
+                    a.xtx[0] = (a.xtx[0] + w0) + w1;
+                    if (!b.hit[p]) continue;
+                    float f0[kFeatures], f1[kFeatures];
+                    f0[0] = f1[0] = 1.0f;
+                    for (int i = 1; i < kFeatures; ++i) {
+                        f0[i] = feature[0][i][tx];
+                        f1[i] = feature[1][i][tx];
+                    }
+                    V8 wf0[kFeatures], wf1[kFeatures];
+                    wf0[0] = w0;
+                    wf1[0] = w1;
+                    for (int i = 1; i < kFeatures; ++i) {
+                        wf0[i] = w0 * f0[i];
+                        wf1[i] = w1 * f1[i];
+                    }
+                    for (int j = 1; j < kFeatures; ++j) a.xtx[j] = (a.xtx[j] + wf0[j]) + wf1[j];
+                    for (int i = 1, k = kFeatures; i < kFeatures; ++i)
+                        for (int j = i; j < kFeatures; ++j, ++k) a.xtx[k] = (a.xtx[k] + wf0[i] * f0[j]) + wf1[i] * f1[j];
+                    for (int ch = 0; ch < 3; ++ch)
+                        for (int j = 1; j < kFeatures; ++j) a.xty[ch][j] = (a.xty[ch][j] + wc0[ch] * f0[j]) + wc1[ch] * f1[j];
                 }
             }
         }
@@ -375,37 +591,44 @@ void denoise_tile(const Buffers& b, const DenoiseSettings& st, int candidates, i
     for (int ty = 0; ty < th; ++ty)
         for (int tx = 0; tx < tw; ++tx) {
             const size_t t = size_t(ty) * tw + tx, p = b.at(x0 + tx, y0 + ty);
+            LaneCoefficients& lanes = coef[p];
+            // Every system's solve at once (the lanes without a weight are not read).
+            // The ridge keeps features that do not vary in the window (a flat wall's normal)
+            // from making the system singular; relative to the weight, so it is scale-free.
+            // The pixel's own weight is 1 (no feature difference, a patch distance <= 0).
+            V8d x[kFeatures][3], inverse00;
+            V8l solved;
+            if (!predict) {
+                const V8d ridge = 1e-3 * __builtin_convertvector(fits[t].xtx[0], V8d);
+                solve_normal_equations(fits[t].xtx, fits[t].xty, ridge, x, inverse00, solved);
+            }
             for (int sys = 0; sys < systems; ++sys) {
                 const int h = sys & 1;
                 if (predict) {
-                    const Prediction& a = preds[t * size_t(systems) + size_t(sys)];
-                    const vec3 est = a.weight > 0.0f ? vec3(a.sum[0], a.sum[1], a.sum[2]) / a.weight : coef[sys][p][0];
+                    const Prediction& a = preds[t];
+                    const vec3 est = a.weight[sys] > 0.0f ? vec3(a.sum[0][sys], a.sum[1][sys], a.sum[2][sys]) / a.weight[sys]
+                                                          : vec3(lanes.k[0][0][sys], lanes.k[0][1][sys], lanes.k[0][2][sys]);
                     out[sys][p] = glm::max(est, vec3(0.0f));  // demodulated
                     continue;
                 }
-                const Fit& a = fits[t * size_t(systems) + size_t(sys)];
-                Coefficients& c = coef[sys][p];
+                const Fit& a = fits[t];
+                const float wsum = a.xtx[0][sys];
+                Coefficients c;
                 c.fill(vec3(0.0f));
                 c[0] = b.u[h][p];
                 divergence[sys][p] = 1.0f;
-                if (!(a.weight > 0.0f)) continue;
-                std::array<double, kPairs> packed;
-                std::array<dvec3, kFeatures> rhs;
-                for (int i = 0, k = 0; i < kFeatures; ++i) {
-                    rhs[size_t(i)] = dvec3(a.xty[0][i / 4][i % 4], a.xty[1][i / 4][i % 4], a.xty[2][i / 4][i % 4]);
-                    for (int j = i; j < kFeatures; ++j, ++k) packed[size_t(k)] = a.xtx[i][j / 4][j % 4];
+                if (wsum > 0.0f) {
+                    if (solved[sys]) {
+                        for (int i = 0; i < kFeatures; ++i) c[size_t(i)] = vec3(dvec3(x[i][0][sys], x[i][1][sys], x[i][2][sys]));
+                        divergence[sys][p] = float(std::min(1.0, inverse00[sys]));
+                    } else {
+                        const dvec3 mean(a.xty[0][0][sys], a.xty[1][0][sys], a.xty[2][0][sys]);
+                        c[0] = vec3(mean / double(wsum));  // the weighted mean
+                        divergence[sys][p] = 1.0f / wsum;
+                    }
                 }
-                // The ridge keeps features that do not vary in the window (a flat wall's normal)
-                // from making the system singular; relative to the weight, so it is scale-free.
-                // The pixel's own weight is 1 (no feature difference, a patch distance <= 0).
-                double inverse00 = 0.0;
-                if (solve_normal_equations(packed, rhs, 1e-3 * double(a.weight), c, inverse00)) {
-                    divergence[sys][p] = float(std::min(1.0, inverse00));
-                } else {
-                    c.fill(vec3(0.0f));
-                    c[0] = vec3(rhs[0] / double(a.weight));  // the weighted mean
-                    divergence[sys][p] = 1.0f / a.weight;
-                }
+                for (int i = 0; i < kFeatures; ++i)
+                    for (int ch = 0; ch < 3; ++ch) lanes.k[i][ch][sys] = c[size_t(i)][ch];
             }
         }
 }
@@ -413,19 +636,26 @@ void denoise_tile(const Buffers& b, const DenoiseSettings& st, int candidates, i
 // The fraction of a unit pixel (a box filter: the camera samples are uniform over it) on the side
 // n.p <= t of a straight edge, p relative to the pixel's centre, n = (ca, sa) a unit vector: the
 // distribution of n.p over the square is the convolution of two uniforms of widths |ca| and |sa|,
-// flat in the middle, linear at the ends.
-double box_coverage(double ca, double sa, double t) {
-    const double a = std::max(std::abs(ca), std::abs(sa)), b = std::min(std::abs(ca), std::abs(sa));
-    const double s = std::abs(t), lo = 0.5 * (a - b), hi = 0.5 * (a + b);
-    double half;  // the area between 0 and s
-    if (s >= hi) half = 0.5;
-    else if (s <= lo) half = s / a;
-    else {
-        const double u = hi - s;  // the tail beyond s is a triangle of area u^2 / (2ab)
-        half = 0.5 - (b > 1e-9 ? u * u / (2.0 * a * b) : 0.0);
+// flat in the middle, linear at the ends. BoxProfile holds what depends on the direction alone
+// (fit_edge tries 25 offsets and nine neighbours per direction).
+struct BoxProfile {
+    double a, b, lo, hi;
+    BoxProfile(double ca, double sa)
+        : a(std::max(std::abs(ca), std::abs(sa))), b(std::min(std::abs(ca), std::abs(sa))), lo(0.5 * (a - b)), hi(0.5 * (a + b)) {}
+    double at(double t) const {
+        const double s = std::abs(t);
+        double half;  // the area between 0 and s
+        if (s >= hi) half = 0.5;
+        else if (s <= lo) half = s / a;
+        else {
+            const double u = hi - s;  // the tail beyond s is a triangle of area u^2 / (2ab)
+            half = 0.5 - (b > 1e-9 ? u * u / (2.0 * a * b) : 0.0);
+        }
+        return t >= 0.0 ? 0.5 + half : 0.5 - half;
     }
-    return t >= 0.0 ? 0.5 + half : 0.5 - half;
-}
+};
+
+double box_coverage(double ca, double sa, double t) { return BoxProfile(ca, sa).at(t); }
 
 // The coverage of pixel (x, y) by the straight edge that best fits its (2r+1)^2 neighbours'
 // coverages, each predicted as box_coverage of the edge at the neighbour's offset (every
@@ -479,32 +709,48 @@ double field_share(std::span<const float> field, int w, int h, int x, int y, flo
 bool fit_edge(const DenoiseInput& in, const DenoiseSettings& st, int x, int y, const std::vector<double>& wt, float& result,
               std::span<const float> field, float divisor = 1.0f, Edge* line = nullptr) {
     const int r = st.coverage_radius, w = in.width, h = in.height, side = 2 * r + 1;
-    auto cov = [&](int dx, int dy) { return field_share(field, w, h, x + dx, y + dy, divisor); };
-    auto cost = [&](double th, double d) {
-        const double ca = std::cos(th), sa = std::sin(th);
+    // the window's shares, read once for the 1200-odd edges tried
+    std::vector<double> target(size_t(side) * size_t(side));
+    for (int dy = -r; dy <= r; ++dy)
+        for (int dx = -r; dx <= r; ++dx) target[size_t(dy + r) * size_t(side) + size_t(dx + r)] = field_share(field, w, h, x + dx, y + dy, divisor);
+    auto cost_at = [&](double ca, double sa, double d) {  // the edge's normal (cos, sin) and offset
         double e = 0.0;
         for (int dy = -r; dy <= r; ++dy)
             for (int dx = -r; dx <= r; ++dx) {
-                const double q = wt[size_t(dy + r) * size_t(side) + size_t(dx + r)];
+                const size_t k = size_t(dy + r) * size_t(side) + size_t(dx + r);
+                const double q = wt[k];
                 if (q <= 0.0) continue;
-                const double f = box_coverage(ca, sa, d - (ca * dx + sa * dy)) - cov(dx, dy);
+                const double f = box_coverage(ca, sa, d - (ca * dx + sa * dy)) - target[k];
                 e += q * f * f;
             }
         return e;
     };
+    auto cost = [&](double th, double d) { return cost_at(std::cos(th), std::sin(th), d); };
     constexpr int kAngles = 48, kOffsets = 25;
     const double pi = 3.14159265358979323846;
     double best = std::numeric_limits<double>::infinity(), bt = 0.0, bd = 0.0;
-    for (int k = 0; k < kAngles; ++k)
+    std::vector<double> along(target.size());  // each neighbour's offset along the edge's normal
+    for (int k = 0; k < kAngles; ++k) {
+        // cost_at's arithmetic, with what depends on the direction alone taken once per direction
+        const double th = 2.0 * pi * k / kAngles, ca = std::cos(th), sa = std::sin(th);
+        const BoxProfile box(ca, sa);
+        for (int dy = -r; dy <= r; ++dy)
+            for (int dx = -r; dx <= r; ++dx) along[size_t(dy + r) * size_t(side) + size_t(dx + r)] = ca * dx + sa * dy;
         for (int j = 0; j < kOffsets; ++j) {
-            const double th = 2.0 * pi * k / kAngles, d = -1.0 + 2.0 * j / (kOffsets - 1);
-            const double e = cost(th, d);
+            const double d = -1.0 + 2.0 * j / (kOffsets - 1);
+            double e = 0.0;
+            for (size_t m = 0; m < target.size(); ++m) {
+                if (wt[m] <= 0.0) continue;
+                const double f = box.at(d - along[m]) - target[m];
+                e += wt[m] * f * f;
+            }
             if (e < best) {
                 best = e;
                 bt = th;
                 bd = d;
             }
         }
+    }
     double sth = pi / kAngles, sd = 1.0 / (kOffsets - 1);
     for (int it = 0; it < 6; ++it, sth *= 0.5, sd *= 0.5)
         for (const auto& [a, b] : {std::pair{sth, 0.0}, std::pair{-sth, 0.0}, std::pair{0.0, sd}, std::pair{0.0, -sd}}) {
@@ -1027,6 +1273,32 @@ void split_pixels(const DenoiseInput& in, const DenoiseSettings& st, const Buffe
 // subset of the candidates is solved, the best one with all weights positive kept). Where the
 // raw candidate was chosen (best[i] and choice[i] from the selection) the pixel keeps it when
 // its error is still below the combination's. Each pixel from the box sums alone: deterministic.
+// dst(x, y) = the sum over dy of the sum over dx of src(clamp(x + dx), clamp(y + dy)), dx and dy
+// from -r to r, each sum from 0 in that order: the box sum of (2r + 1)^2 pixels, clamped at the
+// borders. The loops run along a row (per pixel the same additions in the same order), so the
+// compiler vectorises them; rows is scratch.
+void clamped_box_sum(const std::vector<float>& src, std::vector<float>& rows, std::vector<float>& dst, int w, int h, int r) {
+    for (int y = 0; y < h; ++y) {
+        const float* s = &src[size_t(y) * size_t(w)];
+        float* d = &rows[size_t(y) * size_t(w)];
+        for (int x = 0; x < w; ++x) d[x] = 0.0f;
+        for (int dx = -r; dx <= r; ++dx) {
+            const int lo = std::clamp(-dx, 0, w), hi = std::clamp(w - dx, 0, w);  // x + dx inside for x in [lo, hi)
+            for (int x = 0; x < lo; ++x) d[x] += s[0];
+            for (int x = lo; x < hi; ++x) d[x] += s[x + dx];
+            for (int x = hi; x < w; ++x) d[x] += s[w - 1];
+        }
+    }
+    for (int y = 0; y < h; ++y) {
+        float* d = &dst[size_t(y) * size_t(w)];
+        for (int x = 0; x < w; ++x) d[x] = 0.0f;
+        for (int dy = -r; dy <= r; ++dy) {
+            const float* s = &rows[size_t(std::clamp(y + dy, 0, h - 1)) * size_t(w)];
+            for (int x = 0; x < w; ++x) d[x] += s[x];
+        }
+    }
+}
+
 void combine_candidates(const Buffers& b, const DenoiseSettings& st, int candidates, const std::vector<vec3>* filtered,
                         const std::vector<float>* raw_best, const std::vector<uint8_t>& choice, int no_filter, std::vector<vec3>& out) {
     const int w = b.w, h = b.h, sr = std::max(0, st.selection_radius);
@@ -1035,7 +1307,7 @@ void combine_candidates(const Buffers& b, const DenoiseSettings& st, int candida
     int pair_of[kMaxCandidates][kMaxCandidates];
     for (int c = 0; c < candidates; ++c)
         for (int d = c; d < candidates; ++d) pair_of[c][d] = pair_of[d][c] = pairs++;
-    std::vector<float> gram(n * size_t(pairs)), rows(n), point(n);
+    std::vector<float> gram(n * size_t(pairs)), rows(n), point(n), box(n);
     for (int c = 0; c < candidates; ++c)
         for (int d = c; d < candidates; ++d) {
             for (size_t i = 0; i < n; ++i) {
@@ -1046,19 +1318,9 @@ void combine_candidates(const Buffers& b, const DenoiseSettings& st, int candida
                 }
                 point[i] = s;
             }
-            for (int y = 0; y < h; ++y)
-                for (int x = 0; x < w; ++x) {
-                    float s = 0.0f;
-                    for (int dx = -sr; dx <= sr; ++dx) s += point[b.at(std::clamp(x + dx, 0, w - 1), y)];
-                    rows[b.at(x, y)] = s;
-                }
+            clamped_box_sum(point, rows, box, w, h, sr);
             const int pc = pair_of[c][d];
-            for (int y = 0; y < h; ++y)
-                for (int x = 0; x < w; ++x) {
-                    float s = 0.0f;
-                    for (int dy = -sr; dy <= sr; ++dy) s += rows[b.at(x, std::clamp(y + dy, 0, h - 1))];
-                    gram[b.at(x, y) * size_t(pairs) + size_t(pc)] = s;
-                }
+            for (size_t i = 0; i < n; ++i) gram[i * size_t(pairs) + size_t(pc)] = box[i];
         }
     tbb::task_arena arena(st.threads > 0 ? st.threads : tbb::task_arena::automatic);
     arena.execute([&] { tbb::parallel_for(0, h, [&](int y) {
@@ -1175,10 +1437,9 @@ std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& st) {
     while (candidates < kMaxCandidates && st.k[size_t(candidates)] > 0.0f) ++candidates;
     const int systems = 2 * candidates;
     std::vector<vec3> filtered[2 * kMaxCandidates];
-    std::vector<Coefficients> coef[2 * kMaxCandidates];
+    std::vector<LaneCoefficients> coef(n);
     std::vector<float> divergence[2 * kMaxCandidates];
     for (int s = 0; s < systems; ++s) {
-        coef[s].resize(n);
         divergence[s].resize(n);
         filtered[s].resize(n);
     }
@@ -1195,7 +1456,7 @@ std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& st) {
     // Each candidate's cross-half squared error, box-summed over (2 selection_radius + 1)^2 pixels
     // (clamped at the borders), the smallest chosen.
     const int sr = std::max(0, st.selection_radius);
-    std::vector<float> error(n), rows(n), best(n, std::numeric_limits<float>::infinity());
+    std::vector<float> error(n), rows(n), box(n), best(n, std::numeric_limits<float>::infinity());
     std::vector<uint8_t> choice(n, 0);
     // The raw halves are a candidate too (the last, `no_filter`): where every filter's bias exceeds
     // the noise it removes, the pixel keeps its own value. Its error is the same formula with the
@@ -1219,21 +1480,11 @@ std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& st) {
                 error[i] = mean3(d0 * d0 + d1 * d1);
             }
         }
-        for (int y = 0; y < in.height; ++y)
-            for (int x = 0; x < in.width; ++x) {
-                float s = 0.0f;
-                for (int dx = -sr; dx <= sr; ++dx) s += error[b.at(std::clamp(x + dx, 0, in.width - 1), y)];
-                rows[b.at(x, y)] = s;
-            }
-        for (int y = 0; y < in.height; ++y)
-            for (int x = 0; x < in.width; ++x) {
-                float s = 0.0f;
-                for (int dy = -sr; dy <= sr; ++dy) s += rows[b.at(x, std::clamp(y + dy, 0, in.height - 1))];
-                const size_t i = b.at(x, y);
-                if (s < best[i]) {
-                    best[i] = s;
-                    choice[i] = uint8_t(c);
-                }
+        clamped_box_sum(error, rows, box, in.width, in.height, sr);
+        for (size_t i = 0; i < n; ++i)
+            if (box[i] < best[i]) {
+                best[i] = box[i];
+                choice[i] = uint8_t(c);
             }
     }
     for (size_t i = 0; i < n; ++i) {
