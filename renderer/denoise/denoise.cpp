@@ -172,6 +172,20 @@ Buffers prepare(const DenoiseInput& in, const DenoiseSettings& st) {
     return b;
 }
 
+// e^f for |f| <= ln(2) / 2 by its Taylor series to degree 6 (Horner): exp_neg's fraction, one
+// body for the scalar and the lane-wise exp_neg, so that both give the same bits. By reference:
+// an 8-lane vector returned by value has another ABI with AVX than without (-Wpsabi).
+template <class T>
+inline void exp_taylor6(const T& f, T& p) {
+    p = T{} + 1.0f / 720.0f;
+    p = p * f + 1.0f / 120.0f;
+    p = p * f + 1.0f / 24.0f;
+    p = p * f + 1.0f / 6.0f;
+    p = p * f + 0.5f;
+    p = p * f + 1.0f;
+    p = p * f + 1.0f;
+}
+
 // exp(x) for x <= 0, to about 2e-6 relative: 2^(x log2 e), the exponent built from the nearest
 // integer and the remaining fraction (within +-1/2) by its Taylor series to degree 6. Branch-free
 // and the same bits on every thread; the weights need no more, and std::exp took a large share of
@@ -180,13 +194,8 @@ inline float exp_neg(float x) {
     const float t = std::max(x, -87.0f) * 1.44269504f;  // log2(e)
     const float fi = std::floor(t + 0.5f);
     const float f = (t - fi) * 0.693147181f;  // e^f = 2^(t - fi), |f| <= ln(2) / 2
-    float p = 1.0f / 720.0f;
-    p = p * f + 1.0f / 120.0f;
-    p = p * f + 1.0f / 24.0f;
-    p = p * f + 1.0f / 6.0f;
-    p = p * f + 0.5f;
-    p = p * f + 1.0f;
-    p = p * f + 1.0f;
+    float p;
+    exp_taylor6(f, p);
     const int32_t bits = (int32_t(fi) + 127) << 23;
     float scale;
     std::memcpy(&scale, &bits, sizeof scale);
@@ -272,13 +281,8 @@ inline void exp_neg(const V8& x, V8& out) {
     fi = above ? fi - 1.0f : fi;
     i += above;  // -1 where above
     const V8 f = (t - fi) * 0.693147181f;
-    V8 p = V8{} + 1.0f / 720.0f;
-    p = p * f + 1.0f / 120.0f;
-    p = p * f + 1.0f / 24.0f;
-    p = p * f + 1.0f / 6.0f;
-    p = p * f + 0.5f;
-    p = p * f + 1.0f;
-    p = p * f + 1.0f;
+    V8 p;
+    exp_taylor6(f, p);
     const V8i bits = (i + 127) << 23;
     V8 scale;
     std::memcpy(&scale, &bits, sizeof scale);

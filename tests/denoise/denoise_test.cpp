@@ -679,12 +679,11 @@ TEST(Denoise, PixelsOnACreaseTakeTheirPartsFromTheSplitPixelsAlongIt) {
         }
 }
 
-TEST(Denoise, BitIdenticalForAnyThreadCount) {
-    const RenderOutput frame = render_cornell(4, true);
-    std::vector<float> coverage(frame.rgba.size());
-    for (size_t i = 0; i < coverage.size(); ++i) coverage[i] = frame.rgba[i].a;
+// The Cornell box frame as the denoiser reads it.
+DenoiseInput cornell_input(const RenderOutput& frame, const std::vector<float>& coverage) {
     DenoiseInput in;
-    in.width = in.height = 64;
+    in.width = frame.width;
+    in.height = frame.height;
     in.half[0] = frame.half[0];
     in.half[1] = frame.half[1];
     in.albedo = frame.albedo;
@@ -692,6 +691,14 @@ TEST(Denoise, BitIdenticalForAnyThreadCount) {
     in.position = frame.position;
     in.coverage = coverage;
     in.emitted = frame.emitted;
+    return in;
+}
+
+TEST(Denoise, BitIdenticalForAnyThreadCount) {
+    const RenderOutput frame = render_cornell(4, true);
+    std::vector<float> coverage(frame.rgba.size());
+    for (size_t i = 0; i < coverage.size(); ++i) coverage[i] = frame.rgba[i].a;
+    DenoiseInput in = cornell_input(frame, coverage);
     in.samples = 4.0f;  // the outline's coverage re-estimate is on, and has pixels to refit
     const std::vector<float> fitted = refined_coverage(in);
     EXPECT_NE(fitted, coverage);
@@ -732,19 +739,6 @@ TEST(Denoise, BitIdenticalForAnyThreadCount) {
 
 namespace {
 
-DenoiseInput cornell_input(const RenderOutput& frame, const std::vector<float>& coverage) {
-    DenoiseInput in;
-    in.width = frame.width;
-    in.height = frame.height;
-    in.half[0] = frame.half[0];
-    in.half[1] = frame.half[1];
-    in.albedo = frame.albedo;
-    in.normal = frame.normal;
-    in.position = frame.position;
-    in.coverage = coverage;
-    in.emitted = frame.emitted;
-    return in;
-}
 
 }  // namespace
 
