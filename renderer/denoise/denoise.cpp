@@ -1560,8 +1560,9 @@ void denoise_render_output(RenderOutput& out, const DenoiseSettings& settings) {
     in.height = out.height;
     in.half[0] = out.half[0];
     in.half[1] = out.half[1];
-    in.albedo = out.albedo;
-    in.normal = out.normal;
+    // The denoiser's albedo and normal: behind sharp first bounces the second hit's (RenderOutput).
+    in.albedo = out.feature_albedo.size() == n ? out.feature_albedo : out.albedo;
+    in.normal = out.feature_normal.size() == n ? out.feature_normal : out.normal;
     in.position = out.position;
     in.coverage = coverage;
     in.emitted = out.emitted;

@@ -20,6 +20,8 @@ Film::Film(const FilmOptions& options) : m_options(options) {
     if (options.half_buffers) {
         for (auto& h : m_out.half) h.assign(n, vec3(0.0f));
         m_out.emitted.assign(n, vec3(0.0f));
+        m_out.feature_albedo.assign(n, vec3(0.0f));
+        m_out.feature_normal.assign(n, vec3(0.0f));
         m_out.split.assign(n, 0.0f);
         for (int g = 0; g < 2; ++g) {
             m_out.split_albedo[g].assign(n, vec3(0.0f));
@@ -96,11 +98,15 @@ void Film::develop_pixel(size_t i, const PixelAccum& p, const SplitAccum* split)
         out.position[i] = vec3(p.position / double(p.hits));
         out.depth[i] = float(p.depth / double(p.hits));
     }
+    if (m_options.half_buffers && p.hits) {
+        out.feature_albedo[i] = vec3(p.feature_albedo / double(p.hits));
+        out.feature_normal[i] = glm::length2(p.feature_normal) > 0.0 ? vec3(glm::normalize(p.feature_normal)) : vec3(0.0f);
+    }
     if (split && p.hits) {  // the surface split: the first surface's sums are the rest
         const SplitAccum& q = *split;
         const int hits[2] = {p.hits - q.hits1, q.hits1};
         const dvec3 albedo1(q.albedo1), normal1(q.normal1), position1(q.position1), reflected1(q.reflected1);
-        const dvec3 albedo[2] = {p.albedo - albedo1, albedo1}, normal[2] = {p.normal - normal1, normal1},
+        const dvec3 albedo[2] = {p.feature_albedo - albedo1, albedo1}, normal[2] = {p.feature_normal - normal1, normal1},
                     position[2] = {p.position - position1, position1},
                     reflected[2] = {dvec3(q.reflected_hits) - reflected1, reflected1};
         out.split[i] = float(q.hits1) / float(p.hits);

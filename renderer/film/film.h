@@ -35,12 +35,17 @@ struct FirstHit {
     vec3 albedo{0.0f}, normal{0.0f}, position{0.0f};
     float depth = 0.0f;
     vec3 emitted{0.0f};
+    // The denoiser's albedo and normal (with the half-buffers): the first hit's, or behind a sharp
+    // first bounce (a mirror, a clear coat, clear glass: PathState::features_behind) the second
+    // hit's, the albedo tinted by that bounce (the sky's: the tint alone).
+    vec3 feature_albedo{0.0f}, feature_normal{0.0f};
 };
 
 // What a pixel's samples add up to (sums in double, in sample order).
 struct PixelAccum {
     dvec3 sum{0.0}, half_sum[2] = {dvec3(0.0), dvec3(0.0)}, emitted_sum{0.0};
     dvec3 albedo{0.0}, normal{0.0}, position{0.0};
+    dvec3 feature_albedo{0.0}, feature_normal{0.0};  // with the half-buffers
     double depth = 0.0;
     double lum_even = 0.0;  // adaptive: sum of the even-numbered samples' luminances, and their count
     int even = 0;
@@ -103,6 +108,10 @@ public:
         if (first.hit) {
             if (m_half_buffers) split_sample(m_split[index(x, y)], p.hits == 0, first, radiance - first.emitted);
             ++p.hits;
+            if (m_half_buffers) {
+                p.feature_albedo += dvec3(first.feature_albedo);
+                p.feature_normal += dvec3(first.feature_normal);
+            }
             p.albedo += dvec3(first.albedo);
             p.normal += dvec3(first.normal);
             p.position += dvec3(first.position);
@@ -113,12 +122,13 @@ public:
     uint64_t nonfinite_samples() const { return m_nonfinite; }
 
     // The surface split (with the half-buffers, for the denoiser): a hit is on the pixel's first
-    // surface when its normal is within ~25 degrees of the first hit's and its position within 2 %
+    // surface when its feature normal (FirstHit::feature_normal: behind a mirror, that of what the
+    // mirror shows) is within ~25 degrees of the first hit's and its position within 2 %
     // of the first hit's depth from that hit's tangent plane; otherwise on "another" surface,
     // whose hits and feature sums are kept apart. A pixel straddling a crease or a depth edge is
     // then two parts, each with its own albedo, normal, position and share of the hits.
     static bool same_surface(const vec3& first_normal, const vec3& first_position, float first_depth, const FirstHit& hit) {
-        return glm::dot(hit.normal, first_normal) >= 0.9f &&
+        return glm::dot(hit.feature_normal, first_normal) >= 0.9f &&
                std::abs(glm::dot(hit.position - first_position, first_normal)) <= 0.02f * std::abs(first_depth);
     }
 
@@ -126,15 +136,17 @@ private:
     static void split_sample(SplitAccum& p, bool first_hit, const FirstHit& first, const vec3& reflected) {
         p.reflected_hits += reflected;
         if (first_hit) {
-            p.first_normal = first.normal;
+            p.first_normal = first.feature_normal;
             p.first_position = first.position;
             p.first_depth = first.depth;
             return;
         }
         if (same_surface(p.first_normal, p.first_position, p.first_depth, first)) return;
         ++p.hits1;
-        p.albedo1 += first.albedo;
-        p.normal1 += first.normal;
+        // The split is the denoiser's alone: its parts and which part a hit is on go by the
+        // denoiser's features (behind a mirror, the surfaces it shows).
+        p.albedo1 += first.feature_albedo;
+        p.normal1 += first.feature_normal;
         p.position1 += first.position;
         p.reflected1 += reflected;
     }

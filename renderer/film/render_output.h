@@ -35,6 +35,10 @@ struct RenderOutput {
     // rgb = (half[0] + half[1]) / 2 + emitted, up to rounding and when both halves count alike.
     std::array<std::vector<vec3>, 2> half;
     std::vector<vec3> emitted;
+    // With the half-buffers too, the denoiser's albedo and normal (FirstHit::feature_albedo): the
+    // albedo and normal AOVs, but behind a sharp first bounce the second hit's. Means over the
+    // hits, the normal normalised.
+    std::vector<vec3> feature_albedo, feature_normal;
     // With the half-buffers too, the surface split (FilmTile::same_surface): the share of the hits
     // on another surface than the first hit's (0 where every hit is on one), and the two parts'
     // mean albedo, normal (unit) and position: [0] the first surface's, [1] the other's.

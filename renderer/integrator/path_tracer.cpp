@@ -187,6 +187,7 @@ bool PathTracer::shade(PathState& path, int bounce, bool found, const Hit& hit, 
     vec3& beta = path.beta;
     float& prev_pdf = path.prev_pdf;
     if (!found) {
+        if (bounce == 1 && path.features_behind) first.feature_albedo = path.feature_tint;  // the sky behind a mirror
         if (!m_env.is_black() && !(bounce == 0 && st.film_transparent)) {
             const vec3 le = m_env.eval(ray.direction);
             const float w = prev_pdf > 0.0f ? power_heuristic(prev_pdf, m_lights.pdf_environment(st.light_selection, ray.direction)) : 1.0f;
@@ -212,12 +213,23 @@ bool PathTracer::shade(PathState& path, int bounce, bool found, const Hit& hit, 
         radiance += beta * sp.emission * w;
         if (bounce == 0) first.emitted = sp.emission;
     }
-    // The first hit's AOVs; albedo_at(wo in the frame the BSDF shades in, as scatter makes it).
+    // The first hit's AOVs, and the denoiser's features there or, behind a sharp first bounce, at
+    // the second hit; albedo_at(wo in the frame the BSDF shades in, as scatter makes it).
     const auto write_first = [&](const auto& albedo_at) {
+        const auto albedo_here = [&] {
+            const Frame frame = Frame::from_normal(mat.normal_texture.valid() ? ensure_valid_reflection(ng, wo, ns) : ns);
+            return albedo_at(frame.to_local(wo));
+        };
+        if (bounce == 1) {
+            first.feature_albedo = path.feature_tint * albedo_here();
+            first.feature_normal = ns;
+            return;
+        }
         first.hit = true;  // the coverage (alpha) is always needed, the rest with AOVs only
         if (st.aovs) {
-            const Frame frame = Frame::from_normal(mat.normal_texture.valid() ? ensure_valid_reflection(ng, wo, ns) : ns);
-            first.albedo = albedo_at(frame.to_local(wo));
+            first.albedo = albedo_here();
+            first.feature_albedo = first.albedo;
+            first.feature_normal = ns;
             first.normal = ns;
             first.position = s.p;
             first.depth = float(glm::dot(dvec3(s.p) - basis.origin_d, basis.forward_d));
@@ -245,14 +257,14 @@ bool PathTracer::shade(PathState& path, int bounce, bool found, const Hit& hit, 
         p.iridescence = {sp.iridescence, mat.iridescence_ior, sp.iridescence_thickness};
         p.anisotropy = local_anisotropy(sp, mat, ng, ns, wo);
         const LayeredBsdf bsdf(sp.base_color, sp.metallic, sp.roughness, mat.ior, sp.specular, sp.specular_color, p);
-        if (bounce == 0) write_first([&](const vec3& w) { return bsdf.albedo(w); });
+        if (bounce == 0 || (bounce == 1 && path.features_behind)) write_first([&](const vec3& w) { return bsdf.albedo(w); });
         if (bounce == st.max_depth + 1) return false;
         return scatter(path, bounce, s, mat, ng, ns, wo, bsdf, bsdf.transmits(), p.thin, st, shadow, numbers);
     }
     const GltfBsdf bsdf(sp.base_color, sp.metallic, sp.roughness, mat.ior, sp.specular, sp.specular_color,
                         {sp.iridescence, mat.iridescence_ior, sp.iridescence_thickness},
                         local_anisotropy(sp, mat, ng, ns, wo));
-    if (bounce == 0) write_first([&](const vec3& w) { return bsdf.albedo(w); });
+    if (bounce == 0 || (bounce == 1 && path.features_behind)) write_first([&](const vec3& w) { return bsdf.albedo(w); });
     if (bounce == st.max_depth + 1) return false;
     return scatter(path, bounce, s, mat, ng, ns, wo, bsdf, false, true, st, shadow, numbers);
 }
@@ -357,6 +369,10 @@ bool PathTracer::scatter(PathState& path, int bounce, const SurfaceHit& s, const
     }
     if (max_component(beta) <= 0.0f) return false;
     path.ray = Ray{through ? offset_ray_origin(s.p, -ng) : origin, wi};  // unit: a unit local direction through an orthonormal frame
+    if (bounce == 0 && st.half_buffers && st.aovs && bs.roughness <= kSharpRoughness) {
+        path.features_behind = true;
+        path.feature_tint = glm::min(bs.weight, vec3(1.0f));
+    }
     return true;
 }
 

@@ -56,6 +56,12 @@ struct TracedHit {
 };
 
 // A path between bounces.
+// A lobe this smooth or smoother (BsdfSample::roughness, sqrt of GGX alpha) shows an image of its
+// surroundings, which its own surface's albedo and normal do not predict: behind such a first
+// bounce, the denoiser's features are the second hit's (FirstHit::feature_albedo; Cycles and OIDN
+// do the same; docs/denoising.md, "Sharp reflections").
+inline constexpr float kSharpRoughness = 0.2f;
+
 struct PathState {
     PathState() = default;
     explicit PathState(const CameraSample& cs) { start(cs); }
@@ -71,10 +77,15 @@ struct PathState {
         absorbing = false;
         sigma = vec3(0.0f);
         texture_blur = 0.0f;
+        features_behind = false;
     }
     Ray ray;
     Sampler sampler;
     vec3 radiance{0.0f}, beta{1.0f};
+    // The first bounce left through a sharp lobe: the second hit writes the denoiser's features,
+    // its albedo tinted by that bounce's weight (feature_tint, at most 1).
+    bool features_behind = false;
+    vec3 feature_tint{1.0f};
     float prev_pdf = 0.0f;  // solid-angle pdf of the BSDF sample that made `ray`; 0 = camera ray
     vec3 prev_p{0.0f};
     vec3 prev_n{0.0f};  // LightSampler::receiver_normal at prev_p: the light tree's pdf of an emitter hit depends on it

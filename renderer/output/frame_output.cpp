@@ -97,6 +97,12 @@ ExrImage make_frame_exr(const RenderOutput& out, const FrameInfo& info, const st
             img.layers.push_back(vec3_layer("half0", out.half[0], "R", "G", "B"));
             img.layers.push_back(vec3_layer("half1", out.half[1], "R", "G", "B"));
             img.layers.push_back(vec3_layer("emitted", out.emitted, "R", "G", "B"));
+            // The denoiser's albedo and normal where they differ from the AOVs' (RenderOutput::feature_albedo).
+            if (!out.feature_albedo.empty()) {
+                img.layers.push_back(vec3_layer("featureAlbedo", out.feature_albedo, "R", "G", "B"));
+                img.layers.push_back(vec3_layer("featureNormal", out.feature_normal, "X", "Y", "Z"));
+                img.layers.back().always_float = true;
+            }
             // The surface split of pixels straddling a crease or a depth edge (RenderOutput::split).
             if (!out.split.empty()) {
                 img.layers.push_back({"split", {"Y"}, out.split});
@@ -173,6 +179,12 @@ ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const
     auto layer = [&](const std::string& name, const char* how) { return vec3_pixels(frame, name, file, how); };
     const char* how = "--aov albedo,normal,position,halves";
     const std::vector<vec3> albedo = layer("albedo", how), normal = layer("normal", how), position = layer("position", how);
+    // The denoiser's own albedo and normal (behind sharp first bounces), where the frame has them
+    // (frames of earlier releases do not: the AOVs'). The AOV normal still tells reprojection's
+    // disocclusions, being the surface's.
+    const bool features = frame.find_layer("featureAlbedo") && frame.find_layer("featureNormal");
+    const std::vector<vec3> feature_albedo = features ? layer("featureAlbedo", how) : albedo;
+    const std::vector<vec3> feature_normal = features ? layer("featureNormal", how) : normal;
     std::vector<vec3> emitted = layer("emitted", how);
     std::vector<vec3> half0 = layer("half0", how), half1 = layer("half1", how);
     const ExrLayer* main = frame.find_layer("");
@@ -234,8 +246,8 @@ ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const
     in.height = frame.height;
     in.half[0] = half0;
     in.half[1] = half1;
-    in.albedo = albedo;
-    in.normal = normal;
+    in.albedo = feature_albedo;
+    in.normal = feature_normal;
     in.position = position;
     in.coverage = coverage;
     in.emitted = emitted;
@@ -270,11 +282,11 @@ ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const
                 for (int c = 0; c < 3; ++c) l.pixels[i * 4 + size_t(c)] = clean[i][c];
         // read_exr does not say which layers were float in a half file: geometry stays float.
         if (l.name == "normal" || l.name == "position" || l.name == "depth" || l.name == "split" || l.name == "normal0" ||
-            l.name == "normal1" || l.name == "position0" || l.name == "position1")
+            l.name == "normal1" || l.name == "position0" || l.name == "position1" || l.name == "featureNormal")
             l.always_float = true;
     }
     out.layers.push_back(vec3_layer("noisy", noisy, "R", "G", "B"));
-    out.attributes.emplace_back("orbitrace:denoised", std::string("nfor6") + (neighbours.empty() ? "" : " temporal=" + std::to_string(neighbours.size())));
+    out.attributes.emplace_back("orbitrace:denoised", std::string("nfor7") + (neighbours.empty() ? "" : " temporal=" + std::to_string(neighbours.size())));
     return out;
 }
 

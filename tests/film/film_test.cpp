@@ -15,8 +15,8 @@ namespace {
 FirstHit hit_at(const vec3& albedo, const vec3& normal, const vec3& position, float depth, const vec3& emitted = vec3(0.0f)) {
     FirstHit h;
     h.hit = true;
-    h.albedo = albedo;
-    h.normal = normal;
+    h.albedo = h.feature_albedo = albedo;  // no sharp first bounce: the denoiser's features are the AOVs
+    h.normal = h.feature_normal = normal;
     h.position = position;
     h.depth = depth;
     h.emitted = emitted;
