@@ -284,6 +284,7 @@ int main(int argc, char** argv) {
         else if (!std::strcmp(argv[i], "--crease-radius")) ds.crease_radius = std::atoi(argv[i + 1]);
         else if (!std::strcmp(argv[i], "--crease-spatial")) ds.crease_spatial = float(std::atof(argv[i + 1]));
         else if (!std::strcmp(argv[i], "--crease-blend")) ds.crease_blend = float(std::atof(argv[i + 1]));
+        else if (!std::strcmp(argv[i], "--crease-cap")) ds.crease_cap = float(std::atof(argv[i + 1]));
         else if (!std::strcmp(argv[i], "--emitter-edges")) ds.emitter_edges = std::atoi(argv[i + 1]) != 0;
         else if (!std::strcmp(argv[i], "--cov-corners")) ds.coverage_corners = std::atoi(argv[i + 1]) != 0;
         else if (!std::strcmp(argv[i], "--cov-whole")) ds.coverage_whole = std::atoi(argv[i + 1]) != 0;

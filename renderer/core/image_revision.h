@@ -9,7 +9,7 @@
 //      image-changing fix up to then that the version number (0.1.0 throughout) did not mark
 //   3  the albedo AOV is the first hit's directional albedo (specular, clearcoat and sheen
 //      included), not its diffuse part: the AOV and every --denoise beauty change; and the
-//      denoiser's features behind sharp first bounces (denoise=nfor7)
+//      denoiser's features behind sharp first bounces (denoise=nfor8)
 //
 // The denoiser's own revision is in the fingerprint's settings (denoise=nforN) as well.
 #pragma once

@@ -1176,6 +1176,8 @@ void split_pixels(const DenoiseInput& in, const DenoiseSettings& st, const Buffe
     const float crease_scale = st.crease_spatial > 0.0f ? 1.0f / (2.0f * st.crease_spatial * st.crease_spatial) : 0.0f;
     auto crease_pixel = [&](int x, int y, size_t i, float f) {
         const int cr = st.crease_radius;
+        const vec3 cap = st.crease_cap > 0.0f ? st.crease_cap * filtered[i] / b.divisor[i] + vec3(0.01f)
+                                              : vec3(std::numeric_limits<float>::infinity());
         vec3 part[2];
         for (int g = 0; g < 2; ++g) {
             const vec3 ng = in.split_normal[g][i], pg = in.split_position[g][i];
@@ -1196,7 +1198,7 @@ void split_pixels(const DenoiseInput& in, const DenoiseSettings& st, const Buffe
                         const float log_w = -float(dx * dx + dy * dy) * crease_scale - bend - 0.5f * plane * plane;
                         if (log_w < -9.2103404f) continue;
                         const double wt = double(exp_neg(log_w)) * double(k == 0 ? 1.0f - fj : fj);  // its share of the hits
-                        sum += wt * dvec3(in.split_reflected[k][j] / (in.split_albedo[k][j] + vec3(kAlbedoFloor)));
+                        sum += wt * dvec3(glm::min(in.split_reflected[k][j] / (in.split_albedo[k][j] + vec3(kAlbedoFloor)), cap));
                         wsum += wt;
                     }
                 }

@@ -82,6 +82,10 @@ struct DenoiseSettings {
     int crease_radius = 5;
     float crease_spatial = 3.0f;
     float crease_blend = 0.3f;  // the crease estimate's share, the filtered value's the rest (a fixed mix: bench)
+    // A neighbour's part enters the crease estimate at most crease_cap times the pixel's own filtered
+    // value (demodulated, per channel, + 0.01): those parts are raw, and a firefly in one was spread
+    // along the crease to every pixel within reach (a lamp's glass in the courtyard). 0 = no cap.
+    float crease_cap = 4.0f;
     // The outline of an emitter set into a surface: its pixels' share of samples on the emitter
     // re-estimated by the coverage's straight-edge fit (needs DenoiseInput::samples).
     bool emitter_edges = true;

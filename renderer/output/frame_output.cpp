@@ -286,7 +286,7 @@ ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const
             l.always_float = true;
     }
     out.layers.push_back(vec3_layer("noisy", noisy, "R", "G", "B"));
-    out.attributes.emplace_back("orbitrace:denoised", std::string("nfor7") + (neighbours.empty() ? "" : " temporal=" + std::to_string(neighbours.size())));
+    out.attributes.emplace_back("orbitrace:denoised", std::string("nfor8") + (neighbours.empty() ? "" : " temporal=" + std::to_string(neighbours.size())));
     return out;
 }
 

@@ -168,7 +168,7 @@ std::string fingerprint_settings(const SequenceSpec& s, const SequenceJob& job) 
            (job.projection.orthographic() ? ";orthoYmag=" + format_number(job.projection.ortho_ymag) : "") +
            ";pixelType=" + (s.pixel_type == ExrPixelType::float32 ? "float" : "half") +
            (job.compression == ExrCompression::dwaa ? ";lossy=dwaa" : "") +
-           (s.fixed_seed ? ";seedMode=fixed" : "") + (s.denoise ? ";denoise=nfor7" : "") +
+           (s.fixed_seed ? ";seedMode=fixed" : "") + (s.denoise ? ";denoise=nfor8" : "") +
            (s.texture_mips ? "" : ";textureFilter=exact") +
            (s.light_selection == LightSelection::power ? ";lightSampler=power" : "") +
            (s.noise_threshold > 0.0 ? ";noiseThreshold=" + format_number(s.noise_threshold) + ";minSpp=" + std::to_string(s.min_spp) : "") +

@@ -677,6 +677,24 @@ TEST(Denoise, PixelsOnACreaseTakeTheirPartsFromTheSplitPixelsAlongIt) {
         if (split[i] == 0.0f) {
             ASSERT_EQ(crease[i], filtered[i]) << i;
         }
+
+    // A firefly in one crease pixel's part (row 20's left part, 100 times its light): the parts are
+    // raw, and without DenoiseSettings::crease_cap it reached every crease pixel within reach.
+    reflected[0][size_t(20) * f.w + 24] *= 100.0f;  // in.split_reflected[0] sees it
+    DenoiseSettings uncapped = all;
+    uncapped.crease_cap = 0.0f;
+    const std::vector<vec3> capped_fly = denoise(in, all), uncapped_fly = denoise(in, uncapped);
+    double worst_capped = 0.0, worst_uncapped = 0.0;
+    for (int y = 0; y < f.h; ++y) {
+        if (y == 20) continue;
+        const size_t i = size_t(y) * f.w + 24;
+        worst_capped = std::max(worst_capped, double(std::abs(capped_fly[i].y - crease[i].y) / crease[i].y));
+        worst_uncapped = std::max(worst_uncapped, double(std::abs(uncapped_fly[i].y - crease[i].y) / crease[i].y));
+    }
+    std::printf("a firefly on the crease: its neighbours along it change by at most %.3f (%.3f without the cap)\n", worst_capped,
+                worst_uncapped);
+    EXPECT_LT(worst_capped, 0.5);
+    EXPECT_GT(worst_uncapped, 2.0 * worst_capped);  // the cap is what holds it
 }
 
 // The Cornell box frame as the denoiser reads it.
