@@ -216,6 +216,7 @@ bool PathTracer::shade(PathState& path, int bounce, bool found, const Hit& hit, 
     // The first hit's AOVs, and the denoiser's features there or, behind a sharp first bounce, at
     // the second hit; albedo_at(wo in the frame the BSDF shades in, as scatter makes it).
     const auto write_first = [&](const auto& albedo_at) {
+        if (bounce > 1 || (bounce == 1 && !path.features_behind)) return;
         const auto albedo_here = [&] {
             const Frame frame = Frame::from_normal(mat.normal_texture.valid() ? ensure_valid_reflection(ng, wo, ns) : ns);
             return albedo_at(frame.to_local(wo));
@@ -257,14 +258,14 @@ bool PathTracer::shade(PathState& path, int bounce, bool found, const Hit& hit, 
         p.iridescence = {sp.iridescence, mat.iridescence_ior, sp.iridescence_thickness};
         p.anisotropy = local_anisotropy(sp, mat, ng, ns, wo);
         const LayeredBsdf bsdf(sp.base_color, sp.metallic, sp.roughness, mat.ior, sp.specular, sp.specular_color, p);
-        if (bounce == 0 || (bounce == 1 && path.features_behind)) write_first([&](const vec3& w) { return bsdf.albedo(w); });
+        write_first([&](const vec3& w) { return bsdf.albedo(w); });
         if (bounce == st.max_depth + 1) return false;
         return scatter(path, bounce, s, mat, ng, ns, wo, bsdf, bsdf.transmits(), p.thin, st, shadow, numbers);
     }
     const GltfBsdf bsdf(sp.base_color, sp.metallic, sp.roughness, mat.ior, sp.specular, sp.specular_color,
                         {sp.iridescence, mat.iridescence_ior, sp.iridescence_thickness},
                         local_anisotropy(sp, mat, ng, ns, wo));
-    if (bounce == 0 || (bounce == 1 && path.features_behind)) write_first([&](const vec3& w) { return bsdf.albedo(w); });
+    write_first([&](const vec3& w) { return bsdf.albedo(w); });
     if (bounce == st.max_depth + 1) return false;
     return scatter(path, bounce, s, mat, ng, ns, wo, bsdf, false, true, st, shadow, numbers);
 }
