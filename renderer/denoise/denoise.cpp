@@ -1400,9 +1400,7 @@ void combine_candidates(const Buffers& b, const DenoiseSettings& st, int candida
     }); });
 }
 
-}  // namespace
-
-std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& st) {
+std::vector<vec3> denoise_finite(const DenoiseInput& in, const DenoiseSettings& st) {
     const size_t n = size_t(std::max(0, in.width)) * size_t(std::max(0, in.height));
     auto check = [&](size_t size, const char* what) {
         if (size != n) throw std::invalid_argument(std::string("denoise: ") + what + " has the wrong pixel count");
@@ -1540,11 +1538,63 @@ std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& st) {
     return out;
 }
 
+// A non-finite value (a corrupted file, another tool's NaN or infinity) would enter every running
+// sum and regression it meets: one NaN in a half made NaNs of a block of pixels and changed a
+// 32 x 32 tile. The buffers are checked first and, only if one holds such a value, copied with
+// each pixel's bad value replaced: radiance, albedo and normal by 0 (a zero normal is "none";
+// zero in one half makes the pixel look noisy, so its value comes from its neighbours), a position
+// by the origin (the pixel then stands apart from its neighbours), a coverage or split share by 0
+// (and both clamped to [0, 1]).
+struct FiniteInput {
+    DenoiseInput in;
+    std::vector<std::vector<vec3>> vectors;
+    std::vector<std::vector<float>> floats;
+};
+
+bool finite3(const vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+void make_finite(std::span<const vec3>& buffer, std::vector<std::vector<vec3>>& keep) {
+    if (std::all_of(buffer.begin(), buffer.end(), finite3)) return;
+    std::vector<vec3>& copy = keep.emplace_back(buffer.begin(), buffer.end());
+    for (vec3& v : copy)
+        if (!finite3(v)) v = vec3(0.0f);
+    buffer = copy;
+}
+
+void make_share(std::span<const float>& buffer, std::vector<std::vector<float>>& keep) {
+    if (std::all_of(buffer.begin(), buffer.end(), [](float f) { return f >= 0.0f && f <= 1.0f; })) return;  // false for NaN
+    std::vector<float>& copy = keep.emplace_back(buffer.begin(), buffer.end());
+    for (float& f : copy) f = f >= 0.0f ? std::min(f, 1.0f) : 0.0f;
+    buffer = copy;
+}
+
+void finite_input(const DenoiseInput& in, FiniteInput& f) {
+    f.in = in;
+    f.vectors.reserve(16);  // the spans point into these: no reallocation
+    f.floats.reserve(2);
+    for (std::span<const vec3>* b : {&f.in.half[0], &f.in.half[1], &f.in.albedo, &f.in.normal, &f.in.position, &f.in.emitted,
+                                     &f.in.split_albedo[0], &f.in.split_albedo[1], &f.in.split_normal[0], &f.in.split_normal[1],
+                                     &f.in.split_position[0], &f.in.split_position[1], &f.in.split_reflected[0],
+                                     &f.in.split_reflected[1]})
+        make_finite(*b, f.vectors);
+    for (std::span<const float>* b : {&f.in.coverage, &f.in.split}) make_share(*b, f.floats);
+}
+
+}  // namespace
+
+std::vector<vec3> denoise(const DenoiseInput& in, const DenoiseSettings& st) {
+    FiniteInput f;
+    finite_input(in, f);
+    return denoise_finite(f.in, st);
+}
+
 std::vector<float> refined_coverage(const DenoiseInput& in, const DenoiseSettings& settings) {
     if (in.coverage.size() != size_t(std::max(0, in.width)) * size_t(std::max(0, in.height)) ||
         in.normal.size() != in.coverage.size() || (!in.emitted.empty() && in.emitted.size() != in.coverage.size()))
         throw std::invalid_argument("refined_coverage: a buffer has the wrong pixel count");
-    return refine_coverage(in, settings);
+    FiniteInput f;
+    finite_input(in, f);
+    return refine_coverage(f.in, settings);
 }
 
 void denoise_render_output(RenderOutput& out, const DenoiseSettings& settings) {

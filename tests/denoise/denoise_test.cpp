@@ -788,39 +788,49 @@ TEST(Denoise, FourCopiesOfOneCandidateGiveThatCandidatesFrame) {
 // takes the one-system-at-a-time path of the sums (a zero weight times it is not zero): the frame
 // stays the same for any thread count, and pixels beyond the filter's reach are the clean frame's
 // (the same bits as before the systems became lanes: checked by hand against that build).
-TEST(Denoise, NonFiniteInputsStayLocalAndThreadIndependent) {
+TEST(Denoise, NonFiniteInputsAreReplacedAndChangeOnlyTheirNeighbourhood) {
     const RenderOutput frame = render_cornell(4, true);
     std::vector<float> coverage(frame.rgba.size());
     for (size_t i = 0; i < coverage.size(); ++i) coverage[i] = frame.rgba[i].a;
-    std::vector<vec3> half0 = frame.half[0], normal = frame.normal, position = frame.position;
+    std::vector<vec3> half0 = frame.half[0], albedo = frame.albedo, normal = frame.normal, position = frame.position;
     const int w = frame.width;
-    half0[size_t(3) * w + 4].g = std::numeric_limits<float>::quiet_NaN();
-    normal[size_t(5) * w + 2].x = std::numeric_limits<float>::infinity();
-    position[size_t(2) * w + 6].z = 1e30f;
+    // Bad values at three pixels (30, 30), (31, 33), (34, 31): what a corrupted file could hold.
+    half0[size_t(30) * w + 30].g = std::numeric_limits<float>::quiet_NaN();
+    albedo[size_t(33) * w + 31].r = -std::numeric_limits<float>::infinity();
+    normal[size_t(33) * w + 31].x = std::numeric_limits<float>::infinity();
+    position[size_t(31) * w + 34].z = std::numeric_limits<float>::quiet_NaN();
+    coverage[size_t(31) * w + 34] = std::numeric_limits<float>::quiet_NaN();
     DenoiseInput in = cornell_input(frame, coverage);
     DenoiseSettings st;
     st.threads = 1;
     const std::vector<vec3> clean = denoise(in, st);
     in.half[0] = half0;
+    in.albedo = albedo;
     in.normal = normal;
     in.position = position;
     const std::vector<vec3> one = denoise(in, st);
     st.threads = 3;
     const std::vector<vec3> three = denoise(in, st);
     EXPECT_EQ(std::memcmp(one.data(), three.data(), one.size() * sizeof(vec3)), 0);
-    int changed = 0, far_changed = 0;
+    int changed = 0, far_changed = 0, nonfinite = 0;
+    double worst_beside = 0.0;
     for (int y = 0; y < frame.height; ++y)
         for (int x = 0; x < w; ++x) {
             const size_t i = size_t(y) * w + x;
+            nonfinite += !(std::isfinite(one[i].x) && std::isfinite(one[i].y) && std::isfinite(one[i].z));
             const bool same = one[i] == clean[i];
             changed += !same;
-            // A NaN's patch distances poison the running box sums of its 32 x 32 tile (they come
-            // out 0: max(0, NaN)), so its reach is the tile, then the window (8), the second pass
-            // (8), the choice's and the combination's boxes (6 + 6): changes end at 45 px here.
-            if (x >= 54 || y >= 54) far_changed += !same;
+            // A pixel's value reaches the fits of its window (8 px), the second pass's (8), the
+            // choice's and the combination's boxes (6 + 6): 28 px from the pixels changed.
+            const int d = std::max(std::max(std::abs(x - 32), std::abs(y - 31)) - 3, 0);
+            if (d > 28) far_changed += !same;
+            // Beside them, what the neighbours give (unmixed, a NaN here made NaNs and a changed tile).
+            if (d > 2) worst_beside = std::max(worst_beside, double(max_component(glm::abs(one[i] - clean[i])) / (max_component(clean[i]) + 0.05f)));
         }
+    EXPECT_EQ(nonfinite, 0);
     EXPECT_GT(changed, 0);
     EXPECT_EQ(far_changed, 0);
+    EXPECT_LT(worst_beside, 0.05);
 }
 
 TEST(Denoise, RefusesBuffersOfTheWrongSize) {
