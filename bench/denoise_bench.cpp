@@ -190,11 +190,18 @@ std::string static_hold(const Renderer& renderer, const FrameCamera& cam, const 
         frames.push_back(make_frame_exr(out, info, aovs));
     }
     const auto t0 = std::chrono::steady_clock::now();
+    std::vector<std::vector<vec3>> guide;  // each frame's, once, as `orbitrace denoise --temporal` makes them
+    for (int f = 0; f < kFrames; ++f) guide.push_back(temporal_guide(frames[size_t(f)], "frame", ds));
     for (int f = 0; f < kFrames; ++f) {
         std::vector<const ExrImage*> neighbours;
+        TemporalGuides guides;
+        guides.own = &guide[size_t(f)];
         for (int g = std::max(0, f - kRadius); g <= std::min(kFrames - 1, f + kRadius); ++g)
-            if (g != f) neighbours.push_back(&frames[size_t(g)]);
-        const ExrImage clean = denoise_frame_exr(frames[size_t(f)], "frame", ds, neighbours);
+            if (g != f) {
+                neighbours.push_back(&frames[size_t(g)]);
+                guides.neighbours.push_back(&guide[size_t(g)]);
+            }
+        const ExrImage clean = denoise_frame_exr(frames[size_t(f)], "frame", ds, neighbours, &guides);
         std::vector<vec3> v(ref.size());
         for (size_t i = 0; i < v.size(); ++i)
             v[i] = vec3(clean.layers[0].pixels[i * 4], clean.layers[0].pixels[i * 4 + 1], clean.layers[0].pixels[i * 4 + 2]);

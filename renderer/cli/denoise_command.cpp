@@ -71,18 +71,27 @@ int run_denoise(const DenoiseArgs& a) {
     // Neighbours come from every frame of the pattern on disk, selected or not.
     const std::vector<SequenceFrame> all = a.temporal && has_frame_field(a.pattern) ? find_sequence_frames(a.pattern) : frames;
     std::map<int, ExrImage> cache;  // the frames of the window, read once
+    std::map<int, std::vector<vec3>> guide;  // and their spatially denoised radiance, made once (--temporal)
+    auto load = [&](const SequenceFrame& g) {
+        if (!cache.count(g.frame)) cache.emplace(g.frame, read_exr(g.file));
+        if (a.temporal && !guide.count(g.frame)) guide.emplace(g.frame, temporal_guide(cache.at(g.frame), g.file.string(), settings));
+    };
     for (const SequenceFrame& f : frames) {
         const fs::path out = has_frame_field(a.out) ? fs::path(frame_filename(a.out, f.frame)) : fs::path(a.out);
         if (!out.parent_path().empty()) fs::create_directories(out.parent_path());
         std::erase_if(cache, [&](const auto& e) { return e.first < f.frame - a.temporal; });
+        std::erase_if(guide, [&](const auto& e) { return e.first < f.frame - a.temporal; });
         std::vector<const ExrImage*> neighbours;
+        TemporalGuides guides;
         for (const SequenceFrame& g : all) {
-            if (g.frame < f.frame - a.temporal || g.frame > f.frame + a.temporal) continue;
-            if (!cache.count(g.frame)) cache.emplace(g.frame, read_exr(g.file));
-            if (g.frame != f.frame) neighbours.push_back(&cache.at(g.frame));
+            if (g.frame < f.frame - a.temporal || g.frame > f.frame + a.temporal || g.frame == f.frame) continue;
+            load(g);
+            neighbours.push_back(&cache.at(g.frame));
+            guides.neighbours.push_back(&guide.at(g.frame));
         }
-        if (!cache.count(f.frame)) cache.emplace(f.frame, read_exr(f.file));
-        const ExrImage clean = denoise_frame_exr(cache.at(f.frame), f.file.string(), settings, neighbours);
+        load(f);
+        if (a.temporal) guides.own = &guide.at(f.frame);
+        const ExrImage clean = denoise_frame_exr(cache.at(f.frame), f.file.string(), settings, neighbours, &guides);
         write_exr(out, clean, a.use_float ? ExrPixelType::float32 : ExrPixelType::half, ExrCompression::zip);
         if (!a.quiet) std::fprintf(stderr, "frame %d: %s -> %s\n", f.frame, f.file.c_str(), out.c_str());
     }

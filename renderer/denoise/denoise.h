@@ -94,6 +94,17 @@ struct DenoiseSettings {
     // And the pixels beside its outline that saw none of it (an edge's share below 1/16).
     bool emitter_dark = true;
     float corner_residual = 0.3f;  // fit_corner's residual test, as coverage_residual is fit_edge's
+    // --temporal (denoise_frame_exr): a neighbouring frame's pixel is averaged in only where its
+    // spatially denoised radiance (its guide) is within temporal_tolerance of the frame's own,
+    // relative to the brighter channel of the frame's plus temporal_floor, plus what noise alone
+    // explains: the two pixels' raw standard deviations, the reflected light's times
+    // temporal_reflected_noise (the guides are filtered: far less noisy than the raw) and the
+    // emitted light's times temporal_emitted_noise (not filtered: a lamp's anti-aliased edge).
+    // Chosen on orbits of two real models and a 4-spp static hold (docs/denoising.md).
+    float temporal_tolerance = 0.3f;
+    float temporal_floor = 0.05f;
+    float temporal_reflected_noise = 0.5f;
+    float temporal_emitted_noise = 2.0f;
     int threads = 0;           // 0 = all cores
 };
 

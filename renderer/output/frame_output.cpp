@@ -173,8 +173,56 @@ const T* attribute(const ExrImage& image, const char* name) {
 
 }  // namespace
 
+// What a frame's guide may differ by from noise alone, per pixel: the standard deviation of its
+// raw mean, the reflected light's from its two halves (E[(h0 - h1)^2] = 4 var(mean)) and the
+// emitted light's from the share of samples that saw an emitter (binomial: e (E - e) / spp, E the
+// brightest emitted light within 1 px, the emitter's own: a lamp's anti-aliased edge), the
+// brighter channel's, averaged over the pixel's 3 x 3 neighbourhood (one pixel's (h0 - h1)^2 is a
+// chi-square of one degree of freedom).
+std::vector<float> guide_noise(const ExrImage& frame, const DenoiseSettings& settings, const std::vector<vec3>& h0,
+                               const std::vector<vec3>& h1, const std::vector<vec3>& emitted) {
+    const int w = frame.width, h = frame.height;
+    const double* spp_attr = attribute<double>(frame, "orbitrace:sppMean");
+    const float spp = spp_attr && *spp_attr >= 1.0 ? float(*spp_attr) : 1.0f;
+    const size_t n = h0.size();
+    std::vector<float> var(n), out(n);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const size_t i = size_t(y) * size_t(w) + size_t(x);
+            const vec3 d = h0[i] - h1[i];
+            vec3 brightest(0.0f);
+            for (int qy = std::max(0, y - 1); qy <= std::min(h - 1, y + 1); ++qy)
+                for (int qx = std::max(0, x - 1); qx <= std::min(w - 1, x + 1); ++qx)
+                    brightest = glm::max(brightest, emitted[size_t(qy) * size_t(w) + size_t(qx)]);
+            const vec3 e = glm::max(emitted[i], vec3(0.0f));
+            const float kr = settings.temporal_reflected_noise, ke = settings.temporal_emitted_noise;
+            var[i] = max_component((kr * kr * 0.25f) * d * d + (ke * ke / spp) * e * glm::max(brightest - e, vec3(0.0f)));
+        }
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            float s = 0.0f;
+            int count = 0;
+            for (int qy = std::max(0, y - 1); qy <= std::min(h - 1, y + 1); ++qy)
+                for (int qx = std::max(0, x - 1); qx <= std::min(w - 1, x + 1); ++qx) {
+                    s += var[size_t(qy) * size_t(w) + size_t(qx)];
+                    ++count;
+                }
+            out[size_t(y) * size_t(w) + size_t(x)] = std::sqrt(s / float(count));
+        }
+    return out;
+}
+
+std::vector<vec3> temporal_guide(const ExrImage& frame, const std::string& file, const DenoiseSettings& settings) {
+    const ExrImage clean = denoise_frame_exr(frame, file, settings);
+    const ExrLayer* main = clean.find_layer("");
+    const size_t n = size_t(clean.width) * size_t(clean.height);
+    std::vector<vec3> rgb(n);
+    for (size_t i = 0; i < n; ++i) rgb[i] = vec3(main->pixels[i * 4], main->pixels[i * 4 + 1], main->pixels[i * 4 + 2]);
+    return rgb;
+}
+
 ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const DenoiseSettings& settings,
-                           const std::vector<const ExrImage*>& neighbours) {
+                           const std::vector<const ExrImage*>& neighbours, const TemporalGuides* guides) {
     const size_t n = size_t(frame.width) * size_t(frame.height);
     auto layer = [&](const std::string& name, const char* how) { return vec3_pixels(frame, name, file, how); };
     const char* how = "--aov albedo,normal,position,halves";
@@ -205,7 +253,22 @@ ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const
         // coverage (the output's A stays the frame's own).
         std::vector<float> coverage_sum = coverage;
         std::vector<float> count(n, 1.0f);
-        for (const ExrImage* g : neighbours) {
+        // Each frame's spatially denoised radiance says where a neighbour's light differs from the
+        // frame's own (a highlight that moved with the camera): the caller's, or made here.
+        std::vector<vec3> own_made;
+        std::vector<std::vector<vec3>> made;
+        const bool given = guides && guides->own && guides->neighbours.size() == neighbours.size() &&
+                           std::all_of(guides->neighbours.begin(), guides->neighbours.end(), [](const auto* g) { return g != nullptr; });
+        if (!given) {
+            own_made = temporal_guide(frame, file, settings);
+            for (const ExrImage* g : neighbours) made.push_back(temporal_guide(*g, file, settings));
+        }
+        const std::vector<vec3>& own_guide = given ? *guides->own : own_made;
+        const std::vector<float> own_sigma = guide_noise(frame, settings, half0, half1, emitted);
+        const mat4* own_ndc = attribute<mat4>(frame, "worldToNDC");
+        for (size_t k = 0; k < neighbours.size(); ++k) {
+            const ExrImage* g = neighbours[k];
+            const std::vector<vec3>& g_guide = given ? *guides->neighbours[k] : made[k];
             const mat4* ndc = attribute<mat4>(*g, "worldToNDC");
             if (!ndc || g->width != frame.width || g->height != frame.height)
                 throw input_error(file, "a neighbouring frame has another size or no worldToNDC", "frames of one sequence");
@@ -213,22 +276,58 @@ ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const
                                     g0 = vec3_pixels(*g, "half0", file, how), g1 = vec3_pixels(*g, "half1", file, how),
                                     ge = vec3_pixels(*g, "emitted", file, how);
             const ExrLayer* gmain = g->find_layer("");
+            if (!gmain || gmain->pixels.size() != n * 4 || g_guide.size() != n || own_guide.size() != n)
+                throw input_error(file, "a neighbouring frame has no main R, G, B, A layer", "frames of one sequence");
+            const std::vector<float> g_sigma = guide_noise(*g, settings, g0, g1, ge);
             for (int y = 0; y < frame.height; ++y)
                 for (int x = 0; x < frame.width; ++x) {
                     const size_t i = size_t(y) * frame.width + x;
                     if (!(coverage[i] > 0.0f)) continue;  // the sky is emission only
                     const vec4 c = *ndc * vec4(position[i], 1.0f);
                     if (!(c.w > 0.0f)) continue;
-                    const int gx = int(std::floor(c.x / c.w * float(frame.width))), gy = int(std::floor(c.y / c.w * float(frame.height)));
-                    if (gx < 0 || gy < 0 || gx >= frame.width || gy >= frame.height) continue;
-                    const size_t j = size_t(gy) * frame.width + gx;
-                    if (!gmain || !(gmain->pixels[j * 4 + 3] > 0.0f)) continue;
+                    // The point's place in the neighbour's image, in pixels (centres at + 0.5).
+                    float fx = c.x / c.w * float(frame.width) - 0.5f, fy = c.y / c.w * float(frame.height) - 0.5f;
+                    // Less the pixel's own offset from its centre in its own frame (the mean of its
+                    // samples' hits is not its centre): a still camera reads each pixel's own place.
+                    if (own_ndc) {
+                        const vec4 o = *own_ndc * vec4(position[i], 1.0f);
+                        if (o.w > 0.0f) {
+                            fx -= o.x / o.w * float(frame.width) - 0.5f - float(x);
+                            fy -= o.y / o.w * float(frame.height) - 0.5f - float(y);
+                        }
+                    }
+                    if (!(std::abs(fx) < 1e6f && std::abs(fy) < 1e6f)) continue;
                     const float tolerance = 0.01f * glm::length(position[i] - *eye);
-                    if (glm::length(gp[j] - position[i]) > tolerance || glm::dot(gn[j], normal[i]) < 0.9f) continue;  // disoccluded
-                    sum[0][i] += g0[j];
-                    sum[1][i] += g1[j];
-                    sum[2][i] += ge[j];  // a lamp's anti-aliased edge flickers too
-                    coverage_sum[i] += gmain->pixels[j * 4 + 3];
+                    const float agree = settings.temporal_tolerance * (max_component(own_guide[i]) + settings.temporal_floor);
+                    // Read bilinearly between the four pixel centres around it (the nearest pixel
+                    // alone was up to half a pixel off: a blur of every gradient), each kept only
+                    // where it saw the same point (position within 1 % of the distance to the camera,
+                    // normal within cos 0.9: disocclusions) and its guide agrees with the pixel's.
+                    const int x0 = int(std::floor(fx)), y0 = int(std::floor(fy));
+                    const float tx = fx - float(x0), ty = fy - float(y0);
+                    float wsum = 0.0f;
+                    vec3 a0(0.0f), a1(0.0f), ae(0.0f);
+                    float ac = 0.0f;
+                    for (int t = 0; t < 4; ++t) {
+                        const int qx = x0 + (t & 1), qy = y0 + (t >> 1);
+                        const float w = ((t & 1) ? tx : 1.0f - tx) * ((t >> 1) ? ty : 1.0f - ty);
+                        if (!(w > 0.0f) || qx < 0 || qy < 0 || qx >= frame.width || qy >= frame.height) continue;
+                        const size_t j = size_t(qy) * frame.width + qx;
+                        if (!(gmain->pixels[j * 4 + 3] > 0.0f)) continue;
+                        if (glm::length(gp[j] - position[i]) > tolerance || glm::dot(gn[j], normal[i]) < 0.9f) continue;
+                        const float noise = std::sqrt(own_sigma[i] * own_sigma[i] + g_sigma[j] * g_sigma[j]);
+                        if (!(max_component(glm::abs(g_guide[j] - own_guide[i])) <= agree + noise)) continue;
+                        a0 += w * g0[j];
+                        a1 += w * g1[j];
+                        ae += w * ge[j];  // a lamp's anti-aliased edge flickers too
+                        ac += w * gmain->pixels[j * 4 + 3];
+                        wsum += w;
+                    }
+                    if (!(wsum >= 0.5f)) continue;  // most of the point's neighbourhood there is another surface's
+                    sum[0][i] += a0 / wsum;
+                    sum[1][i] += a1 / wsum;
+                    sum[2][i] += ae / wsum;
+                    coverage_sum[i] += ac / wsum;
                     count[i] += 1.0f;
                 }
         }
@@ -286,7 +385,7 @@ ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const
             l.always_float = true;
     }
     out.layers.push_back(vec3_layer("noisy", noisy, "R", "G", "B"));
-    out.attributes.emplace_back("orbitrace:denoised", std::string("nfor8") + (neighbours.empty() ? "" : " temporal=" + std::to_string(neighbours.size())));
+    out.attributes.emplace_back("orbitrace:denoised", std::string("nfor8") + (neighbours.empty() ? "" : " temporal=" + std::to_string(neighbours.size()) + " guided"));
     return out;
 }
 

@@ -53,11 +53,23 @@ ExrImage make_frame_exr(const RenderOutput& out, const FrameInfo& info, const st
 //
 // With `neighbours` (other frames of the sequence, e.g. f-R ... f+R, each with the same layers and
 // OpenEXR's worldToNDC), each pixel's half-buffers first average in what the neighbours saw at the
-// same world point: its position projected through a neighbour's worldToNDC, kept only where that
-// neighbour's pixel there has the same position (within 1 % of the distance to the camera) and
-// normal (cos > 0.9), so disocclusions are rejected. Each half with the same half of the
-// neighbours: the two stay independent for the denoiser.
+// same world point: its position projected through a neighbour's worldToNDC and read bilinearly
+// from the four pixels around it there, each kept only where it has the same position (within 1 %
+// of the distance to the camera) and normal (cos > 0.9), so disocclusions are rejected, and where
+// the two frames' guides (temporal_guide) agree within DenoiseSettings::temporal_tolerance, so a
+// highlight that moved with the camera is not averaged in; at least half the bilinear weight must
+// remain. Each half with the same half of the neighbours: the two stay independent for the
+// denoiser. `guides`, if given, holds temporal_guide of the frame and of each neighbour (in
+// order), computed once per frame by whoever denoises a sequence; otherwise they are made here.
+struct TemporalGuides {
+    const std::vector<vec3>* own = nullptr;
+    std::vector<const std::vector<vec3>*> neighbours;
+};
 ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const DenoiseSettings& settings = {},
-                           const std::vector<const ExrImage*>& neighbours = {});
+                           const std::vector<const ExrImage*>& neighbours = {}, const TemporalGuides* guides = nullptr);
+
+// A frame's guide for --temporal: its spatially denoised radiance (R, G, B of denoise_frame_exr
+// without neighbours).
+std::vector<vec3> temporal_guide(const ExrImage& frame, const std::string& file, const DenoiseSettings& settings = {});
 
 }  // namespace orbitrace

@@ -1000,4 +1000,70 @@ TEST(DenoiseCommandLine, TemporalStopsAStaticHoldFlickeringAndRejectsDisocclusio
     EXPECT_EQ(alone.layers[0].pixels, with.layers[0].pixels);
 }
 
+TEST(DenoiseCommandLine, TemporalKeepsOutLightThatMovedWithTheCamera) {
+    // A neighbour that saw the same points but, in a 10 x 10 block, three times the light (a
+    // highlight that moved there): its guide disagrees with the frame's, so the block keeps the
+    // frame's own light. Without the guide the block came out about twice as bright.
+    const auto dir = fresh_dir("denoise_temporal_moved");
+    {
+        std::ofstream path(dir / "hold.json");
+        path << R"({ "frames": 2, "fps": 24, "camera": { "position": [0.278, 0.273, -0.8], "orientation_xyzw": [0, 1, 0, 0], "yfov_deg": 39.3 } })";
+    }
+    const auto r = run_orbitrace("render " + quoted(source_path("scenes/cornell_box.gltf")) + " --path " + quoted((dir / "hold.json").string()) +
+                                 " --width 32 --height 32 --spp 8 --float --quiet --aov albedo,normal,position,halves --out " +
+                                 quoted((dir / "in_####.exr").string()));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const ExrImage frame = read_exr(dir / "in_0000.exr");
+    ExrImage other = read_exr(dir / "in_0001.exr");
+    auto in_block = [](size_t i) { return i % 32 >= 11 && i % 32 < 21 && i / 32 >= 11 && i / 32 < 21; };
+    for (ExrLayer& l : other.layers)
+        if (l.name == "half0" || l.name == "half1" || l.name == "noisy" || l.name.empty())
+            for (size_t k = 0; k < l.pixels.size(); ++k)
+                if (in_block(k / l.channels.size()) && !(l.name.empty() && k % 4 == 3)) l.pixels[k] *= 3.0f;
+    const ExrImage alone = denoise_frame_exr(frame, "in_0000.exr"), with = denoise_frame_exr(frame, "in_0000.exr", {}, {&other});
+    double a = 0.0, b = 0.0;
+    for (size_t i = 0; i < 32 * 32; ++i) {
+        const size_t x = i % 32, y = i / 32;
+        if (x < 13 || x >= 19 || y < 13 || y >= 19) continue;  // the block's inside
+        for (int c = 0; c < 3; ++c) {
+            a += alone.layers[0].pixels[i * 4 + size_t(c)];
+            b += with.layers[0].pixels[i * 4 + size_t(c)];
+        }
+    }
+    std::printf("the block's light: alone %.3f, with the brighter neighbour %.3f\n", a, b);
+    EXPECT_NEAR(b / a, 1.0, 0.1);
+}
+
+TEST(DenoiseCommandLine, TemporalDoesNotSmearAnOrbit) {
+    // Five frames of a turntable (3 degrees a frame) of the metal spheres, whose reflections move
+    // with the camera: frame 2 denoised with its neighbours (--temporal 2) must be no worse than
+    // denoised alone, against a 512-spp render. Before the guide and the bilinear read it was 2.2x
+    // worse than alone, and worse than not denoising at all.
+    const auto dir = fresh_dir("denoise_temporal_orbit");
+    const std::string model = quoted(source_path("tests/data/models/MetalRoughSpheresNoTextures/MetalRoughSpheresNoTextures.gltf"));
+    const std::string common = " --orbit y --width 96 --height 72 --env studio --quiet ";
+    const auto r = run_orbitrace("render " + model + common + "--frames 0-4 --spp 16 --float --aov albedo,normal,position,halves --out " +
+                                 quoted((dir / "in_####.exr").string()));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto ref = run_orbitrace("render " + model + common + "--frames 2 --spp 512 --seed 5 --out " + quoted((dir / "ref_####.exr").string()));
+    ASSERT_EQ(ref.exit_code, 0) << ref.err;
+    for (const char* t : {"0", "2"}) {
+        const auto d = run_orbitrace("denoise " + quoted((dir / "in_####.exr").string()) + " --frames 2 -q --float --temporal " + t + " --out " +
+                                     quoted((dir / ("t" + std::string(t) + "_####.exr")).string()));
+        ASSERT_EQ(d.exit_code, 0) << d.err;
+    }
+    auto beauty = [&](const std::string& file) {
+        const ExrImage img = read_exr(dir / file);
+        std::vector<vec3> v(size_t(img.width) * size_t(img.height));
+        for (size_t i = 0; i < v.size(); ++i) v[i] = vec3(img.layers[0].pixels[i * 4], img.layers[0].pixels[i * 4 + 1], img.layers[0].pixels[i * 4 + 2]);
+        return v;
+    };
+    const std::vector<vec3> reference = beauty("ref_0002.exr");
+    const double raw = rel_mse(beauty("in_0002.exr"), reference), spatial = rel_mse(beauty("t0_0002.exr"), reference),
+                 temporal = rel_mse(beauty("t2_0002.exr"), reference);
+    std::printf("orbit frame 2, relMSE: raw %.6f, denoised %.6f, denoised --temporal 2 %.6f\n", raw, spatial, temporal);
+    EXPECT_LT(spatial, raw);
+    EXPECT_LT(temporal, spatial);
+}
+
 }  // namespace orbitrace::test
