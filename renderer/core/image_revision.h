@@ -11,7 +11,10 @@
 //      included), not its diffuse part: the AOV and every --denoise beauty change; and the
 //      denoiser's features behind sharp first bounces (denoise=nfor8)
 //
-// The denoiser's own revision is in the fingerprint's settings (denoise=nforN) as well.
+// The denoiser's own revision is in the fingerprint's settings (denoise=nforN) as well. What each
+// step changed is also said in revision_changes_frames (sequence/fingerprint.cpp): a frame of an
+// older revision that no step since touched (a beauty-only frame of revision 2) is kept on --resume.
+// A new number needs its case there.
 #pragma once
 
 namespace orbitrace {

@@ -3,6 +3,7 @@
 
 #include "core/hash.h"
 
+#include <algorithm>
 #include <sstream>
 
 namespace orbitrace {
@@ -27,6 +28,23 @@ const std::string* find_setting(const std::vector<std::pair<std::string, std::st
 }
 
 }  // namespace
+
+bool revision_changes_frames(int revision, const std::string& settings) {
+    const auto parts = split_settings(settings);
+    const std::string* aovs = find_setting(parts, "aovs");
+    std::vector<std::string> layers;
+    if (aovs) {
+        std::stringstream ss(*aovs);
+        for (std::string name; std::getline(ss, name, ',');) layers.push_back(name);
+    }
+    const auto has = [&](const char* name) { return std::find(layers.begin(), layers.end(), name) != layers.end(); };
+    switch (revision) {
+        case 3:  // the albedo AOV, the denoiser's features (written with halves) and every denoised beauty
+            return has("albedo") || has("halves") || find_setting(parts, "denoise") != nullptr;
+        default:  // 2 (the light tree: every beauty), and any revision this build does not know
+            return true;
+    }
+}
 
 std::string Fingerprint::digest() const {
     ContentHash h;
@@ -67,6 +85,16 @@ std::optional<Fingerprint> Fingerprint::from_header(const ExrImage& image) {
     fp.version = *version;
     if (fp.digest() != *digest) return std::nullopt;  // edited by hand: not to be trusted
     return fp;
+}
+
+bool Fingerprint::same_pixels_as(const Fingerprint& before) const {
+    if (before.digest() == digest()) return true;
+    if (before.image_revision >= image_revision || before.scene != scene || before.camera != camera ||
+        before.environment != environment || before.settings != settings || before.version != version)
+        return false;
+    for (int r = before.image_revision + 1; r <= image_revision; ++r)
+        if (revision_changes_frames(r, settings)) return false;
+    return true;
 }
 
 std::string Fingerprint::differences_from(const Fingerprint& before) const {

@@ -66,7 +66,7 @@ OutputState inspect_output(const SequenceJob& job, int frame, std::string* why) 
         const std::optional<Fingerprint> before = Fingerprint::from_header(img);
         if (!before)
             return verdict(OutputState::stale, "it has no valid fingerprint (written by an older orbitrace or another program)");
-        if (before->digest() != job.fingerprint.digest())
+        if (!job.fingerprint.same_pixels_as(*before))
             return verdict(OutputState::stale, "it was rendered with other inputs: " + job.fingerprint.differences_from(*before));
         if (img.width != job.settings.width || img.height != job.settings.height)
             return verdict(OutputState::invalid, "its size differs from its fingerprint's");

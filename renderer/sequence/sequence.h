@@ -136,7 +136,15 @@ struct Fingerprint {
     static std::optional<Fingerprint> from_header(const ExrImage& image);
     // What differs from `before`, for a message: "the scene's content, seed 0 -> 1".
     std::string differences_from(const Fingerprint& before) const;
+    // Whether a frame whose header holds `before` has the pixels this fingerprint's inputs give:
+    // the same digest, or the same inputs from an older image revision none of whose changes
+    // since touched what such a frame holds (revision_changes_frames).
+    bool same_pixels_as(const Fingerprint& before) const;
 };
+
+// Whether the step to image revision `revision` (core/image_revision.h) changed the pixels or
+// layers of a frame rendered with these fingerprint settings ("width=...;aovs=albedo,halves;...").
+bool revision_changes_frames(int revision, const std::string& settings);
 
 // A validated sequence with its scene loaded: everything render_sequence needs.
 struct SequenceJob {

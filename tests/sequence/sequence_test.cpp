@@ -197,6 +197,54 @@ TEST(RenderSequence, FramesOfAnOlderImageRevisionAreStale) {
     EXPECT_EQ(inspect_output(job, 0, &why), OutputState::complete) << why;
 }
 
+// Revision 3 changed the albedo AOV, the denoiser's features and denoised beauties only: a
+// beauty-only frame of revision 2 has this build's pixels and resumes; one with an albedo layer
+// (or halves) is re-rendered, and says why. Revision 1 -> 2 changed every beauty (above).
+TEST(RenderSequence, AnOlderRevisionsFrameResumesWhereNoChangeSinceTouchedIt) {
+    const fs::path dir = test::scratch_dir("seq_revision_kept");
+    SequenceCallbacks cb;
+    cb.warning = kQuiet;
+    auto as_revision = [](const SequenceJob& job, int revision) {
+        const fs::path file = job.output_for(0);
+        ExrImage img = read_exr(file);
+        Fingerprint older = job.fingerprint;
+        older.image_revision = revision;
+        for (auto& [key, value] : img.attributes) {
+            if (key == "orbitrace:fingerprint") value = older.digest();
+            if (key == "orbitrace:imageRevision") value = std::to_string(revision);
+        }
+        write_exr(file, img, ExrPixelType::half, ExrCompression::zip);
+    };
+    for (const bool albedo : {false, true}) {
+        SequenceSpec spec = small_spec(dir / (albedo ? "albedo" : "beauty"));
+        spec.frames = "0";
+        if (albedo) spec.aovs = {"albedo"};
+        const SequenceJob job = prepare_sequence(spec, kQuiet);
+        render_sequence(job, ExistingFrames::refuse, nullptr, cb);
+        as_revision(job, 2);
+        std::string why;
+        const OutputState state = inspect_output(job, 0, &why);
+        if (albedo) {
+            EXPECT_EQ(state, OutputState::stale);
+            EXPECT_NE(why.find("image revision 2 -> " + std::to_string(kImageRevision)), std::string::npos) << why;
+            EXPECT_EQ(render_sequence(job, ExistingFrames::resume, nullptr, cb).rendered, 1);
+        } else {
+            EXPECT_EQ(state, OutputState::complete) << why;
+            const SequenceResult r = render_sequence(job, ExistingFrames::resume, nullptr, cb);
+            EXPECT_EQ(r.rendered, 0);
+            EXPECT_EQ(r.skipped, 1);
+            as_revision(job, 1);  // the light tree's step changed every beauty
+            EXPECT_EQ(inspect_output(job, 0, &why), OutputState::stale);
+        }
+    }
+    EXPECT_TRUE(revision_changes_frames(2, "width=16;aovs="));
+    EXPECT_FALSE(revision_changes_frames(3, "width=16;aovs=depth,normal"));
+    EXPECT_TRUE(revision_changes_frames(3, "width=16;aovs=albedo,normal"));
+    EXPECT_TRUE(revision_changes_frames(3, "width=16;aovs=halves"));
+    EXPECT_TRUE(revision_changes_frames(3, "width=16;aovs=;denoise=nfor8"));
+    EXPECT_TRUE(revision_changes_frames(4, "width=16;aovs="));  // a revision this build does not know
+}
+
 TEST(RenderSequence, CancelledBeforeTheFirstFrameWritesNothing) {
     const fs::path dir = test::scratch_dir("seq_cancel");
     const SequenceJob job = prepare_sequence(small_spec(dir), kQuiet);
