@@ -266,6 +266,23 @@ ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const
         const std::vector<vec3>& own_guide = given ? *guides->own : own_made;
         const std::vector<float> own_sigma = guide_noise(frame, settings, half0, half1, emitted);
         const mat4* own_ndc = attribute<mat4>(frame, "worldToNDC");
+        // A neighbour's weight falls with its distance in frames, exp(-d^2 / (2 R^2)), R the
+        // farthest neighbour's (on an orbit the farther frames' view differs more; a still
+        // camera's frames lose little: docs/denoising.md). Frames without numbers weigh 1.
+        std::vector<float> frame_weight(neighbours.size(), 1.0f);
+        {
+            const int* own_number = attribute<int>(frame, "orbitrace:frame");
+            std::vector<float> distance(neighbours.size(), 0.0f);
+            float farthest = 0.0f;
+            for (size_t k = 0; k < neighbours.size(); ++k) {
+                const int* number = attribute<int>(*neighbours[k], "orbitrace:frame");
+                if (own_number && number) distance[k] = std::abs(float(*number) - float(*own_number));
+                farthest = std::max(farthest, distance[k]);
+            }
+            if (farthest > 0.0f)
+                for (size_t k = 0; k < neighbours.size(); ++k)
+                    frame_weight[k] = std::exp(-distance[k] * distance[k] / (2.0f * farthest * farthest));
+        }
         for (size_t k = 0; k < neighbours.size(); ++k) {
             const ExrImage* g = neighbours[k];
             const std::vector<vec3>& g_guide = given ? *guides->neighbours[k] : made[k];
@@ -324,11 +341,12 @@ ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const
                         wsum += w;
                     }
                     if (!(wsum >= 0.5f)) continue;  // most of the point's neighbourhood there is another surface's
-                    sum[0][i] += a0 / wsum;
-                    sum[1][i] += a1 / wsum;
-                    sum[2][i] += ae / wsum;
-                    coverage_sum[i] += ac / wsum;
-                    count[i] += 1.0f;
+                    const float tw = frame_weight[k];
+                    sum[0][i] += tw * a0 / wsum;
+                    sum[1][i] += tw * a1 / wsum;
+                    sum[2][i] += tw * ae / wsum;
+                    coverage_sum[i] += tw * ac / wsum;
+                    count[i] += tw;
                 }
         }
         for (size_t i = 0; i < n; ++i) {
