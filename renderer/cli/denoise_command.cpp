@@ -106,7 +106,7 @@ void add_denoise_command(CLI::App& app, CommandList& commands) {
     sub->add_option("frames", args->pattern, "Input frames, e.g. 'in/frame_####.exr'")->required();
     sub->add_option("--out", args->out, "Output frames, e.g. 'den/frame_####.exr'")->required();
     sub->add_option("--frames", args->frames, "Frame numbers to denoise: K, A-B, A-B:STEP or a comma-separated list (default: all found)");
-    sub->add_option("--temporal", args->temporal, "Also use frames f-R ... f+R, reprojected through worldToNDC and the position AOV (default 0)");
+    sub->add_option("--temporal", args->temporal, "Also use frames f-R ... f+R, reprojected through worldToNDC and the position AOV, where their spatially denoised light agrees with the frame's (about twice the work; default 0)");
     sub->add_option("--threads", args->threads, "Worker threads (default 0 = all cores)");
     sub->add_flag("--float", args->use_float, "Write 32-bit float channels (default half; geometry layers are always float)");
     sub->add_flag("--overwrite", args->overwrite, "Replace output frames that exist");
