@@ -72,9 +72,9 @@ int run_denoise(const DenoiseArgs& a) {
     const std::vector<SequenceFrame> all = a.temporal && has_frame_field(a.pattern) ? find_sequence_frames(a.pattern) : frames;
     std::map<int, ExrImage> cache;  // the frames of the window, read once
     std::map<int, std::vector<vec3>> guide;  // and their spatially denoised radiance, made once (--temporal)
-    auto load = [&](const SequenceFrame& g) {
+    auto load = [&](const SequenceFrame& g, bool with_guide) {
         if (!cache.count(g.frame)) cache.emplace(g.frame, read_exr(g.file));
-        if (a.temporal && !guide.count(g.frame)) guide.emplace(g.frame, temporal_guide(cache.at(g.frame), g.file.string(), settings));
+        if (with_guide && !guide.count(g.frame)) guide.emplace(g.frame, temporal_guide(cache.at(g.frame), g.file.string(), settings));
     };
     for (const SequenceFrame& f : frames) {
         const fs::path out = has_frame_field(a.out) ? fs::path(frame_filename(a.out, f.frame)) : fs::path(a.out);
@@ -85,13 +85,13 @@ int run_denoise(const DenoiseArgs& a) {
         TemporalGuides guides;
         for (const SequenceFrame& g : all) {
             if (g.frame < f.frame - a.temporal || g.frame > f.frame + a.temporal || g.frame == f.frame) continue;
-            load(g);
+            load(g, true);
             neighbours.push_back(&cache.at(g.frame));
             guides.neighbours.push_back(&guide.at(g.frame));
         }
-        load(f);
-        if (a.temporal) guides.own = &guide.at(f.frame);
-        const ExrImage clean = denoise_frame_exr(cache.at(f.frame), f.file.string(), settings, neighbours, &guides);
+        load(f, !neighbours.empty());
+        if (!neighbours.empty()) guides.own = &guide.at(f.frame);
+        const ExrImage clean = denoise_frame_exr(cache.at(f.frame), f.file.string(), settings, neighbours, neighbours.empty() ? nullptr : &guides);
         write_exr(out, clean, a.use_float ? ExrPixelType::float32 : ExrPixelType::half, ExrCompression::zip);
         if (!a.quiet) std::fprintf(stderr, "frame %d: %s -> %s\n", f.frame, f.file.c_str(), out.c_str());
     }

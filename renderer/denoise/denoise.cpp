@@ -1543,9 +1543,12 @@ std::vector<vec3> denoise_finite(const DenoiseInput& in, const DenoiseSettings& 
 // 32 x 32 tile. The buffers are checked first and, only if one holds such a value, copied with
 // each pixel's bad value replaced: radiance, albedo and normal by 0 (a zero normal is "none";
 // zero in one half makes the pixel look noisy, so its value comes from its neighbours), a position
-// by the origin (the pixel then stands apart from its neighbours), a coverage or split share by 0
-// (and both clamped to [0, 1]).
+// by a point 1000 km away on every axis (the pixel then stands apart from its neighbours), a
+// coverage or split share by 0 (and both clamped to [0, 1]).
 struct FiniteInput {
+    FiniteInput() = default;
+    FiniteInput(const FiniteInput&) = delete;  // `in`'s spans point into the vectors
+    FiniteInput& operator=(const FiniteInput&) = delete;
     DenoiseInput in;
     std::vector<std::vector<vec3>> vectors;
     std::vector<std::vector<float>> floats;
@@ -1553,11 +1556,11 @@ struct FiniteInput {
 
 bool finite3(const vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
-void make_finite(std::span<const vec3>& buffer, std::vector<std::vector<vec3>>& keep) {
+void make_finite(std::span<const vec3>& buffer, std::vector<std::vector<vec3>>& keep, vec3 replacement = vec3(0.0f)) {
     if (std::all_of(buffer.begin(), buffer.end(), finite3)) return;
     std::vector<vec3>& copy = keep.emplace_back(buffer.begin(), buffer.end());
     for (vec3& v : copy)
-        if (!finite3(v)) v = vec3(0.0f);
+        if (!finite3(v)) v = replacement;
     buffer = copy;
 }
 
@@ -1570,13 +1573,13 @@ void make_share(std::span<const float>& buffer, std::vector<std::vector<float>>&
 
 void finite_input(const DenoiseInput& in, FiniteInput& f) {
     f.in = in;
-    f.vectors.reserve(16);  // the spans point into these: no reallocation
-    f.floats.reserve(2);
-    for (std::span<const vec3>* b : {&f.in.half[0], &f.in.half[1], &f.in.albedo, &f.in.normal, &f.in.position, &f.in.emitted,
-                                     &f.in.split_albedo[0], &f.in.split_albedo[1], &f.in.split_normal[0], &f.in.split_normal[1],
-                                     &f.in.split_position[0], &f.in.split_position[1], &f.in.split_reflected[0],
+    for (std::span<const vec3>* b : {&f.in.half[0], &f.in.half[1], &f.in.albedo, &f.in.normal, &f.in.emitted, &f.in.split_albedo[0],
+                                     &f.in.split_albedo[1], &f.in.split_normal[0], &f.in.split_normal[1], &f.in.split_reflected[0],
                                      &f.in.split_reflected[1]})
         make_finite(*b, f.vectors);
+    // A position far outside any scene (1000 km), so that no surface's plane test takes it in.
+    for (std::span<const vec3>* b : {&f.in.position, &f.in.split_position[0], &f.in.split_position[1]})
+        make_finite(*b, f.vectors, vec3(1e6f));
     for (std::span<const float>* b : {&f.in.coverage, &f.in.split}) make_share(*b, f.floats);
 }
 

@@ -171,8 +171,6 @@ const T* attribute(const ExrImage& image, const char* name) {
     return v && std::holds_alternative<T>(*v) ? &std::get<T>(*v) : nullptr;
 }
 
-}  // namespace
-
 // What a frame's guide may differ by from noise alone, per pixel: the standard deviation of its
 // raw mean, the reflected light's from its two halves (E[(h0 - h1)^2] = 4 var(mean)) and the
 // emitted light's from the share of samples that saw an emitter (binomial: e (E - e) / spp, E the
@@ -197,6 +195,7 @@ std::vector<float> guide_noise(const ExrImage& frame, const DenoiseSettings& set
             const vec3 e = glm::max(emitted[i], vec3(0.0f));
             const float kr = settings.temporal_reflected_noise, ke = settings.temporal_emitted_noise;
             var[i] = max_component((kr * kr * 0.25f) * d * d + (ke * ke / spp) * e * glm::max(brightest - e, vec3(0.0f)));
+            if (!std::isfinite(var[i])) var[i] = 0.0f;  // a non-finite half or emission is not noise to tolerate
         }
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
@@ -211,6 +210,10 @@ std::vector<float> guide_noise(const ExrImage& frame, const DenoiseSettings& set
         }
     return out;
 }
+
+bool finite3(const vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+}  // namespace
 
 std::vector<vec3> temporal_guide(const ExrImage& frame, const std::string& file, const DenoiseSettings& settings) {
     const ExrImage clean = denoise_frame_exr(frame, file, settings);
@@ -257,9 +260,12 @@ ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const
         // frame's own (a highlight that moved with the camera): the caller's, or made here.
         std::vector<vec3> own_made;
         std::vector<std::vector<vec3>> made;
-        const bool given = guides && guides->own && guides->neighbours.size() == neighbours.size() &&
-                           std::all_of(guides->neighbours.begin(), guides->neighbours.end(), [](const auto* g) { return g != nullptr; });
-        if (!given) {
+        const bool given = guides != nullptr;
+        if (given) {
+            const bool whole = guides->own && guides->own->size() == n && guides->neighbours.size() == neighbours.size() &&
+                               std::all_of(guides->neighbours.begin(), guides->neighbours.end(), [&](const auto* g) { return g && g->size() == n; });
+            if (!whole) throw std::invalid_argument("denoise_frame_exr: the guides do not match the frame and its neighbours");
+        } else {
             own_made = temporal_guide(frame, file, settings);
             for (const ExrImage* g : neighbours) made.push_back(temporal_guide(*g, file, settings));
         }
@@ -293,7 +299,7 @@ ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const
                                     g0 = vec3_pixels(*g, "half0", file, how), g1 = vec3_pixels(*g, "half1", file, how),
                                     ge = vec3_pixels(*g, "emitted", file, how);
             const ExrLayer* gmain = g->find_layer("");
-            if (!gmain || gmain->pixels.size() != n * 4 || g_guide.size() != n || own_guide.size() != n)
+            if (!gmain || gmain->channels != std::vector<std::string>{"R", "G", "B", "A"} || gmain->pixels.size() != n * 4)
                 throw input_error(file, "a neighbouring frame has no main R, G, B, A layer", "frames of one sequence");
             const std::vector<float> g_sigma = guide_noise(*g, settings, g0, g1, ge);
             for (int y = 0; y < frame.height; ++y)
@@ -315,7 +321,6 @@ ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const
                     }
                     if (!(std::abs(fx) < 1e6f && std::abs(fy) < 1e6f)) continue;
                     const float tolerance = 0.01f * glm::length(position[i] - *eye);
-                    const float agree = settings.temporal_tolerance * (max_component(own_guide[i]) + settings.temporal_floor);
                     // Read bilinearly between the four pixel centres around it (the nearest pixel
                     // alone was up to half a pixel off: a blur of every gradient), each kept only
                     // where it saw the same point (position within 1 % of the distance to the camera,
@@ -330,8 +335,15 @@ ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const
                         const float w = ((t & 1) ? tx : 1.0f - tx) * ((t >> 1) ? ty : 1.0f - ty);
                         if (!(w > 0.0f) || qx < 0 || qy < 0 || qx >= frame.width || qy >= frame.height) continue;
                         const size_t j = size_t(qy) * frame.width + qx;
-                        if (!(gmain->pixels[j * 4 + 3] > 0.0f)) continue;
-                        if (glm::length(gp[j] - position[i]) > tolerance || glm::dot(gn[j], normal[i]) < 0.9f) continue;
+                        const float alpha = gmain->pixels[j * 4 + 3];
+                        if (!(alpha > 0.0f && alpha <= 1.0f)) continue;
+                        // Written so that a NaN fails them; a neighbour's non-finite value is not taken.
+                        if (!(glm::length(gp[j] - position[i]) <= tolerance) || !(glm::dot(gn[j], normal[i]) >= 0.9f)) continue;
+                        if (!finite3(g0[j]) || !finite3(g1[j]) || !finite3(ge[j])) continue;
+                        // Relative to the pixel's own guide: the frame being denoised is the reference
+                        // (the brighter of the two measured worse on ToyCar's turntable, the darker on
+                        // the metal spheres').
+                        const float agree = settings.temporal_tolerance * (max_component(own_guide[i]) + settings.temporal_floor);
                         const float noise = std::sqrt(own_sigma[i] * own_sigma[i] + g_sigma[j] * g_sigma[j]);
                         if (!(max_component(glm::abs(g_guide[j] - own_guide[i])) <= agree + noise)) continue;
                         a0 += w * g0[j];

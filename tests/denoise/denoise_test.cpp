@@ -799,11 +799,11 @@ TEST(Denoise, NonFiniteInputsAreReplacedAndChangeOnlyTheirNeighbourhood) {
     albedo[size_t(33) * w + 31].r = -std::numeric_limits<float>::infinity();
     normal[size_t(33) * w + 31].x = std::numeric_limits<float>::infinity();
     position[size_t(31) * w + 34].z = std::numeric_limits<float>::quiet_NaN();
-    coverage[size_t(31) * w + 34] = std::numeric_limits<float>::quiet_NaN();
     DenoiseInput in = cornell_input(frame, coverage);
     DenoiseSettings st;
     st.threads = 1;
     const std::vector<vec3> clean = denoise(in, st);
+    coverage[size_t(31) * w + 34] = std::numeric_limits<float>::quiet_NaN();  // in.coverage views it
     in.half[0] = half0;
     in.albedo = albedo;
     in.normal = normal;
@@ -1022,16 +1022,23 @@ TEST(DenoiseCommandLine, TemporalKeepsOutLightThatMovedWithTheCamera) {
                 if (in_block(k / l.channels.size()) && !(l.name.empty() && k % 4 == 3)) l.pixels[k] *= 3.0f;
     const ExrImage alone = denoise_frame_exr(frame, "in_0000.exr"), with = denoise_frame_exr(frame, "in_0000.exr", {}, {&other});
     double a = 0.0, b = 0.0;
+    int outside = 0, outside_changed = 0;
     for (size_t i = 0; i < 32 * 32; ++i) {
         const size_t x = i % 32, y = i / 32;
+        if (x < 9 || x >= 23 || y < 9 || y >= 23) {  // away from the block the neighbour is averaged in
+            ++outside;
+            outside_changed += alone.layers[0].pixels[i * 4] != with.layers[0].pixels[i * 4];
+        }
         if (x < 13 || x >= 19 || y < 13 || y >= 19) continue;  // the block's inside
         for (int c = 0; c < 3; ++c) {
             a += alone.layers[0].pixels[i * 4 + size_t(c)];
             b += with.layers[0].pixels[i * 4 + size_t(c)];
         }
     }
-    std::printf("the block's light: alone %.3f, with the brighter neighbour %.3f\n", a, b);
+    std::printf("the block's light: alone %.3f, with the brighter neighbour %.3f; %d of %d pixels outside it changed\n", a, b,
+                outside_changed, outside);
     EXPECT_NEAR(b / a, 1.0, 0.1);
+    EXPECT_GT(outside_changed, outside * 3 / 4);
 }
 
 TEST(DenoiseCommandLine, TemporalDoesNotSmearAnOrbit) {
