@@ -1039,6 +1039,17 @@ TEST(DenoiseCommandLine, TemporalKeepsOutLightThatMovedWithTheCamera) {
                 outside_changed, outside);
     EXPECT_NEAR(b / a, 1.0, 0.1);
     EXPECT_GT(outside_changed, outside * 3 / 4);
+
+    // A neighbour's non-finite values (a corrupted file) are not averaged in: every output finite.
+    ExrImage broken = read_exr(dir / "in_0001.exr");
+    for (ExrLayer& l : broken.layers) {
+        if (l.name == "half0") l.pixels[(5 * 32 + 5) * 3 + 1] = std::numeric_limits<float>::quiet_NaN();
+        if (l.name == "half1") l.pixels[(6 * 32 + 7) * 3] = std::numeric_limits<float>::infinity();
+        if (l.name == "position") l.pixels[(20 * 32 + 20) * 3 + 2] = std::numeric_limits<float>::quiet_NaN();
+        if (l.name == "normal") l.pixels[(25 * 32 + 9) * 3] = std::numeric_limits<float>::quiet_NaN();
+    }
+    const ExrImage robust = denoise_frame_exr(frame, "in_0000.exr", {}, {&broken});
+    for (float v : robust.layers[0].pixels) ASSERT_TRUE(std::isfinite(v));
 }
 
 TEST(DenoiseCommandLine, TemporalDoesNotSmearAnOrbit) {
