@@ -321,6 +321,10 @@ ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const
                     }
                     if (!(std::abs(fx) < 1e6f && std::abs(fy) < 1e6f)) continue;
                     const float tolerance = 0.01f * glm::length(position[i] - *eye);
+                    // Guides agree within this, relative to the pixel's own: the frame being denoised
+                    // is the reference (the brighter of the two guides measured worse on ToyCar's
+                    // turntable, the darker on the metal spheres').
+                    const float agree = settings.temporal_tolerance * (max_component(own_guide[i]) + settings.temporal_floor);
                     // Read bilinearly between the four pixel centres around it (the nearest pixel
                     // alone was up to half a pixel off: a blur of every gradient), each kept only
                     // where it saw the same point (position within 1 % of the distance to the camera,
@@ -340,10 +344,6 @@ ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const
                         // Written so that a NaN fails them; a neighbour's non-finite value is not taken.
                         if (!(glm::length(gp[j] - position[i]) <= tolerance) || !(glm::dot(gn[j], normal[i]) >= 0.9f)) continue;
                         if (!finite3(g0[j]) || !finite3(g1[j]) || !finite3(ge[j])) continue;
-                        // Relative to the pixel's own guide: the frame being denoised is the reference
-                        // (the brighter of the two measured worse on ToyCar's turntable, the darker on
-                        // the metal spheres').
-                        const float agree = settings.temporal_tolerance * (max_component(own_guide[i]) + settings.temporal_floor);
                         const float noise = std::sqrt(own_sigma[i] * own_sigma[i] + g_sigma[j] * g_sigma[j]);
                         if (!(max_component(glm::abs(g_guide[j] - own_guide[i])) <= agree + noise)) continue;
                         a0 += w * g0[j];

@@ -60,8 +60,10 @@ ExrImage make_frame_exr(const RenderOutput& out, const FrameInfo& info, const st
 // highlight that moved with the camera is not averaged in; at least half the bilinear weight must
 // remain. A neighbour d frames away weighs exp(-d^2 / (2 R^2)), R the farthest one's. Each half
 // with the same half of the neighbours, so what is averaged stays independent for the denoiser
-// (which taps are kept depends on guides and a noise estimate that see both halves). `guides`, if given, holds temporal_guide of the frame and of each neighbour (in
-// order), computed once per frame by whoever denoises a sequence; otherwise they are made here.
+// (which taps are kept depends on guides and a noise estimate that see both halves). `guides`,
+// if given, holds temporal_guide of the frame and of each neighbour (in order), computed once per
+// frame by whoever denoises a sequence; otherwise they are made here (std::invalid_argument if
+// they do not match).
 struct TemporalGuides {
     const std::vector<vec3>* own = nullptr;
     std::vector<const std::vector<vec3>*> neighbours;
