@@ -1,5 +1,6 @@
 #include "denoise/denoise.h"
 
+#include "core/math.h"
 #include "core/simd.h"
 
 #include <tbb/blocked_range.h>
@@ -1554,13 +1555,11 @@ struct FiniteInput {
     std::vector<std::vector<float>> floats;
 };
 
-bool finite3(const vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
-
 void make_finite(std::span<const vec3>& buffer, std::vector<std::vector<vec3>>& keep, vec3 replacement = vec3(0.0f)) {
-    if (std::all_of(buffer.begin(), buffer.end(), finite3)) return;
+    if (std::all_of(buffer.begin(), buffer.end(), [](const vec3& v) { return all_finite(v); })) return;
     std::vector<vec3>& copy = keep.emplace_back(buffer.begin(), buffer.end());
     for (vec3& v : copy)
-        if (!finite3(v)) v = replacement;
+        if (!all_finite(v)) v = replacement;
     buffer = copy;
 }
 

@@ -211,21 +211,15 @@ std::vector<float> guide_noise(const ExrImage& frame, const DenoiseSettings& set
     return out;
 }
 
-bool finite3(const vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
-
 }  // namespace
 
-std::vector<vec3> temporal_guide(const ExrImage& frame, const std::string& file, const DenoiseSettings& settings) {
-    const ExrImage clean = denoise_frame_exr(frame, file, settings);
-    const ExrLayer* main = clean.find_layer("");
-    const size_t n = size_t(clean.width) * size_t(clean.height);
-    std::vector<vec3> rgb(n);
-    for (size_t i = 0; i < n; ++i) rgb[i] = vec3(main->pixels[i * 4], main->pixels[i * 4 + 1], main->pixels[i * 4 + 2]);
-    return rgb;
-}
+namespace {
 
-ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const DenoiseSettings& settings,
-                           const std::vector<const ExrImage*>& neighbours, const TemporalGuides* guides) {
+// The denoised radiance of `frame` (and, in `noisy`, its raw beauty): denoise_frame_exr without
+// the output image, which temporal_guide does not need.
+std::vector<vec3> denoised_radiance(const ExrImage& frame, const std::string& file, const DenoiseSettings& settings,
+                                    const std::vector<const ExrImage*>& neighbours, const TemporalGuides* guides,
+                                    std::vector<vec3>* noisy_out) {
     const size_t n = size_t(frame.width) * size_t(frame.height);
     auto layer = [&](const std::string& name, const char* how) { return vec3_pixels(frame, name, file, how); };
     const char* how = "--aov albedo,normal,position,halves";
@@ -343,7 +337,7 @@ ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const
                         if (!(alpha > 0.0f && alpha <= 1.0f)) continue;
                         // Written so that a NaN fails them; a neighbour's non-finite value is not taken.
                         if (!(glm::length(gp[j] - position[i]) <= tolerance) || !(glm::dot(gn[j], normal[i]) >= 0.9f)) continue;
-                        if (!finite3(g0[j]) || !finite3(g1[j]) || !finite3(ge[j])) continue;
+                        if (!all_finite(g0[j]) || !all_finite(g1[j]) || !all_finite(ge[j])) continue;
                         const float noise = std::sqrt(own_sigma[i] * own_sigma[i] + g_sigma[j] * g_sigma[j]);
                         if (!(max_component(glm::abs(g_guide[j] - own_guide[i])) <= agree + noise)) continue;
                         a0 += w * g0[j];
@@ -402,7 +396,21 @@ ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const
             in.split_reflected[g] = split_reflected[g];
         }
     }
-    const std::vector<vec3> clean = denoise(in, settings);
+    if (noisy_out) *noisy_out = std::move(noisy);
+    return denoise(in, settings);
+}
+
+}  // namespace
+
+std::vector<vec3> temporal_guide(const ExrImage& frame, const std::string& file, const DenoiseSettings& settings) {
+    return denoised_radiance(frame, file, settings, {}, nullptr, nullptr);
+}
+
+ExrImage denoise_frame_exr(const ExrImage& frame, const std::string& file, const DenoiseSettings& settings,
+                           const std::vector<const ExrImage*>& neighbours, const TemporalGuides* guides) {
+    const size_t n = size_t(frame.width) * size_t(frame.height);
+    std::vector<vec3> noisy;
+    const std::vector<vec3> clean = denoised_radiance(frame, file, settings, neighbours, guides, &noisy);
     ExrImage out = frame;
     std::erase_if(out.layers, [](const ExrLayer& l) { return l.name == "noisy"; });
     for (ExrLayer& l : out.layers) {
